@@ -1,0 +1,17 @@
+gf_add_library(
+  NAME gf_core
+  SRCS
+    file_utils.cc
+    gripper.cc
+    json_utils.cc
+    mesh.cc
+    mesh_io.cc
+    mesh_repair.cc
+    options.cc
+    parallel.cc
+    progress.cc
+    rng.cc
+    transform.cc
+  PUBLIC_LINK Eigen3::Eigen Threads::Threads
+  PRIVATE_LINK nlohmann_json::nlohmann_json spdlog::spdlog assimp::assimp CGAL::CGAL)
+target_compile_definitions(gf_core PRIVATE GF_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")

@@ -1,0 +1,88 @@
+#include "core/file_utils.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace gf {
+namespace fs = std::filesystem;
+
+namespace {
+
+// Unique per process and per call, so concurrent writers of one path never share a temporary.
+std::string MakeTempPath(const std::string& final_path) {
+  static std::atomic<unsigned> counter{0};
+  const fs::path p(final_path);
+  return (p.parent_path() / ("." + p.filename().string() + ".tmp." + std::to_string(getpid()) +
+                             "." + std::to_string(counter++)))
+      .string();
+}
+
+}  // namespace
+
+AtomicFile::AtomicFile(std::string final_path)
+    : final_path_(std::move(final_path)), temp_path_(MakeTempPath(final_path_)) {
+  const fs::path parent = fs::path(final_path_).parent_path();
+  if (!parent.empty()) CreateDirectories(parent.string());
+}
+
+AtomicFile::~AtomicFile() {
+  if (!committed_) {
+    std::error_code ignored;
+    fs::remove(temp_path_, ignored);
+  }
+}
+
+void AtomicFile::Commit() {
+  std::error_code error;
+  fs::rename(temp_path_, final_path_, error);
+  if (error) {
+    throw std::runtime_error(final_path_ + ": cannot move the finished file into place (" +
+                             error.message() + ")");
+  }
+  committed_ = true;
+}
+
+void WriteFileAtomically(const std::string& path, const std::string& content) {
+  AtomicFile file(path);
+  {
+    std::ofstream out(file.temp_path(), std::ios::binary);
+    out << content;
+    out.close();
+    if (!out) throw std::runtime_error(path + ": write failed");
+  }
+  file.Commit();
+}
+
+std::string ReadFileToString(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot open file for reading");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+void CreateDirectories(const std::string& path) {
+  std::error_code error;
+  fs::create_directories(path, error);
+  if (error) throw std::runtime_error(path + ": cannot create folder (" + error.message() + ")");
+}
+
+bool FileExists(const std::string& path) { return fs::exists(path); }
+
+std::string LowerExtension(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  if (!ext.empty() && ext[0] == '.') ext.erase(0, 1);
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) {
+    return static_cast<char>(std::tolower(c));
+  });
+  return ext;
+}
+
+}  // namespace gf

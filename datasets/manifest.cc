@@ -1,0 +1,139 @@
+#include "datasets/manifest.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <map>
+
+#include "core/json_utils.h"
+#include "core/rng.h"
+
+namespace gf {
+namespace {
+
+nlohmann::ordered_json ToJson(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+ObjectRecord ReadRecord(const JsonObject& json) {
+  json.RejectUnknownKeys({"id", "category", "source", "mesh", "scale", "mass", "friction", "parts",
+                          "split", "volume", "extent", "centroid", "watertight"});
+  ObjectRecord r;
+  r.id = json.String("id");
+  if (!IsValidObjectId(r.id)) json.Fail("id", "expected [a-z0-9_-]+, got '" + r.id + "'");
+  r.category = json.String("category");
+  r.source = json.String("source");
+  r.mesh = json.String("mesh");
+  r.scale = json.PositiveNumber("scale");
+  r.mass = json.PositiveNumber("mass");
+  r.friction = json.PositiveNumber("friction");
+  r.parts = json.Strings("parts");
+  r.split = json.String("split");
+  if (r.split != "train" && r.split != "test") json.Fail("split", "expected \"train\" or \"test\"");
+  r.volume = json.Number("volume");
+  r.extent = json.Vector3("extent");
+  r.centroid = json.Vector3("centroid");
+  r.watertight = json.Boolean("watertight");
+  return r;
+}
+
+}  // namespace
+
+const ObjectRecord* ObjectManifest::Find(const std::string& id) const {
+  for (const ObjectRecord& r : objects) {
+    if (r.id == id) return &r;
+  }
+  return nullptr;
+}
+
+void ObjectManifest::Upsert(const ObjectRecord& record) {
+  const auto it = std::lower_bound(
+      objects.begin(), objects.end(), record.id, [](const ObjectRecord& r, const std::string& id) {
+        return r.id < id;
+      });
+  if (it != objects.end() && it->id == record.id) {
+    *it = record;
+  } else {
+    objects.insert(it, record);
+  }
+}
+
+ObjectManifest ReadManifest(const std::string& path) {
+  const nlohmann::json json = ReadJsonFile(path);
+  const JsonObject root(json, path);
+  root.RejectUnknownKeys({"format", "version", "objects"});
+  if (root.String("format") != "graspflow-objects") {
+    root.Fail("format", "expected \"graspflow-objects\"");
+  }
+  if (root.Integer("version") != kManifestVersion) {
+    root.Fail("version", "expected " + std::to_string(kManifestVersion));
+  }
+  ObjectManifest manifest;
+  for (const JsonObject& object : root.Objects("objects")) {
+    const ObjectRecord record = ReadRecord(object);
+    if (manifest.Find(record.id) != nullptr) object.Fail("id", "duplicate id '" + record.id + "'");
+    manifest.Upsert(record);
+  }
+  return manifest;
+}
+
+void WriteManifest(const std::string& path, const ObjectManifest& manifest) {
+  nlohmann::ordered_json objects = nlohmann::ordered_json::array();
+  for (const ObjectRecord& r : manifest.objects) {
+    objects.push_back({{"id", r.id},
+                       {"category", r.category},
+                       {"source", r.source},
+                       {"mesh", r.mesh},
+                       {"scale", r.scale},
+                       {"mass", r.mass},
+                       {"friction", r.friction},
+                       {"parts", r.parts},
+                       {"split", r.split},
+                       {"volume", r.volume},
+                       {"extent", ToJson(r.extent)},
+                       {"centroid", ToJson(r.centroid)},
+                       {"watertight", r.watertight}});
+  }
+  const nlohmann::ordered_json root = {
+      {"format", "graspflow-objects"}, {"version", kManifestVersion}, {"objects", objects}};
+  WriteFileAtomically(path, root.dump(2) + "\n");
+}
+
+std::string SanitizeObjectId(const std::string& name) {
+  std::string id;
+  for (const char c : name) {
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (std::isalnum(u)) {
+      id += static_cast<char>(std::tolower(u));
+    } else if (c == '-' || c == '_') {
+      id += c;
+    } else if (!id.empty() && id.back() != '_') {
+      id += '_';
+    }
+  }
+  while (!id.empty() && id.back() == '_') id.pop_back();
+  return id.empty() ? "object" : id;
+}
+
+bool IsValidObjectId(const std::string& id) {
+  return !id.empty() && std::all_of(id.begin(), id.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+  });
+}
+
+void AssignSplits(double test_fraction, uint64_t seed, ObjectManifest* manifest) {
+  std::map<std::string, std::vector<std::pair<uint64_t, ObjectRecord*>>> by_category;
+  for (ObjectRecord& r : manifest->objects) {
+    by_category[r.category].emplace_back(Rng(seed, HashString(r.id)).NextU64(), &r);
+  }
+  for (auto& [category, members] : by_category) {
+    std::sort(members.begin(), members.end(), [](const auto& a, const auto& b) {
+      return a.first != b.first ? a.first < b.first : a.second->id < b.second->id;
+    });
+    const size_t n = members.size();
+    size_t num_test = static_cast<size_t>(std::lround(test_fraction * n));
+    if (test_fraction > 0.0 && n >= 2) num_test = std::max<size_t>(num_test, 1);
+    num_test = std::min(num_test, n);
+    for (size_t i = 0; i < n; ++i) members[i].second->split = i < num_test ? "test" : "train";
+  }
+}
+
+}  // namespace gf

@@ -1,0 +1,12 @@
+gf_add_test(
+  NAME gf_core_tests
+  SRCS
+    gripper_test.cc
+    mesh_io_test.cc
+    mesh_repair_test.cc
+    mesh_test.cc
+    options_test.cc
+    parallel_test.cc
+    rng_test.cc
+    transform_test.cc
+  LINK gf_core nlohmann_json::nlohmann_json)
