@@ -22,6 +22,8 @@ function(gf_add_executable)
   cmake_parse_arguments(GF "" "NAME" "SRCS;LINK" ${ARGN})
   add_executable(${GF_NAME} ${GF_SRCS})
   target_link_libraries(${GF_NAME} PRIVATE ${GF_LINK})
+  # Every stage binary in one place: build/bin/gf-<stage>.
+  set_target_properties(${GF_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
   gf_set_warnings(${GF_NAME})
 endfunction()
 

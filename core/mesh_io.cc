@@ -92,6 +92,13 @@ void CheckDeclaredElementCounts(const std::string& path) {
 
 }  // namespace
 
+bool IsMeshFileExtension(const std::string& path) {
+  const std::string ext = LowerExtension(path);
+  // Material and texture companions of OBJ files are never meshes, even where assimp lists them.
+  if (ext.empty() || ext == "mtl" || ext == "png" || ext == "jpg" || ext == "txt") return false;
+  return Assimp::Importer().IsExtensionSupported("." + ext);
+}
+
 void MeshLoadOptions::Check() const {
   CheckOption(std::isfinite(scale) && scale > 0.0, "scale", "a positive number");
 }

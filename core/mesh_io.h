@@ -21,6 +21,9 @@ struct MeshLoadOptions {
 // holds no triangles.
 TriangleMesh LoadMesh(const std::string& path, const MeshLoadOptions& options = {});
 
+// True for file extensions assimp can import ("obj", "STL", ...; case-insensitive).
+bool IsMeshFileExtension(const std::string& path);
+
 struct MeshValidationOptions {
   double min_extent = 0.005;   // m, the largest bounding-box side must be at least this
   double max_extent = 2.0;     // m, ... and at most this (a table-top object, not a building)

@@ -46,7 +46,10 @@ void ProgressBar::Advance(size_t count) {
   if (!lock.owns_lock()) return;  // another thread is printing; skip rather than wait
   const double since_print = std::chrono::duration<double>(now - last_print_).count();
   const size_t decile = total_ > 0 ? done * 10 / total_ : 0;
-  const bool due = tty_ ? since_print > 0.2 : (decile > last_printed_decile_ || since_print > 30.0);
+  // Plain logs get a line per 10 % only for work that takes a while; short runs print just the end.
+  const bool due = tty_ ? since_print > 0.2
+                        : (since_print > 30.0 ||
+                           (decile > last_printed_decile_ && ElapsedSeconds() > 5.0));
   if (!due || done >= total_) return;
   last_print_ = now;
   last_printed_decile_ = decile;

@@ -4,8 +4,10 @@
 #include <cctype>
 #include <cmath>
 #include <map>
+#include <stdexcept>
 
 #include "core/json_utils.h"
+#include "core/file_utils.h"
 #include "core/rng.h"
 
 namespace gf {
@@ -78,6 +80,9 @@ ObjectManifest ReadManifest(const std::string& path) {
 void WriteManifest(const std::string& path, const ObjectManifest& manifest) {
   nlohmann::ordered_json objects = nlohmann::ordered_json::array();
   for (const ObjectRecord& r : manifest.objects) {
+    if (r.split != "train" && r.split != "test") {
+      throw std::invalid_argument(path + ": object '" + r.id + "' has no train/test split");
+    }
     objects.push_back({{"id", r.id},
                        {"category", r.category},
                        {"source", r.source},
@@ -120,19 +125,29 @@ bool IsValidObjectId(const std::string& id) {
 }
 
 void AssignSplits(double test_fraction, uint64_t seed, ObjectManifest* manifest) {
-  std::map<std::string, std::vector<std::pair<uint64_t, ObjectRecord*>>> by_category;
+  struct Category {
+    size_t total = 0;
+    size_t test = 0;
+    std::vector<std::pair<uint64_t, ObjectRecord*>> unassigned;
+  };
+  std::map<std::string, Category> by_category;
   for (ObjectRecord& r : manifest->objects) {
-    by_category[r.category].emplace_back(Rng(seed, HashString(r.id)).NextU64(), &r);
+    Category& c = by_category[r.category];
+    ++c.total;
+    if (r.split == "test") ++c.test;
+    if (r.split.empty()) c.unassigned.emplace_back(Rng(seed, HashString(r.id)).NextU64(), &r);
   }
-  for (auto& [category, members] : by_category) {
-    std::sort(members.begin(), members.end(), [](const auto& a, const auto& b) {
+  for (auto& [name, c] : by_category) {
+    std::sort(c.unassigned.begin(), c.unassigned.end(), [](const auto& a, const auto& b) {
       return a.first != b.first ? a.first < b.first : a.second->id < b.second->id;
     });
-    const size_t n = members.size();
-    size_t num_test = static_cast<size_t>(std::lround(test_fraction * n));
-    if (test_fraction > 0.0 && n >= 2) num_test = std::max<size_t>(num_test, 1);
-    num_test = std::min(num_test, n);
-    for (size_t i = 0; i < n; ++i) members[i].second->split = i < num_test ? "test" : "train";
+    size_t target = static_cast<size_t>(std::lround(test_fraction * c.total));
+    if (test_fraction > 0.0 && c.total >= 2) target = std::max<size_t>(target, 1);
+    for (auto& [key, record] : c.unassigned) {
+      const bool to_test = c.test < target;
+      record->split = to_test ? "test" : "train";
+      c.test += to_test;
+    }
   }
 }
 

@@ -20,7 +20,7 @@ struct ObjectRecord {
   double mass = 0.2;     // kg
   double friction = 1.0;
   std::vector<std::string> parts;
-  std::string split = "train";  // "train" or "test"
+  std::string split;  // "train" or "test"; "" until AssignSplits decides
   // Measured on the stored mesh.
   double volume = 0.0;  // m³
   Eigen::Vector3d extent = Eigen::Vector3d::Zero();  // bounding-box sides, m
@@ -47,9 +47,11 @@ void WriteManifest(const std::string& path, const ObjectManifest& manifest);
 std::string SanitizeObjectId(const std::string& name);
 bool IsValidObjectId(const std::string& id);
 
-// Deterministic train/test split by object: within each category, objects are ordered by a hash of
-// (seed, id) and the first round(test_fraction · n) — at least one when n ≥ 2 and test_fraction > 0 —
-// go to "test". Independent of the order objects were added.
+// Deterministic train/test split by object for the records whose split is still "". Within each
+// category the target is round(test_fraction · n) test objects (at least one when n ≥ 2 and
+// test_fraction > 0); objects already assigned keep their split (adding objects later never moves an
+// object between train and test), and the new ones are taken in the order of a hash of (seed, id), so
+// the result does not depend on the order objects were added.
 void AssignSplits(double test_fraction, uint64_t seed, ObjectManifest* manifest);
 
 }  // namespace gf

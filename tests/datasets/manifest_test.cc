@@ -20,6 +20,7 @@ ObjectRecord Record(const std::string& id, const std::string& category) {
   r.volume = 1e-4;
   r.extent = Eigen::Vector3d(0.1, 0.05, 0.02);
   r.watertight = true;
+  r.split = "train";
   return r;
 }
 
@@ -85,6 +86,7 @@ TEST(Manifest, SplitsAreDeterministicPerCategoryAndOrderFree) {
   for (const std::string category : {"mug", "box", "fork"}) {
     for (int i = 0; i < 5; ++i) records.push_back(Record(category + "_00" + std::to_string(i), category));
   }
+  for (auto& r : records) r.split = "";
   for (const auto& r : records) a.Upsert(r);
   for (auto it = records.rbegin(); it != records.rend(); ++it) b.Upsert(*it);
   AssignSplits(0.2, 3, &a);
@@ -96,8 +98,21 @@ TEST(Manifest, SplitsAreDeterministicPerCategoryAndOrderFree) {
     test_per_category[c == "mug" ? 0 : c == "box" ? 1 : 2] += a.objects[i].split == "test";
   }
   for (int n : test_per_category) EXPECT_EQ(n, 1);
-  AssignSplits(0.0, 3, &a);
-  for (const auto& r : a.objects) EXPECT_EQ(r.split, "train");
+  // Adding objects later keeps every existing assignment.
+  const ObjectManifest before = a;
+  for (int i = 5; i < 10; ++i) {
+    ObjectRecord r = Record("mug_00" + std::to_string(i), "mug");
+    r.split = "";
+    a.Upsert(r);
+  }
+  AssignSplits(0.2, 3, &a);
+  int mug_test = 0;
+  for (const auto& r : a.objects) {
+    const ObjectRecord* old = before.Find(r.id);
+    if (old != nullptr) EXPECT_EQ(old->split, r.split);
+    mug_test += r.category == "mug" && r.split == "test";
+  }
+  EXPECT_EQ(mug_test, 2);
 }
 
 }  // namespace

@@ -1,0 +1,170 @@
+// RunImportObjects: a folder of user meshes (ShapeNet, YCB, scans, CAD exports) into an object set.
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <map>
+
+#include "core/file_utils.h"
+#include "core/json_utils.h"
+#include "core/mesh_io.h"
+#include "core/mesh_repair.h"
+#include "core/options.h"
+#include "core/parallel.h"
+#include "core/progress.h"
+#include "datasets/object_set.h"
+#include "datasets/object_writer.h"
+
+namespace gf {
+namespace fs = std::filesystem;
+namespace {
+
+double UnitFactor(const std::string& units) {
+  if (units == "m") return 1.0;
+  if (units == "cm") return 0.01;
+  if (units == "mm") return 0.001;
+  if (units == "in") return 0.0254;
+  throw OptionError("option 'units': expected m, cm, mm or in, got '" + units + "'");
+}
+
+struct ImportItem {
+  std::string path;
+  std::string relative;
+  std::string id;
+  std::string category;
+};
+
+// Mesh files below `root`, sorted, with unique ids (the relative path without extension, sanitised;
+// the extension is appended where two files would share an id).
+std::vector<ImportItem> ListMeshFiles(const ImportObjectsOptions& options, size_t* skipped) {
+  std::vector<ImportItem> items;
+  for (const auto& entry : fs::recursive_directory_iterator(options.input_dir)) {
+    if (!entry.is_regular_file()) continue;
+    const std::string path = entry.path().string();
+    if (!IsMeshFileExtension(path)) {
+      ++*skipped;
+      continue;
+    }
+    ImportItem item;
+    item.path = path;
+    const fs::path relative = fs::relative(entry.path(), options.input_dir);
+    item.relative = relative.string();
+    item.id = SanitizeObjectId((relative.parent_path() / relative.stem()).string());
+    const std::string folder = relative.parent_path().filename().string();
+    item.category = !options.category.empty() ? options.category
+                    : folder.empty()          ? "uncategorized"
+                                              : SanitizeObjectId(folder);
+    items.push_back(item);
+  }
+  std::sort(items.begin(), items.end(), [](const ImportItem& a, const ImportItem& b) {
+    return a.relative < b.relative;
+  });
+  std::map<std::string, int> uses;
+  for (const ImportItem& item : items) ++uses[item.id];
+  for (ImportItem& item : items) {
+    if (uses[item.id] > 1) item.id += "_" + LowerExtension(item.path);
+  }
+  return items;
+}
+
+ObjectRecord ImportOne(const ImportItem& item, const ImportObjectsOptions& options) {
+  MeshLoadOptions load;
+  load.scale = options.scale * UnitFactor(options.units);
+  load.parts_from_submeshes = options.parts_from_submeshes;
+  TriangleMesh mesh = LoadMesh(item.path, load);
+  double scale = load.scale;
+  if (options.target_size > 0.0) {
+    const double extent = ComputeMassProperties(mesh).Extent().maxCoeff();
+    if (!(extent > 0.0)) throw InputError(item.path + ": extent: the mesh has zero size");
+    const double factor = options.target_size / extent;
+    for (Eigen::Vector3d& v : mesh.vertices) v *= factor;
+    scale *= factor;
+  }
+  ValidateMesh(mesh, item.path, options.validation);
+  MeshRepairReport report;
+  mesh = RepairMesh(mesh, options.repair, &report);
+  spdlog::debug("{}: {}", item.relative, report.Summary());
+  if (options.require_watertight && !report.topology.IsWatertight()) {
+    throw InputError(item.path + ": topology: not watertight after repair (" + report.Summary() +
+                     "); fix the mesh (e.g. with Manifold) or pass --require_watertight=false");
+  }
+  if (options.recenter) {
+    const MassProperties props = ComputeMassProperties(mesh);
+    const Eigen::Vector3d shift(-0.5 * (props.bbox_min.x() + props.bbox_max.x()),
+                                -0.5 * (props.bbox_min.y() + props.bbox_max.y()),
+                                -props.bbox_min.z());
+    for (Eigen::Vector3d& v : mesh.vertices) v += shift;
+  }
+  if (report.topology.IsWatertight() && !(ComputeMassProperties(mesh).volume > 0.0)) {
+    throw InputError(item.path + ": volume: expected a positive volume after repair");
+  }
+  return WriteObject(mesh, item.id, item.category, "import:" + item.relative, scale,
+                     options.defaults, options.output_dir);
+}
+
+}  // namespace
+
+void ImportObjectsOptions::Check() const {
+  CheckOption(!input_dir.empty(), "input", "a folder of mesh files");
+  CheckOption(fs::is_directory(input_dir), "input", "an existing folder, got '" + input_dir + "'");
+  CheckOption(!output_dir.empty(), "output", "an output folder");
+  CheckOption(category.empty() || IsValidObjectId(category), "category", "[a-z0-9_-]+ or empty");
+  UnitFactor(units);
+  CheckOption(scale > 0.0, "scale", "a positive factor");
+  CheckOption(target_size >= 0.0, "target_size", "0 (keep size) or a positive length in metres");
+  CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
+  validation.Check();
+  repair.Check();
+  defaults.Check();
+}
+
+void ImportObjectsOptions::Register(OptionRegistry* r) {
+  r->Add("input", &input_dir, "folder searched recursively for mesh files (any assimp format)");
+  r->Add("output", &output_dir, "folder of the object set (manifest.json, meshes/)");
+  r->Add("category", &category, "category of every object (empty: the file's folder name)");
+  r->Add("units", &units, "length unit of the files: m, cm, mm or in");
+  r->Add("scale", &scale, "extra factor applied to the coordinates");
+  r->Add("target_size", &target_size, "if > 0, rescale so the largest side is this many metres");
+  r->Add("recenter", &recenter, "centre each object in x, y and rest it on z = 0");
+  r->Add("require_watertight", &require_watertight, "reject objects that stay open after repair");
+  r->Add("parts_from_submeshes", &parts_from_submeshes, "label faces by their sub-mesh name");
+  r->Add("threads", &threads, "worker threads (0: all cores)");
+  r->Add("min_extent", &validation.min_extent, "reject objects whose largest side is below this, m");
+  r->Add("max_extent", &validation.max_extent, "reject objects whose largest side is above this, m");
+  r->Add("max_faces", &validation.max_faces, "reject meshes with more triangles than this");
+  r->Add("merge_tolerance", &repair.merge_tolerance, "vertices closer than this are merged, m");
+  defaults.Register(r);
+}
+
+ObjectSetSummary RunImportObjects(const ImportObjectsOptions& options) {
+  options.Check();
+  size_t skipped = 0;
+  const std::vector<ImportItem> items = ListMeshFiles(options, &skipped);
+  spdlog::info("import: {} mesh files under {} ({} other files ignored)", items.size(),
+               options.input_dir, skipped);
+  std::vector<ObjectRecord> records(items.size());
+  std::vector<std::string> errors(items.size());
+  ProgressBar progress("import objects", items.size());
+  ParallelFor(items.size(), options.threads, [&](size_t k, int) {
+    try {
+      records[k] = ImportOne(items[k], options);
+    } catch (const std::exception& e) {
+      errors[k] = e.what();
+    }
+    progress.Advance();
+  });
+  progress.Finish();
+  std::vector<ObjectRecord> written;
+  std::vector<std::pair<std::string, std::string>> failed;
+  for (size_t k = 0; k < items.size(); ++k) {
+    if (errors[k].empty()) {
+      written.push_back(records[k]);
+    } else {
+      failed.emplace_back(items[k].relative, errors[k]);
+    }
+  }
+  return FinishObjectSet(options.output_dir, "import", OptionsToJson(options), options.defaults,
+                         written, failed);
+}
+
+}  // namespace gf

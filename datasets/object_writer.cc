@@ -1,0 +1,82 @@
+#include "datasets/object_writer.h"
+
+#include <spdlog/spdlog.h>
+
+#include <nlohmann/json.hpp>
+
+#include "core/file_utils.h"
+#include "core/mesh_io.h"
+
+namespace gf {
+
+ObjectRecord WriteObject(const TriangleMesh& mesh,
+                         const std::string& id,
+                         const std::string& category,
+                         const std::string& source,
+                         double scale,
+                         const ObjectDefaults& defaults,
+                         const std::string& output_dir) {
+  ObjectRecord record;
+  record.id = id;
+  record.category = category;
+  record.source = source;
+  record.mesh = "meshes/" + id + ".ply";
+  record.scale = scale;
+  record.mass = defaults.mass;
+  record.friction = defaults.friction;
+  record.parts = mesh.part_names;
+  const MassProperties props = ComputeMassProperties(mesh);
+  record.volume = props.volume;
+  record.extent = props.Extent();
+  record.centroid = props.centroid;
+  record.watertight = ComputeTopology(mesh).IsWatertight();
+  WriteObjectPly(output_dir + "/" + record.mesh, mesh);
+  return record;
+}
+
+ObjectSetSummary FinishObjectSet(const std::string& output_dir,
+                                 const std::string& command,
+                                 const std::string& options_json,
+                                 const ObjectDefaults& defaults,
+                                 const std::vector<ObjectRecord>& records,
+                                 const std::vector<std::pair<std::string, std::string>>& failed) {
+  ObjectSetSummary summary;
+  summary.manifest_path = output_dir + "/manifest.json";
+  ObjectManifest manifest;
+  if (FileExists(summary.manifest_path)) manifest = ReadManifest(summary.manifest_path);
+  for (const ObjectRecord& record : records) {
+    // A re-run that rewrites an object keeps its split, so the held-out set never changes under a user.
+    ObjectRecord merged = record;
+    if (const ObjectRecord* existing = manifest.Find(record.id)) merged.split = existing->split;
+    manifest.Upsert(merged);
+    summary.written.push_back(record.id);
+  }
+  AssignSplits(defaults.test_fraction, defaults.split_seed, &manifest);
+  WriteManifest(summary.manifest_path, manifest);
+  WriteFileAtomically(output_dir + "/" + command + "_options.json", options_json);
+
+  nlohmann::ordered_json report;
+  report["command"] = command;
+  report["written"] = summary.written;
+  report["failed"] = nlohmann::ordered_json::array();
+  for (const auto& [source, reason] : failed) {
+    report["failed"].push_back({{"source", source}, {"reason", reason}});
+  }
+  WriteFileAtomically(output_dir + "/" + command + "_report.json", report.dump(2) + "\n");
+  summary.failed = failed;
+
+  size_t test = 0;
+  for (const ObjectRecord& r : manifest.objects) test += r.split == "test";
+  spdlog::info("{}: {} objects written, {} failed; manifest {} now lists {} objects ({} train, {} test)",
+               command,
+               summary.written.size(),
+               failed.size(),
+               summary.manifest_path,
+               manifest.objects.size(),
+               manifest.objects.size() - test,
+               test);
+  for (const auto& [source, reason] : failed) spdlog::error("  failed: {}", reason);
+  return summary;
+}
+
+}  // namespace gf

@@ -1,0 +1,338 @@
+// The CGAL-backed builders: prism caps (constrained Delaunay), exact 2-D booleans, and the mesh union
+// (Polygon Mesh Processing corefinement). CGAL stays inside this translation unit.
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Boolean_set_operations_2.h>
+#include <CGAL/Constrained_Delaunay_triangulation_2.h>
+#include <CGAL/Exact_predicates_exact_constructions_kernel.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_2.h>
+#include <CGAL/Polygon_mesh_processing/corefinement.h>
+#include <CGAL/Polygon_set_2.h>
+#include <CGAL/Polygon_with_holes_2.h>
+#include <CGAL/Surface_mesh.h>
+#include <CGAL/Triangulation_face_base_with_info_2.h>
+#include <CGAL/Triangulation_vertex_base_with_info_2.h>
+
+#include <algorithm>
+#include <array>
+#include <deque>
+#include <stdexcept>
+#include <tuple>
+
+#include "datasets/shape_builders.h"
+
+namespace gf {
+namespace {
+
+// Inexact constructions are enough for the cap triangulation: it only evaluates predicates on the
+// input points, and the vertex-count check below catches the one case (crossing loops) where it
+// would construct new points.
+using Epick = CGAL::Exact_predicates_inexact_constructions_kernel;
+// Exact constructions for everything that computes intersection points (booleans, corefinement):
+// with rounded intersection points the union can come out self-intersecting or fail outright.
+using Epeck = CGAL::Exact_predicates_exact_constructions_kernel;
+
+struct CapFaceInfo {
+  int nesting_level = -1;  // -1: not reached yet; odd levels are inside the polygon
+};
+using CdtVertexBase = CGAL::Triangulation_vertex_base_with_info_2<int, Epick>;
+using CdtFaceBase =
+    CGAL::Constrained_triangulation_face_base_2<Epick,
+                                                CGAL::Triangulation_face_base_with_info_2<CapFaceInfo,
+                                                                                          Epick>>;
+using CdtTds = CGAL::Triangulation_data_structure_2<CdtVertexBase, CdtFaceBase>;
+using Cdt = CGAL::Constrained_Delaunay_triangulation_2<Epick, CdtTds, CGAL::Exact_predicates_tag>;
+
+// Floods the faces reachable from `start` without crossing a constraint with `level`, and queues the
+// constrained edges it meets: the faces behind them are one nesting level deeper.
+void FloodNestingLevel(Cdt::Face_handle start, int level, std::deque<Cdt::Edge>* border) {
+  if (start->info().nesting_level != -1) return;
+  start->info().nesting_level = level;
+  std::vector<Cdt::Face_handle> stack = {start};
+  while (!stack.empty()) {
+    const Cdt::Face_handle face = stack.back();
+    stack.pop_back();
+    for (int i = 0; i < 3; ++i) {
+      const Cdt::Face_handle neighbour = face->neighbor(i);
+      if (neighbour->info().nesting_level != -1) continue;
+      if (face->is_constrained(i)) {
+        border->emplace_back(face, i);
+      } else {
+        neighbour->info().nesting_level = level;
+        stack.push_back(neighbour);
+      }
+    }
+  }
+}
+
+// Nesting level of every face: 0 outside, 1 inside the outer loop, 2 inside a hole, ... Faces with an
+// odd level are the polygon's interior.
+void MarkNestingLevels(Cdt* cdt) {
+  std::deque<Cdt::Edge> border;
+  FloodNestingLevel(cdt->infinite_face(), 0, &border);
+  while (!border.empty()) {
+    const Cdt::Edge edge = border.front();
+    border.pop_front();
+    const Cdt::Face_handle behind = edge.first->neighbor(edge.second);
+    FloodNestingLevel(behind, edge.first->info().nesting_level + 1, &border);
+  }
+}
+
+void CheckLoop(const std::vector<Eigen::Vector2d>& loop, const char* what) {
+  if (loop.size() < 3) throw std::invalid_argument(std::string(what) + ": a loop needs 3 points");
+  for (const Eigen::Vector2d& p : loop) {
+    if (!p.allFinite()) throw std::invalid_argument(std::string(what) + ": non-finite point");
+  }
+}
+
+// Copies `loop` with the requested orientation.
+std::vector<Eigen::Vector2d> Oriented(const std::vector<Eigen::Vector2d>& loop, bool ccw) {
+  std::vector<Eigen::Vector2d> out = loop;
+  if ((SignedArea2(out) > 0.0) != ccw) std::reverse(out.begin(), out.end());
+  return out;
+}
+
+double ToDouble(const Epeck::FT& value) {
+  // Convert from the exact value, not the lazy interval, so the rounding does not depend on which
+  // predicates happened to force exact evaluation earlier.
+  return CGAL::to_double(CGAL::exact(value));
+}
+
+std::vector<Eigen::Vector2d> ToLoop(const CGAL::Polygon_2<Epeck>& polygon) {
+  std::vector<Eigen::Vector2d> loop;
+  for (auto it = polygon.vertices_begin(); it != polygon.vertices_end(); ++it) {
+    const Eigen::Vector2d p(ToDouble(it->x()), ToDouble(it->y()));
+    if (loop.empty() || p != loop.back()) loop.push_back(p);
+  }
+  while (loop.size() > 1 && loop.front() == loop.back()) loop.pop_back();
+  return loop;
+}
+
+CGAL::Polygon_2<Epeck> ToCgalPolygon(const std::vector<Eigen::Vector2d>& loop) {
+  CheckLoop(loop, "BooleanPolygons");
+  CGAL::Polygon_2<Epeck> polygon;
+  for (const Eigen::Vector2d& p : loop) polygon.push_back(Epeck::Point_2(p.x(), p.y()));
+  if (!polygon.is_simple()) throw std::invalid_argument("BooleanPolygons: a loop is not simple");
+  if (polygon.is_clockwise_oriented()) polygon.reverse_orientation();
+  return polygon;
+}
+
+using ExactMesh = CGAL::Surface_mesh<Epeck::Point_3>;
+
+ExactMesh ToExactMesh(const TriangleMesh& mesh) {
+  ExactMesh out;
+  std::vector<ExactMesh::Vertex_index> vertices;
+  vertices.reserve(mesh.vertices.size());
+  for (const Eigen::Vector3d& v : mesh.vertices) {
+    vertices.push_back(out.add_vertex(Epeck::Point_3(v.x(), v.y(), v.z())));
+  }
+  for (const Eigen::Vector3i& f : mesh.faces) {
+    if (out.add_face(vertices[f[0]], vertices[f[1]], vertices[f[2]]) == ExactMesh::null_face()) {
+      throw std::invalid_argument("UnionMeshes: input mesh is not an oriented 2-manifold");
+    }
+  }
+  return out;
+}
+
+// Corefinement visits intersecting face pairs in an order that depends on heap addresses (CGAL's
+// box intersection breaks ties by box address), so the vertex and face numbering of its output
+// changes from call to call although the geometry does not. Sorting vertices by position and faces
+// by their (rotated) vertex indices makes the result a function of the geometry alone.
+void Canonicalize(TriangleMesh* mesh) {
+  const int n = static_cast<int>(mesh->vertices.size());
+  std::vector<int> order(n);
+  for (int i = 0; i < n; ++i) order[i] = i;
+  const auto less = [&](int a, int b) {
+    const Eigen::Vector3d& p = mesh->vertices[a];
+    const Eigen::Vector3d& q = mesh->vertices[b];
+    return std::tie(p.x(), p.y(), p.z()) < std::tie(q.x(), q.y(), q.z());
+  };
+  std::sort(order.begin(), order.end(), less);
+  std::vector<int> new_index(n);
+  std::vector<Eigen::Vector3d> vertices(n);
+  for (int i = 0; i < n; ++i) {
+    new_index[order[i]] = i;
+    vertices[i] = mesh->vertices[order[i]];
+  }
+  mesh->vertices = std::move(vertices);
+  std::vector<std::array<int, 4>> faces;  // three vertex indices and the part
+  faces.reserve(mesh->faces.size());
+  for (size_t i = 0; i < mesh->faces.size(); ++i) {
+    Eigen::Vector3i f(new_index[mesh->faces[i][0]], new_index[mesh->faces[i][1]],
+                      new_index[mesh->faces[i][2]]);
+    // Rotate (keeping the orientation) so the smallest index comes first.
+    while (f[0] > f[1] || f[0] > f[2]) f = Eigen::Vector3i(f[1], f[2], f[0]);
+    faces.push_back({f[0], f[1], f[2], mesh->face_parts.empty() ? 0 : mesh->face_parts[i]});
+  }
+  std::sort(faces.begin(), faces.end());
+  for (size_t i = 0; i < faces.size(); ++i) {
+    mesh->faces[i] = Eigen::Vector3i(faces[i][0], faces[i][1], faces[i][2]);
+    if (!mesh->face_parts.empty()) mesh->face_parts[i] = faces[i][3];
+  }
+}
+
+}  // namespace
+
+TriangleMesh BuildPrism(const Polygon2d& polygon,
+                        double z_min,
+                        double z_max,
+                        const std::string& part) {
+  if (!(z_max > z_min) || !std::isfinite(z_min) || !std::isfinite(z_max)) {
+    throw std::invalid_argument("BuildPrism: need finite z_min < z_max");
+  }
+  // Outer loop counter-clockwise and holes clockwise: then "solid on the left" holds for every loop,
+  // and one wall rule orients all side faces outward.
+  std::vector<std::vector<Eigen::Vector2d>> loops;
+  CheckLoop(polygon.outer, "BuildPrism");
+  loops.push_back(Oriented(polygon.outer, true));
+  for (const auto& hole : polygon.holes) {
+    CheckLoop(hole, "BuildPrism");
+    loops.push_back(Oriented(hole, false));
+  }
+  std::vector<Eigen::Vector2d> points;
+  for (const auto& loop : loops) points.insert(points.end(), loop.begin(), loop.end());
+  const int n = static_cast<int>(points.size());
+
+  Cdt cdt;
+  std::vector<Cdt::Vertex_handle> handles(n);
+  for (int i = 0; i < n; ++i) {
+    handles[i] = cdt.insert(Cdt::Point(points[i].x(), points[i].y()));
+    handles[i]->info() = i;
+  }
+  if (static_cast<int>(cdt.number_of_vertices()) != n) {
+    throw std::invalid_argument("BuildPrism: repeated polygon vertex");
+  }
+  int offset = 0;
+  for (const auto& loop : loops) {
+    const int size = static_cast<int>(loop.size());
+    for (int i = 0; i < size; ++i) {
+      cdt.insert_constraint(handles[offset + i], handles[offset + (i + 1) % size]);
+    }
+    offset += size;
+  }
+  if (static_cast<int>(cdt.number_of_vertices()) != n) {
+    throw std::invalid_argument("BuildPrism: polygon loops intersect");
+  }
+  MarkNestingLevels(&cdt);
+
+  TriangleMesh mesh;
+  const int part_index = mesh.AddPart(part);
+  for (const Eigen::Vector2d& p : points) mesh.vertices.emplace_back(p.x(), p.y(), z_min);
+  for (const Eigen::Vector2d& p : points) mesh.vertices.emplace_back(p.x(), p.y(), z_max);
+  offset = 0;
+  for (const auto& loop : loops) {
+    const int size = static_cast<int>(loop.size());
+    for (int i = 0; i < size; ++i) {
+      const int p = offset + i;
+      const int q = offset + (i + 1) % size;
+      mesh.faces.emplace_back(p, q, n + q);
+      mesh.faces.emplace_back(p, n + q, n + p);
+    }
+    offset += size;
+  }
+  int cap_triangles = 0;
+  for (const Cdt::Face_handle face : cdt.finite_face_handles()) {
+    if (face->info().nesting_level % 2 != 1) continue;
+    const int a = face->vertex(0)->info();
+    const int b = face->vertex(1)->info();
+    const int c = face->vertex(2)->info();
+    mesh.faces.emplace_back(n + a, n + b, n + c);  // CGAL faces are counter-clockwise: top faces up
+    mesh.faces.emplace_back(c, b, a);
+    ++cap_triangles;
+  }
+  // Euler's formula for a triangulated polygon with h holes and no interior vertices: n + 2h - 2
+  // triangles. Anything else means the loops were nested or touching in a way we cannot extrude.
+  if (cap_triangles != n + 2 * static_cast<int>(polygon.holes.size()) - 2) {
+    throw std::invalid_argument("BuildPrism: holes must lie strictly inside the outer loop");
+  }
+  mesh.face_parts.assign(mesh.faces.size(), part_index);
+  return mesh;
+}
+
+std::vector<Polygon2d> BooleanPolygons(const std::vector<std::vector<Eigen::Vector2d>>& add,
+                                       const std::vector<std::vector<Eigen::Vector2d>>& subtract) {
+  CGAL::Polygon_set_2<Epeck> set;
+  for (const auto& loop : add) set.join(ToCgalPolygon(loop));
+  for (const auto& loop : subtract) set.difference(ToCgalPolygon(loop));
+  std::vector<CGAL::Polygon_with_holes_2<Epeck>> pieces;
+  set.polygons_with_holes(std::back_inserter(pieces));
+  std::vector<Polygon2d> out;
+  for (const auto& piece : pieces) {
+    Polygon2d polygon;
+    polygon.outer = ToLoop(piece.outer_boundary());
+    for (auto hole = piece.holes_begin(); hole != piece.holes_end(); ++hole) {
+      polygon.holes.push_back(ToLoop(*hole));
+    }
+    out.push_back(std::move(polygon));
+  }
+  return out;
+}
+
+TriangleMesh UnionMeshes(const TriangleMesh& a, const TriangleMesh& b) {
+  if (!a.HasParts() || !b.HasParts()) throw std::invalid_argument("UnionMeshes: inputs need labels");
+  ExactMesh exact_a = ToExactMesh(a);
+  ExactMesh exact_b = ToExactMesh(b);
+  ExactMesh exact_union;
+  if (!CGAL::Polygon_mesh_processing::corefine_and_compute_union(exact_a, exact_b, exact_union)) {
+    throw std::runtime_error("UnionMeshes: corefinement could not build a manifold union");
+  }
+  if (exact_union.has_garbage()) exact_union.collect_garbage();
+
+  TriangleMesh out;
+  out.part_names = a.part_names;
+  std::vector<int> b_part(b.part_names.size());
+  for (size_t i = 0; i < b_part.size(); ++i) b_part[i] = out.AddPart(b.part_names[i]);
+  out.vertices.reserve(exact_union.number_of_vertices());
+  for (const ExactMesh::Vertex_index v : exact_union.vertices()) {
+    const Epeck::Point_3& p = exact_union.point(v);
+    out.vertices.emplace_back(ToDouble(p.x()), ToDouble(p.y()), ToDouble(p.z()));
+  }
+  for (const ExactMesh::Face_index f : exact_union.faces()) {
+    Eigen::Vector3i face;
+    int k = 0;
+    for (const ExactMesh::Vertex_index v :
+         CGAL::vertices_around_face(exact_union.halfedge(f), exact_union)) {
+      if (k == 3) throw std::runtime_error("UnionMeshes: corefinement produced a non-triangle");
+      face[k++] = static_cast<int>(v.idx());
+    }
+    if (k != 3) throw std::runtime_error("UnionMeshes: corefinement produced a non-triangle");
+    out.faces.push_back(face);
+  }
+
+  // Label transfer: each output face is a piece of one input face, so the input face nearest to its
+  // centroid (distance ~0) is where it came from. Where a and b share a coplanar patch either is right.
+  using Triangle = Epick::Triangle_3;
+  using Primitive = CGAL::AABB_triangle_primitive<Epick, std::vector<Triangle>::const_iterator>;
+  using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Epick, Primitive>>;
+  std::vector<Triangle> triangles;
+  std::vector<int> triangle_part;
+  triangles.reserve(a.faces.size() + b.faces.size());
+  const auto add_triangles = [&](const TriangleMesh& mesh, const std::vector<int>* remap) {
+    for (size_t i = 0; i < mesh.faces.size(); ++i) {
+      const Eigen::Vector3i& f = mesh.faces[i];
+      const auto point = [&](int k) {
+        const Eigen::Vector3d& v = mesh.vertices[f[k]];
+        return Epick::Point_3(v.x(), v.y(), v.z());
+      };
+      triangles.emplace_back(point(0), point(1), point(2));
+      const int part = mesh.face_parts[i];
+      triangle_part.push_back(remap ? (*remap)[part] : part);
+    }
+  };
+  add_triangles(a, nullptr);
+  add_triangles(b, &b_part);
+  Tree tree(triangles.cbegin(), triangles.cend());
+  tree.accelerate_distance_queries();
+  out.face_parts.reserve(out.faces.size());
+  for (const Eigen::Vector3i& f : out.faces) {
+    const Eigen::Vector3d c = (out.vertices[f[0]] + out.vertices[f[1]] + out.vertices[f[2]]) / 3.0;
+    const auto nearest = tree.closest_point_and_primitive(Epick::Point_3(c.x(), c.y(), c.z()));
+    out.face_parts.push_back(triangle_part[nearest.second - triangles.cbegin()]);
+  }
+  Canonicalize(&out);
+  return out;
+}
+
+}  // namespace gf

@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages GraspFlow needs, only those that are missing. Idempotent.
+# Works as root or through sudo. Prints what it does.
+set -euo pipefail
+
+PACKAGES=(
+  # build tools
+  cmake g++ make pkg-config
+  # core: linear algebra, meshes, configs, logging
+  libeigen3-dev libassimp-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev
+  nlohmann-json3-dev libspdlog-dev libfmt-dev
+  # HDF5 for grasp files (ACRONYM layout)
+  libhdf5-dev
+  # libtorch's matrix products run on the reference BLAS without it (10-25x slower)
+  libopenblas0-pthread
+  # tests: GoogleTest, and assimp's sample and broken meshes for the importer tests
+  libgtest-dev assimp-testmodels
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#PACKAGES[@]} packages are installed"
+  exit 0
+fi
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  if command -v sudo >/dev/null 2>&1; then SUDO="sudo"; else
+    echo "install-deps: need root or sudo to install: ${missing[*]}" >&2
+    exit 1
+  fi
+fi
+
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+echo "install-deps: done"
