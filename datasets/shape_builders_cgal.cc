@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <deque>
 #include <stdexcept>
 #include <tuple>
@@ -94,10 +95,28 @@ std::vector<Eigen::Vector2d> Oriented(const std::vector<Eigen::Vector2d>& loop, 
   return out;
 }
 
+// Rounds an exact value to the nearest double (ties to the lower neighbour). CGAL::to_double is not
+// used because its rounding depends on the multiprecision backend CGAL was configured with (GMP's
+// mpq_get_d truncates, Boost's rounds to nearest), and on whether the lazy value was ever evaluated
+// exactly; this version gives the same bits with any backend.
 double ToDouble(const Epeck::FT& value) {
-  // Convert from the exact value, not the lazy interval, so the rounding does not depend on which
-  // predicates happened to force exact evaluation earlier.
-  return CGAL::to_double(CGAL::exact(value));
+  using Exact = Epeck::FT::ET;
+  const Exact& exact = CGAL::exact(value);
+  std::pair<double, double> bounds = CGAL::to_interval(exact);
+  // Shrink to two neighbouring doubles in case the backend's interval is not tight.
+  while (bounds.first < bounds.second &&
+         std::nextafter(bounds.first, bounds.second) < bounds.second) {
+    const double mid = bounds.first + 0.5 * (bounds.second - bounds.first);
+    if (exact < Exact(mid)) {
+      bounds.second = mid;
+    } else {
+      bounds.first = mid;
+    }
+  }
+  if (bounds.first == bounds.second || exact == Exact(bounds.first)) return bounds.first;
+  if (exact == Exact(bounds.second)) return bounds.second;
+  const Exact midpoint = (Exact(bounds.first) + Exact(bounds.second)) / Exact(2);
+  return exact <= midpoint ? bounds.first : bounds.second;
 }
 
 std::vector<Eigen::Vector2d> ToLoop(const CGAL::Polygon_2<Epeck>& polygon) {

@@ -1,6 +1,8 @@
 gf_add_test(
   NAME gf_datasets_tests
   SRCS
+    generate_objects_test.cc
+    import_objects_test.cc
     manifest_test.cc
     procedural_test.cc
     shape_builders_test.cc

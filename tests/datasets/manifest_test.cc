@@ -109,7 +109,9 @@ TEST(Manifest, SplitsAreDeterministicPerCategoryAndOrderFree) {
   int mug_test = 0;
   for (const auto& r : a.objects) {
     const ObjectRecord* old = before.Find(r.id);
-    if (old != nullptr) EXPECT_EQ(old->split, r.split);
+    if (old != nullptr) {
+      EXPECT_EQ(old->split, r.split);
+    }
     mug_test += r.category == "mug" && r.split == "test";
   }
   EXPECT_EQ(mug_test, 2);

@@ -1,0 +1,92 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "core/file_utils.h"
+#include "core/mesh_io.h"
+#include "datasets/manifest.h"
+#include "datasets/object_set.h"
+#include "datasets/procedural.h"
+
+namespace gf {
+namespace {
+namespace fs = std::filesystem;
+
+std::string FreshDir(const std::string& name) {
+  const std::string dir = ::testing::TempDir() + "/generate_test_" + name;
+  fs::remove_all(dir);
+  return dir;
+}
+
+TEST(RunGenerateObjects, WritesEveryCategoryWithLabelsAndSplits) {
+  GenerateObjectsOptions options;
+  options.output_dir = FreshDir("all");
+  options.objects_per_category = 2;
+  const ObjectSetSummary summary = RunGenerateObjects(options);
+  EXPECT_TRUE(summary.failed.empty());
+  const ObjectManifest manifest = ReadManifest(summary.manifest_path);
+  ASSERT_EQ(manifest.objects.size(), 20u);
+  std::map<std::string, int> test_per_category;
+  for (const ObjectRecord& r : manifest.objects) {
+    EXPECT_TRUE(r.watertight) << r.id;
+    EXPECT_GT(r.volume, 0.0) << r.id;
+    EXPECT_EQ(r.parts, CategoryPartNames(ParseObjectCategory(r.category))) << r.id;
+    test_per_category[r.category] += r.split == "test";
+    const TriangleMesh mesh = ReadObjectPly(options.output_dir + "/" + r.mesh);
+    EXPECT_EQ(mesh.part_names, r.parts);
+  }
+  EXPECT_EQ(test_per_category.size(), 10u);
+  for (const auto& [category, n] : test_per_category) EXPECT_EQ(n, 1) << category;
+}
+
+TEST(RunGenerateObjects, SameSeedSameBytesForAnyThreadCount) {
+  GenerateObjectsOptions options;
+  options.categories = {"mug", "scissors", "pan"};
+  options.objects_per_category = 2;
+  options.seed = 11;
+  options.threads = 1;
+  options.output_dir = FreshDir("one_thread");
+  RunGenerateObjects(options);
+  const std::string first = options.output_dir;
+  options.threads = 2;
+  options.output_dir = FreshDir("two_threads");
+  RunGenerateObjects(options);
+  for (const std::string id : {"mug_000", "mug_001", "scissors_001", "pan_000"}) {
+    EXPECT_EQ(ReadFileToString(first + "/meshes/" + id + ".ply"),
+              ReadFileToString(options.output_dir + "/meshes/" + id + ".ply"))
+        << id;
+  }
+  EXPECT_EQ(ReadFileToString(first + "/manifest.json"),
+            ReadFileToString(options.output_dir + "/manifest.json"));
+  options.seed = 12;
+  options.output_dir = FreshDir("other_seed");
+  RunGenerateObjects(options);
+  EXPECT_NE(ReadFileToString(first + "/meshes/mug_000.ply"),
+            ReadFileToString(options.output_dir + "/meshes/mug_000.ply"));
+}
+
+TEST(RunGenerateObjects, GrowingASetKeepsExistingSplits) {
+  GenerateObjectsOptions options;
+  options.categories = {"box"};
+  options.objects_per_category = 3;
+  options.output_dir = FreshDir("grow");
+  RunGenerateObjects(options);
+  const ObjectManifest before = ReadManifest(options.output_dir + "/manifest.json");
+  options.objects_per_category = 10;
+  RunGenerateObjects(options);
+  const ObjectManifest after = ReadManifest(options.output_dir + "/manifest.json");
+  ASSERT_EQ(after.objects.size(), 10u);
+  for (const ObjectRecord& r : before.objects) EXPECT_EQ(after.Find(r.id)->split, r.split);
+  int test = 0;
+  for (const ObjectRecord& r : after.objects) test += r.split == "test";
+  EXPECT_EQ(test, 2);
+}
+
+TEST(RunGenerateObjects, RejectsUnknownCategory) {
+  GenerateObjectsOptions options;
+  options.categories = {"teapot"};
+  EXPECT_THROW(RunGenerateObjects(options), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace gf

@@ -1,0 +1,114 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "core/json_utils.h"
+#include "core/mesh_io.h"
+#include "datasets/manifest.h"
+#include "datasets/object_set.h"
+
+namespace gf {
+namespace {
+namespace fs = std::filesystem;
+
+const std::string kModels = "/usr/share/assimp/models";
+
+std::string FreshDir(const std::string& name) {
+  const std::string dir = ::testing::TempDir() + "/import_test_" + name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// A folder with good meshes in several formats, broken ones, and a companion file that is no mesh.
+std::string MakeMixedFolder() {
+  const std::string dir = FreshDir("input");
+  fs::create_directories(dir + "/boxes");
+  fs::create_directories(dir + "/broken");
+  fs::copy_file(kModels + "/OBJ/box.obj", dir + "/boxes/box.obj");
+  fs::copy_file(kModels + "/PLY/cube_binary.ply", dir + "/boxes/cube.ply");
+  fs::copy_file(kModels + "/OFF/Cube.off", dir + "/boxes/cube.off");
+  fs::copy_file(kModels + "/invalid/empty.obj", dir + "/broken/empty.obj");
+  fs::copy_file(kModels + "/invalid/malformed.obj", dir + "/broken/malformed.obj");
+  fs::copy_file(kModels + "/invalid/OutOfMemory.off", dir + "/broken/huge_header.off");
+  fs::copy_file(kModels + "/STL/sphereWithHole.stl", dir + "/broken/open_sphere.stl");
+  std::ofstream(dir + "/boxes/notes.txt") << "not a mesh";
+  return dir;
+}
+
+TEST(RunImportObjects, ImportsTheGoodNamesTheBroken) {
+  ImportObjectsOptions options;
+  options.input_dir = MakeMixedFolder();
+  options.output_dir = FreshDir("output");
+  options.units = "cm";  // the sample cubes are 1-2 units wide: centimetres make them hand-sized
+  options.threads = 2;
+  const ObjectSetSummary summary = RunImportObjects(options);
+  // The two cube files share an id stem, so both get their extension appended.
+  EXPECT_EQ(summary.written, (std::vector<std::string>{"boxes_box", "boxes_cube_off", "boxes_cube_ply"}));
+  ASSERT_EQ(summary.failed.size(), 4u);
+  for (const auto& [source, reason] : summary.failed) {
+    EXPECT_NE(reason.find(fs::path(source).filename().string()), std::string::npos) << reason;
+  }
+  EXPECT_NE(summary.failed[3].second.find("not watertight"), std::string::npos)
+      << summary.failed[3].second;  // broken/open_sphere.stl (sorted last)
+
+  const ObjectManifest manifest = ReadManifest(summary.manifest_path);
+  ASSERT_EQ(manifest.objects.size(), 3u);
+  for (const ObjectRecord& r : manifest.objects) {
+    EXPECT_EQ(r.category, "boxes");
+    EXPECT_TRUE(r.watertight);
+    EXPECT_GT(r.volume, 0.0);
+    EXPECT_NEAR(r.scale, 0.01, 1e-12);
+    EXPECT_LT(r.extent.maxCoeff(), 0.05);
+    const TriangleMesh mesh = ReadObjectPly(options.output_dir + "/" + r.mesh);
+    EXPECT_TRUE(ComputeTopology(mesh).IsWatertight());
+  }
+  // The report names every failure; nothing half-written is left.
+  const nlohmann::json report = ReadJsonFile(options.output_dir + "/import_report.json");
+  EXPECT_EQ(report["failed"].size(), 4u);
+  for (const auto& entry : fs::recursive_directory_iterator(options.output_dir)) {
+    EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
+  }
+  EXPECT_TRUE(fs::exists(options.output_dir + "/import_options.json"));
+}
+
+TEST(RunImportObjects, TargetSizeRecenterAndOpenMeshesWhenAllowed) {
+  ImportObjectsOptions options;
+  options.input_dir = FreshDir("input2");
+  fs::copy_file(kModels + "/OBJ/box.obj", options.input_dir + "/box.obj");
+  fs::copy_file(kModels + "/STL/sphereWithHole.stl", options.input_dir + "/open.stl");
+  options.output_dir = FreshDir("output2");
+  options.target_size = 0.06;
+  options.recenter = true;
+  options.require_watertight = false;
+  options.category = "test_shapes";
+  const ObjectSetSummary summary = RunImportObjects(options);
+  EXPECT_TRUE(summary.failed.empty());
+  const ObjectManifest manifest = ReadManifest(summary.manifest_path);
+  ASSERT_EQ(manifest.objects.size(), 2u);
+  const ObjectRecord& box = *manifest.Find("box");
+  EXPECT_NEAR(box.extent.maxCoeff(), 0.06, 1e-9);
+  const MassProperties props = ComputeMassProperties(ReadObjectPly(options.output_dir + "/" + box.mesh));
+  EXPECT_NEAR(props.bbox_min.z(), 0.0, 1e-12);
+  EXPECT_NEAR(props.bbox_min.x() + props.bbox_max.x(), 0.0, 1e-12);
+  EXPECT_FALSE(manifest.Find("open")->watertight);
+  EXPECT_EQ(manifest.Find("open")->category, "test_shapes");
+}
+
+TEST(RunImportObjects, BadOptionsNameTheField) {
+  ImportObjectsOptions options;
+  options.input_dir = "/nonexistent/folder";
+  try {
+    RunImportObjects(options);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("input"), std::string::npos);
+  }
+  options.input_dir = ::testing::TempDir();
+  options.units = "furlong";
+  EXPECT_THROW(RunImportObjects(options), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace gf
