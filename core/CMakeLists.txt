@@ -1,11 +1,13 @@
 gf_add_library(
   NAME gf_core
   SRCS
+    cli.cc
     file_utils.cc
     gripper.cc
     json_utils.cc
     mesh.cc
     mesh_io.cc
+    mesh_query.cc
     mesh_repair.cc
     options.cc
     parallel.cc

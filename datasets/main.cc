@@ -3,10 +3,9 @@
 
 #include <cstdio>
 #include <cstring>
-#include <exception>
 #include <string>
 
-#include "core/options.h"
+#include "core/cli.h"
 #include "datasets/object_set.h"
 
 namespace {
@@ -22,19 +21,8 @@ const char* kUsage =
     "Both write <output>/manifest.json and <output>/meshes/<id>.ply. 'gf-datasets <command> --help'\n"
     "lists a command's options.\n";
 
-template <typename Options, typename Run>
-int RunCommand(const std::string& command, const char* summary, int argc, char** argv, Run run) {
-  Options options;
-  gf::OptionRegistry registry("gf-datasets " + command, summary);
-  options.Register(&registry);
-  if (registry.Parse(argc, argv, 2) == gf::OptionRegistry::ParseResult::kHelp) {
-    std::fputs(registry.Help().c_str(), stdout);
-    return 0;
-  }
-  const gf::ObjectSetSummary result = run(options);
-  // Exit 1 when any item failed: the others are written, but a script must notice.
-  return result.failed.empty() ? 0 : 1;
-}
+// Exit 1 when any item failed: the others are written, but a script must notice.
+int ExitCode(const gf::ObjectSetSummary& summary) { return summary.failed.empty() ? 0 : 1; }
 
 }  // namespace
 
@@ -44,24 +32,20 @@ int main(int argc, char** argv) {
     return argc < 2 ? 2 : 0;
   }
   const std::string command = argv[1];
-  try {
-    if (command == "generate") {
-      return RunCommand<gf::GenerateObjectsOptions>(
-          command, "Generates labelled, watertight procedural objects.", argc, argv,
-          [](const auto& o) { return gf::RunGenerateObjects(o); });
-    }
-    if (command == "import") {
-      return RunCommand<gf::ImportObjectsOptions>(
-          command, "Imports, validates and repairs a folder of mesh files.", argc, argv,
-          [](const auto& o) { return gf::RunImportObjects(o); });
-    }
-    spdlog::error("unknown command '{}'\n{}", command, kUsage);
-    return 2;
-  } catch (const gf::OptionError& e) {
-    spdlog::error("{} (see gf-datasets {} --help)", e.what(), command);
-    return 2;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
+  if (command == "generate") {
+    gf::GenerateObjectsOptions options;
+    return gf::RunCommandLine(
+        "gf-datasets generate", "Generates labelled, watertight procedural objects.", argc, argv, 2,
+        [&](gf::OptionRegistry* r) { options.Register(r); },
+        [&] { return ExitCode(gf::RunGenerateObjects(options)); });
   }
+  if (command == "import") {
+    gf::ImportObjectsOptions options;
+    return gf::RunCommandLine(
+        "gf-datasets import", "Imports, validates and repairs a folder of mesh files.", argc, argv, 2,
+        [&](gf::OptionRegistry* r) { options.Register(r); },
+        [&] { return ExitCode(gf::RunImportObjects(options)); });
+  }
+  spdlog::error("unknown command '{}'\n{}", command, kUsage);
+  return 2;
 }

@@ -33,10 +33,13 @@ void LabelBySplit(const std::vector<std::string>& names, double split_x, Triangl
 }  // namespace
 
 TriangleMesh BuildBoxObject(const ProceduralObjectOptions& options, ParameterSampler* draw) {
-  const Eigen::Vector3d size(draw->Uniform("size_x", 0.04, 0.2),
-                             draw->Uniform("size_y", 0.04, 0.2),
-                             draw->Uniform("size_z", 0.04, 0.2));
-  return BuildBox(size, Eigen::Affine3d::Identity(), "body", options.box_max_edge);
+  // One statement per draw: the evaluation order of constructor arguments is unspecified (GCC and
+  // Clang differ), and the draw order must be fixed.
+  const double size_x = draw->Uniform("size_x", 0.04, 0.2);
+  const double size_y = draw->Uniform("size_y", 0.04, 0.2);
+  const double size_z = draw->Uniform("size_z", 0.04, 0.2);
+  return BuildBox(
+      Eigen::Vector3d(size_x, size_y, size_z), Eigen::Affine3d::Identity(), "body", options.box_max_edge);
 }
 
 TriangleMesh BuildHammer(const ProceduralObjectOptions& options, ParameterSampler* draw) {

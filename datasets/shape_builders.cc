@@ -59,6 +59,17 @@ Eigen::Vector3d RotateMinimal(const Eigen::Vector3d& v,
   return v * c + k.cross(v) * s + k * (k.dot(v) * (1.0 - c));
 }
 
+// pose * p with a fixed summation order: Eigen may pick a different SIMD path (and so a different
+// rounding) depending on the compiler and the instruction set.
+Eigen::Vector3d ApplyAffine(const Eigen::Affine3d& pose, const Eigen::Vector3d& p) {
+  const Eigen::Matrix4d& m = pose.matrix();
+  Eigen::Vector3d out;
+  for (int r = 0; r < 3; ++r) {
+    out[r] = ((m(r, 0) * p.x() + m(r, 1) * p.y()) + m(r, 2) * p.z()) + m(r, 3);
+  }
+  return out;
+}
+
 }  // namespace
 
 Eigen::Vector2d CosSin(double angle) {
@@ -226,7 +237,7 @@ TriangleMesh BuildBox(const Eigen::Vector3d& size,
     Eigen::Vector3d p;
     for (int a = 0; a < 3; ++a) p[a] = size[a] * (static_cast<double>(key[a]) / cells[a] - 0.5);
     const int index = static_cast<int>(mesh.vertices.size());
-    mesh.vertices.push_back(pose * p);
+    mesh.vertices.push_back(ApplyAffine(pose, p));
     vertex_of.emplace(key, index);
     return index;
   };

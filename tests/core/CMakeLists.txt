@@ -3,6 +3,7 @@ gf_add_test(
   SRCS
     gripper_test.cc
     mesh_io_test.cc
+    mesh_query_test.cc
     mesh_repair_test.cc
     mesh_test.cc
     options_test.cc

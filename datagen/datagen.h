@@ -1,0 +1,67 @@
+// RunDatagen: labelled grasps for every object of an object set.
+//
+// Per object: candidates (antipodal, random, far; datagen/candidates.h) → geometric labels (collision,
+// empty; datagen/geometric_labels.h) → a Bullet trial for the survivors (datagen/grasp_sim.h) →
+// grasps/<id>.h5 in the ACRONYM layout (core/grasp_file.h).
+//
+// Scale-out and restarts: objects are dealt to shards round-robin by their sorted index (--shard K/N, or
+// Slurm's SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT); an object's candidates are simulated in chunks
+// that are checkpointed under <output>/.parts/<id>/, so a run killed at any moment (kill -9 included)
+// and started again redoes at most the chunks in flight, and the finished files equal those of an
+// uninterrupted run. A finished <id>.h5 is never recomputed.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "datagen/candidates.h"
+#include "datagen/convex_decomposition.h"
+#include "datagen/grasp_sim.h"
+
+namespace gf {
+
+struct ShardSpec {
+  int index = 0;  // 0-based
+  int count = 1;
+  // "K/N" (0 ≤ K < N); "" reads Slurm's array variables, or means 0/1 outside Slurm.
+  static ShardSpec Parse(const std::string& text);
+  bool Owns(size_t item) const { return static_cast<int>(item % count) == index; }
+};
+
+struct DatagenOptions {
+  std::string objects_dir = "objects";  // holds manifest.json
+  std::string output_dir = "grasps";
+  std::string gripper = "franka_panda";  // a name in configs/grippers/ or a .json path
+  uint64_t seed = 0;                     // keys every candidate: (seed, object id, index)
+  std::string shard;                     // "K/N"; empty: Slurm array variables or the whole set
+  std::vector<std::string> object_ids;   // only these objects (empty: all in the manifest)
+  std::string split;                     // only "train" or "test" objects (empty: both)
+  int threads = 0;                       // 0: all cores
+  int chunk_size = 2000;                 // candidates per checkpoint
+  double max_object_extent = 0.6;        // m; larger objects are reported and skipped
+  bool progress = true;
+  CandidateOptions candidates;
+  GraspSimOptions sim;
+  ConvexDecompositionOptions decomposition;
+  void Check() const;
+  void Register(OptionRegistry* registry);
+};
+
+struct DatagenSummary {
+  int objects_written = 0;
+  int objects_already_done = 0;
+  std::vector<std::pair<std::string, std::string>> objects_failed;  // (id, reason)
+  int64_t candidates = 0;
+  int64_t simulated = 0;
+  std::array<int64_t, 6> per_reason{};  // indexed by GraspReason
+  double seconds = 0.0;
+  double prefilter_seconds = 0.0;  // thread-seconds spent on geometric labels
+  double sim_seconds = 0.0;        // thread-seconds spent in Bullet trials
+  int64_t positives() const { return per_reason[0]; }
+};
+
+DatagenSummary RunDatagen(const DatagenOptions& options);
+
+}  // namespace gf

@@ -1,0 +1,8 @@
+gf_add_test(
+  NAME gf_datagen_tests
+  SRCS
+    candidates_test.cc
+    convex_decomposition_test.cc
+    geometric_labels_test.cc
+    grasp_sim_test.cc
+  LINK gf_datagen gf_datasets)
