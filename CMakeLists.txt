@@ -22,12 +22,21 @@ find_package(spdlog REQUIRED)
 find_package(assimp REQUIRED)
 find_package(CGAL REQUIRED)
 find_package(Threads REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+# FindHDF5 defines hdf5::hdf5 from CMake 3.19 on; older CMake gets the same target from its variables.
+if(NOT TARGET hdf5::hdf5)
+  add_library(hdf5::hdf5 INTERFACE IMPORTED)
+  target_include_directories(hdf5::hdf5 INTERFACE ${HDF5_C_INCLUDE_DIRS})
+  target_compile_definitions(hdf5::hdf5 INTERFACE ${HDF5_C_DEFINITIONS})
+  target_link_libraries(hdf5::hdf5 INTERFACE ${HDF5_C_LIBRARIES})
+endif()
 
 # CGAL's headers warn about things in their own code; mark them as system headers.
 set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE)
 
 add_subdirectory(core)
 add_subdirectory(datasets)
+add_subdirectory(datagen)
 add_subdirectory(bench)
 
 if(GF_BUILD_TESTS)

@@ -7,7 +7,7 @@ JOBS ?= $(shell nproc)
 RUNS ?= runs/demo
 BIN := $(BUILD)/bin
 
-.PHONY: all deps configure build test demo objects clean help
+.PHONY: all deps configure build test demo objects grasps clean help
 
 all: build
 
@@ -30,14 +30,24 @@ test: build
 
 # ---- the staged pipeline (each stage reads the previous stage's files) ----
 DEMO_PER_CATEGORY ?= 3
+DEMO_ANTIPODAL ?= 2000
+DEMO_RANDOM ?= 500
+DEMO_FAR ?= 50
 
 $(RUNS)/objects/manifest.json: | build
 	$(BIN)/gf-datasets generate --output $(RUNS)/objects --per_category $(DEMO_PER_CATEGORY) --seed 0
 
-objects: build $(RUNS)/objects/manifest.json
+# Resumable: an interrupted run continues where it stopped when make is run again.
+$(RUNS)/grasps/.done: $(RUNS)/objects/manifest.json
+	$(BIN)/gf-datagen --objects $(RUNS)/objects --output $(RUNS)/grasps --seed 0 \
+	  --antipodal $(DEMO_ANTIPODAL) --random $(DEMO_RANDOM) --far $(DEMO_FAR)
+	touch $@
 
-demo: objects
-	@echo "demo: object set in $(RUNS)/objects (manifest.json, meshes/*.ply)"
+objects: build $(RUNS)/objects/manifest.json
+grasps: objects $(RUNS)/grasps/.done
+
+demo: grasps
+	@echo "demo: objects in $(RUNS)/objects (manifest.json, meshes/*.ply), labelled grasps in $(RUNS)/grasps/*.h5"
 
 clean:
 	rm -rf $(BUILD) $(RUNS)

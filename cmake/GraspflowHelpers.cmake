@@ -2,7 +2,9 @@
 include(CMakeParseArguments)
 
 function(gf_set_warnings target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra)
+  # -ffp-contract=off: outputs must be bit-identical on every machine for a seed, and GCC otherwise
+  # fuses multiply-adds wherever the target has FMA (aarch64, -march=native), changing the last bits.
+  target_compile_options(${target} PRIVATE -Wall -Wextra -ffp-contract=off)
   if(GF_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

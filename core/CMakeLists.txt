@@ -3,7 +3,9 @@ gf_add_library(
   SRCS
     cli.cc
     file_utils.cc
+    grasp_file.cc
     gripper.cc
+    hdf5_utils.cc
     json_utils.cc
     mesh.cc
     mesh_io.cc
@@ -15,5 +17,5 @@ gf_add_library(
     rng.cc
     transform.cc
   PUBLIC_LINK Eigen3::Eigen Threads::Threads
-  PRIVATE_LINK nlohmann_json::nlohmann_json spdlog::spdlog assimp::assimp CGAL::CGAL)
+  PRIVATE_LINK nlohmann_json::nlohmann_json spdlog::spdlog assimp::assimp CGAL::CGAL hdf5::hdf5)
 target_compile_definitions(gf_core PRIVATE GF_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")

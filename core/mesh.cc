@@ -106,8 +106,8 @@ MassProperties ComputeMassProperties(const TriangleMesh& mesh) {
     props.bbox_min = props.bbox_min.cwiseMin(v);
     props.bbox_max = props.bbox_max.cwiseMax(v);
   }
-  // Sum over tetrahedra (origin, a, b, c). Shifting the origin to a vertex keeps the numbers well
-  // conditioned for objects far from the frame origin.
+  // Sum over tetrahedra (origin, a, b, c). Taking the bounding-box centre as the origin keeps the
+  // numbers well conditioned for objects far from the frame origin.
   const Eigen::Vector3d origin = 0.5 * (props.bbox_min + props.bbox_max);
   double volume = 0.0;
   Eigen::Vector3d first_moment = Eigen::Vector3d::Zero();

@@ -116,7 +116,7 @@ std::vector<HacdHull> RunHacd(const std::vector<HACD::Vec3<HACD::Real>>& points,
   // The extra distance points need a ray cast per face against every face (quadratic).
   hacd.SetAddExtraDistPoints(false);
   hacd.SetAddNeighboursDistPoints(false);
-  hacd.SetAddFacesPoints(true);
+  hacd.SetAddFacesPoints(false);
   {
     std::lock_guard<std::mutex> lock(HacdMutex());
     if (!hacd.Compute(/*fullCH=*/false, /*exportDistPoints=*/false)) {

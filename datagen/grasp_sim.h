@@ -48,8 +48,12 @@ struct GraspSimOptions {
   double shake_angle = 30.0 * 3.14159265358979 / 180.0;  // rad, ± about the pitch axis through the TCP
   // Duration of the translation cycle (forward, back past the start, home) and of the rotation cycle
   // (+angle, −angle, home), s. Each is a smooth profile that starts and ends at rest.
-  double shake_period = 0.20;
-  double shake_rotation_period = 0.20;
+  double shake_period = 0.40;
+  double shake_rotation_period = 0.40;
+  // Start of the rotation cycle after the start of the translation cycle, s. 0 runs both at once
+  // (half the steps of running them one after the other, which shake_rotation_delay = shake_period
+  // gives).
+  double shake_rotation_delay = 0.0;
   // Held at the end: the opening stays above this (m) and both pads touched the object during the
   // last `held_contact_steps` steps.
   double min_width = 0.002;

@@ -12,5 +12,4 @@ gf_add_library(
     shape_builders_cgal.cc
   PUBLIC_LINK gf_core
   PRIVATE_LINK nlohmann_json::nlohmann_json spdlog::spdlog CGAL::CGAL)
-
 gf_add_executable(NAME gf-datasets SRCS main.cc LINK gf_datasets spdlog::spdlog)

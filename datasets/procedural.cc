@@ -1,12 +1,12 @@
 #include "datasets/procedural.h"
 
-#include <spdlog/spdlog.h>
-
-#include <stdexcept>
-
 #include "core/rng.h"
 #include "datasets/procedural_internal.h"
 #include "datasets/shape_builders.h"
+
+#include <spdlog/spdlog.h>
+
+#include <stdexcept>
 
 namespace gf {
 namespace {
@@ -20,7 +20,8 @@ std::string OptionsProblem(const ProceduralObjectOptions& options) {
     return "curve_segments must be in [2, 256], got " + std::to_string(options.curve_segments);
   }
   // Below a few millimetres a 0.2 m box would get tens of thousands of faces.
-  if (!(options.box_max_edge == 0.0 || (options.box_max_edge >= 0.002 && options.box_max_edge <= 1.0))) {
+  if (!(options.box_max_edge == 0.0 ||
+        (options.box_max_edge >= 0.002 && options.box_max_edge <= 1.0))) {
     return "box_max_edge must be 0 or in [0.002, 1] m, got " + std::to_string(options.box_max_edge);
   }
   return "";
@@ -68,17 +69,16 @@ ObjectCategory ParseObjectCategory(const std::string& name) {
 }
 
 const std::vector<std::string>& CategoryPartNames(ObjectCategory category) {
-  static const std::vector<std::vector<std::string>> parts = {
-      {"body", "handle"},      // mug
-      {"head", "handle"},      // hammer
-      {"body", "neck"},        // bottle
-      {"body"},                // box
-      {"body"},                // cylinder
-      {"blades", "handles"},   // scissors
-      {"blade", "handle"},     // spatula
-      {"tines", "handle"},     // fork
-      {"body", "handle"},      // pan
-      {"body"}};               // bowl
+  static const std::vector<std::vector<std::string>> parts = {{"body", "handle"},     // mug
+                                                              {"head", "handle"},     // hammer
+                                                              {"body", "neck"},       // bottle
+                                                              {"body"},               // box
+                                                              {"body"},               // cylinder
+                                                              {"blades", "handles"},  // scissors
+                                                              {"blade", "handle"},    // spatula
+                                                              {"tines", "handle"},    // fork
+                                                              {"body", "handle"},     // pan
+                                                              {"body"}};              // bowl
   return parts.at(static_cast<size_t>(category));
 }
 

@@ -4,25 +4,25 @@
 // docs/procedural_objects.md) and builds a watertight, part-labelled mesh from the primitives in
 // datasets/shape_builders.h.
 //
-// Frame (all categories): metres; z up; the object rests on z = 0 (its lowest vertex is exactly at 0)
-// and its axis-aligned bounding box is centred on x = y = 0. Upright objects (mug, bottle, box,
-// cylinder, pan, bowl) stand with their axis on z; long objects (hammer, scissors, spatula, fork) lie
-// flat with their length along x, the working end (head, tips, blade, tines) towards +x. The pan's
-// and the mug's handles point along +x.
+// Frame (all categories): metres; z up; the object rests on z = 0 (its lowest vertex is exactly at
+// 0) and its axis-aligned bounding box is centred on x = y = 0. Upright objects (mug, bottle, box,
+// cylinder, pan, bowl) stand with their axis on z; long objects (hammer, scissors, spatula, fork)
+// lie flat with their length along x, the working end (head, tips, blade, tines) towards +x. The
+// pan's and the mug's handles point along +x.
 //
 // Reproducibility: the mesh depends only on (category, seed, options). Randomness comes from
 // gf::Rng keyed by (seed, HashString(category name), 0), geometry avoids libm trigonometry and CGAL
-// is run on exact arithmetic, so the same inputs give bit-identical vertices, faces and labels on any
-// machine and thread count (given IEEE doubles without fused multiply-add contraction, which is
+// is run on exact arithmetic, so the same inputs give bit-identical vertices, faces and labels on
+// any machine and thread count (given IEEE doubles without fused multiply-add contraction, which is
 // GCC's default for -std=c++17).
 #pragma once
+
+#include "core/mesh.h"
 
 #include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include "core/mesh.h"
 
 namespace gf {
 
@@ -39,8 +39,8 @@ enum class ObjectCategory {
   kBowl
 };
 
-// "mug", "hammer", "bottle", "box", "cylinder", "scissors", "spatula", "fork", "pan", "bowl": in enum
-// order, so ObjectCategoryNames()[static_cast<int>(c)] == ToString(c).
+// "mug", "hammer", "bottle", "box", "cylinder", "scissors", "spatula", "fork", "pan", "bowl": in
+// enum order, so ObjectCategoryNames()[static_cast<int>(c)] == ToString(c).
 const std::vector<std::string>& ObjectCategoryNames();
 // All categories in enum order.
 const std::vector<ObjectCategory>& AllObjectCategories();
@@ -54,8 +54,9 @@ const std::vector<std::string>& CategoryPartNames(ObjectCategory category);
 
 struct ProceduralObjectOptions {
   // Vertices around every revolved body (mug, bottle, cylinder, pan, bowl), every tube (mug handle,
-  // round hammer and spatula handles) and every full ellipse in an outline (scissors' finger rings).
-  // The volume of a revolved body is n sin(2 pi / n) / (2 pi) of the smooth one: 0.9971 at 48.
+  // round hammer and spatula handles) and every full ellipse in an outline (scissors' finger
+  // rings). The volume of a revolved body is n sin(2 pi / n) / (2 pi) of the smooth one: 0.9971
+  // at 48.
   int angular_segments = 48;
   // Segments along each curved profile or path piece: bowl walls, bottle shoulder, the mug handle's
   // arc, rounded outline corners.

@@ -1,9 +1,13 @@
-// Boxes and the categories that lie flat: hammer, scissors, spatula, fork. Build frame: length along
-// +x from the butt (x = 0) to the working end, width along y, thickness along z.
-#include <cmath>
-
+// Boxes and the categories that lie flat: hammer, scissors, spatula, fork. Build frame: length
+// along +x from the butt (x = 0) to the working end, width along y, thickness along z.
 #include "datasets/procedural_internal.h"
 #include "datasets/shape_builders.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 namespace gf {
 namespace procedural_internal {
@@ -38,8 +42,10 @@ TriangleMesh BuildBoxObject(const ProceduralObjectOptions& options, ParameterSam
   const double size_x = draw->Uniform("size_x", 0.04, 0.2);
   const double size_y = draw->Uniform("size_y", 0.04, 0.2);
   const double size_z = draw->Uniform("size_z", 0.04, 0.2);
-  return BuildBox(
-      Eigen::Vector3d(size_x, size_y, size_z), Eigen::Affine3d::Identity(), "body", options.box_max_edge);
+  return BuildBox(Eigen::Vector3d(size_x, size_y, size_z),
+                  Eigen::Affine3d::Identity(),
+                  "body",
+                  options.box_max_edge);
 }
 
 TriangleMesh BuildHammer(const ProceduralObjectOptions& options, ParameterSampler* draw) {
@@ -49,18 +55,20 @@ TriangleMesh BuildHammer(const ProceduralObjectOptions& options, ParameterSample
   const double head_width = draw->Uniform("head_width", 0.022, 0.03);       // along x
   const double head_height = draw->Uniform("head_height", 0.022, 0.03);     // along z
   // Thinner than the head, so the handle never sticks out above or below it.
-  const double handle_thickness = draw->Uniform(
-      "handle_thickness", 0.6 * std::min(handle_width, head_height), 0.85 * std::min(handle_width, head_height));
+  const double handle_thickness = draw->Uniform("handle_thickness",
+                                                0.6 * std::min(handle_width, head_height),
+                                                0.85 * std::min(handle_width, head_height));
   // Off-centre mounting (the claw side is longer); the handle stays inside the head's y extent.
   const double head_offset = draw->Uniform("head_offset", -0.15 * head_length, 0.15 * head_length);
   const bool round_handle = draw->Bernoulli("handle_round", 0.5);
 
   // The handle reaches the middle of the head, so the two overlap over head_width / 2.
   const double handle_end = handle_length + 0.5 * head_width;
-  const TriangleMesh head = BuildBox(Eigen::Vector3d(head_width, head_length, head_height),
-                                     Eigen::Affine3d(Eigen::Translation3d(handle_end, head_offset, 0.0)),
-                                     "head",
-                                     options.box_max_edge);
+  const TriangleMesh head =
+      BuildBox(Eigen::Vector3d(head_width, head_length, head_height),
+               Eigen::Affine3d(Eigen::Translation3d(handle_end, head_offset, 0.0)),
+               "head",
+               options.box_max_edge);
   TriangleMesh handle;
   if (round_handle) {
     // An elliptic cylinder: a round tube squashed along z.
@@ -97,17 +105,18 @@ TriangleMesh BuildScissors(const ProceduralObjectOptions& options, ParameterSamp
   std::vector<Loop> holes;
   const Eigen::Vector2d pivot(pivot_x, 0.0);
   for (const double side : {1.0, -1.0}) {
-    // Finger ring: outer ellipse with the hole cut out afterwards; rings sit behind the pivot, their
-    // rear edges at x = 0.
+    // Finger ring: outer ellipse with the hole cut out afterwards; rings sit behind the pivot,
+    // their rear edges at x = 0.
     const Eigen::Vector2d centre(ring_a, side * (ring_b + 0.5 * ring_gap));
     solid.push_back(EllipsePolygon(centre, Eigen::Vector2d(ring_a, ring_b), n));
-    holes.push_back(EllipsePolygon(
-        centre, Eigen::Vector2d(ring_a - ring_wall, ring_b - ring_wall), n));
+    holes.push_back(
+        EllipsePolygon(centre, Eigen::Vector2d(ring_a - ring_wall, ring_b - ring_wall), n));
     // Shank from the ring's front (mid-wall, in front of the hole) to the pivot.
     const double x0 = centre.x() + ring_a - 0.5 * ring_wall;
     const double y0 = centre.y();
     const double s = 0.5 * shank_width;
-    solid.push_back({{x0, y0 - s}, {pivot_x, side * 0.4 * s - s}, {pivot_x, side * 0.4 * s + s}, {x0, y0 + s}});
+    solid.push_back(
+        {{x0, y0 - s}, {pivot_x, side * 0.4 * s - s}, {pivot_x, side * 0.4 * s + s}, {x0, y0 + s}});
     // Blade: a convex pentagon from the pivot to its tip at x = length, bulging slightly so the
     // cutting edge curves like a real blade.
     const Eigen::Vector2d cs = CosSin(side * opening);
@@ -134,7 +143,8 @@ TriangleMesh BuildSpatula(const ProceduralObjectOptions& options, ParameterSampl
   const double blade_thickness = draw->Uniform("blade_thickness", 0.003, 0.005);
   // The blade narrows towards the handle over `taper_length`; its rear edge stays wider than the
   // handle (>= 30 mm vs <= 25 mm) so the handle enters through the rear face only.
-  const double rear_width = draw->Uniform("blade_rear_width", 0.5 * blade_width, 0.65 * blade_width);
+  const double rear_width =
+      draw->Uniform("blade_rear_width", 0.5 * blade_width, 0.65 * blade_width);
   const double taper_length = draw->Uniform("blade_taper_length", 0.015, 0.03);
   const double corner_radius = draw->Uniform("blade_corner_radius", 0.008, 0.015);
   const double handle_width = draw->Uniform("handle_width", 0.015, 0.025);
@@ -146,18 +156,20 @@ TriangleMesh BuildSpatula(const ProceduralObjectOptions& options, ParameterSampl
   const double wr = 0.5 * rear_width;
   const int arc_steps = options.curve_segments / 2 + 1;
   Loop outline = {{x0, -wr}, {x0 + taper_length, -wb}};
-  for (const Eigen::Vector2d& p : EllipseArc(Eigen::Vector2d(length - corner_radius, -wb + corner_radius),
-                                             Eigen::Vector2d::Constant(corner_radius),
-                                             -0.5 * kPi,
-                                             0.0,
-                                             arc_steps)) {
+  for (const Eigen::Vector2d& p :
+       EllipseArc(Eigen::Vector2d(length - corner_radius, -wb + corner_radius),
+                  Eigen::Vector2d::Constant(corner_radius),
+                  -0.5 * kPi,
+                  0.0,
+                  arc_steps)) {
     outline.push_back(p);
   }
-  for (const Eigen::Vector2d& p : EllipseArc(Eigen::Vector2d(length - corner_radius, wb - corner_radius),
-                                             Eigen::Vector2d::Constant(corner_radius),
-                                             0.0,
-                                             0.5 * kPi,
-                                             arc_steps)) {
+  for (const Eigen::Vector2d& p :
+       EllipseArc(Eigen::Vector2d(length - corner_radius, wb - corner_radius),
+                  Eigen::Vector2d::Constant(corner_radius),
+                  0.0,
+                  0.5 * kPi,
+                  arc_steps)) {
     outline.push_back(p);
   }
   outline.emplace_back(x0 + taper_length, wb);
@@ -203,13 +215,20 @@ TriangleMesh BuildFork(const ProceduralObjectOptions& options, ParameterSampler*
   const double nw = 0.5 * neck_width;
   std::vector<Loop> solid;
   // Handle: round butt tapering to the neck.
-  Loop handle = EllipseArc(Eigen::Vector2d(rb, 0.0), Eigen::Vector2d::Constant(rb), 0.5 * kPi, 1.5 * kPi,
+  Loop handle = EllipseArc(Eigen::Vector2d(rb, 0.0),
+                           Eigen::Vector2d::Constant(rb),
+                           0.5 * kPi,
+                           1.5 * kPi,
                            options.curve_segments);
   handle.emplace_back(neck_x, -nw);
   handle.emplace_back(neck_x, nw);
   solid.push_back(handle);
   // Neck flaring into the head's base; it starts 3 mm inside the handle so the pieces overlap.
-  solid.push_back({{neck_x - 0.003, -nw}, {head_x, -hw}, {base_end, -hw}, {base_end, hw}, {head_x, hw},
+  solid.push_back({{neck_x - 0.003, -nw},
+                   {head_x, -hw},
+                   {base_end, -hw},
+                   {base_end, hw},
+                   {head_x, hw},
                    {neck_x - 0.003, nw}});
   // Tines with pointed tips; the outermost ones share the base's side lines exactly (same doubles),
   // which the exact boolean merges cleanly.
@@ -218,7 +237,10 @@ TriangleMesh BuildFork(const ProceduralObjectOptions& options, ParameterSampler*
     const double y_lo = i == 0 ? -hw : -hw + i * (tine_width + slot_width);
     const double y_hi = i == tine_count - 1 ? hw : y_lo + tine_width;
     const double tip = length - 0.8 * tine_width;
-    solid.push_back({{base_end - 0.001, y_lo}, {tip, y_lo}, {length, 0.5 * (y_lo + y_hi)}, {tip, y_hi},
+    solid.push_back({{base_end - 0.001, y_lo},
+                     {tip, y_lo},
+                     {length, 0.5 * (y_lo + y_hi)},
+                     {tip, y_hi},
                      {base_end - 0.001, y_hi}});
   }
   TriangleMesh mesh = ExtrudeOutline(solid, {}, 0.0, thickness);

@@ -2,19 +2,20 @@
 // procedural_upright.cc and procedural_flat.cc. Not part of the public API.
 #pragma once
 
-#include <string>
-#include <utility>
-#include <vector>
-
 #include "core/mesh.h"
 #include "core/rng.h"
 #include "datasets/procedural.h"
+
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace gf {
 namespace procedural_internal {
 
 // Draws shape parameters from the object's Rng and records each one (name, value) in draw order, so
-// ProceduralObject::parameters documents exactly what was drawn. Ranges may depend on earlier draws.
+// ProceduralObject::parameters documents exactly what was drawn. Ranges may depend on earlier
+// draws.
 class ParameterSampler {
  public:
   ParameterSampler(Rng* rng, std::vector<std::pair<std::string, double>>* parameters)

@@ -1,9 +1,11 @@
 // Upright categories built around a surface of revolution: mug, bottle, cylinder, pan, bowl.
 // Build frame: the body's axis is the z axis and its base is at z = 0; handles point along +x.
-#include <cmath>
-
 #include "datasets/procedural_internal.h"
 #include "datasets/shape_builders.h"
+
+#include <cmath>
+#include <string>
+#include <vector>
 
 namespace gf {
 namespace procedural_internal {
@@ -11,8 +13,8 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846264338328;
 
-// Profile of an open container with vertical walls and a flat base: outside up, over the rim, inside
-// down. `bottom` is the base thickness.
+// Profile of an open container with vertical walls and a flat base: outside up, over the rim,
+// inside down. `bottom` is the base thickness.
 std::vector<Eigen::Vector2d> CupProfile(double radius, double height, double wall, double bottom) {
   return {{0.0, 0.0},
           {radius, 0.0},
@@ -30,8 +32,8 @@ TriangleMesh BuildMug(const ProceduralObjectOptions& options, ParameterSampler* 
   const double wall = draw->Uniform("wall", 0.004, 0.006);
   const double bottom = draw->Uniform("bottom", 0.005, 0.01);
   const double tube_radius = draw->Uniform("handle_tube_radius", 0.005, 0.007);
-  // The handle is a C: two straight stems out of the wall joined by half an ellipse. The ranges keep
-  // the tube below the rim (top <= 0.87 H + 7 mm < H - 3 mm for H >= 0.08) and the ellipse's
+  // The handle is a C: two straight stems out of the wall joined by half an ellipse. The ranges
+  // keep the tube below the rim (top <= 0.87 H + 7 mm < H - 3 mm for H >= 0.08) and the ellipse's
   // tightest radius of curvature, reach^2 / half_height >= 10.7 mm, above the tube radius.
   const double half_height = draw->Uniform("handle_half_height", 0.28 * height, 0.34 * height);
   const double centre_z = draw->Uniform("handle_centre_z", 0.47 * height, 0.53 * height);
@@ -75,7 +77,8 @@ TriangleMesh BuildBottle(const ProceduralObjectOptions& options, ParameterSample
   for (int k = 1; k < steps; ++k) {
     const double u = static_cast<double>(k) / steps;
     const double blend = 0.5 * (1.0 + CosSin(kPi * u).x());
-    profile.emplace_back(neck_radius + (radius - neck_radius) * blend, body_height + shoulder_length * u);
+    profile.emplace_back(neck_radius + (radius - neck_radius) * blend,
+                         body_height + shoulder_length * u);
     parts.push_back("body");
   }
   const double neck_base = body_height + shoulder_length;
@@ -95,8 +98,9 @@ TriangleMesh BuildBottle(const ProceduralObjectOptions& options, ParameterSample
 TriangleMesh BuildCylinder(const ProceduralObjectOptions& options, ParameterSampler* draw) {
   const double radius = draw->Uniform("radius", 0.02, 0.05);
   const double height = draw->Uniform("height", 0.06, 0.25);
-  return BuildRevolution(
-      {{0.0, 0.0}, {radius, 0.0}, {radius, height}, {0.0, height}}, "body", options.angular_segments);
+  return BuildRevolution({{0.0, 0.0}, {radius, 0.0}, {radius, height}, {0.0, height}},
+                         "body",
+                         options.angular_segments);
 }
 
 TriangleMesh BuildPan(const ProceduralObjectOptions& options, ParameterSampler* draw) {
@@ -131,7 +135,8 @@ TriangleMesh BuildBowl(const ProceduralObjectOptions& options, ParameterSampler*
 
   // Outer wall: quarter ellipse from the flat foot (horizontal tangent) up to the rim (vertical
   // tangent). The inner wall is the same curve with both semi-axes shortened (by the wall and the
-  // base thickness); at equal r it is always strictly above the outer one, so the shell never folds.
+  // base thickness); at equal r it is always strictly above the outer one, so the shell never
+  // folds.
   const double outer_reach = radius - foot_radius;
   const double inner_reach = outer_reach - wall;
   const int steps = options.curve_segments;

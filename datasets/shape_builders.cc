@@ -1,5 +1,6 @@
-// Primitive builders that need no CGAL: revolution, box, tube, labelling helpers. The CGAL-backed ones
-// (prism caps, 2-D booleans, mesh union) live in shape_builders_cgal.cc to keep this file light.
+// Primitive builders that need no CGAL: revolution, box, tube, labelling helpers. The CGAL-backed
+// ones (prism caps, 2-D booleans, mesh union) live in shape_builders_cgal.cc to keep this file
+// light.
 #include "datasets/shape_builders.h"
 
 #include <algorithm>
@@ -14,8 +15,8 @@ namespace {
 
 constexpr double kTwoPi = 6.283185307179586476925286766559;
 
-// Taylor polynomials on |r| <= pi/4, evaluated by Horner's rule. Truncation after r^17 / r^18 leaves
-// an error below 1e-19 there, far under one ulp.
+// Taylor polynomials on |r| <= pi/4, evaluated by Horner's rule. Truncation after r^17 / r^18
+// leaves an error below 1e-19 there, far under one ulp.
 double SinKernel(double r) {
   const double r2 = r * r;
   double p = 1.0 / 355687428096000.0;  // 1/17!
@@ -76,8 +77,8 @@ Eigen::Vector2d CosSin(double angle) {
   if (!std::isfinite(angle) || std::abs(angle) > 1e5) {
     throw std::invalid_argument("CosSin: angle must be finite and below 1e5 rad");
   }
-  // Cody–Waite reduction by pi/2: the high part has 33 significant bits, so q * kPio2Hi is exact for
-  // every quadrant count the range check allows.
+  // Cody–Waite reduction by pi/2: the high part has 33 significant bits, so q * kPio2Hi is exact
+  // for every quadrant count the range check allows.
   constexpr double kTwoOverPi = 0.63661977236758134308;
   constexpr double kPio2Hi = 1.57079632673412561417e+00;
   constexpr double kPio2Lo = 6.07710050650619224932e-11;
@@ -136,7 +137,8 @@ TriangleMesh BuildRevolution(const std::vector<Eigen::Vector2d>& profile,
                              const std::vector<std::string>& segment_parts,
                              int segments) {
   if (segments < 3) throw std::invalid_argument("BuildRevolution: need at least three segments");
-  if (profile.size() < 3) throw std::invalid_argument("BuildRevolution: need at least three points");
+  if (profile.size() < 3)
+    throw std::invalid_argument("BuildRevolution: need at least three points");
   if (segment_parts.size() + 1 != profile.size()) {
     throw std::invalid_argument("BuildRevolution: need one part per profile segment");
   }
@@ -176,7 +178,8 @@ TriangleMesh BuildRevolution(const std::vector<Eigen::Vector2d>& profile,
     if (r == 0.0) {
       mesh.vertices.emplace_back(0.0, 0.0, z);
     } else {
-      for (int j = 0; j < segments; ++j) mesh.vertices.emplace_back(r * ring[j].x(), r * ring[j].y(), z);
+      for (int j = 0; j < segments; ++j)
+        mesh.vertices.emplace_back(r * ring[j].x(), r * ring[j].y(), z);
     }
   }
   for (size_t i = 0; i + 1 < points.size(); ++i) {

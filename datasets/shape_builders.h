@@ -1,39 +1,44 @@
-// Watertight, part-labelled primitive meshes: the building blocks of the procedural object generator.
+// Watertight, part-labelled primitive meshes: the building blocks of the procedural object
+// generator.
 //
-// Every builder returns a closed, 2-manifold TriangleMesh with outward (counter-clockwise) faces and a
-// part label on every face, in metres, in the frame stated per function. Builders throw
-// std::invalid_argument on input they cannot turn into a closed surface, so a generator bug surfaces
-// where it happens instead of as a leaky mesh three stages later.
+// Every builder returns a closed, 2-manifold TriangleMesh with outward (counter-clockwise) faces
+// and a part label on every face, in metres, in the frame stated per function. Builders throw
+// std::invalid_argument on input they cannot turn into a closed surface, so a generator bug
+// surfaces where it happens instead of as a leaky mesh three stages later.
 //
-// Reproducibility: the generator promises bit-identical meshes on every machine, so nothing here calls
-// libm's sin/cos (their last bits differ between C libraries); CosSin() below uses + - * / only, and
-// std::sqrt, which IEEE 754 rounds correctly everywhere. The CGAL-backed functions (BuildPrism,
-// BooleanPolygons, UnionMeshes) are deterministic for a given CGAL version.
+// Reproducibility: the generator promises bit-identical meshes on every machine, so nothing here
+// calls libm's sin/cos (their last bits differ between C libraries); CosSin() below uses + - * /
+// only, and std::sqrt, which IEEE 754 rounds correctly everywhere. The CGAL-backed functions
+// (BuildPrism, BooleanPolygons, UnionMeshes) are deterministic for a given CGAL version. All of it
+// assumes no fused multiply-add contraction (compile with -ffp-contract=off).
 #pragma once
+
+#include "core/mesh.h"
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+
 #include <functional>
 #include <string>
 #include <vector>
 
-#include "core/mesh.h"
-
 namespace gf {
 
-// (cos angle, sin angle), angle in radians, accurate to about one ulp for |angle| < 1e5. Evaluated with
+// (cos angle, sin angle), angle in radians, accurate to about one ulp for |angle| < 1e5. Evaluated
+// with
 // + - * / only so the bits do not depend on the C library.
 Eigen::Vector2d CosSin(double angle);
 
-// `segments` + 1 points on the ellipse centre + (a cos t, b sin t), semi_axes = (a, b), for t going from
-// angle_begin to angle_end (radians) in equal steps; both ends included.
+// `segments` + 1 points on the ellipse centre + (a cos t, b sin t), semi_axes = (a, b), for t going
+// from angle_begin to angle_end (radians) in equal steps; both ends included.
 std::vector<Eigen::Vector2d> EllipseArc(const Eigen::Vector2d& centre,
                                         const Eigen::Vector2d& semi_axes,
                                         double angle_begin,
                                         double angle_end,
                                         int segments);
 
-// A closed polygon of `segments` vertices on that ellipse, counter-clockwise, first vertex at t = 0.
+// A closed polygon of `segments` vertices on that ellipse, counter-clockwise, first vertex at t =
+// 0.
 std::vector<Eigen::Vector2d> EllipsePolygon(const Eigen::Vector2d& centre,
                                             const Eigen::Vector2d& semi_axes,
                                             int segments);
@@ -48,13 +53,13 @@ struct Polygon2d {
 // Twice the signed area of a closed loop: positive when counter-clockwise.
 double SignedArea2(const std::vector<Eigen::Vector2d>& loop);
 
-// Surface of revolution about the z axis of an open (r, z) profile polyline that starts and ends on the
-// axis (r == 0) with every other point at r > 0, so the result has sphere topology: a solid cylinder is
-// (0,0) (R,0) (R,H) (0,H); a cup with walls is outside up, over the rim, inside down: (0,0) (R,0) (R,H)
-// (R-w,H) (R-w,b) (0,b). Either traversal direction works (the builder orients faces outward).
-// `segment_parts[i]` labels the faces swept by profile segment i -> i+1 (size = profile size - 1).
-// `segments` vertices per ring, the first at +x. Frame: the profile's z, the axis through the origin.
-// Because the rings are inscribed regular polygons, the volume is exactly
+// Surface of revolution about the z axis of an open (r, z) profile polyline that starts and ends on
+// the axis (r == 0) with every other point at r > 0, so the result has sphere topology: a solid
+// cylinder is (0,0) (R,0) (R,H) (0,H); a cup with walls is outside up, over the rim, inside down:
+// (0,0) (R,0) (R,H) (R-w,H) (R-w,b) (0,b). Either traversal direction works (the builder orients
+// faces outward). `segment_parts[i]` labels the faces swept by profile segment i -> i+1 (size =
+// profile size - 1). `segments` vertices per ring, the first at +x. Frame: the profile's z, the
+// axis through the origin. Because the rings are inscribed regular polygons, the volume is exactly
 // n sin(2 pi / n) / (2 pi) times the continuous Pappus volume of the profile polygon.
 TriangleMesh BuildRevolution(const std::vector<Eigen::Vector2d>& profile,
                              const std::vector<std::string>& segment_parts,
@@ -64,17 +69,17 @@ TriangleMesh BuildRevolution(const std::vector<Eigen::Vector2d>& profile,
                              const std::string& part,
                              int segments);
 
-// Right prism: `polygon` (in the xy plane) extruded from z_min to z_max. The caps are triangulated with
-// a constrained Delaunay triangulation that uses the loop vertices only (no Steiner points). Throws
-// when loops cross or touch (the triangulation would have to add vertices there).
+// Right prism: `polygon` (in the xy plane) extruded from z_min to z_max. The caps are triangulated
+// with a constrained Delaunay triangulation that uses the loop vertices only (no Steiner points).
+// Throws when loops cross or touch (the triangulation would have to add vertices there).
 TriangleMesh BuildPrism(const Polygon2d& polygon,
                         double z_min,
                         double z_max,
                         const std::string& part);
 
-// Exact 2-D booleans: the union of the `add` loops minus the union of the `subtract` loops, as a list
-// of polygons with holes (several when the result is disconnected). Each input loop must be simple.
-// Coordinates are rounded back to double once, at the end.
+// Exact 2-D booleans: the union of the `add` loops minus the union of the `subtract` loops, as a
+// list of polygons with holes (several when the result is disconnected). Each input loop must be
+// simple. Coordinates are rounded back to double once, at the end.
 std::vector<Polygon2d> BooleanPolygons(const std::vector<std::vector<Eigen::Vector2d>>& add,
                                        const std::vector<std::vector<Eigen::Vector2d>>& subtract);
 
@@ -88,9 +93,9 @@ TriangleMesh BuildBox(const Eigen::Vector3d& size,
 
 // Tube of circular cross-section `radius` swept along the open polyline `path` (object frame), with
 // flat end caps. Rings sit in the plane normal to the averaged tangent at each path vertex and are
-// carried along by parallel transport (no twist), `segments` vertices per ring. The path should bend
-// gently (well under 90 degrees per vertex, radius of curvature above `radius`), otherwise the tube
-// would intersect itself; sharp reversals throw.
+// carried along by parallel transport (no twist), `segments` vertices per ring. The path should
+// bend gently (well under 90 degrees per vertex, radius of curvature above `radius`), otherwise the
+// tube would intersect itself; sharp reversals throw.
 TriangleMesh BuildTube(const std::vector<Eigen::Vector3d>& path,
                        double radius,
                        int segments,
@@ -98,8 +103,11 @@ TriangleMesh BuildTube(const std::vector<Eigen::Vector3d>& path,
 
 // Boolean union of two closed, labelled, self-intersection-free meshes, computed with CGAL's
 // corefinement on exact (Epeck) arithmetic and rounded to double once at the end. Every output face
-// takes the part of the nearest input face (its centroid lies on one of them), and the part names are
-// a's followed by b's new ones. Throws std::runtime_error when CGAL cannot produce a manifold result.
+// takes the part of the nearest input face (its centroid lies on one of them), and the part names
+// are a's followed by b's new ones. Vertices come out sorted by position and faces by vertex index
+// (CGAL's own numbering depends on heap addresses). Throws std::runtime_error when CGAL cannot
+// produce a manifold result. Coplanar overlapping faces are handled (exact predicates) but give
+// slivers; the generator avoids them.
 TriangleMesh UnionMeshes(const TriangleMesh& a, const TriangleMesh& b);
 
 // Replaces all labels of `mesh`: face f gets part_names[part_of(centroid of f)]. Used to split one

@@ -1,5 +1,7 @@
-// The CGAL-backed builders: prism caps (constrained Delaunay), exact 2-D booleans, and the mesh union
-// (Polygon Mesh Processing corefinement). CGAL stays inside this translation unit.
+// The CGAL-backed builders: prism caps (constrained Delaunay), exact 2-D booleans, and the mesh
+// union (Polygon Mesh Processing corefinement). CGAL stays inside this translation unit.
+#include "datasets/shape_builders.h"
+
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
@@ -22,8 +24,6 @@
 #include <stdexcept>
 #include <tuple>
 
-#include "datasets/shape_builders.h"
-
 namespace gf {
 namespace {
 
@@ -39,15 +39,14 @@ struct CapFaceInfo {
   int nesting_level = -1;  // -1: not reached yet; odd levels are inside the polygon
 };
 using CdtVertexBase = CGAL::Triangulation_vertex_base_with_info_2<int, Epick>;
-using CdtFaceBase =
-    CGAL::Constrained_triangulation_face_base_2<Epick,
-                                                CGAL::Triangulation_face_base_with_info_2<CapFaceInfo,
-                                                                                          Epick>>;
+using CdtFaceBase = CGAL::Constrained_triangulation_face_base_2<
+    Epick,
+    CGAL::Triangulation_face_base_with_info_2<CapFaceInfo, Epick>>;
 using CdtTds = CGAL::Triangulation_data_structure_2<CdtVertexBase, CdtFaceBase>;
 using Cdt = CGAL::Constrained_Delaunay_triangulation_2<Epick, CdtTds, CGAL::Exact_predicates_tag>;
 
-// Floods the faces reachable from `start` without crossing a constraint with `level`, and queues the
-// constrained edges it meets: the faces behind them are one nesting level deeper.
+// Floods the faces reachable from `start` without crossing a constraint with `level`, and queues
+// the constrained edges it meets: the faces behind them are one nesting level deeper.
 void FloodNestingLevel(Cdt::Face_handle start, int level, std::deque<Cdt::Edge>* border) {
   if (start->info().nesting_level != -1) return;
   start->info().nesting_level = level;
@@ -68,8 +67,8 @@ void FloodNestingLevel(Cdt::Face_handle start, int level, std::deque<Cdt::Edge>*
   }
 }
 
-// Nesting level of every face: 0 outside, 1 inside the outer loop, 2 inside a hole, ... Faces with an
-// odd level are the polygon's interior.
+// Nesting level of every face: 0 outside, 1 inside the outer loop, 2 inside a hole, ... Faces with
+// an odd level are the polygon's interior.
 void MarkNestingLevels(Cdt* cdt) {
   std::deque<Cdt::Edge> border;
   FloodNestingLevel(cdt->infinite_face(), 0, &border);
@@ -179,8 +178,8 @@ void Canonicalize(TriangleMesh* mesh) {
   std::vector<std::array<int, 4>> faces;  // three vertex indices and the part
   faces.reserve(mesh->faces.size());
   for (size_t i = 0; i < mesh->faces.size(); ++i) {
-    Eigen::Vector3i f(new_index[mesh->faces[i][0]], new_index[mesh->faces[i][1]],
-                      new_index[mesh->faces[i][2]]);
+    Eigen::Vector3i f(
+        new_index[mesh->faces[i][0]], new_index[mesh->faces[i][1]], new_index[mesh->faces[i][2]]);
     // Rotate (keeping the orientation) so the smallest index comes first.
     while (f[0] > f[1] || f[0] > f[2]) f = Eigen::Vector3i(f[1], f[2], f[0]);
     faces.push_back({f[0], f[1], f[2], mesh->face_parts.empty() ? 0 : mesh->face_parts[i]});
@@ -201,8 +200,8 @@ TriangleMesh BuildPrism(const Polygon2d& polygon,
   if (!(z_max > z_min) || !std::isfinite(z_min) || !std::isfinite(z_max)) {
     throw std::invalid_argument("BuildPrism: need finite z_min < z_max");
   }
-  // Outer loop counter-clockwise and holes clockwise: then "solid on the left" holds for every loop,
-  // and one wall rule orients all side faces outward.
+  // Outer loop counter-clockwise and holes clockwise: then "solid on the left" holds for every
+  // loop, and one wall rule orients all side faces outward.
   std::vector<std::vector<Eigen::Vector2d>> loops;
   CheckLoop(polygon.outer, "BuildPrism");
   loops.push_back(Oriented(polygon.outer, true));
@@ -290,7 +289,8 @@ std::vector<Polygon2d> BooleanPolygons(const std::vector<std::vector<Eigen::Vect
 }
 
 TriangleMesh UnionMeshes(const TriangleMesh& a, const TriangleMesh& b) {
-  if (!a.HasParts() || !b.HasParts()) throw std::invalid_argument("UnionMeshes: inputs need labels");
+  if (!a.HasParts() || !b.HasParts())
+    throw std::invalid_argument("UnionMeshes: inputs need labels");
   ExactMesh exact_a = ToExactMesh(a);
   ExactMesh exact_b = ToExactMesh(b);
   ExactMesh exact_union;
@@ -321,7 +321,8 @@ TriangleMesh UnionMeshes(const TriangleMesh& a, const TriangleMesh& b) {
   }
 
   // Label transfer: each output face is a piece of one input face, so the input face nearest to its
-  // centroid (distance ~0) is where it came from. Where a and b share a coplanar patch either is right.
+  // centroid (distance ~0) is where it came from. Where a and b share a coplanar patch either is
+  // right.
   using Triangle = Epick::Triangle_3;
   using Primitive = CGAL::AABB_triangle_primitive<Epick, std::vector<Triangle>::const_iterator>;
   using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Epick, Primitive>>;

@@ -11,6 +11,8 @@ PACKAGES=(
   nlohmann-json3-dev libspdlog-dev libfmt-dev
   # HDF5 for grasp files (ACRONYM layout)
   libhdf5-dev
+  # datagen: Bullet physics (float build) and its extras (HACD convex decomposition)
+  libbullet-dev libbullet-extras-dev
   # libtorch's matrix products run on the reference BLAS without it (10-25x slower)
   libopenblas0-pthread
   # tests: GoogleTest, and assimp's sample and broken meshes for the importer tests

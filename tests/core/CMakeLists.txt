@@ -1,6 +1,7 @@
 gf_add_test(
   NAME gf_core_tests
   SRCS
+    grasp_file_test.cc
     gripper_test.cc
     mesh_io_test.cc
     mesh_query_test.cc
@@ -10,4 +11,4 @@ gf_add_test(
     parallel_test.cc
     rng_test.cc
     transform_test.cc
-  LINK gf_core nlohmann_json::nlohmann_json)
+  LINK gf_core nlohmann_json::nlohmann_json hdf5::hdf5)

@@ -3,6 +3,7 @@ gf_add_test(
   SRCS
     candidates_test.cc
     convex_decomposition_test.cc
+    datagen_test.cc
     geometric_labels_test.cc
     grasp_sim_test.cc
   LINK gf_datagen gf_datasets)

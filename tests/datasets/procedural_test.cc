@@ -16,8 +16,8 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kSeedsPerCategory = 20;
 
-// Volume ratio of an n-segment revolved (or round-tube) solid to the smooth one; exact for polygonal
-// profiles because every ring is a regular n-gon and the facets between rings are planar.
+// Volume ratio of an n-segment revolved (or round-tube) solid to the smooth one; exact for
+// polygonal profiles because every ring is a regular n-gon and the facets between rings are planar.
 double PolygonFactor(int n) { return n * std::sin(2.0 * kPi / n) / (2.0 * kPi); }
 
 struct AxisRange {
@@ -46,9 +46,9 @@ struct VolumeEstimate {
   double relative_tolerance = 0.0;
 };
 
-// Analytic volume from the drawn parameters, with a tolerance that reflects what the analytic formula
-// leaves out (curve sampling, overlaps of fused parts). Angular sampling is included exactly via
-// PolygonFactor. Returns expected = 0 when there is no closed form (flat outlines).
+// Analytic volume from the drawn parameters, with a tolerance that reflects what the analytic
+// formula leaves out (curve sampling, overlaps of fused parts). Angular sampling is included
+// exactly via PolygonFactor. Returns expected = 0 when there is no closed form (flat outlines).
 VolumeEstimate AnalyticVolume(ObjectCategory category, const ProceduralObject& object, int n) {
   const auto p = [&](const char* name) { return GetParameter(object, name); };
   const double f = PolygonFactor(n);
@@ -62,11 +62,13 @@ VolumeEstimate AnalyticVolume(ObjectCategory category, const ProceduralObject& o
       const double ls = p("shoulder_length"), ln = p("neck_length"), hc = p("cap_height");
       const double hb = p("height") - ln - ls;
       const double d = R - rn;
-      // Cosine shoulder r = rn + d (1 + cos pi u) / 2: the integral of r^2 is rn^2 + rn d + 3/8 d^2.
-      const double volume = R * R * hb + ls * (rn * rn + rn * d + 0.375 * d * d) + rn * rn * (ln - hc) +
-                            rc * rc * hc;
-      // 16 chords on the shoulder: chord error of a cosine over pi/16 steps is below 0.2 % of it.
-      return {f * kPi * volume, 2e-3};
+      // Cosine shoulder r = rn + d (1 + cos pi u) / 2: the integral of r^2 is rn^2 + rn d + 3/8
+      // d^2.
+      const double volume =
+          R * R * hb + ls * (rn * rn + rn * d + 0.375 * d * d) + rn * rn * (ln - hc) + rc * rc * hc;
+      // The 16 shoulder chords lie inside the convex part of the cosine and outside the concave
+      // part; the net error is a small fraction of the shoulder (<= 1/8 of the volume): 0.1 %.
+      return {f * kPi * volume, 1e-3};
     }
     case ObjectCategory::kBowl: {
       const double R = p("radius"), H = p("height"), w = p("wall"), b = p("bottom");
@@ -76,33 +78,37 @@ VolumeEstimate AnalyticVolume(ObjectCategory category, const ProceduralObject& o
       const auto solid = [&](double reach, double h) {
         return h * (rf * rf + rf * reach * kPi / 2.0 + 2.0 / 3.0 * reach * reach);
       };
-      // Chords on both walls (16 per quarter) cut the same sagitta off the outer solid and the
-      // cavity, so most of it cancels; what is left is well under 1 % of the shell.
-      return {f * kPi * (solid(A, H) - solid(A - w, H - b)), 1e-2};
+      // Chords on both walls (16 per quarter ellipse) cut a sagitta of about (pi/32)^2/8 = 0.12 %
+      // of the radius off the outer solid and off the cavity; most of it cancels in the shell, the
+      // rest stays under 0.3 %.
+      return {f * kPi * (solid(A, H) - solid(A - w, H - b)), 3e-3};
     }
     case ObjectCategory::kMug: {
       const double R = p("radius"), H = p("height"), w = p("wall"), b = p("bottom");
       const double body = f * kPi * (R * R * H - (R - w) * (R - w) * (H - b));
       const double a = p("handle_half_height"), c = p("handle_reach"), rt = p("handle_tube_radius");
       // Outside the wall the handle is two stems and half an ellipse (Ramanujan's perimeter).
-      const double half_ellipse = 0.5 * kPi * (3.0 * (a + c) - std::sqrt((3.0 * a + c) * (a + 3.0 * c)));
+      const double half_ellipse =
+          0.5 * kPi * (3.0 * (a + c) - std::sqrt((3.0 * a + c) * (a + 3.0 * c)));
       const double handle = f * kPi * rt * rt * (2.0 * p("handle_stem") + half_ellipse);
-      // The tube's curved ends inside the wall and its chordal arc are not in the formula: 1.5 %.
-      return {body + handle, 1.5e-2};
+      // Left out: the chordal arc (32 segments), the wall's curvature where the stems enter it, and
+      // the slightly longer outer side of the ring joints. Together well under 0.5 %.
+      return {body + handle, 5e-3};
     }
     case ObjectCategory::kPan: {
       const double R = p("radius"), H = p("height"), w = p("wall"), b = p("bottom");
       const double body = f * kPi * (R * R * H - (R - w) * (R - w) * (H - b));
       const double wh = p("handle_width"), th = p("handle_thickness");
       // The handle box starts mid-wall; the wall's curvature across the handle width adds back at
-      // most w^2/(12 R) of the overlap depth, about 0.05 % of the total.
-      return {body + wh * th * p("handle_length"), 2e-3};
+      // most handle_width^2 / (8 R) <= 1.3 mm of overlap depth, about 0.05 % of the total.
+      return {body + wh * th * p("handle_length"), 1e-3};
     }
     case ObjectCategory::kHammer: {
       const double w = p("handle_width"), t = p("handle_thickness");
       const double section = p("handle_round") != 0.0 ? f * kPi * 0.25 * w * t : w * t;
       // The handle ends mid-head and lies inside the head's cross-section: exact.
-      return {p("head_width") * p("head_length") * p("head_height") + section * p("handle_length"), 1e-9};
+      return {p("head_width") * p("head_length") * p("head_height") + section * p("handle_length"),
+              1e-9};
     }
     default:
       return {};
@@ -116,8 +122,8 @@ int CountParts(const TriangleMesh& mesh, int part) {
 }
 
 TEST(ObjectCategory, NamesRoundTripAndBadNamesAreRejected) {
-  const std::vector<std::string> expected = {"mug",      "hammer",  "bottle", "box", "cylinder",
-                                             "scissors", "spatula", "fork",   "pan", "bowl"};
+  const std::vector<std::string> expected = {
+      "mug", "hammer", "bottle", "box", "cylinder", "scissors", "spatula", "fork", "pan", "bowl"};
   EXPECT_EQ(ObjectCategoryNames(), expected);
   for (const ObjectCategory c : AllObjectCategories()) {
     EXPECT_EQ(ParseObjectCategory(ToString(c)), c);
@@ -128,7 +134,8 @@ TEST(ObjectCategory, NamesRoundTripAndBadNamesAreRejected) {
   } catch (const std::invalid_argument& e) {
     const std::string message = e.what();
     EXPECT_NE(message.find("spoon"), std::string::npos);
-    for (const std::string& name : expected) EXPECT_NE(message.find(name), std::string::npos) << name;
+    for (const std::string& name : expected)
+      EXPECT_NE(message.find(name), std::string::npos) << name;
   }
   EXPECT_THROW(ParseObjectCategory("Mug"), std::invalid_argument);
   EXPECT_THROW(ParseObjectCategory(""), std::invalid_argument);
@@ -166,7 +173,9 @@ TEST(GenerateProceduralObject, EveryCategoryIsWatertightSizedLabelledAndGrounded
       SCOPED_TRACE(name + " seed " + std::to_string(seed));
       const auto start = std::chrono::steady_clock::now();
       const ProceduralObject object = GenerateProceduralObject(category, seed, options);
-      total_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      total_ms +=
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+              .count();
       const TriangleMesh& mesh = object.mesh;
       ASSERT_TRUE(ComputeTopology(mesh).IsWatertight());
       min_faces = std::min(min_faces, mesh.NumFaces());
@@ -209,9 +218,9 @@ TEST(GenerateProceduralObject, EveryCategoryIsWatertightSizedLabelledAndGrounded
         EXPECT_LT(fill, 0.8);
       }
     }
-    std::cout << "[ stats    ] " << std::setw(8) << name << " faces " << min_faces << "-" << max_faces
-              << "  volume " << min_volume * 1e6 << "-" << max_volume * 1e6 << " cm^3  "
-              << total_ms / kSeedsPerCategory << " ms/object";
+    std::cout << "[ stats    ] " << std::setw(8) << name << " faces " << min_faces << "-"
+              << max_faces << "  volume " << min_volume * 1e6 << "-" << max_volume * 1e6
+              << " cm^3  " << total_ms / kSeedsPerCategory << " ms/object";
     if (max_ratio > 0.0) std::cout << "  volume/analytic " << min_ratio << "-" << max_ratio;
     std::cout << "\n";
   }
@@ -223,7 +232,8 @@ TEST(GenerateProceduralObject, SpatulaVolumeLiesBetweenItsParts) {
     const auto p = [&](const char* name) { return GetParameter(object, name); };
     const double w = p("handle_width");
     const bool round = p("handle_round") != 0.0;
-    const double section = round ? PolygonFactor(48) * kPi * 0.25 * w * w : w * p("handle_thickness");
+    const double section =
+        round ? PolygonFactor(48) * kPi * 0.25 * w * w : w * p("handle_thickness");
     const double handle_outside = section * (p("length") - p("blade_length"));
     const double blade_box = p("blade_width") * p("blade_length") * p("blade_thickness");
     const double volume = ComputeMassProperties(object.mesh).volume;
@@ -252,7 +262,8 @@ TEST(GenerateProceduralObject, SameSeedIsBitIdenticalDifferentSeedsDiffer) {
 TEST(GenerateProceduralObject, ThreadCountDoesNotChangeTheResult) {
   const std::vector<ObjectCategory>& categories = AllObjectCategories();
   std::vector<ProceduralObject> serial;
-  for (const ObjectCategory category : categories) serial.push_back(GenerateProceduralObject(category, 3, {}));
+  for (const ObjectCategory category : categories)
+    serial.push_back(GenerateProceduralObject(category, 3, {}));
   std::vector<ProceduralObject> parallel(categories.size());
   std::vector<std::thread> threads;
   for (int t = 0; t < 4; ++t) {

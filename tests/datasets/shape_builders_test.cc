@@ -50,7 +50,8 @@ TEST(BuildRevolution, SolidCylinderHasExactPolygonVolume) {
 
 TEST(BuildRevolution, CupShellVolumeAndSegmentLabels) {
   const double R = 0.04, H = 0.1, w = 0.005, b = 0.008;
-  const std::vector<Eigen::Vector2d> profile = {{0, 0}, {R, 0}, {R, H}, {R - w, H}, {R - w, b}, {0, b}};
+  const std::vector<Eigen::Vector2d> profile = {
+      {0, 0}, {R, 0}, {R, H}, {R - w, H}, {R - w, b}, {0, b}};
   const std::vector<std::string> parts = {"base", "outside", "rim", "inside", "inside"};
   const int n = 48;
   const TriangleMesh mesh = BuildRevolution(profile, parts, n);
@@ -108,9 +109,11 @@ TEST(BuildPrism, TwoFingerRingsInAnEllipse) {
 TEST(BuildPrism, RejectsCrossingLoops) {
   Polygon2d polygon;
   polygon.outer = {{0, 0}, {0.1, 0}, {0.1, 0.1}, {0, 0.1}};
-  polygon.holes = {{{0.05, 0.05}, {0.15, 0.05}, {0.15, 0.08}, {0.05, 0.08}}};  // crosses the outer loop
+  polygon.holes = {
+      {{0.05, 0.05}, {0.15, 0.05}, {0.15, 0.08}, {0.05, 0.08}}};  // crosses the outer loop
   EXPECT_THROW(BuildPrism(polygon, 0.0, 0.01, "p"), std::invalid_argument);
-  EXPECT_THROW(BuildPrism(Polygon2d{{{0, 0}, {1, 0}, {1, 1}}, {}}, 0.0, 0.0, "p"), std::invalid_argument);
+  EXPECT_THROW(BuildPrism(Polygon2d{{{0, 0}, {1, 0}, {1, 1}}, {}}, 0.0, 0.0, "p"),
+               std::invalid_argument);
 }
 
 TEST(BooleanPolygons, UnionAndDifferenceAreas) {
@@ -121,7 +124,8 @@ TEST(BooleanPolygons, UnionAndDifferenceAreas) {
   ASSERT_EQ(result.size(), 1u);
   ASSERT_EQ(result[0].holes.size(), 1u);
   EXPECT_EQ(result[0].outer.size(), 8u);
-  const double area = 0.5 * (std::abs(SignedArea2(result[0].outer)) - std::abs(SignedArea2(result[0].holes[0])));
+  const double area =
+      0.5 * (std::abs(SignedArea2(result[0].outer)) - std::abs(SignedArea2(result[0].holes[0])));
   EXPECT_DOUBLE_EQ(area, 7.0 - 0.16);
   const TriangleMesh mesh = BuildPrism(result[0], 0.0, 1.0, "p");
   EXPECT_TRUE(ComputeTopology(mesh).IsWatertight());
@@ -157,7 +161,8 @@ TEST(BuildTube, StraightTubeIsAPolygonCylinder) {
   const Eigen::Vector3d dir = Eigen::Vector3d(1, 1, 1).normalized();
   const TriangleMesh mesh = BuildTube({Eigen::Vector3d::Zero(), length * dir}, r, n, "t");
   ASSERT_TRUE(ComputeTopology(mesh).IsWatertight());
-  EXPECT_NEAR(ComputeMassProperties(mesh).volume / (kPi * r * r * length * PolygonFactor(n)), 1.0, 1e-12);
+  EXPECT_NEAR(
+      ComputeMassProperties(mesh).volume / (kPi * r * r * length * PolygonFactor(n)), 1.0, 1e-12);
 }
 
 TEST(BuildTube, HalfTorusArcVolumeByPappus) {
@@ -173,7 +178,8 @@ TEST(BuildTube, HalfTorusArcVolumeByPappus) {
   // The centre line is a chord polygon (length ratio sin(x)/x, x = pi / 2 steps) and rings at the
   // joints sit in the bisector planes, so expect the inscribed values to within 0.1 %.
   const double half_angle = kPi / (2 * steps);
-  const double expected = kPi * r * r * PolygonFactor(n) * kPi * major * std::sin(half_angle) / half_angle;
+  const double expected =
+      kPi * r * r * PolygonFactor(n) * kPi * major * std::sin(half_angle) / half_angle;
   EXPECT_NEAR(ComputeMassProperties(mesh).volume / expected, 1.0, 1e-3);
   EXPECT_THROW(BuildTube({{0, 0, 0}, {1, 0, 0}, {0, 0, 0.1}}, 0.01, 8, "t"), std::invalid_argument);
 }
@@ -181,9 +187,12 @@ TEST(BuildTube, HalfTorusArcVolumeByPappus) {
 TEST(UnionMeshes, OverlappingBoxesHaveAnalyticVolumeAndBothLabels) {
   // a: [0, 0.1] x [0, 0.1] x [0, 0.1]; b: [0.05, 0.15] x [0.02, 0.08] x [0.03, 0.2].
   const TriangleMesh a = BuildBox(Eigen::Vector3d(0.1, 0.1, 0.1),
-                                  Eigen::Affine3d(Eigen::Translation3d(0.05, 0.05, 0.05)), "a", 0.03);
+                                  Eigen::Affine3d(Eigen::Translation3d(0.05, 0.05, 0.05)),
+                                  "a",
+                                  0.03);
   const TriangleMesh b = BuildBox(Eigen::Vector3d(0.1, 0.06, 0.17),
-                                  Eigen::Affine3d(Eigen::Translation3d(0.1, 0.05, 0.115)), "b");
+                                  Eigen::Affine3d(Eigen::Translation3d(0.1, 0.05, 0.115)),
+                                  "b");
   const TriangleMesh u = UnionMeshes(a, b);
   ASSERT_TRUE(ComputeTopology(u).IsWatertight());
   const double overlap = 0.05 * 0.06 * 0.07;
@@ -208,7 +217,8 @@ TEST(UnionMeshes, OverlappingBoxesHaveAnalyticVolumeAndBothLabels) {
 }
 
 TEST(UnionMeshes, CylinderThroughBoxKeepsPartsAndIsDeterministic) {
-  const TriangleMesh box = BuildBox(Eigen::Vector3d(0.05, 0.05, 0.05), Eigen::Affine3d::Identity(), "box");
+  const TriangleMesh box =
+      BuildBox(Eigen::Vector3d(0.05, 0.05, 0.05), Eigen::Affine3d::Identity(), "box");
   const TriangleMesh rod = BuildTube({{-0.1, 0.001, 0.002}, {0.1, 0.001, 0.002}}, 0.01, 32, "rod");
   const TriangleMesh u1 = UnionMeshes(box, rod);
   const TriangleMesh u2 = UnionMeshes(box, rod);
@@ -225,9 +235,11 @@ TEST(UnionMeshes, CylinderThroughBoxKeepsPartsAndIsDeterministic) {
 
 TEST(LabelFacesByCentroid, SplitsByPlaneAndRestOnGroundCentres) {
   TriangleMesh mesh = BuildBox(Eigen::Vector3d(0.2, 0.1, 0.04),
-                               Eigen::Affine3d(Eigen::Translation3d(0.3, -0.2, 0.5)), "x", 0.02);
-  LabelFacesByCentroid({"left", "right"}, [](const Eigen::Vector3d& c) { return c.x() < 0.3 ? 0 : 1; },
-                       &mesh);
+                               Eigen::Affine3d(Eigen::Translation3d(0.3, -0.2, 0.5)),
+                               "x",
+                               0.02);
+  LabelFacesByCentroid(
+      {"left", "right"}, [](const Eigen::Vector3d& c) { return c.x() < 0.3 ? 0 : 1; }, &mesh);
   EXPECT_EQ(FacesOfPart(mesh, "left"), FacesOfPart(mesh, "right"));
   RestOnGround(&mesh);
   const MassProperties props = ComputeMassProperties(mesh);
