@@ -1,16 +1,14 @@
 // RunGenerateObjects: the procedural object set.
-#include <spdlog/spdlog.h>
-
-#include <cstdio>
-#include <stdexcept>
-
 #include "core/options.h"
-#include "core/parallel.h"
-#include "core/progress.h"
 #include "core/rng.h"
 #include "datasets/object_set.h"
 #include "datasets/object_writer.h"
 #include "datasets/procedural.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <stdexcept>
 
 namespace gf {
 
@@ -39,7 +37,8 @@ void GenerateObjectsOptions::Check() const {
   CheckOption(objects_per_category >= 1 && objects_per_category <= 100000,
               "per_category",
               "a count in [1, 100000]");
-  CheckOption(angular_segments >= 8 && angular_segments <= 512, "angular_segments", "a count in [8, 512]");
+  CheckOption(
+      angular_segments >= 8 && angular_segments <= 512, "angular_segments", "a count in [8, 512]");
   CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
   defaults.Check();
 }
@@ -71,48 +70,38 @@ ObjectSetSummary RunGenerateObjects(const GenerateObjectsOptions& options) {
   ProceduralObjectOptions shape_options;
   shape_options.angular_segments = options.angular_segments;
 
-  std::vector<ObjectRecord> records(items.size());
-  std::vector<std::string> errors(items.size());
-  ProgressBar progress("generate objects", items.size());
-  ParallelFor(items.size(), options.threads, [&](size_t k, int) {
-    const Item& item = items[k];
-    const std::string name = ToString(item.category);
-    char id[64];
-    std::snprintf(id, sizeof(id), "%s_%03d", name.c_str(), item.index);
-    const uint64_t shape_seed = Rng(options.seed, HashString(name), item.index).NextU64();
-    try {
-      const ProceduralObject object =
-          GenerateProceduralObject(item.category, shape_seed, shape_options);
-      const MeshTopology topology = ComputeTopology(object.mesh);
-      if (!topology.IsWatertight()) {
-        throw std::runtime_error("generated mesh is not watertight (" +
-                                 std::to_string(topology.boundary_edges) + " border edges)");
-      }
-      records[k] = WriteObject(object.mesh,
-                               id,
-                               name,
-                               "procedural:" + name + ":seed=" + std::to_string(shape_seed),
-                               1.0,
-                               options.defaults,
-                               options.output_dir);
-    } catch (const std::exception& e) {
-      errors[k] = std::string(id) + ": " + e.what();
-    }
-    progress.Advance();
-  });
-  progress.Finish();
-
-  std::vector<ObjectRecord> written;
-  std::vector<std::pair<std::string, std::string>> failed;
-  for (size_t k = 0; k < items.size(); ++k) {
-    if (errors[k].empty()) {
-      written.push_back(records[k]);
-    } else {
-      failed.emplace_back(ToString(items[k].category), errors[k]);
-    }
-  }
-  return FinishObjectSet(options.output_dir, "generate", OptionsToJson(options), options.defaults,
-                         written, failed);
+  const ObjectResults results = BuildObjects(
+      items.size(),
+      options.threads,
+      "generate objects",
+      [&](size_t k) { return ToString(items[k].category); },
+      [&](size_t k) {
+        const Item& item = items[k];
+        const std::string name = ToString(item.category);
+        char id[64];
+        std::snprintf(id, sizeof(id), "%s_%03d", name.c_str(), item.index);
+        const uint64_t shape_seed = Rng(options.seed, HashString(name), item.index).NextU64();
+        try {
+          const ProceduralObject object =
+              GenerateProceduralObject(item.category, shape_seed, shape_options);
+          const MeshTopology topology = ComputeTopology(object.mesh);
+          if (!topology.IsWatertight()) {
+            throw std::runtime_error("generated mesh is not watertight (" +
+                                     std::to_string(topology.boundary_edges) + " border edges)");
+          }
+          return WriteObject(object.mesh,
+                             id,
+                             name,
+                             "procedural:" + name + ":seed=" + std::to_string(shape_seed),
+                             1.0,
+                             options.defaults,
+                             options.output_dir);
+        } catch (const std::exception& e) {
+          throw std::runtime_error(std::string(id) + ": " + e.what());
+        }
+      });
+  return FinishObjectSet(
+      options.output_dir, "generate", OptionsToJson(options), options.defaults, results);
 }
 
 }  // namespace gf

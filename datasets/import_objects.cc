@@ -1,19 +1,17 @@
 // RunImportObjects: a folder of user meshes (ShapeNet, YCB, scans, CAD exports) into an object set.
-#include <spdlog/spdlog.h>
-
-#include <algorithm>
-#include <filesystem>
-#include <map>
-
 #include "core/file_utils.h"
 #include "core/json_utils.h"
 #include "core/mesh_io.h"
 #include "core/mesh_repair.h"
 #include "core/options.h"
-#include "core/parallel.h"
-#include "core/progress.h"
 #include "datasets/object_set.h"
 #include "datasets/object_writer.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <map>
 
 namespace gf {
 namespace fs = std::filesystem;
@@ -98,8 +96,13 @@ ObjectRecord ImportOne(const ImportItem& item, const ImportObjectsOptions& optio
   if (report.topology.IsWatertight() && !(ComputeMassProperties(mesh).volume > 0.0)) {
     throw InputError(item.path + ": volume: expected a positive volume after repair");
   }
-  return WriteObject(mesh, item.id, item.category, "import:" + item.relative, scale,
-                     options.defaults, options.output_dir);
+  return WriteObject(mesh,
+                     item.id,
+                     item.category,
+                     "import:" + item.relative,
+                     scale,
+                     options.defaults,
+                     options.output_dir);
 }
 
 }  // namespace
@@ -129,8 +132,10 @@ void ImportObjectsOptions::Register(OptionRegistry* r) {
   r->Add("require_watertight", &require_watertight, "reject objects that stay open after repair");
   r->Add("parts_from_submeshes", &parts_from_submeshes, "label faces by their sub-mesh name");
   r->Add("threads", &threads, "worker threads (0: all cores)");
-  r->Add("min_extent", &validation.min_extent, "reject objects whose largest side is below this, m");
-  r->Add("max_extent", &validation.max_extent, "reject objects whose largest side is above this, m");
+  r->Add(
+      "min_extent", &validation.min_extent, "reject objects whose largest side is below this, m");
+  r->Add(
+      "max_extent", &validation.max_extent, "reject objects whose largest side is above this, m");
   r->Add("max_faces", &validation.max_faces, "reject meshes with more triangles than this");
   r->Add("merge_tolerance", &repair.merge_tolerance, "vertices closer than this are merged, m");
   defaults.Register(r);
@@ -140,31 +145,18 @@ ObjectSetSummary RunImportObjects(const ImportObjectsOptions& options) {
   options.Check();
   size_t skipped = 0;
   const std::vector<ImportItem> items = ListMeshFiles(options, &skipped);
-  spdlog::info("import: {} mesh files under {} ({} other files ignored)", items.size(),
-               options.input_dir, skipped);
-  std::vector<ObjectRecord> records(items.size());
-  std::vector<std::string> errors(items.size());
-  ProgressBar progress("import objects", items.size());
-  ParallelFor(items.size(), options.threads, [&](size_t k, int) {
-    try {
-      records[k] = ImportOne(items[k], options);
-    } catch (const std::exception& e) {
-      errors[k] = e.what();
-    }
-    progress.Advance();
-  });
-  progress.Finish();
-  std::vector<ObjectRecord> written;
-  std::vector<std::pair<std::string, std::string>> failed;
-  for (size_t k = 0; k < items.size(); ++k) {
-    if (errors[k].empty()) {
-      written.push_back(records[k]);
-    } else {
-      failed.emplace_back(items[k].relative, errors[k]);
-    }
-  }
-  return FinishObjectSet(options.output_dir, "import", OptionsToJson(options), options.defaults,
-                         written, failed);
+  spdlog::info("import: {} mesh files under {} ({} other files ignored)",
+               items.size(),
+               options.input_dir,
+               skipped);
+  const ObjectResults results = BuildObjects(
+      items.size(),
+      options.threads,
+      "import objects",
+      [&](size_t k) { return items[k].relative; },
+      [&](size_t k) { return ImportOne(items[k], options); });
+  return FinishObjectSet(
+      options.output_dir, "import", OptionsToJson(options), options.defaults, results);
 }
 
 }  // namespace gf

@@ -1,11 +1,12 @@
 #include "datasets/object_writer.h"
 
-#include <spdlog/spdlog.h>
-
-#include <nlohmann/json.hpp>
-
 #include "core/file_utils.h"
 #include "core/mesh_io.h"
+#include "core/parallel.h"
+#include "core/progress.h"
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
 
 namespace gf {
 
@@ -34,18 +35,48 @@ ObjectRecord WriteObject(const TriangleMesh& mesh,
   return record;
 }
 
+ObjectResults BuildObjects(size_t count,
+                           int threads,
+                           const std::string& label,
+                           const std::function<std::string(size_t)>& source,
+                           const std::function<ObjectRecord(size_t)>& make_object) {
+  std::vector<ObjectRecord> records(count);
+  std::vector<std::string> errors(count);
+  ProgressBar progress(label, count);
+  ParallelFor(count, threads, [&](size_t k, int) {
+    try {
+      records[k] = make_object(k);
+    } catch (const std::exception& e) {
+      errors[k] = e.what();
+    }
+    progress.Advance();
+  });
+  progress.Finish();
+  ObjectResults results;
+  for (size_t k = 0; k < count; ++k) {
+    if (errors[k].empty()) {
+      results.written.push_back(records[k]);
+    } else {
+      results.failed.emplace_back(source(k), errors[k]);
+    }
+  }
+  return results;
+}
+
 ObjectSetSummary FinishObjectSet(const std::string& output_dir,
                                  const std::string& command,
                                  const std::string& options_json,
                                  const ObjectDefaults& defaults,
-                                 const std::vector<ObjectRecord>& records,
-                                 const std::vector<std::pair<std::string, std::string>>& failed) {
+                                 const ObjectResults& results) {
+  const std::vector<ObjectRecord>& records = results.written;
+  const std::vector<std::pair<std::string, std::string>>& failed = results.failed;
   ObjectSetSummary summary;
   summary.manifest_path = output_dir + "/manifest.json";
   ObjectManifest manifest;
   if (FileExists(summary.manifest_path)) manifest = ReadManifest(summary.manifest_path);
   for (const ObjectRecord& record : records) {
-    // A re-run that rewrites an object keeps its split, so the held-out set never changes under a user.
+    // A re-run that rewrites an object keeps its split, so the held-out set never changes under a
+    // user.
     ObjectRecord merged = record;
     if (const ObjectRecord* existing = manifest.Find(record.id)) merged.split = existing->split;
     manifest.Upsert(merged);
@@ -67,14 +98,15 @@ ObjectSetSummary FinishObjectSet(const std::string& output_dir,
 
   size_t test = 0;
   for (const ObjectRecord& r : manifest.objects) test += r.split == "test";
-  spdlog::info("{}: {} objects written, {} failed; manifest {} now lists {} objects ({} train, {} test)",
-               command,
-               summary.written.size(),
-               failed.size(),
-               summary.manifest_path,
-               manifest.objects.size(),
-               manifest.objects.size() - test,
-               test);
+  spdlog::info(
+      "{}: {} objects written, {} failed; manifest {} now lists {} objects ({} train, {} test)",
+      command,
+      summary.written.size(),
+      failed.size(),
+      summary.manifest_path,
+      manifest.objects.size(),
+      manifest.objects.size() - test,
+      test);
   for (const auto& [source, reason] : failed) spdlog::error("  failed: {}", reason);
   return summary;
 }

@@ -1,17 +1,19 @@
 // Shared by the procedural generator and the importer: storing one object and closing a run.
 #pragma once
 
-#include <string>
-#include <utility>
-#include <vector>
-
 #include "core/mesh.h"
 #include "datasets/manifest.h"
 #include "datasets/object_set.h"
 
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
 namespace gf {
 
-// Writes <output_dir>/meshes/<id>.ply and returns its manifest record (split left for AssignSplits).
+// Writes <output_dir>/meshes/<id>.ply and returns its manifest record (split left for
+// AssignSplits).
 ObjectRecord WriteObject(const TriangleMesh& mesh,
                          const std::string& id,
                          const std::string& category,
@@ -20,13 +22,25 @@ ObjectRecord WriteObject(const TriangleMesh& mesh,
                          const ObjectDefaults& defaults,
                          const std::string& output_dir);
 
+struct ObjectResults {
+  std::vector<ObjectRecord> written;                        // in item order
+  std::vector<std::pair<std::string, std::string>> failed;  // (source, reason), in item order
+};
+
+// Runs make_object(k) for k in [0, count) on `threads` threads with a progress bar. An exception
+// fails item k — reported as (source(k), message) — and the others go on.
+ObjectResults BuildObjects(size_t count,
+                           int threads,
+                           const std::string& label,
+                           const std::function<std::string(size_t)>& source,
+                           const std::function<ObjectRecord(size_t)>& make_object);
+
 // Merges `records` into <output_dir>/manifest.json (created when missing), assigns splits to new
 // objects, and writes <command>_options.json and <command>_report.json. Returns the summary.
 ObjectSetSummary FinishObjectSet(const std::string& output_dir,
                                  const std::string& command,
                                  const std::string& options_json,
                                  const ObjectDefaults& defaults,
-                                 const std::vector<ObjectRecord>& records,
-                                 const std::vector<std::pair<std::string, std::string>>& failed);
+                                 const ObjectResults& results);
 
 }  // namespace gf
