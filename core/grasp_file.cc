@@ -2,7 +2,7 @@
 
 #include "core/file_utils.h"
 #include "core/hdf5_utils.h"
-#include "core/json_utils.h"
+#include "core/errors.h"
 
 #include <cmath>
 #include <stdexcept>
@@ -85,8 +85,9 @@ void WriteAll(const GraspSet& set, H5Writer& w) {
   w.Array(kLabel, set.object_in_gripper, H5T_STD_I64LE, kIntegerChunks);
   for (int i = 0; i < 4; ++i) {
     const std::vector<double>& values = *Motion(&set, i);
-    if (!values.empty())
+    if (!values.empty()) {
       w.Array(kFlex + std::string(kMotions[i]), values, H5T_IEEE_F64LE, kFloatChunks);
+    }
   }
 
   const std::string g = kOurGrasps;

@@ -64,7 +64,7 @@ struct GraspObjectInfo {
 struct GraspSet {
   GraspObjectInfo object;
   std::string gripper_type = "panda";         // gripper/type
-  std::vector<double> gripper_configuration;  // gripper/configuration (ACRONYM: one value)
+  std::vector<double> gripper_configuration;  // gripper/configuration; gf-datagen: {max opening}, m
 
   // grasps/transforms, N×4×4 float64: the gripper base frame in the object (scaled mesh) frame, m.
   // Defines size(); the bottom row of each must be (0, 0, 0, 1).
@@ -84,8 +84,8 @@ struct GraspSet {
   // GraspFlow's per-grasp fields, grasps/graspflow/…; each optional.
   std::vector<uint8_t> reason;         // GraspReason values
   std::vector<uint8_t> source;         // GraspSource values
-  std::vector<double> final_width;     // m, finger opening at the end of the trial
-  std::vector<int32_t> contact_count;  // object contacts on the fingers at the end of closing
+  std::vector<double> final_width;     // m, between the pads' inner faces at the end of the trial
+  std::vector<int32_t> contact_count;  // pad–object contact points at the end of the trial
   // Index of the grasp in the object's candidate stream, so merged and filtered sets can be traced
   // back to (seed, object, index) and deduplicated.
   std::vector<int64_t> candidate_index;
@@ -119,7 +119,7 @@ struct GraspSet {
 void WriteGraspFile(const std::string& path, const GraspSet& set);
 
 // Reads a file written by WriteGraspFile or an ACRONYM grasp file. Fields the file lacks (our
-// fields, ACRONYM's motion datasets) come back empty. Throws InputError (core/json_utils.h) naming
+// fields, ACRONYM's motion datasets) come back empty. Throws InputError (core/errors.h) naming
 // the file and the dataset on anything missing or malformed.
 GraspSet ReadGraspFile(const std::string& path);
 

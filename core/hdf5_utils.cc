@@ -68,6 +68,11 @@ H5Writer::H5Writer(const std::string& path, std::string display_path)
       H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_EARLIEST, H5F_LIBVER_V18) < 0) {
     Fail("", "cannot set up file properties");
   }
+#if H5_VERSION_GE(1, 10, 7)
+  // The file is a private temporary until it is renamed: no lock, which also spares us HDF5's
+  // "unable to lock file" on cluster filesystems without flock.
+  H5Pset_file_locking(fapl.get(), false, true);
+#endif
   file_ = H5Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get()), H5Fclose);
   if (!file_.valid()) Fail("", "cannot create the file");
 }
@@ -223,7 +228,12 @@ H5Reader::H5Reader(std::string path) : path_(std::move(path)) {
     throw InputError(path_ + ": cannot open (no such file)");
   }
   if (H5Fis_hdf5(path_.c_str()) <= 0) throw InputError(path_ + ": not an HDF5 file");
-  file_ = H5Handle(H5Fopen(path_.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  H5Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+#if H5_VERSION_GE(1, 10, 7)
+  // Lock where the filesystem can, read anyway where it cannot (NFS, Lustre).
+  H5Pset_file_locking(fapl.get(), true, true);
+#endif
+  file_ = H5Handle(H5Fopen(path_.c_str(), H5F_ACC_RDONLY, fapl.get()), H5Fclose);
   if (!file_.valid()) throw InputError(path_ + ": cannot open the HDF5 file" + H5ErrorText());
 }
 

@@ -5,7 +5,7 @@
 // Include this only from .cc files: it pulls in <hdf5.h>, which gf_core keeps private.
 #pragma once
 
-#include "core/json_utils.h"
+#include "core/errors.h"
 
 #include <Eigen/Core>
 #include <hdf5.h>
@@ -69,9 +69,8 @@ hid_t H5MemType() {
   }
 }
 
-// A transfer property list for one variable-length string. HDF5 converts vlen data through a
-// zero-filled 1 MiB buffer by default, which made each string cost ~5 ms; one string needs 16
-// bytes.
+// A transfer property list for one variable-length string. By default HDF5 converts vlen data
+// through two zero-filled 1 MiB buffers, which cost ~5 ms per string; one string needs 16 bytes.
 H5Handle H5SmallTransfer();
 
 // "a scalar" or "2000x4x4".
@@ -87,8 +86,7 @@ struct H5Chunking {
 // the same bytes. Errors throw std::runtime_error naming `display_path` and the dataset.
 class H5Writer {
  public:
-  // Creates (truncates) `path`; messages name `display_path` (e.g. the final path of an
-  // AtomicFile).
+  // Creates (truncates) `path`; messages name `display_path` (an AtomicFile's final path).
   H5Writer(const std::string& path, std::string display_path);
 
   void Group(const std::string& name);
@@ -101,7 +99,7 @@ class H5Writer {
   // float64 of the given shape (row-major data; an empty shape is a scalar).
   void SmallDoubles(const std::string& name, const double* data, const std::vector<hsize_t>& shape);
 
-  // A 1-D array stored as `file_type` (e.g. H5T_STD_I64LE), chunked and compressed.
+  // A 1-D array stored as `file_type` (e.g. H5T_STD_I64LE), chunked as `chunking` says.
   template <typename T>
   void Array(const std::string& name,
              const std::vector<T>& values,
@@ -144,6 +142,7 @@ class H5Writer {
   H5Handle file_;
 };
 
+// An open dataset with its type and shape (H5Reader::Open).
 struct H5Dataset {
   H5Handle id;
   H5Handle type;

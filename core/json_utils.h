@@ -8,13 +8,9 @@
 #include <string>
 #include <vector>
 
-namespace gf {
+#include "core/errors.h"
 
-// Thrown for malformed input files; what() names the file and the field.
-class InputError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+namespace gf {
 
 // Parses a JSON file; throws InputError naming the file (and the parser's position) on failure.
 nlohmann::json ReadJsonFile(const std::string& path);

@@ -11,7 +11,7 @@
 #include <sstream>
 
 #include "core/file_utils.h"
-#include "core/json_utils.h"
+#include "core/errors.h"
 #include "core/options.h"
 
 namespace gf {

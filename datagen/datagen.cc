@@ -9,7 +9,7 @@
 
 #include "core/file_utils.h"
 #include "core/grasp_file.h"
-#include "core/json_utils.h"
+#include "core/errors.h"
 #include "core/mesh_io.h"
 #include "core/mesh_query.h"
 #include "core/options.h"
@@ -237,13 +237,14 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
     if (selected && (options.split.empty() || r.split == options.split) && shard.Owns(i)) mine.push_back(&r);
   }
   CreateDirectories(options.output_dir);
-  // Options without the shard: every shard of one run writes the same text into its files.
-  DatagenOptions saved = options;
-  saved.shard = "";
-  saved.threads = 0;
-  saved.progress = true;
-  const std::string options_json = OptionsToJson(saved);
-  WriteFileAtomically(options.output_dir + "/datagen_options.json", options_json);
+  WriteFileAtomically(options.output_dir + "/datagen_options.json", OptionsToJson(options));
+  // The copy inside every grasp file leaves out where and how the run was executed (folders, shard,
+  // threads), so the same labels give the same bytes wherever and however they were computed.
+  DatagenOptions portable = options;
+  portable.objects_dir = portable.output_dir = portable.shard = "";
+  portable.threads = 0;
+  portable.progress = true;
+  const std::string options_json = OptionsToJson(portable);
 
   DatagenSummary summary;
   std::vector<const ObjectRecord*> todo;

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -233,8 +234,7 @@ TEST(GraspFile, RoundTripKeepsEveryFieldExactly) {
 
 TEST(GraspFile, RoundTripAcrossChunkBoundariesAndEdgeShapes) {
   const std::string dir = TempDir("chunks");
-  // 70000 grasps: several transform chunks (4096 rows) and two 1-D chunks (65536), last ones
-  // partial.
+  // 70000 grasps: 18 transform chunks (at most 4096 rows each) and two 1-D chunks.
   GraspSet big = MakeSet(70000, 5);
   big.gripper_configuration = {0.08, 0.0, 0.04};  // more than one value: stored 1-D
   WriteGraspFile(dir + "/big.h5", big);

@@ -100,7 +100,7 @@ TEST(RunDatagen, OneAndTwoThreadsGiveIdenticalFiles) {
   two.output_dir = ::testing::TempDir() + "/datagen_t2b";
   fs::remove_all(two.output_dir);
   RunDatagen(two);
-  for (const std::string& id : kIds) EXPECT_EQ(Bytes(one.output_dir, id), Bytes(two.output_dir, id)) << id;
+  for (const std::string& id : kIds) EXPECT_TRUE(Bytes(one.output_dir, id) == Bytes(two.output_dir, id)) << id;
 }
 
 TEST(RunDatagen, ThreeShardsMergedEqualOneRun) {
@@ -118,7 +118,7 @@ TEST(RunDatagen, ThreeShardsMergedEqualOneRun) {
     written += summary.objects_written;
   }
   EXPECT_EQ(written, 3);
-  for (const std::string& id : kIds) EXPECT_EQ(Bytes(whole.output_dir, id), Bytes(sharded, id)) << id;
+  for (const std::string& id : kIds) EXPECT_TRUE(Bytes(whole.output_dir, id) == Bytes(sharded, id)) << id;
 }
 
 TEST(RunDatagen, KilledAndResumedEqualsUninterrupted) {
@@ -148,7 +148,7 @@ TEST(RunDatagen, KilledAndResumedEqualsUninterrupted) {
   ASSERT_TRUE(checkpointed);
   ASSERT_FALSE(fs::exists(resumed.output_dir + "/mug_000.h5"));  // it really was interrupted
   RunDatagen(resumed);
-  for (const std::string& id : kIds) EXPECT_EQ(Bytes(whole.output_dir, id), Bytes(resumed.output_dir, id)) << id;
+  for (const std::string& id : kIds) EXPECT_TRUE(Bytes(whole.output_dir, id) == Bytes(resumed.output_dir, id)) << id;
   // No temporary file survives the restart.
   for (const auto& entry : fs::recursive_directory_iterator(resumed.output_dir)) {
     EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
