@@ -35,6 +35,8 @@ function(gf_add_test)
   add_executable(${GF_NAME} ${GF_SRCS})
   target_link_libraries(${GF_NAME} PRIVATE ${GF_LINK} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${GF_NAME} PRIVATE GF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # Shared test helpers: #include "common/test_meshes.h".
+  target_include_directories(${GF_NAME} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   gf_set_warnings(${GF_NAME})
   include(GoogleTest)
   gtest_discover_tests(${GF_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

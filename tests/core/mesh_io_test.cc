@@ -7,7 +7,7 @@
 
 #include "core/json_utils.h"
 #include "core/mesh_repair.h"
-#include "test_meshes.h"
+#include "common/test_meshes.h"
 
 namespace gf {
 namespace {

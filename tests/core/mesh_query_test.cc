@@ -4,7 +4,7 @@
 
 #include "core/parallel.h"
 #include "core/rng.h"
-#include "test_meshes.h"
+#include "common/test_meshes.h"
 
 namespace gf {
 namespace {

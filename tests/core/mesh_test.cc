@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "test_meshes.h"
+#include "common/test_meshes.h"
 
 namespace gf {
 namespace {

@@ -19,7 +19,7 @@ CandidateOptions SmallCounts() {
 
 TEST(CandidateSampler, StreamIsAPureFunctionOfTheIndex) {
   const GripperModel panda = testing::Panda();
-  const MeshQuery box(testing::Box({0.05, 0.03, 0.12}));
+  const MeshQuery box(testing::MakeBox({0.05, 0.03, 0.12}));
   const CandidateSampler sampler(box, panda, SmallCounts(), 5, "box_000");
   ASSERT_EQ(sampler.size(), 420);
   const GraspCandidate late = sampler.Get(333);
@@ -37,7 +37,7 @@ TEST(CandidateSampler, StreamIsAPureFunctionOfTheIndex) {
 
 TEST(CandidateSampler, AntipodalGraspsAreRigidCloseAlongTheThicknessAndOftenSurvive) {
   const GripperModel panda = testing::Panda();
-  const MeshQuery box(testing::Box({0.05, 0.03, 0.12}));
+  const MeshQuery box(testing::MakeBox({0.05, 0.03, 0.12}));
   const CandidateSampler sampler(box, panda, SmallCounts(), 1, "box");
   int candidates = 0, collisions = 0, empty = 0;
   for (int i = 0; i < 300; ++i) {
@@ -56,7 +56,7 @@ TEST(CandidateSampler, AntipodalGraspsAreRigidCloseAlongTheThicknessAndOftenSurv
 
 TEST(CandidateSampler, RandomAndFarCandidates) {
   const GripperModel panda = testing::Panda();
-  const MeshQuery box(testing::Box({0.05, 0.03, 0.12}));
+  const MeshQuery box(testing::MakeBox({0.05, 0.03, 0.12}));
   const CandidateSampler sampler(box, panda, SmallCounts(), 2, "box");
   for (int i = 400; i < 420; ++i) {
     EXPECT_EQ(LabelGeometry(box, panda, sampler.Get(i).T_obj_grasp), GeometricLabel::kEmpty) << i;

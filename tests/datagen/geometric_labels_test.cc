@@ -9,25 +9,25 @@ namespace {
 
 TEST(LabelGeometry, CentredGraspOnANarrowBoxIsACandidate) {
   const GripperModel panda = testing::Panda();
-  const MeshQuery box(testing::Box({0.04, 0.04, 0.1}));
+  const MeshQuery box(testing::MakeBox({0.04, 0.04, 0.1}));
   EXPECT_EQ(LabelGeometry(box, panda, testing::TopDownGrasp(panda, {0, 0, 0.03})),
             GeometricLabel::kCandidate);
 }
 
 TEST(LabelGeometry, ObjectWiderThanTheOpeningCollides) {
   const GripperModel panda = testing::Panda();
-  const MeshQuery box(testing::Box({0.10, 0.04, 0.1}));
+  const MeshQuery box(testing::MakeBox({0.10, 0.04, 0.1}));
   EXPECT_EQ(LabelGeometry(box, panda, testing::TopDownGrasp(panda, {0, 0, 0.03})),
             GeometricLabel::kCollision);
   // Too deep: the palm hits the top of a narrow box.
-  const MeshQuery narrow(testing::Box({0.04, 0.04, 0.1}));
+  const MeshQuery narrow(testing::MakeBox({0.04, 0.04, 0.1}));
   EXPECT_EQ(LabelGeometry(narrow, panda, testing::TopDownGrasp(panda, {0, 0, -0.02})),
             GeometricLabel::kCollision);
 }
 
 TEST(LabelGeometry, GraspBesideTheObjectIsEmpty) {
   const GripperModel panda = testing::Panda();
-  const MeshQuery box(testing::Box({0.04, 0.04, 0.1}));
+  const MeshQuery box(testing::MakeBox({0.04, 0.04, 0.1}));
   // 10 cm to the side along y: the fingers (21 mm wide) and the palm (63 mm deep in y) clear it.
   EXPECT_EQ(LabelGeometry(box, panda, testing::TopDownGrasp(panda, {0, 0.1, 0.03})),
             GeometricLabel::kEmpty);
@@ -38,7 +38,7 @@ TEST(LabelGeometry, GraspBesideTheObjectIsEmpty) {
 
 TEST(LabelGeometry, ThinPlateBetweenTheFingersIsACandidate) {
   const GripperModel panda = testing::Panda();
-  const MeshQuery plate(testing::Box({0.004, 0.1, 0.1}));
+  const MeshQuery plate(testing::MakeBox({0.004, 0.1, 0.1}));
   EXPECT_EQ(LabelGeometry(plate, panda, testing::TopDownGrasp(panda, {0, 0, 0.03})),
             GeometricLabel::kCandidate);
 }

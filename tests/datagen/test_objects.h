@@ -4,27 +4,12 @@
 #include "core/gripper.h"
 #include "core/mesh.h"
 #include "core/transform.h"
+#include "common/test_meshes.h"
 
 namespace gf::testing {
 
 inline GripperModel Panda() {
   return LoadGripper(std::string(GF_SOURCE_DIR) + "/configs/grippers/franka_panda.json");
-}
-
-// Axis-aligned closed box centred at the origin (12 triangles).
-inline TriangleMesh Box(const Eigen::Vector3d& size) {
-  TriangleMesh mesh;
-  for (int i = 0; i < 8; ++i) {
-    const Eigen::Vector3d sign((i & 1) ? 0.5 : -0.5, (i & 2) ? 0.5 : -0.5, (i & 4) ? 0.5 : -0.5);
-    mesh.vertices.push_back(size.cwiseProduct(sign));
-  }
-  const int quads[6][4] = {
-      {0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  for (const auto& q : quads) {
-    mesh.faces.emplace_back(q[0], q[1], q[2]);
-    mesh.faces.emplace_back(q[0], q[2], q[3]);
-  }
-  return mesh;
 }
 
 // A top-down grasp: approach −z of the object (gripper above), fingers closing along the object's x,
