@@ -15,8 +15,9 @@ gf_add_library(
     datagen.cc
     geometric_labels.cc
     grasp_sim.cc
+    grasp_sim_trial.cc
   PUBLIC_LINK gf_core gf_datasets
-  PRIVATE_LINK PkgConfig::GF_BULLET ${GF_HACD_LIBRARY} spdlog::spdlog)
+  PRIVATE_LINK PkgConfig::GF_BULLET ${GF_HACD_LIBRARY} CGAL::CGAL spdlog::spdlog)
 target_include_directories(gf_datagen SYSTEM PRIVATE ${GF_HACD_INCLUDE_DIR})
 
 gf_add_executable(NAME gf-datagen SRCS main.cc LINK gf_datagen)

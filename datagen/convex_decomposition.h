@@ -1,13 +1,23 @@
 // Approximate convex decomposition of object meshes for the physics trials.
 //
 // Bullet simulates a moving concave object well only as a compound of convex hulls (GImpact is slow
-// and not thread-safe to share). DecomposeConvex runs HACD (Khaled Mamou's hierarchical approximate
-// convex decomposition, shipped in Debian's libbullet-extras-dev) on the mesh and returns the hulls'
-// points in the object frame. Decomposing costs far more than a grasp trial, so each object is
-// decomposed once and cached on disk (SaveHulls / LoadHulls, or DecomposeConvexCached).
+// and not thread-safe to share). DecomposeConvex returns the hulls' points in the object frame:
+//  1. a mesh whose concavity (below) is within `concavity` is convex enough: one hull;
+//  2. otherwise HACD (Khaled Mamou's hierarchical approximate convex decomposition, shipped in
+//     Debian's libbullet-extras-dev) clusters the faces of a copy simplified to at most
+//     hacd_max_faces faces (HACD's cost grows about quadratically with the face count: a 4000-face
+//     procedural mug takes 30-150 s unsimplified), each original face joins the cluster of its
+//     nearest simplified face,
+//  3. then hulls are merged greedily, cheapest first, while the merged hull's concavity stays within
+//     `concavity` or there are more than max_hulls (HACD alone over-segments, e.g. a plain box into
+//     two), and each hull is reduced to max_vertices_per_hull points.
+// Concavity of a hull w.r.t. a set of surface vertices: the largest distance from a vertex, along its
+// outward normal, to the hull's boundary (HACD's measure). It catches cavities, handles and the finger
+// holes of flat objects, which a plain distance-to-hull test misses.
+// Decomposing costs far more than a grasp trial, so each object is decomposed once and cached on disk
+// (SaveHulls / LoadHulls, or DecomposeConvexCached).
 //
-// Determinism: the hulls depend only on (mesh, options); HACD itself is deterministic and no random
-// numbers are used.
+// Determinism: the hulls depend only on (mesh, options); no step uses random numbers or threads.
 #pragma once
 
 #include <Eigen/Core>
@@ -24,14 +34,18 @@ namespace gf {
 using HullPoints = std::vector<Eigen::Vector3d>;
 
 struct ConvexDecompositionOptions {
-  // Upper bound on the number of hulls; simulation cost grows roughly linearly with it. When HACD's
-  // concavity criterion leaves more, it is re-run to merge down to this many.
-  int max_hulls = 8;
+  // Upper bound on the number of hulls; simulation cost grows roughly linearly with it.
+  int max_hulls = 16;
   // Largest allowed concavity of a hull (m): how far the hull may stand off the surface it replaces.
   // Convex shapes give one hull at any value.
   double concavity = 0.004;
-  // Points kept per hull (HACD picks the ones that preserve the hull's volume best).
+  // Points kept per hull (the ones that keep the most volume, by HACD's incremental hull).
   int max_vertices_per_hull = 32;
+  // HACD runs on a copy simplified (CGAL edge collapse) to at most this many faces ...
+  int hacd_max_faces = 600;
+  // ... and stops merging at this many clusters (or earlier at `concavity`); the greedy merge takes
+  // over from there, judging hulls by all the surface they swallow, not only their own.
+  int hacd_clusters = 64;
   // HACD's compactness weight (its alpha): favours round clusters over long thin ones.
   double compacity_weight = 0.1;
   // HACD's volume weight (its beta).
@@ -46,7 +60,7 @@ struct ConvexDecompositionOptions {
 // Decomposes a closed mesh into at most options.max_hulls convex hulls, each with 4 to
 // options.max_vertices_per_hull points. Throws std::runtime_error naming what went wrong when the mesh
 // cannot be decomposed (empty, degenerate, HACD fails, no hull with volume remains); the caller reports
-// and skips the object. Thread-safe (calls into HACD are serialised, see the .cc).
+// and skips the object. Thread-safe (the HACD clustering itself is serialised, see the .cc).
 std::vector<HullPoints> DecomposeConvex(const TriangleMesh& mesh,
                                         const ConvexDecompositionOptions& options);
 

@@ -30,6 +30,9 @@
 #include "core/options.h"
 
 namespace gf {
+namespace grasp_sim_internal {
+struct SimulatorImpl;
+}
 
 struct GraspSimOptions {
   double time_step = 1.0 / 240.0;  // s, one Bullet step, no substeps
@@ -38,10 +41,10 @@ struct GraspSimOptions {
   double closing_speed = 0.0;
   // Longest closing phase (s); 0: long enough to close fully from max_opening, plus 20 %.
   double close_time = 0.0;
-  // The fingers have stalled when both move slower than this fraction of the closing speed ...
+  // The fingers have stalled when, over the last stall_steps steps, they closed slower on average
+  // than this fraction of the closing speed.
   double stall_speed_fraction = 0.05;
-  // ... for this many consecutive steps.
-  int stall_steps = 3;
+  int stall_steps = 4;
   // Steps after the stall with the motors still squeezing, before the hand moves.
   int settle_steps = 6;
   double shake_distance = 0.10;                    // m, forward and back along the approach
@@ -135,8 +138,7 @@ class GraspSimulator {
   const GripperModel& gripper() const;
 
  private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
+  std::unique_ptr<grasp_sim_internal::SimulatorImpl> impl_;
 };
 
 }  // namespace gf

@@ -4,10 +4,12 @@
 
 #include <cmath>
 #include <thread>
+#include <vector>
 
 #include "core/gripper.h"
 #include "core/mesh.h"
 #include "datagen/convex_decomposition.h"
+#include "datasets/procedural.h"
 
 namespace gf {
 namespace {
@@ -119,17 +121,18 @@ TEST(GraspSim, ClosingOnNothingIsLostWhileClosing) {
   EXPECT_EQ(r.contact_count, 0);
 }
 
-TEST(GraspSim, ClosingOnNothingWithinTheFingersIsLostWhileClosing) {
-  // The object reaches into the closing volume but sits beside the pads in y, so only the simulation
-  // (not the closing-volume probe) can tell: the pads slide past its edge... or do not touch at all.
+TEST(GraspSim, SqueezedAboveThePadsIsLostWhileClosing) {
+  // A flat block between the fingers but nearer the palm than the pads: the finger bodies squeeze it,
+  // the pads never touch it, so it is not a grasp.
   const GripperModel gripper = Gripper("franka_panda");
-  const Object box = MakeObject(Box(Eigen::Vector3d(0.04, 0.05, 0.08)));
-  const double y = 0.025 + 0.5 * gripper.pad.size.y() + 0.0015;  // pads just clear of the box
-  const GraspTrialResult r =
-      RunOnce(gripper, box, TopGrasp(gripper, Eigen::Vector3d(0, y, 0.025)));
+  const Object block = MakeObject(Box(Eigen::Vector3d(0.04, 0.03, 0.015)));
+  const double centre_z = 0.075;  // grasp frame: palm ends at 0.066, the pads start at 0.0945
+  const GraspTrialResult r = RunOnce(
+      gripper, block, TopGrasp(gripper, Eigen::Vector3d(0, 0, centre_z - gripper.tcp_depth)));
   SCOPED_TRACE(ToString(r));
   EXPECT_FALSE(r.held);
   EXPECT_EQ(r.reason, kLostWhileClosing);
+  EXPECT_GT(r.steps, 0);  // the block is in the closing volume, so this took a simulation
 }
 
 TEST(GraspSim, TipGraspOfLongObjectFailsTheShake) {
@@ -149,6 +152,132 @@ TEST(GraspSim, TipGraspOfLongObjectFailsTheShake) {
       RunOnce(gripper, stick, TopGrasp(gripper, Eigen::Vector3d(0, 0, 0.005)));
   SCOPED_TRACE(ToString(middle));
   EXPECT_TRUE(middle.held);
+}
+
+// Grasps of one box: centred, off-centre, tilted, beside it, and the tip of a stick.
+std::vector<Eigen::Matrix4d> MixedGrasps(const GripperModel& gripper) {
+  std::vector<Eigen::Matrix4d> grasps;
+  grasps.push_back(TopGrasp(gripper, Eigen::Vector3d(0, 0, 0.025)));
+  grasps.push_back(TopGrasp(gripper, Eigen::Vector3d(0.008, 0.01, 0.02)));
+  Eigen::Matrix4d tilted = TopGrasp(gripper, Eigen::Vector3d(0, 0, 0.02));
+  tilted.topLeftCorner<3, 3>() =
+      Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()).toRotationMatrix() * tilted.topLeftCorner<3, 3>();
+  grasps.push_back(tilted);
+  grasps.push_back(TopGrasp(gripper, Eigen::Vector3d(0, 0.06, 0.025)));
+  grasps.push_back(TopGrasp(gripper, Eigen::Vector3d(0.0, 0.025 + 0.5 * gripper.pad.size.y() - 0.003,
+                                                      0.04 + 0.5 * gripper.pad.size.z() - 0.004)));
+  return grasps;
+}
+
+TEST(GraspSim, ResultsDoNotDependOnEarlierTrials) {
+  const GripperModel gripper = Gripper("franka_panda");
+  const Object box = MakeObject(Box(Eigen::Vector3d(0.04, 0.05, 0.08)));
+  const Object stick = MakeObject(Box(Eigen::Vector3d(0.03, 0.25, 0.03)));
+  const Eigen::Matrix4d a = TopGrasp(gripper, Eigen::Vector3d(0.005, 0.004, 0.02));
+  const Eigen::Matrix4d b = TopGrasp(gripper, Eigen::Vector3d(0, 0.01, 0.03));
+
+  GraspSimulator sim(gripper, GraspSimOptions());
+  sim.SetObject(box.hulls, box.props);
+  const GraspTrialResult first = sim.Run(a);
+  sim.Run(b);
+  const GraspTrialResult again = sim.Run(a);
+  // Another object in between, then back.
+  sim.SetObject(stick.hulls, stick.props);
+  sim.Run(TopGrasp(gripper, Eigen::Vector3d(0, 0, 0.005)));
+  sim.SetObject(box.hulls, box.props);
+  const GraspTrialResult after_other_object = sim.Run(a);
+  const GraspTrialResult fresh = RunOnce(gripper, box, a);
+
+  SCOPED_TRACE(ToString(first));
+  EXPECT_GT(first.steps, 0);
+  EXPECT_EQ(first, again);
+  EXPECT_EQ(first, after_other_object);
+  EXPECT_EQ(first, fresh);
+}
+
+TEST(GraspSim, TwoThreadsGiveTheSameResultsAsOne) {
+  const GripperModel gripper = Gripper("franka_panda");
+  const Object box = MakeObject(Box(Eigen::Vector3d(0.04, 0.05, 0.08)));
+  const std::vector<Eigen::Matrix4d> grasps = MixedGrasps(gripper);
+
+  auto run_all = [&](const std::vector<Eigen::Matrix4d>& list) {
+    GraspSimulator sim(gripper, GraspSimOptions());
+    sim.SetObject(box.hulls, box.props);
+    std::vector<GraspTrialResult> results;
+    for (const Eigen::Matrix4d& T : list) results.push_back(sim.Run(T));
+    return results;
+  };
+  const std::vector<GraspTrialResult> serial = run_all(grasps);
+  // Each thread runs the list in a different order.
+  std::vector<Eigen::Matrix4d> reversed(grasps.rbegin(), grasps.rend());
+  std::vector<GraspTrialResult> forward, backward;
+  std::thread one([&] { forward = run_all(grasps); });
+  std::thread two([&] { backward = run_all(reversed); });
+  one.join();
+  two.join();
+  ASSERT_EQ(forward.size(), serial.size());
+  ASSERT_EQ(backward.size(), serial.size());
+  int held = 0;
+  for (size_t i = 0; i < serial.size(); ++i) {
+    SCOPED_TRACE(ToString(serial[i]));
+    EXPECT_EQ(forward[i], serial[i]);
+    EXPECT_EQ(backward[serial.size() - 1 - i], serial[i]);
+    held += serial[i].held;
+  }
+  // The mix exercises both outcomes.
+  EXPECT_GT(held, 0);
+  EXPECT_LT(held, static_cast<int>(serial.size()));
+}
+
+TEST(GraspSim, Robotiq2f85HoldsTheBox) {
+  const GripperModel gripper = Gripper("robotiq_2f85");
+  const Object box = MakeObject(Box(Eigen::Vector3d(0.04, 0.05, 0.08)));
+  const GraspTrialResult r = RunOnce(gripper, box, TopGrasp(gripper, Eigen::Vector3d(0, 0, 0.025)));
+  SCOPED_TRACE(ToString(r));
+  EXPECT_TRUE(r.held);
+  EXPECT_NEAR(r.final_width, 0.04, 0.004);
+  // Beside the box: nothing to close on.
+  EXPECT_EQ(RunOnce(gripper, box, TopGrasp(gripper, Eigen::Vector3d(0, 0.07, 0.025))).reason,
+            kLostWhileClosing);
+}
+
+TEST(GraspSim, MugIsHeldByItsBody) {
+  const GripperModel gripper = Gripper("franka_panda");
+  const TriangleMesh mug = GenerateProceduralObject(ObjectCategory::kMug, 1, {}).mesh;
+  const Object object = MakeObject(mug);
+  ASSERT_GT(object.hulls.size(), 1u);
+  // Pinch the wall at the rim, approaching from above, fingers closing radially (along y, away from
+  // the handle on +x).
+  const MassProperties& props = object.props;
+  const double rim_y = props.bbox_max.y();
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  const Eigen::Matrix3d R = (Eigen::Matrix3d() << 0, 1, 0, 1, 0, 0, 0, 0, -1).finished();
+  T.topLeftCorner<3, 3>() = R;  // x_grasp = y_obj, y_grasp = x_obj, z_grasp = -z_obj
+  const Eigen::Vector3d tcp(0.0, rim_y - 0.004, props.bbox_max.z() - 0.012);
+  T.topRightCorner<3, 1>() = tcp - R * Eigen::Vector3d(0, 0, gripper.tcp_depth);
+  const GraspTrialResult r = RunOnce(gripper, object, T);
+  SCOPED_TRACE(ToString(r));
+  EXPECT_TRUE(r.held);
+}
+
+TEST(GraspSim, BadInputsAreRejected) {
+  const GripperModel gripper = Gripper("franka_panda");
+  GraspSimOptions options;
+  options.time_step = 0.0;
+  EXPECT_THROW(GraspSimulator(gripper, options), OptionError);
+  options = GraspSimOptions();
+  options.shake_period = -1.0;
+  EXPECT_THROW(options.Check(), OptionError);
+
+  GraspSimulator sim(gripper, GraspSimOptions());
+  EXPECT_FALSE(sim.HasObject());
+  EXPECT_THROW(sim.Run(Eigen::Matrix4d::Identity()), std::logic_error);
+  const Object box = MakeObject(Box(Eigen::Vector3d(0.04, 0.05, 0.08)));
+  EXPECT_THROW(sim.SetObject({}, box.props), std::invalid_argument);
+  EXPECT_THROW(sim.SetObject(box.hulls, box.props, -1.0, 1.0), std::invalid_argument);
+  MassProperties flat = box.props;
+  flat.volume = 0.0;
+  EXPECT_THROW(sim.SetObject(box.hulls, flat), std::invalid_argument);
 }
 
 }  // namespace
