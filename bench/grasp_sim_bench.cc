@@ -2,23 +2,18 @@
 // datasets/procedural.h).
 //
 // Run:
-//   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release && cmake --build build --target gf-bench-grasp-sim
-//   build/bin/gf-bench-grasp-sim [--gripper franka_panda] [--seconds 1.0] [--threads 2]
+//   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release && cmake --build build --target
+//   gf-bench-grasp-sim build/bin/gf-bench-grasp-sim [--gripper franka_panda] [--seconds 1.0]
+//   [--threads 2]
 //                                [--sim_* / --decomp_* options of GraspSimOptions / ...; --help]
 //
 // For each object: its convex decomposition (hull count, time), then a fixed set of centred grasps
-// (26 approach directions towards the object's centre x 4 rolls, the TCP 1.5 cm inside the surface
+// (26 approach directions towards the object's centre x 8 rolls, the TCP 1.5 cm inside the surface
 // along the approach), of which the open-gripper-collision-free, non-empty ones (datagen/
-// geometric_labels.h) are simulated repeatedly on one GraspSimulator for --seconds. Prints trials/s on
-// one core, steps per trial, µs per step, the positive rate and the reasons; then the same trials on
+// geometric_labels.h) are simulated repeatedly on one GraspSimulator for --seconds. Prints trials/s
+// on one core, steps per trial, µs per step, the positive rate and the reasons; then the same
+// trials on
 // --threads simulators in parallel (one per thread) and whether their labels match the serial run.
-#include <chrono>
-#include <cmath>
-#include <cstdio>
-#include <string>
-#include <thread>
-#include <vector>
-
 #include "core/gripper.h"
 #include "core/mesh_query.h"
 #include "core/options.h"
@@ -27,6 +22,13 @@
 #include "datagen/grasp_sim.h"
 #include "datasets/procedural.h"
 
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <thread>
+#include <vector>
+
 namespace gf {
 namespace {
 
@@ -34,7 +36,7 @@ double Now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-// Grasp frames whose approach (+z) points at the object's centre from 26 directions, rolled 4 ways,
+// Grasp frames whose approach (+z) points at the object's centre from 26 directions, rolled 8 ways,
 // with the TCP 1.5 cm inside the surface point where the approach ray enters the object.
 std::vector<Eigen::Matrix4d> CentredGrasps(const MeshQuery& query, const GripperModel& gripper) {
   const Eigen::Vector3d centre = 0.5 * (query.properties().bbox_min + query.properties().bbox_max);
@@ -50,8 +52,8 @@ std::vector<Eigen::Matrix4d> CentredGrasps(const MeshQuery& query, const Gripper
         const Eigen::Vector3d helper =
             std::abs(approach.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
         const Eigen::Vector3d x0 = helper.cross(approach).normalized();
-        for (int roll = 0; roll < 4; ++roll) {
-          const double angle = roll * 3.14159265358979 / 4;
+        for (int roll = 0; roll < 8; ++roll) {
+          const double angle = roll * 3.14159265358979 / 8;
           const Eigen::Vector3d x = Eigen::AngleAxisd(angle, approach) * x0;
           Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
           T.block<3, 1>(0, 0) = x;
@@ -126,12 +128,34 @@ void Bench(const Demo& demo,
   bool same = true;
   for (const auto& results : per_thread) same = same && results == labels;
 
+  // Fidelity: the same labels from a finer simulation (a quarter of the step, 4x the iterations).
+  GraspSimOptions fine = sim_options;
+  fine.time_step /= 4;
+  fine.solver_iterations *= 4;
+  GraspSimulator reference(gripper, fine);
+  reference.SetObject(hulls, query.properties());
+  int agree = 0;
+  for (size_t i = 0; i < grasps.size(); ++i)
+    agree += reference.Run(grasps[i]).held == labels[i].held;
+
   std::printf(
       "%-9s %2zu hulls (%5.0f ms) | %3zu grasps | %6.0f trials/s/core | %5.1f steps/trial | %5.1f "
-      "us/step | %5.1f %% held (closing %d, shaking %d) | %d threads: %6.0f trials/s, labels %s\n",
-      demo.name.c_str(), hulls.size(), decompose_ms, grasps.size(), trials / elapsed,
-      double(steps) / trials, 1e6 * elapsed / steps, 100.0 * reasons[0] / labels.size(), reasons[3],
-      reasons[4], threads, threads * grasps.size() / parallel_s, same ? "identical" : "DIFFER");
+      "us/step | %5.1f %% held (closing %d, shaking %d) | %d threads: %6.0f trials/s, labels %s | "
+      "%.0f %% agree with dt/4\n",
+      demo.name.c_str(),
+      hulls.size(),
+      decompose_ms,
+      grasps.size(),
+      trials / elapsed,
+      double(steps) / trials,
+      1e6 * elapsed / steps,
+      100.0 * reasons[0] / labels.size(),
+      reasons[3],
+      reasons[4],
+      threads,
+      threads * grasps.size() / parallel_s,
+      same ? "identical" : "DIFFER",
+      100.0 * agree / grasps.size());
 }
 
 int Main(int argc, char** argv) {
@@ -155,13 +179,18 @@ int Main(int argc, char** argv) {
   const GripperModel gripper = LoadGripper(ResolveGripperPath(gripper_name));
   // Seeds chosen once so that every demo object fits the Panda's 8 cm opening somewhere.
   const std::vector<Demo> demos = {
-      {"box", GenerateProceduralObject(ObjectCategory::kBox, 2, {}).mesh},
-      {"cylinder", GenerateProceduralObject(ObjectCategory::kCylinder, 3, {}).mesh},
+      {"box", GenerateProceduralObject(ObjectCategory::kBox, 1, {}).mesh},  // 4.5 x 13 x 19 cm
+      {"cylinder",
+       GenerateProceduralObject(ObjectCategory::kCylinder, 3, {}).mesh},  // 4.7 x 9.4 cm
       {"mug", GenerateProceduralObject(ObjectCategory::kMug, 1, {}).mesh},
   };
   std::printf("gripper %s, dt %.4f s, %d solver iterations, shake %.2f + %.2f s, max %d hulls\n",
-              gripper.name.c_str(), sim_options.time_step, sim_options.solver_iterations,
-              sim_options.shake_period, sim_options.shake_rotation_period, decomposition.max_hulls);
+              gripper.name.c_str(),
+              sim_options.time_step,
+              sim_options.solver_iterations,
+              sim_options.shake_period,
+              sim_options.shake_rotation_period,
+              decomposition.max_hulls);
   for (const Demo& demo : demos) Bench(demo, gripper, sim_options, decomposition, seconds, threads);
   return 0;
 }

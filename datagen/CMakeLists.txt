@@ -12,10 +12,12 @@ gf_add_library(
   SRCS
     candidates.cc
     convex_decomposition.cc
+    convex_decomposition_hacd.cc
     datagen.cc
     geometric_labels.cc
     grasp_sim.cc
     grasp_sim_trial.cc
+    hull_cache.cc
   PUBLIC_LINK gf_core gf_datasets
   PRIVATE_LINK PkgConfig::GF_BULLET ${GF_HACD_LIBRARY} CGAL::CGAL spdlog::spdlog)
 target_include_directories(gf_datagen SYSTEM PRIVATE ${GF_HACD_INCLUDE_DIR})

@@ -1,85 +1,22 @@
 #include "datagen/convex_decomposition.h"
 
-#include <CGAL/AABB_face_graph_triangle_primitive.h>
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Surface_mesh.h>
-#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/Bounded_normal_change_placement.h>
-#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/Count_stop_predicate.h>
-#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/LindstromTurk_cost.h>
-#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/LindstromTurk_placement.h>
-#include <CGAL/Surface_mesh_simplification/edge_collapse.h>
+#include "datagen/convex_decomposition_internal.h"
+
+#include <Eigen/Eigenvalues>
 #include <HACD/hacdHACD.h>
 #include <LinearMath/btConvexHullComputer.h>
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-#include <cstring>
-#include <fstream>
 #include <limits>
 #include <map>
-#include <mutex>
 #include <stdexcept>
-
-#include "core/file_utils.h"
-#include "core/json_utils.h"
 
 namespace gf {
 namespace {
 
-constexpr char kMagic[8] = {'G', 'F', 'H', 'U', 'L', 'L', 'S', '\0'};
-constexpr uint32_t kFormatVersion = 1;
-// Bumped whenever the decomposition's output changes, so DecompositionKey marks old caches stale.
-constexpr uint64_t kAlgorithmVersion = 3;
-// Far above anything the decomposition produces; a count beyond it means a corrupt file.
-constexpr uint32_t kMaxHulls = 1 << 16;
-constexpr uint32_t kMaxPointsPerHull = 1 << 16;
-// HACD normalises the mesh so that its bounding-box diagonal is 2 * scale.
-constexpr double kHacdScale = 1000.0;
-
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-using SurfaceMesh = CGAL::Surface_mesh<Kernel::Point_3>;
-
-// HACD::Compute writes the library globals gCancelRequest and HACD::iteration, so two decompositions
-// on different threads would race. It runs once per object on a small mesh, so serialising is cheap.
-std::mutex& HacdMutex() {
-  static std::mutex mutex;
-  return mutex;
-}
-
-struct Fnv64 {
-  uint64_t hash = 1469598103934665603ull;
-  void Bytes(const void* data, size_t size) {
-    const auto* bytes = static_cast<const unsigned char*>(data);
-    for (size_t i = 0; i < size; ++i) {
-      hash ^= bytes[i];
-      hash *= 1099511628211ull;
-    }
-  }
-  void U64(uint64_t v) {
-    unsigned char b[8];
-    for (int i = 0; i < 8; ++i) b[i] = static_cast<unsigned char>(v >> (8 * i));
-    Bytes(b, 8);
-  }
-  void Double(double v) {
-    uint64_t bits;
-    std::memcpy(&bits, &v, sizeof bits);
-    U64(bits);
-  }
-};
-
-// The welded mesh the decomposition works on, with the samples of the concavity measure: every vertex
-// with its area-weighted normal, then every face centroid with the face normal. Vertex normals alone
-// miss the walls of thin prisms (a fork's tines, the finger holes of scissors): there the big caps
-// dominate the average and the ray leaves through the cap.
-struct Surface {
-  std::vector<Eigen::Vector3d> points;
-  std::vector<Eigen::Vector3i> triangles;
-  std::vector<Eigen::Vector3d> sample_points;   // points.size() vertices, then one per triangle
-  std::vector<Eigen::Vector3d> sample_normals;  // unit outward (zero for isolated vertices)
-};
+using convex_decomposition_internal::HacdClusters;
+using convex_decomposition_internal::Surface;
 
 // Merges bit-identical vertices: HACD builds its dual graph from shared vertex indices, and a mesh
 // with split vertices would fall apart into one cluster per triangle.
@@ -128,7 +65,7 @@ struct Hull {
   bool valid = false;
   std::vector<int> vertices;            // hull vertices, as indices into Surface::points
   std::vector<Eigen::Vector4d> planes;  // outward unit normal n and offset d: n·x <= d inside
-  Eigen::Vector3d lo, hi;                // bounding box
+  Eigen::Vector3d lo, hi;               // bounding box
   double volume = 0.0;
 };
 
@@ -137,7 +74,8 @@ Hull ComputeHull(const Surface& surface, const std::vector<int>& ids) {
   if (ids.size() < 4) return hull;
   std::vector<double> coords;
   coords.reserve(3 * ids.size());
-  for (int id : ids) coords.insert(coords.end(), surface.points[id].data(), surface.points[id].data() + 3);
+  for (int id : ids)
+    coords.insert(coords.end(), surface.points[id].data(), surface.points[id].data() + 3);
   btConvexHullComputer computer;
   computer.compute(coords.data(), 3 * sizeof(double), static_cast<int>(ids.size()), 0, 0);
   if (computer.vertices.size() < 4 || computer.faces.size() < 4) return hull;
@@ -176,13 +114,14 @@ Hull ComputeHull(const Surface& surface, const std::vector<int>& ids) {
     hull.volume += 0.5 * twice_area * (d - n.dot(inside)) / 3.0;
   }
   hull.valid = hull.planes.size() >= 4 && hull.volume > 0.0;
+  std::sort(hull.vertices.begin(), hull.vertices.end());  // for SortedUnion
   return hull;
 }
 
 // Concavity of a hull: the longest stretch of empty space it covers, measured from every surface
 // sample inside it (its own, and any other part's it swallows) along the sample's outward normal to
-// the hull boundary. A hull over a mug's whole outer wall swallows the inner wall, whose normals cross
-// the cavity: concave, although every point of the outer wall itself lies on the hull.
+// the hull boundary. A hull over a mug's whole outer wall swallows the inner wall, whose normals
+// cross the cavity: concave, although every point of the outer wall itself lies on the hull.
 double Concavity(const Surface& surface, const Hull& hull) {
   constexpr double kOnBoundary = 1e-6;  // m; samples this far outside still count as on it
   double worst = 0.0;
@@ -209,8 +148,9 @@ double Concavity(const Surface& surface, const Hull& hull) {
   return worst;
 }
 
-// Up to `max_points` of the hull's vertices that keep the most volume (HACD's incremental hull picks
-// the point adding the most volume each time). ICHull has no global state, unlike HACD::HACD.
+// Up to `max_points` of the hull's vertices that keep the most volume (HACD's incremental hull
+// picks the point adding the most volume each time). ICHull touches none of libHACD's two writable
+// globals (gCancelRequest, HACD::iteration: both used by HACD::HACD only), so it needs no lock.
 HullPoints ReducedHull(const Surface& surface, const Hull& hull, int max_points) {
   HullPoints points;
   if (static_cast<int>(hull.vertices.size()) <= max_points) {
@@ -224,9 +164,28 @@ HullPoints ReducedHull(const Surface& surface, const Hull& hull, int max_points)
   }
   HACD::ICHull reduced;
   reduced.AddPoints(input.data(), input.size());
-  if (reduced.Process(static_cast<unsigned long>(max_points)) != HACD::ICHullErrorOK) {
-    throw std::runtime_error("convex decomposition: could not reduce a hull to " +
-                             std::to_string(max_points) + " points");
+  if (reduced.Process(static_cast<unsigned long>(max_points)) != HACD::ICHullErrorOK ||
+      static_cast<int>(reduced.GetMesh().GetNVertices()) > max_points) {
+    // ICHull gives up on nearly flat point sets; spread the points out greedily instead (farthest
+    // point first, from the vertex farthest from the centre).
+    const Eigen::Vector3d centre = 0.5 * (hull.lo + hull.hi);
+    std::vector<double> gap(hull.vertices.size(), std::numeric_limits<double>::infinity());
+    size_t next = 0;
+    for (size_t i = 0; i < hull.vertices.size(); ++i) {
+      if ((surface.points[hull.vertices[i]] - centre).norm() >
+          (surface.points[hull.vertices[next]] - centre).norm()) {
+        next = i;
+      }
+    }
+    for (int k = 0; k < max_points; ++k) {
+      const Eigen::Vector3d& chosen = surface.points[hull.vertices[next]];
+      points.push_back(chosen);
+      for (size_t i = 0; i < hull.vertices.size(); ++i) {
+        gap[i] = std::min(gap[i], (surface.points[hull.vertices[i]] - chosen).norm());
+        if (gap[i] > gap[next]) next = i;
+      }
+    }
+    return points;
   }
   const size_t n = reduced.GetMesh().GetNVertices();
   std::vector<HACD::Vec3<HACD::Real>> out(n);
@@ -234,101 +193,6 @@ HullPoints ReducedHull(const Surface& surface, const Hull& hull, int max_points)
   reduced.GetMesh().GetIFS(out.data(), triangles.data());
   for (const auto& p : out) points.emplace_back(p.X(), p.Y(), p.Z());
   return points;
-}
-
-// A copy with at most `max_faces` faces for HACD. Empty when the mesh is small enough already or not
-// manifold enough for CGAL (then HACD runs on the original, slowly but correctly).
-bool Simplify(const Surface& surface, int max_faces, SurfaceMesh* out) {
-  if (static_cast<int>(surface.triangles.size()) <= max_faces) return false;
-  SurfaceMesh mesh;
-  std::vector<SurfaceMesh::Vertex_index> vertices;
-  for (const Eigen::Vector3d& p : surface.points) {
-    vertices.push_back(mesh.add_vertex(Kernel::Point_3(p.x(), p.y(), p.z())));
-  }
-  for (const Eigen::Vector3i& t : surface.triangles) {
-    if (mesh.add_face(vertices[t[0]], vertices[t[1]], vertices[t[2]]) == SurfaceMesh::null_face()) {
-      return false;
-    }
-  }
-  namespace SMS = CGAL::Surface_mesh_simplification;
-  // A closed triangle mesh has 3/2 edges per face.
-  SMS::Count_stop_predicate<SurfaceMesh> stop(static_cast<size_t>(1.5 * max_faces));
-  SMS::Bounded_normal_change_placement<SMS::LindstromTurk_placement<SurfaceMesh>> placement;
-  SMS::edge_collapse(mesh, stop,
-                     CGAL::parameters::get_cost(SMS::LindstromTurk_cost<SurfaceMesh>())
-                         .get_placement(placement));
-  mesh.collect_garbage();
-  *out = std::move(mesh);
-  return true;
-}
-
-// HACD's clusters, as the cluster of each of `surface`'s triangles.
-std::vector<int> HacdClusters(const Surface& surface,
-                              const ConvexDecompositionOptions& options,
-                              double diagonal) {
-  std::vector<HACD::Vec3<HACD::Real>> points;
-  std::vector<HACD::Vec3<long>> triangles;
-  SurfaceMesh simplified;
-  const bool is_simplified = Simplify(surface, options.hacd_max_faces, &simplified);
-  if (is_simplified) {
-    for (SurfaceMesh::Vertex_index v : simplified.vertices()) {
-      const Kernel::Point_3& p = simplified.point(v);
-      points.emplace_back(p.x(), p.y(), p.z());
-    }
-    for (SurfaceMesh::Face_index f : simplified.faces()) {
-      long corner[3], k = 0;
-      for (SurfaceMesh::Vertex_index v : CGAL::vertices_around_face(simplified.halfedge(f), simplified)) {
-        corner[k++] = static_cast<long>(v.idx());
-      }
-      triangles.emplace_back(corner[0], corner[1], corner[2]);
-    }
-  } else {
-    for (const Eigen::Vector3d& p : surface.points) points.emplace_back(p.x(), p.y(), p.z());
-    for (const Eigen::Vector3i& t : surface.triangles) triangles.emplace_back(t[0], t[1], t[2]);
-  }
-
-  std::vector<long> partition(triangles.size());
-  {
-    HACD::HACD hacd;
-    hacd.SetPoints(points.data());  // HACD normalises and denormalises these in place
-    hacd.SetNPoints(points.size());
-    hacd.SetTriangles(triangles.data());
-    hacd.SetNTriangles(triangles.size());
-    hacd.SetScaleFactor(kHacdScale);
-    hacd.SetNClusters(static_cast<size_t>(options.hacd_clusters));
-    hacd.SetConcavity(options.concavity * 2.0 * kHacdScale / diagonal);
-    hacd.SetNVerticesPerCH(static_cast<size_t>(options.max_vertices_per_hull));
-    hacd.SetCompacityWeight(options.compacity_weight);
-    hacd.SetVolumeWeight(options.volume_weight);
-    // Extra distance points need a ray cast per face against every face (quadratic); face points
-    // multiply the cost by about four for little change in the clusters.
-    hacd.SetAddExtraDistPoints(false);
-    hacd.SetAddNeighboursDistPoints(false);
-    hacd.SetAddFacesPoints(true);
-    std::lock_guard<std::mutex> lock(HacdMutex());
-    if (!hacd.Compute(/*fullCH=*/false, /*exportDistPoints=*/false) || hacd.GetNClusters() == 0) {
-      throw std::runtime_error("convex decomposition: HACD failed on the mesh");
-    }
-    std::copy(hacd.GetPartition(), hacd.GetPartition() + triangles.size(), partition.begin());
-  }
-
-  std::vector<int> clusters(surface.triangles.size());
-  if (!is_simplified) {
-    for (size_t t = 0; t < clusters.size(); ++t) clusters[t] = static_cast<int>(partition[t]);
-    return clusters;
-  }
-  // Each original face joins the cluster of the simplified face nearest to its centroid.
-  using Primitive = CGAL::AABB_face_graph_triangle_primitive<SurfaceMesh>;
-  using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
-  Tree tree(faces(simplified).first, faces(simplified).second, simplified);
-  for (size_t t = 0; t < clusters.size(); ++t) {
-    const Eigen::Vector3i& tri = surface.triangles[t];
-    const Eigen::Vector3d c =
-        (surface.points[tri[0]] + surface.points[tri[1]] + surface.points[tri[2]]) / 3.0;
-    const auto nearest = tree.closest_point_and_primitive(Kernel::Point_3(c.x(), c.y(), c.z()));
-    clusters[t] = static_cast<int>(partition[nearest.second.idx()]);
-  }
-  return clusters;
 }
 
 struct Part {
@@ -353,9 +217,10 @@ struct Merge {
 
 Merge TryMerge(const Surface& surface, const Part& a, const Part& b) {
   Merge merge;
-  merge.hull = ComputeHull(surface,
-                           a.hull.valid && b.hull.valid ? SortedUnion(a.hull.vertices, b.hull.vertices)
-                                                        : SortedUnion(a.vertices, b.vertices));
+  merge.hull =
+      ComputeHull(surface,
+                  a.hull.valid && b.hull.valid ? SortedUnion(a.hull.vertices, b.hull.vertices)
+                                               : SortedUnion(a.vertices, b.vertices));
   if (merge.hull.valid) merge.concavity = Concavity(surface, merge.hull);
   return merge;
 }
@@ -370,35 +235,62 @@ std::vector<int> FaceVertices(const Surface& surface, const std::vector<int>& fa
   return vertices;
 }
 
-// Adds `faces` as one part, or, while its hull is too concave, as the parts of its halves (cut by the
-// plane through the face centroids' mean, across their widest spread). HACD judges a cluster only by
-// its own surface and so keeps, e.g., a mug's whole outer wall as one cluster, whose hull fills the
-// cup; merging alone could never undo that.
-void SplitConcave(const Surface& surface,
+// Adds `faces` as one part, or, while its hull is too concave, as the parts of its halves (cut by
+// the plane through the face centroids' mean, across their widest spread). HACD judges a cluster
+// only by its own surface and so keeps, e.g., a mug's whole outer wall as one cluster, whose hull
+// fills the cup; merging alone could never undo that.
+// A part of the surface: its faces' vertices and their hull. A flat patch (one triangle, a disc of
+// coplanar faces) has no volume; it gets a slab behind it instead, `thickness` deep against its
+// normal, because the solid lies there. Forcing flat patches to merge with a neighbour would make
+// wedges over empty space (a mug's inner bottom with a strip of its wall).
+Part MakePart(Surface* surface, const std::vector<int>& faces, double thickness) {
+  Part part;
+  part.vertices = FaceVertices(*surface, faces);
+  part.hull = ComputeHull(*surface, part.vertices);
+  if (part.hull.valid) return part;
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  for (int t : faces) {
+    const Eigen::Vector3i& tri = surface->triangles[t];
+    normal += (surface->points[tri[1]] - surface->points[tri[0]])
+                  .cross(surface->points[tri[2]] - surface->points[tri[0]]);
+  }
+  if (!(normal.norm() > 0.0)) return part;
+  normal.normalize();
+  const size_t count = part.vertices.size();
+  for (size_t i = 0; i < count; ++i) {
+    // Extra points only: the concavity samples stay those of the real surface.
+    part.vertices.push_back(static_cast<int>(surface->points.size()));
+    surface->points.push_back(surface->points[part.vertices[i]] - thickness * normal);
+  }
+  part.hull = ComputeHull(*surface, part.vertices);
+  return part;
+}
+
+void SplitConcave(Surface* surface,
                   const std::vector<int>& faces,
                   double concavity,
                   int depth,
                   std::vector<Part>* parts) {
   constexpr int kMaxDepth = 10;
-  Part part;
-  part.vertices = FaceVertices(surface, faces);
-  part.hull = ComputeHull(surface, part.vertices);
+  Part part = MakePart(surface, faces, 0.5 * concavity);
   if (faces.size() < 2 || depth >= kMaxDepth ||
-      (part.hull.valid && Concavity(surface, part.hull) <= concavity)) {
+      (part.hull.valid && Concavity(*surface, part.hull) <= concavity)) {
     parts->push_back(std::move(part));
     return;
   }
   std::vector<Eigen::Vector3d> centres;
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (int t : faces) {
-    const Eigen::Vector3i& tri = surface.triangles[t];
-    centres.push_back((surface.points[tri[0]] + surface.points[tri[1]] + surface.points[tri[2]]) / 3.0);
+    const Eigen::Vector3i& tri = surface->triangles[t];
+    centres.push_back(
+        (surface->points[tri[0]] + surface->points[tri[1]] + surface->points[tri[2]]) / 3.0);
     mean += centres.back();
   }
   mean /= static_cast<double>(faces.size());
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
   for (const Eigen::Vector3d& c : centres) scatter += (c - mean) * (c - mean).transpose();
-  const Eigen::Vector3d axis = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors().col(2);
+  const Eigen::Vector3d axis =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors().col(2);
   std::vector<int> below, above;
   for (size_t i = 0; i < faces.size(); ++i) {
     ((centres[i] - mean).dot(axis) < 0.0 ? below : above).push_back(faces[i]);
@@ -412,8 +304,12 @@ void SplitConcave(const Surface& surface,
 }
 
 // Greedy merging of adjacent parts, cheapest first, while the merged hull's concavity stays within
-// `concavity` or there are more than `max_parts`. Flat parts (no hull) merge first, whatever it costs.
-void MergeParts(const Surface& surface, double concavity, size_t max_parts, std::vector<Part>* parts) {
+// `concavity` or there are more than `max_parts`. Flat parts (no hull) merge first, whatever it
+// costs.
+void MergeParts(const Surface& surface,
+                double concavity,
+                size_t max_parts,
+                std::vector<Part>* parts) {
   std::map<std::pair<size_t, size_t>, Merge> merges;  // (i < j) -> merge; ordered for determinism
   auto evaluate = [&](size_t i, size_t j) {
     merges[{std::min(i, j), std::max(i, j)}] = TryMerge(surface, (*parts)[i], (*parts)[j]);
@@ -429,7 +325,8 @@ void MergeParts(const Surface& surface, double concavity, size_t max_parts, std:
     bool best_forced = false;
     for (auto it = merges.begin(); it != merges.end(); ++it) {
       if (!it->second.hull.valid) continue;
-      const bool forced = !(*parts)[it->first.first].hull.valid || !(*parts)[it->first.second].hull.valid;
+      const bool forced =
+          !(*parts)[it->first.first].hull.valid || !(*parts)[it->first.second].hull.valid;
       if (best == merges.end() || (forced && !best_forced) ||
           (forced == best_forced && it->second.concavity < best->second.concavity)) {
         best = it;
@@ -475,27 +372,35 @@ void MergeParts(const Surface& surface, double concavity, size_t max_parts, std:
 
 void ConvexDecompositionOptions::Check() const {
   CheckOption(max_hulls >= 1 && max_hulls <= 256, "decomp_max_hulls", "an integer in [1, 256]");
-  CheckOption(std::isfinite(concavity) && concavity > 0.0 && concavity < 1.0, "decomp_concavity",
+  CheckOption(std::isfinite(concavity) && concavity > 0.0 && concavity < 1.0,
+              "decomp_concavity",
               "a length in (0, 1) m");
   CheckOption(max_vertices_per_hull >= 4 && max_vertices_per_hull <= 1024,
-              "decomp_max_vertices_per_hull", "an integer in [4, 1024]");
-  CheckOption(hacd_max_faces >= 20 && hacd_max_faces <= 100000, "decomp_hacd_max_faces",
+              "decomp_max_vertices_per_hull",
+              "an integer in [4, 1024]");
+  CheckOption(hacd_max_faces >= 20 && hacd_max_faces <= 100000,
+              "decomp_hacd_max_faces",
               "an integer in [20, 100000]");
-  CheckOption(hacd_clusters >= 1 && hacd_clusters <= 10000, "decomp_hacd_clusters",
+  CheckOption(hacd_clusters >= 1 && hacd_clusters <= 10000,
+              "decomp_hacd_clusters",
               "an integer in [1, 10000]");
-  CheckOption(compacity_weight >= 0.0 && compacity_weight <= 10.0, "decomp_compacity_weight",
+  CheckOption(compacity_weight >= 0.0 && compacity_weight <= 10.0,
+              "decomp_compacity_weight",
               "a weight in [0, 10]");
-  CheckOption(volume_weight >= 0.0 && volume_weight <= 10.0, "decomp_volume_weight",
-              "a weight in [0, 10]");
+  CheckOption(
+      volume_weight >= 0.0 && volume_weight <= 10.0, "decomp_volume_weight", "a weight in [0, 10]");
   CheckOption(min_hull_volume_fraction >= 0.0 && min_hull_volume_fraction < 0.5,
-              "decomp_min_hull_volume_fraction", "a fraction in [0, 0.5)");
+              "decomp_min_hull_volume_fraction",
+              "a fraction in [0, 0.5)");
 }
 
 void ConvexDecompositionOptions::Register(OptionRegistry* r) {
   r->Add("decomp_max_hulls", &max_hulls, "convex hulls per object, at most");
   r->Add("decomp_concavity", &concavity, "largest concavity a hull may hide, m");
   r->Add("decomp_max_vertices_per_hull", &max_vertices_per_hull, "points kept per hull");
-  r->Add("decomp_hacd_max_faces", &hacd_max_faces, "HACD runs on a copy simplified to this many faces");
+  r->Add("decomp_hacd_max_faces",
+         &hacd_max_faces,
+         "HACD runs on a copy simplified to this many faces");
   r->Add("decomp_hacd_clusters", &hacd_clusters, "HACD stops at this many clusters");
   r->Add("decomp_compacity_weight", &compacity_weight, "HACD compactness weight (alpha)");
   r->Add("decomp_volume_weight", &volume_weight, "HACD volume weight (beta)");
@@ -507,7 +412,7 @@ void ConvexDecompositionOptions::Register(OptionRegistry* r) {
 std::vector<HullPoints> DecomposeConvex(const TriangleMesh& mesh,
                                         const ConvexDecompositionOptions& options) {
   options.Check();
-  const Surface surface = Weld(mesh);
+  Surface surface = Weld(mesh);
   if (surface.points.size() < 4 || surface.triangles.size() < 4) {
     throw std::runtime_error("convex decomposition: the mesh has " +
                              std::to_string(surface.points.size()) + " distinct vertices and " +
@@ -526,9 +431,11 @@ std::vector<HullPoints> DecomposeConvex(const TriangleMesh& mesh,
   for (const Eigen::Vector3d& p : surface.points) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
   const std::vector<int> clusters = HacdClusters(surface, options, (hi - lo).norm());
   std::map<int, std::vector<int>> cluster_faces;
-  for (size_t t = 0; t < clusters.size(); ++t) cluster_faces[clusters[t]].push_back(static_cast<int>(t));
+  for (size_t t = 0; t < clusters.size(); ++t)
+    cluster_faces[clusters[t]].push_back(static_cast<int>(t));
   std::vector<Part> parts;
-  for (const auto& [id, faces] : cluster_faces) SplitConcave(surface, faces, options.concavity, 0, &parts);
+  for (const auto& [id, faces] : cluster_faces)
+    SplitConcave(&surface, faces, options.concavity, 0, &parts);
   std::vector<std::vector<size_t>> parts_of_vertex(surface.points.size());
   for (size_t i = 0; i < parts.size(); ++i) {
     for (int v : parts[i].vertices) parts_of_vertex[v].push_back(i);
@@ -567,152 +474,6 @@ std::vector<HullPoints> DecomposeConvex(const TriangleMesh& mesh,
                              std::to_string(options.max_hulls) + " (flat parts cannot merge)");
   }
   return result;
-}
-
-namespace {
-
-// Little-endian serialisation, independent of the host's byte order.
-void PutU32(std::string* out, uint32_t v) {
-  for (int i = 0; i < 4; ++i) out->push_back(static_cast<char>((v >> (8 * i)) & 0xff));
-}
-void PutU64(std::string* out, uint64_t v) {
-  for (int i = 0; i < 8; ++i) out->push_back(static_cast<char>((v >> (8 * i)) & 0xff));
-}
-
-class Reader {
- public:
-  Reader(const std::string& data, const std::string& path) : data_(data), path_(path) {}
-  uint64_t U(int bytes) {
-    if (pos_ + bytes > data_.size()) Fail("truncated");
-    uint64_t v = 0;
-    for (int i = 0; i < bytes; ++i) {
-      v |= static_cast<uint64_t>(static_cast<unsigned char>(data_[pos_ + i])) << (8 * i);
-    }
-    pos_ += bytes;
-    return v;
-  }
-  double Double() {
-    const uint64_t bits = U(8);
-    double v;
-    std::memcpy(&v, &bits, sizeof v);
-    if (!std::isfinite(v)) Fail("non-finite coordinate");
-    return v;
-  }
-  size_t pos() const { return pos_; }
-  [[noreturn]] void Fail(const std::string& what) const {
-    throw InputError(path_ + ": hull cache: " + what + " (at byte " + std::to_string(pos_) +
-                     "); delete the file to recompute it");
-  }
-
- private:
-  const std::string& data_;
-  const std::string& path_;
-  size_t pos_ = 0;
-};
-
-}  // namespace
-
-uint64_t DecompositionKey(const TriangleMesh& mesh, const ConvexDecompositionOptions& options) {
-  Fnv64 h;
-  h.U64(kFormatVersion);
-  h.U64(kAlgorithmVersion);
-  h.U64(mesh.vertices.size());
-  for (const Eigen::Vector3d& v : mesh.vertices) {
-    for (int i = 0; i < 3; ++i) h.Double(v[i]);
-  }
-  h.U64(mesh.faces.size());
-  for (const Eigen::Vector3i& f : mesh.faces) {
-    for (int i = 0; i < 3; ++i) h.U64(static_cast<uint64_t>(static_cast<int64_t>(f[i])));
-  }
-  h.U64(static_cast<uint64_t>(options.max_hulls));
-  h.Double(options.concavity);
-  h.U64(static_cast<uint64_t>(options.max_vertices_per_hull));
-  h.U64(static_cast<uint64_t>(options.hacd_max_faces));
-  h.U64(static_cast<uint64_t>(options.hacd_clusters));
-  h.Double(options.compacity_weight);
-  h.Double(options.volume_weight);
-  h.Double(options.min_hull_volume_fraction);
-  return h.hash;
-}
-
-void SaveHulls(const std::string& path, const std::vector<HullPoints>& hulls, uint64_t key) {
-  if (hulls.size() > kMaxHulls) throw std::invalid_argument("SaveHulls: too many hulls");
-  std::string data(kMagic, sizeof kMagic);
-  PutU32(&data, kFormatVersion);
-  PutU64(&data, key);
-  PutU32(&data, static_cast<uint32_t>(hulls.size()));
-  for (const HullPoints& hull : hulls) {
-    if (hull.size() > kMaxPointsPerHull) throw std::invalid_argument("SaveHulls: hull too large");
-    PutU32(&data, static_cast<uint32_t>(hull.size()));
-    for (const Eigen::Vector3d& p : hull) {
-      for (int i = 0; i < 3; ++i) {
-        uint64_t bits;
-        std::memcpy(&bits, &p[i], sizeof bits);
-        PutU64(&data, bits);
-      }
-    }
-  }
-  Fnv64 checksum;
-  checksum.Bytes(data.data(), data.size());
-  PutU64(&data, checksum.hash);
-  WriteFileAtomically(path, data);
-}
-
-std::vector<HullPoints> LoadHulls(const std::string& path, uint64_t* key) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": hull cache: cannot open the file");
-  const std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  Reader reader(data, path);
-  if (data.size() < sizeof kMagic || std::memcmp(data.data(), kMagic, sizeof kMagic) != 0) {
-    reader.Fail("not a GFHULLS file (bad magic)");
-  }
-  if (data.size() < sizeof kMagic + 8) reader.Fail("truncated");
-  Fnv64 checksum;
-  checksum.Bytes(data.data(), data.size() - 8);
-  uint64_t stored = 0;
-  for (int i = 0; i < 8; ++i) {
-    stored |= static_cast<uint64_t>(static_cast<unsigned char>(data[data.size() - 8 + i])) << (8 * i);
-  }
-  if (stored != checksum.hash) reader.Fail("checksum mismatch (corrupted or truncated)");
-
-  reader.U(8);  // the magic, checked above
-  const uint32_t version = static_cast<uint32_t>(reader.U(4));
-  if (version != kFormatVersion) reader.Fail("unsupported version " + std::to_string(version));
-  const uint64_t file_key = reader.U(8);
-  const uint32_t count = static_cast<uint32_t>(reader.U(4));
-  if (count == 0 || count > kMaxHulls) reader.Fail("implausible hull count " + std::to_string(count));
-  std::vector<HullPoints> hulls(count);
-  for (HullPoints& hull : hulls) {
-    const uint32_t n = static_cast<uint32_t>(reader.U(4));
-    if (n < 4 || n > kMaxPointsPerHull) reader.Fail("implausible point count " + std::to_string(n));
-    if (reader.pos() + size_t{n} * 24 + 8 > data.size()) reader.Fail("truncated");
-    hull.resize(n);
-    for (Eigen::Vector3d& p : hull) {
-      for (int i = 0; i < 3; ++i) p[i] = reader.Double();
-    }
-  }
-  if (reader.pos() + 8 != data.size()) reader.Fail("trailing bytes after the last hull");
-  if (key) *key = file_key;
-  return hulls;
-}
-
-std::vector<HullPoints> DecomposeConvexCached(const TriangleMesh& mesh,
-                                              const ConvexDecompositionOptions& options,
-                                              const std::string& cache_path) {
-  if (cache_path.empty()) return DecomposeConvex(mesh, options);
-  const uint64_t key = DecompositionKey(mesh, options);
-  if (FileExists(cache_path)) {
-    try {
-      uint64_t file_key = 0;
-      std::vector<HullPoints> hulls = LoadHulls(cache_path, &file_key);
-      if (file_key == key) return hulls;
-    } catch (const InputError&) {
-      // A corrupt cache is recomputed and overwritten below.
-    }
-  }
-  std::vector<HullPoints> hulls = DecomposeConvex(mesh, options);
-  SaveHulls(cache_path, hulls, key);
-  return hulls;
 }
 
 }  // namespace gf

@@ -1,22 +1,29 @@
 #include "datagen/grasp_sim.h"
 
+#include "datagen/convex_decomposition.h"
+#include "datagen/grasp_sim_internal.h"
+
 #include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
-
-#include "datagen/convex_decomposition.h"
-#include "datagen/grasp_sim_internal.h"
 
 namespace gf {
 namespace grasp_sim_internal {
 
 btTransform ToBt(const Eigen::Isometry3d& T) {
   const Eigen::Matrix3d& R = T.linear();
-  const btMatrix3x3 basis(btScalar(R(0, 0)), btScalar(R(0, 1)), btScalar(R(0, 2)),
-                          btScalar(R(1, 0)), btScalar(R(1, 1)), btScalar(R(1, 2)),
-                          btScalar(R(2, 0)), btScalar(R(2, 1)), btScalar(R(2, 2)));
+  const btMatrix3x3 basis(btScalar(R(0, 0)),
+                          btScalar(R(0, 1)),
+                          btScalar(R(0, 2)),
+                          btScalar(R(1, 0)),
+                          btScalar(R(1, 1)),
+                          btScalar(R(1, 2)),
+                          btScalar(R(2, 0)),
+                          btScalar(R(2, 1)),
+                          btScalar(R(2, 2)));
   return btTransform(basis, ToBtLength(T.translation()));
 }
 
@@ -38,7 +45,8 @@ void ShapeSet::Finish(const std::vector<btTransform>& child_poses) {
     return;
   }
   compound = std::make_unique<btCompoundShape>(true, static_cast<int>(children.size()));
-  for (size_t i = 0; i < children.size(); ++i) compound->addChildShape(child_poses[i], children[i].get());
+  for (size_t i = 0; i < children.size(); ++i)
+    compound->addChildShape(child_poses[i], children[i].get());
   root = compound.get();
 }
 
@@ -46,9 +54,10 @@ namespace {
 
 std::unique_ptr<btBoxShape> MakeBox(const OrientedBox& box, double margin) {
   auto shape = std::make_unique<btBoxShape>(ToBtLength(0.5 * box.size));
-  shape->setMargin(btScalar(margin * kScale));  // a box's margin lies inside it: the solid stays exact
-  // Polyhedral features make Bullet clip face against face: a whole contact patch per pad instead of
-  // one GJK point per step, around which the object could spin.
+  shape->setMargin(
+      btScalar(margin * kScale));  // a box's margin lies inside it: the solid stays exact
+  // Polyhedral features make Bullet clip face against face: a whole contact patch per pad instead
+  // of one GJK point per step, around which the object could spin.
   shape->initializePolyhedralFeatures();
   return shape;
 }
@@ -86,7 +95,8 @@ SimulatorImpl::SimulatorImpl(const GripperModel& g, const GraspSimOptions& o)
     for (size_t i = gripper.palm_boxes.size() + f; i < all.size(); i += 2) boxes.push_back(all[i]);
     // Body origin at the pad centre: the squeeze then acts through the centre of mass and does not
     // tilt the finger on its rail (a tilted pair of fingers is a wedge that pushes the object out
-    // through the fingertips). The hand is kinematic, so the real mass distribution does not matter.
+    // through the fingertips). The hand is kinematic, so the real mass distribution does not
+    // matter.
     const Eigen::Vector3d origin = pads[f].center;
     finger_origin_open[f] = origin;
     closing_direction[f] = Eigen::Vector3d(f == 0 ? -1.0 : 1.0, 0.0, 0.0);
@@ -118,42 +128,57 @@ using grasp_sim_internal::SimulatorImpl;
 void GraspSimOptions::Check() const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   CheckOption(positive(time_step) && time_step <= 0.02, "sim_time_step", "a step in (0, 0.02] s");
-  CheckOption(solver_iterations >= 1 && solver_iterations <= 1000, "sim_solver_iterations",
+  CheckOption(solver_iterations >= 1 && solver_iterations <= 1000,
+              "sim_solver_iterations",
               "an integer in [1, 1000]");
-  CheckOption(closing_speed >= 0.0 && closing_speed < 10.0, "sim_closing_speed",
+  CheckOption(closing_speed >= 0.0 && closing_speed < 10.0,
+              "sim_closing_speed",
               "a speed in [0, 10) m/s (0: the gripper's finger_speed)");
-  CheckOption(close_time >= 0.0 && close_time < 60.0, "sim_close_time",
+  CheckOption(close_time >= 0.0 && close_time < 60.0,
+              "sim_close_time",
               "a duration in [0, 60) s (0: automatic)");
-  CheckOption(stall_speed_fraction > 0.0 && stall_speed_fraction < 1.0, "sim_stall_speed_fraction",
+  CheckOption(stall_speed_fraction > 0.0 && stall_speed_fraction < 1.0,
+              "sim_stall_speed_fraction",
               "a fraction in (0, 1)");
-  CheckOption(stall_steps >= 1 && stall_steps <= 1000, "sim_stall_steps", "an integer in [1, 1000]");
-  CheckOption(settle_steps >= 0 && settle_steps <= 10000, "sim_settle_steps",
-              "an integer in [0, 10000]");
-  CheckOption(shake_distance >= 0.0 && shake_distance < 1.0, "sim_shake_distance",
+  CheckOption(stall_time > 0.0 && stall_time < 10.0, "sim_stall_time", "a duration in (0, 10) s");
+  CheckOption(
+      settle_time >= 0.0 && settle_time < 10.0, "sim_settle_time", "a duration in [0, 10) s");
+  CheckOption(shake_distance >= 0.0 && shake_distance < 1.0,
+              "sim_shake_distance",
               "a distance in [0, 1) m");
-  CheckOption(shake_angle >= 0.0 && shake_angle <= grasp_sim_internal::kPi, "sim_shake_angle", "an angle in [0, pi]");
-  CheckOption(positive(shake_period) && shake_period < 60.0, "sim_shake_period",
-              "a duration in (0, 60) s");
+  CheckOption(shake_angle >= 0.0 && shake_angle <= grasp_sim_internal::kPi,
+              "sim_shake_angle",
+              "an angle in [0, pi]");
+  CheckOption(
+      positive(shake_period) && shake_period < 60.0, "sim_shake_period", "a duration in (0, 60) s");
   CheckOption(positive(shake_rotation_period) && shake_rotation_period < 60.0,
-              "sim_shake_rotation_period", "a duration in (0, 60) s");
-  CheckOption(shake_rotation_delay >= 0.0 && shake_rotation_delay < 60.0, "sim_shake_rotation_delay",
+              "sim_shake_rotation_period",
+              "a duration in (0, 60) s");
+  CheckOption(shake_rotation_delay >= 0.0 && shake_rotation_delay < 60.0,
+              "sim_shake_rotation_delay",
               "a delay in [0, 60) s");
   CheckOption(min_width >= 0.0 && min_width < 0.1, "sim_min_width", "a width in [0, 0.1) m");
-  CheckOption(held_contact_steps >= 1 && held_contact_steps <= 1000, "sim_held_contact_steps",
-              "an integer in [1, 1000]");
-  CheckOption(lost_contact_steps >= 1 && lost_contact_steps <= 100000, "sim_lost_contact_steps",
-              "an integer in [1, 100000]");
+  CheckOption(held_contact_time > 0.0 && held_contact_time < 10.0,
+              "sim_held_contact_time",
+              "a duration in (0, 10) s");
+  CheckOption(lost_contact_time > 0.0 && lost_contact_time < 60.0,
+              "sim_lost_contact_time",
+              "a duration in (0, 60) s");
   CheckOption(positive(lost_distance), "sim_lost_distance", "a positive distance in m");
-  CheckOption(positive(object_mass) && object_mass < 1000.0, "sim_object_mass",
-              "a mass in (0, 1000) kg");
-  CheckOption(object_friction >= 0.0 && object_friction <= 10.0, "sim_object_friction",
+  CheckOption(
+      positive(object_mass) && object_mass < 1000.0, "sim_object_mass", "a mass in (0, 1000) kg");
+  CheckOption(object_friction >= 0.0 && object_friction <= 10.0,
+              "sim_object_friction",
               "a coefficient in [0, 10]");
-  CheckOption(positive(collision_margin) && collision_margin <= 0.01, "sim_collision_margin",
+  CheckOption(positive(collision_margin) && collision_margin <= 0.01,
+              "sim_collision_margin",
               "a margin in (0, 0.01] m");
-  CheckOption(min_finger_mass >= 0.0 && min_finger_mass < 100.0, "sim_min_finger_mass",
+  CheckOption(min_finger_mass >= 0.0 && min_finger_mass < 100.0,
+              "sim_min_finger_mass",
               "a mass in [0, 100) kg");
   CheckOption(pad_spinning_friction >= 0.0 && pad_spinning_friction <= 1.0,
-              "sim_pad_spinning_friction", "a coefficient in [0, 1] m");
+              "sim_pad_spinning_friction",
+              "a coefficient in [0, 1] m");
 }
 
 void GraspSimOptions::Register(OptionRegistry* r) {
@@ -161,28 +186,34 @@ void GraspSimOptions::Register(OptionRegistry* r) {
   r->Add("sim_solver_iterations", &solver_iterations, "constraint solver iterations per step");
   r->Add("sim_closing_speed", &closing_speed, "finger closing speed, m/s (0: the gripper's)");
   r->Add("sim_close_time", &close_time, "longest closing phase, s (0: automatic)");
-  r->Add("sim_stall_speed_fraction", &stall_speed_fraction,
+  r->Add("sim_stall_speed_fraction",
+         &stall_speed_fraction,
          "fingers stalled below this fraction of the closing speed");
-  r->Add("sim_stall_steps", &stall_steps, "consecutive slow steps that count as a stall");
-  r->Add("sim_settle_steps", &settle_steps, "squeezing steps after the stall before shaking");
+  r->Add("sim_stall_time", &stall_time, "window over which slow closing counts as a stall, s");
+  r->Add("sim_settle_time", &settle_time, "squeezing time after the stall before shaking, s");
   r->Add("sim_shake_distance", &shake_distance, "shake amplitude along the approach, m");
   r->Add("sim_shake_angle", &shake_angle, "shake amplitude about the pitch (finger) axis, rad");
   r->Add("sim_shake_period", &shake_period, "duration of the translation shake cycle, s");
-  r->Add("sim_shake_rotation_period", &shake_rotation_period,
+  r->Add("sim_shake_rotation_period",
+         &shake_rotation_period,
          "duration of the rotation shake cycle, s");
-  r->Add("sim_shake_rotation_delay", &shake_rotation_delay,
+  r->Add("sim_shake_rotation_delay",
+         &shake_rotation_delay,
          "start of the rotation cycle after the translation's, s (0: together)");
   r->Add("sim_min_width", &min_width, "opening below which nothing is held, m");
-  r->Add("sim_held_contact_steps", &held_contact_steps,
-         "held: both pads touched within this many final steps");
-  r->Add("sim_lost_contact_steps", &lost_contact_steps,
-         "lost: no pad contact for this many steps while shaking");
+  r->Add("sim_held_contact_time",
+         &held_contact_time,
+         "held: both pads touched within this final time, s");
+  r->Add("sim_lost_contact_time",
+         &lost_contact_time,
+         "lost: no pad contact for this long while shaking, s");
   r->Add("sim_lost_distance", &lost_distance, "lost: the object moved this far in the hand, m");
   r->Add("sim_object_mass", &object_mass, "default object mass, kg");
   r->Add("sim_object_friction", &object_friction, "default object friction coefficient");
   r->Add("sim_collision_margin", &collision_margin, "Bullet collision margin, m");
   r->Add("sim_min_finger_mass", &min_finger_mass, "lower bound of the simulated finger mass, kg");
-  r->Add("sim_pad_spinning_friction", &pad_spinning_friction,
+  r->Add("sim_pad_spinning_friction",
+         &pad_spinning_friction,
          "torsional friction of the pads about the contact normal, m");
 }
 
@@ -195,11 +226,19 @@ bool GraspTrialResult::operator==(const GraspTrialResult& o) const {
 
 std::string ToString(const GraspTrialResult& r) {
   char text[256];
-  std::snprintf(text, sizeof text,
+  std::snprintf(text,
+                sizeof text,
                 "held=%d reason=%d closing=(%.5f m, %.4f rad) shaking=(%.5f m, %.4f rad) "
                 "width=%.5f contacts=%d steps=%d",
-                r.held ? 1 : 0, static_cast<int>(r.reason), r.closing_linear, r.closing_angular,
-                r.shaking_linear, r.shaking_angular, r.final_width, r.contact_count, r.steps);
+                r.held ? 1 : 0,
+                static_cast<int>(r.reason),
+                r.closing_linear,
+                r.closing_angular,
+                r.shaking_linear,
+                r.shaking_angular,
+                r.final_width,
+                r.contact_count,
+                r.steps);
   return text;
 }
 
@@ -230,7 +269,8 @@ void GraspSimulator::SetObject(const std::vector<std::vector<Eigen::Vector3d>>& 
   if (!(props.volume > 0.0)) {
     throw std::invalid_argument("SetObject: the mesh volume is not positive (not watertight?)");
   }
-  if (!(mass > 0.0 && std::isfinite(mass))) throw std::invalid_argument("SetObject: mass must be > 0");
+  if (!(mass > 0.0 && std::isfinite(mass)))
+    throw std::invalid_argument("SetObject: mass must be > 0");
   if (!(friction >= 0.0 && std::isfinite(friction))) {
     throw std::invalid_argument("SetObject: friction must be >= 0");
   }

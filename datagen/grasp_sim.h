@@ -1,33 +1,44 @@
 // The physics label of one grasp: a free-floating gripper closes on a free object and shakes it.
 //
-// Semantics follow ACRONYM (Eppner et al. 2021): no gravity, the object free (a compound of convex
-// hulls with the given mass and friction, inertia from its mesh), the gripper free-floating (its hand
-// moves on a prescribed path; two prismatic fingers are driven by force-limited motors with the
-// gripper config's finger_force). The gripper starts fully open at the grasp pose (the caller only
-// simulates grasps whose open gripper is collision-free), closes until the fingers stall, then shakes:
-// forward and back along the approach (+z) by shake_distance, then ± shake_angle about the pitch axis
-// (the grasp x axis, along which the fingers move) through the TCP. The grasp is positive iff the object
-// is still between both pads at the end.
+// Semantics follow ACRONYM (Eppner et al. 2021): no gravity; the object free (a compound of convex
+// hulls with the given mass and friction, inertia from its mesh); the gripper free-floating: its
+// hand is kinematic on a prescribed path, its two fingers slide on rails (Bullet slider
+// constraints) driven by force-limited motors with the config's finger_force, their asymmetry
+// spring-centred as by the real gripper's mimic gear. The gripper starts fully open at the grasp
+// pose (the caller only simulates grasps whose open gripper is collision-free), closes until the
+// opening stalls, squeezes for settle_time, then shakes: forward/back along the approach (+z) by
+// shake_distance and ± shake_angle about the pitch axis (the grasp x axis, along which the fingers
+// move) through the TCP. Held iff the opening stays above min_width and both pads still touch the
+// object at the end. Object motions (closing_*, shaking_*) are relative to the hand, as ACRONYM
+// records them.
+//
+// Speed (~2-3 ms per trial on one core, see bench/grasp_sim_bench.cc): a new world per trial with
+// small pools (~10 µs); no simulation at all when nothing reaches into the pads' swept volume or
+// the fingers' sweep hits nothing; the free part of the closing is fast-forwarded (both fingers
+// moved to just short of the first contact a sweep finds); early exit once the object is lost (no
+// pad contact for lost_contact_time, or lost_distance away from where it sat in the hand).
 //
 // Everything comes from the GripperModel boxes: palm boxes on the hand body, the +x finger's boxes
 // (and its mirror image for −x) on two finger bodies; nothing is Panda-specific.
 //
 // Threads and determinism: one GraspSimulator per thread. Debian's Bullet has no BT_THREADSAFE, so
-// each simulator owns all its Bullet state (shapes, and a fresh world per trial); nothing mutable is
-// shared. Run() builds a new world for every trial from the cached shapes (a few µs with small pools),
-// so its result depends only on (object, grasp, options, gripper), never on earlier trials.
-// Bullet headers stay in grasp_sim.cc.
+// each simulator owns all its Bullet state (its shapes, and a fresh world per trial); nothing
+// mutable is shared, the two-body constraint constructors avoid Bullet's shared static fixed body.
+// Since every trial builds its world anew from read-only shapes, a result depends only on (object,
+// grasp, options, gripper), never on earlier trials or threads: bitwise, on one machine and build.
+// Bullet headers stay in the .cc files (grasp_sim_internal.h).
 #pragma once
-
-#include <Eigen/Core>
-#include <cstdint>
-#include <memory>
-#include <string>
-#include <vector>
 
 #include "core/gripper.h"
 #include "core/mesh.h"
 #include "core/options.h"
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
 
 namespace gf {
 namespace grasp_sim_internal {
@@ -41,16 +52,17 @@ struct GraspSimOptions {
   double closing_speed = 0.0;
   // Longest closing phase (s); 0: long enough to close fully from max_opening, plus 20 %.
   double close_time = 0.0;
-  // The fingers have stalled when, over the last stall_steps steps, they closed slower on average
-  // than this fraction of the closing speed.
+  // The fingers have stalled when, over the last stall_time (s), they closed slower on average than
+  // this fraction of the closing speed.
   double stall_speed_fraction = 0.05;
-  int stall_steps = 4;
-  // Steps after the stall with the motors still squeezing, before the hand moves.
-  int settle_steps = 6;
-  double shake_distance = 0.10;                    // m, forward and back along the approach
-  double shake_angle = 30.0 * 3.14159265358979 / 180.0;  // rad, ± about the pitch axis through the TCP
-  // Duration of the translation cycle (forward, back past the start, home) and of the rotation cycle
-  // (+angle, −angle, home), s. Each is a smooth profile that starts and ends at rest.
+  double stall_time = 0.016;
+  // Time after the stall with the motors still squeezing, before the hand moves, s.
+  double settle_time = 0.025;
+  double shake_distance = 0.10;                          // m, forward and back along the approach
+  double shake_angle = 30.0 * 3.14159265358979 / 180.0;  // rad, ± about the pitch axis, TCP centred
+  // Duration of the translation cycle (forward, back past the start, home) and of the rotation
+  // cycle (+angle, −angle, home), s. Each is two raised-cosine bumps that start and end at rest;
+  // peak accelerations with the defaults: 49 m/s² and 260 rad/s².
   double shake_period = 0.40;
   double shake_rotation_period = 0.40;
   // Start of the rotation cycle after the start of the translation cycle, s. 0 runs both at once
@@ -58,13 +70,13 @@ struct GraspSimOptions {
   // gives).
   double shake_rotation_delay = 0.0;
   // Held at the end: the opening stays above this (m) and both pads touched the object during the
-  // last `held_contact_steps` steps.
+  // last held_contact_time (s).
   double min_width = 0.002;
-  int held_contact_steps = 4;
-  // Early exits while shaking: the object counts as lost once no pad has touched it for
-  // `lost_contact_steps` steps, or its centre has moved more than `lost_distance` (m) from where it was
-  // in the hand when the shake began.
-  int lost_contact_steps = 12;
+  double held_contact_time = 0.016;
+  // Early exits: the object counts as lost once no pad has touched it for lost_contact_time (s)
+  // while shaking, or its centre has moved more than lost_distance (m) in the hand since the phase
+  // began.
+  double lost_contact_time = 0.05;
   double lost_distance = 0.05;
   double object_mass = 0.2;      // kg, used by SetObject(hulls, props)
   double object_friction = 1.0;  // Coulomb coefficient, used by SetObject(hulls, props)
@@ -72,11 +84,12 @@ struct GraspSimOptions {
   // and keeps a box's inside, so keep it small: the default 0.04 would inflate hulls by 4 cm.
   double collision_margin = 0.001;
   // Fingers lighter than this (kg) are simulated at this mass. The hand is kinematic, so the finger
-  // mass only matters numerically: a 15 g finger squeezing a 200 g object is an ill-conditioned chain
-  // for the iterative solver and lets the object creep.
+  // mass only matters numerically: a 15 g finger squeezing a 200 g object is an ill-conditioned
+  // chain for the iterative solver and lets the object creep.
   double min_finger_mass = 0.1;
-  // Pad–pad spinning friction (m, Bullet's torsional coefficient times the combined friction): resists
-  // the object turning about the closing axis beyond what the contact patch's own friction gives.
+  // Torsional friction of the pads (m, Bullet's spinning coefficient; times the object's friction):
+  // resists the object turning about the closing axis beyond what the contact patch's own friction
+  // gives. 0: only the patch, which is what tells a corner grasp from a face grasp.
   double pad_spinning_friction = 0.0;
 
   void Check() const;
@@ -119,16 +132,17 @@ class GraspSimulator {
   GraspSimulator(GraspSimulator&&) noexcept;
   GraspSimulator& operator=(GraspSimulator&&) noexcept;
 
-  // Sets the object for the following trials; builds its Bullet shapes once. `hulls` are in the object
-  // frame (DecomposeConvex), `props` from ComputeMassProperties of the object's watertight mesh gives
-  // the centre of mass and the inertia (scaled to `mass`). Throws std::invalid_argument for no hulls,
-  // a hull with fewer than 4 points, a non-positive volume, mass or friction.
+  // Sets the object for the following trials; builds its Bullet shapes once. `hulls` are in the
+  // object frame (DecomposeConvex), `props` from ComputeMassProperties of the object's watertight
+  // mesh gives the centre of mass and the inertia (scaled to `mass`). Throws std::invalid_argument
+  // for no hulls, a hull with fewer than 4 points, a non-positive volume, mass or friction.
   void SetObject(const std::vector<std::vector<Eigen::Vector3d>>& hulls,
                  const MassProperties& props,
                  double mass,
                  double friction);
   // Same with the options' object_mass and object_friction.
-  void SetObject(const std::vector<std::vector<Eigen::Vector3d>>& hulls, const MassProperties& props);
+  void SetObject(const std::vector<std::vector<Eigen::Vector3d>>& hulls,
+                 const MassProperties& props);
   bool HasObject() const;
 
   // Simulates one trial with the grasp frame at T_obj_grasp (object frame). Requires SetObject.

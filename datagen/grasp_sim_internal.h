@@ -2,15 +2,15 @@
 // Includes Bullet; only those two files include it.
 #pragma once
 
-#include <btBulletDynamicsCommon.h>
+#include "core/gripper.h"
+#include "datagen/grasp_sim.h"
 
 #include <Eigen/Geometry>
+#include <btBulletDynamicsCommon.h>
+
 #include <array>
 #include <memory>
 #include <vector>
-
-#include "core/gripper.h"
-#include "datagen/grasp_sim.h"
 
 namespace gf::grasp_sim_internal {
 
@@ -18,10 +18,10 @@ constexpr double kPi = 3.14159265358979323846;
 
 // Bullet works in centimetres (Bullet length units per metre). The float build's GJK treats two
 // support points within sqrt(1e-4) = 1 unit of each other as equal (VORONOI_DEFAULT_EQUAL_VERTEX_
-// THRESHOLD) and takes |v| < 1e-3 units as touching: in metres that stops GJK up to 3 mm away from the
-// true distance between a finger box and a 48-sided cylinder hull (measured), so fingers sank 3 mm into
-// round objects before any contact appeared. At 100 units per metre the error is below 1e-5 m. Masses
-// stay in kg and time in s, so forces scale by kScale and inertias by kScale².
+// THRESHOLD) and takes |v| < 1e-3 units as touching: in metres that stops GJK up to 3 mm away from
+// the true distance between a finger box and a 48-sided cylinder hull (measured), so fingers sank 3
+// mm into round objects before any contact appeared. At 100 units per metre the error is below 1e-5
+// m. Masses stay in kg and time in s, so forces scale by kScale and inertias by kScale².
 constexpr double kScale = 100.0;
 
 inline btVector3 ToBtVector(const Eigen::Vector3d& v, double scale = 1.0) {
@@ -35,8 +35,8 @@ inline Eigen::Vector3d FromBtLength(const btVector3& v) {
 btTransform ToBt(const Eigen::Isometry3d& T);
 Eigen::Isometry3d FromBt(const btTransform& T);
 
-// Convex child shapes and, when there is more than one (or one off the body origin), the compound that
-// holds them. Owns everything `root` points to; read-only once built.
+// Convex child shapes and, when there is more than one (or one off the body origin), the compound
+// that holds them. Owns everything `root` points to; read-only once built.
 struct ShapeSet {
   std::vector<std::unique_ptr<btConvexShape>> children;
   std::vector<btTransform> poses;  // of the children in the body frame

@@ -1,11 +1,9 @@
 // One grasp trial: a fresh Bullet world from the simulator's cached shapes, closing, shaking.
+#include "datagen/grasp_sim_internal.h"
+
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <vector>
-
-#include "datagen/grasp_sim_internal.h"
 
 namespace gf::grasp_sim_internal {
 namespace {
@@ -17,10 +15,11 @@ constexpr int kObjectGroup = 1 << 7;
 // Error reduction of the finger rails per step. Bullet's default (0.2) lets a finger tilt visibly
 // under a 70 N squeeze.
 constexpr btScalar kRailErp = 0.8f;
-// How far outside the pad's face outline (m) a contact still counts as a pad contact: a face-to-face
-// patch is clipped to the finger box, which is usually a little wider than the pad.
+// How far outside the pad's face outline (m) a contact still counts as a pad contact: a
+// face-to-face patch is clipped to the finger box, which is usually a little wider than the pad.
 constexpr double kPadFaceTolerance = 0.003;
-// Where the fast-forwarded fingers stop short of the object (m), so that contact starts in simulation.
+// Where the fast-forwarded fingers stop short of the object (m), so that contact starts in
+// simulation.
 constexpr double kApproachGap = 0.0005;
 
 // 0 → +1 → 0 → −1 → 0 over u ∈ [0, 1]: two raised-cosine bumps, at rest at both ends and in the
@@ -60,8 +59,8 @@ struct TrialWorld {
     dispatcher = std::make_unique<btCollisionDispatcher>(configuration.get());
     broadphase = std::make_unique<btDbvtBroadphase>();
     solver = std::make_unique<btSequentialImpulseConstraintSolver>();
-    world = std::make_unique<btDiscreteDynamicsWorld>(dispatcher.get(), broadphase.get(),
-                                                      solver.get(), configuration.get());
+    world = std::make_unique<btDiscreteDynamicsWorld>(
+        dispatcher.get(), broadphase.get(), solver.get(), configuration.get());
     world->setGravity(btVector3(0, 0, 0));
     world->setSynchronizeAllMotionStates(false);
   }
@@ -90,8 +89,8 @@ struct TrialWorld {
     info.m_friction = btScalar(friction);
     info.m_restitution = 0;
     auto body = std::make_unique<btRigidBody>(info);
-    // Before addRigidBody: a body that is static when added is filed as static and put to sleep, and
-    // a sleeping body never takes a velocity from its pose changes.
+    // Before addRigidBody: a body that is static when added is filed as static and put to sleep,
+    // and a sleeping body never takes a velocity from its pose changes.
     if (kinematic) {
       body->setCollisionFlags((body->getCollisionFlags() & ~btCollisionObject::CF_STATIC_OBJECT) |
                               btCollisionObject::CF_KINEMATIC_OBJECT);
@@ -136,11 +135,17 @@ GraspTrialResult SimulatorImpl::Run(const Eigen::Isometry3d& T_obj_grasp) const 
   // point, so a held object creeps sideways: with it a box slipped 3 cm and turned 40° in the shake
   // that it now survives with < 1 mm and < 1°.
   w.world->getSolverInfo().m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS;
-  w.object = w.AddBody(object.root, object_mass, object_inertia, T_obj_grasp.inverse() * T_obj_body,
-                       object_friction, kObjectGroup, kGripperGroup, false);
+  w.object = w.AddBody(object.root,
+                       object_mass,
+                       object_inertia,
+                       T_obj_grasp.inverse() * T_obj_body,
+                       object_friction,
+                       kObjectGroup,
+                       kGripperGroup,
+                       false);
 
-  // Nothing reaches into the pads' swept volume: the closing can find nothing (the commonest failure
-  // of random grasps), so skip it.
+  // Nothing reaches into the pads' swept volume: the closing can find nothing (the commonest
+  // failure of random grasps), so skip it.
   {
     btCollisionObject probe;
     probe.setCollisionShape(closing_volume.get());
@@ -159,8 +164,9 @@ GraspTrialResult SimulatorImpl::Run(const Eigen::Isometry3d& T_obj_grasp) const 
 
   // Fast-forward through free space: with the object at rest and no gravity, geared fingers just
   // slide at the closing speed until something is near. Sweep every finger box from open to closed,
-  // and start both fingers (equally, as the gear would) kApproachGap short of the first hit. For a 4 cm
-  // object this skips ~45 of ~50 closing steps; with no hit at all, nothing is between the fingers.
+  // and start both fingers (equally, as the gear would) kApproachGap short of the first hit. For a
+  // 4 cm object this skips ~45 of ~50 closing steps; with no hit at all, nothing is between the
+  // fingers.
   double free_travel = travel;
   for (int f = 0; f < 2; ++f) {
     for (size_t c = 0; c < finger[f].children.size(); ++c) {
@@ -183,13 +189,24 @@ GraspTrialResult SimulatorImpl::Run(const Eigen::Isometry3d& T_obj_grasp) const 
   }
   const double skipped = std::max(0.0, free_travel - kApproachGap - 2.0 * margin);
 
-  w.hand = w.AddBody(palm.root, 0.0, Eigen::Vector3d::Zero(), Eigen::Isometry3d::Identity(),
-                     gripper.pad_friction, kGripperGroup, kObjectGroup, true);
+  w.hand = w.AddBody(palm.root,
+                     0.0,
+                     Eigen::Vector3d::Zero(),
+                     Eigen::Isometry3d::Identity(),
+                     gripper.pad_friction,
+                     kGripperGroup,
+                     kObjectGroup,
+                     true);
   for (int f = 0; f < 2; ++f) {
     Eigen::Isometry3d T_world_finger = Eigen::Isometry3d::Identity();
     T_world_finger.translation() = finger_origin_open[f] + skipped * closing_direction[f];
-    w.fingers[f] = w.AddBody(finger[f].root, finger_mass, Eigen::Vector3d::Constant(finger_inertia),
-                             T_world_finger, gripper.pad_friction, kGripperGroup, kObjectGroup,
+    w.fingers[f] = w.AddBody(finger[f].root,
+                             finger_mass,
+                             Eigen::Vector3d::Constant(finger_inertia),
+                             T_world_finger,
+                             gripper.pad_friction,
+                             kGripperGroup,
+                             kObjectGroup,
                              false);
     w.fingers[f]->setSpinningFriction(btScalar(options.pad_spinning_friction * kScale));
     // Friction anchors hold a sticking contact at its first position instead of letting it creep.
@@ -199,11 +216,12 @@ GraspTrialResult SimulatorImpl::Run(const Eigen::Isometry3d& T_obj_grasp) const 
     w.fingers[f]->setLinearVelocity(ToBtLength(closing_speed * closing_direction[f]));
     // The rail's x axis is the closing direction; the same rotation on both sides means no twist.
     Eigen::Isometry3d T_axis = Eigen::Isometry3d::Identity();
-    if (f == 0) T_axis.linear() = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    if (f == 0)
+      T_axis.linear() = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     Eigen::Isometry3d T_hand_rail = T_axis;
     T_hand_rail.translation() = finger_origin_open[f];
-    w.rails[f] = std::make_unique<btSliderConstraint>(*w.hand, *w.fingers[f], ToBt(T_hand_rail),
-                                                      ToBt(T_axis), true);
+    w.rails[f] = std::make_unique<btSliderConstraint>(
+        *w.hand, *w.fingers[f], ToBt(T_hand_rail), ToBt(T_axis), true);
     btSliderConstraint& rail = *w.rails[f];
     rail.setLowerLinLimit(0);
     rail.setUpperLinLimit(btScalar(travel * kScale));
@@ -255,18 +273,20 @@ GraspTrialResult SimulatorImpl::Run(const Eigen::Isometry3d& T_obj_grasp) const 
     return state;
   };
 
-  // The fingers' mimic gear, emulated: both motors push with finger_force, shifted by a spring-damper
-  // on the fingers' asymmetry. With both motors saturated against the object the squeeze forces
-  // cancel and would leave the object and both fingers free to drift sideways together. The gains
-  // keep the explicit spring stable for the lightest chain it moves (two fingers and the object).
+  // The fingers' mimic gear, emulated: both motors push with finger_force, shifted by a critically
+  // damped spring on the fingers' asymmetry. With both motors saturated against the object the
+  // squeeze forces cancel and would leave the object and both fingers free to drift sideways
+  // together. 10 Hz for the chain it moves (two fingers and the object), slower if the step is so
+  // long that the explicit spring would be unstable.
   const double chain_mass = 2.0 * finger_mass + object_mass;
-  const double omega = 0.3 / dt;
+  const double omega = std::min(2.0 * kPi * 10.0, 0.3 / dt);
   const double centring_k = chain_mass * omega * omega;
   const double centring_c = 2.0 * chain_mass * omega;
   double previous_asymmetry = 0.0;
   auto drive = [&]() {
     const double asymmetry = 0.5 * (closed_by(0) - closed_by(1));
-    const double shift = centring_k * asymmetry + centring_c * (asymmetry - previous_asymmetry) / dt;
+    const double shift =
+        centring_k * asymmetry + centring_c * (asymmetry - previous_asymmetry) / dt;
     previous_asymmetry = asymmetry;
     const double force = gripper.finger_force;
     w.rails[0]->setMaxLinMotorForce(btScalar(std::clamp(force - shift, 0.0, 2.0 * force) * kScale));
@@ -292,11 +312,14 @@ GraspTrialResult SimulatorImpl::Run(const Eigen::Isometry3d& T_obj_grasp) const 
   const double close_time =
       options.close_time > 0.0 ? options.close_time : 1.2 * travel / closing_speed;
   const int max_close_steps = std::max(1, static_cast<int>(std::ceil(close_time / dt)));
-  // Stalled: the opening shrank by less than 2 × stall_speed over the last stall_steps steps. The
-  // opening's rate, not each finger's (a centring pair may still slide sideways together), and over a
-  // window, because a squeezed contact jitters by a few 0.1 mm from step to step.
-  const double stall_window = 2.0 * options.stall_speed_fraction * closing_speed * dt *
-                              std::max(options.stall_steps, 1);
+  // Stalled: the opening shrank by less than 2 × stall_speed over the last stall_time. The
+  // opening's rate, not each finger's (a centring pair may still slide sideways together), and over
+  // a window, because a squeezed contact jitters by a few 0.1 mm from step to step.
+  auto steps_of = [&](double seconds) {
+    return std::max(1, static_cast<int>(std::lround(seconds / dt)));
+  };
+  const int stall_steps = steps_of(options.stall_time);
+  const double stall_window = 2.0 * options.stall_speed_fraction * closing_speed * dt * stall_steps;
   const double nearly_closed = gripper.min_opening + std::max(options.min_width, 1e-4);
   std::vector<double> widths = {width()};
   bool lost = false;
@@ -310,14 +333,14 @@ GraspTrialResult SimulatorImpl::Run(const Eigen::Isometry3d& T_obj_grasp) const 
       break;
     }
     const size_t n = widths.size();
-    if (n > static_cast<size_t>(options.stall_steps) &&
-        widths[n - 1 - options.stall_steps] - widths[n - 1] < stall_window) {
+    if (n > static_cast<size_t>(stall_steps) &&
+        widths[n - 1 - stall_steps] - widths[n - 1] < stall_window) {
       break;
     }
   }
-  for (int i = 0; i < options.settle_steps && !lost; ++i) step(Eigen::Isometry3d::Identity());
+  const int settle_steps = options.settle_time > 0.0 ? steps_of(options.settle_time) : 0;
+  for (int i = 0; i < settle_steps && !lost; ++i) step(Eigen::Isometry3d::Identity());
   ContactState contacts = count_contacts();
-  if (std::getenv("GF_PHASE")) std::fprintf(stderr, "skipped %.4f closing steps %d width %.4f\n", skipped, result.steps, width());
   const Eigen::Isometry3d closed_in_hand = object_in_hand();
   RelativeMotion(start_in_hand, closed_in_hand, &result.closing_linear, &result.closing_angular);
   if (lost || !contacts.both() || width() < options.min_width) {
@@ -341,6 +364,8 @@ GraspTrialResult SimulatorImpl::Run(const Eigen::Isometry3d& T_obj_grasp) const 
     return T_world_hand;
   };
   const int shake_steps = std::max(translate_steps, rotate_delay + rotate_steps);
+  const int lost_contact_steps = steps_of(options.lost_contact_time);
+  const int held_contact_steps = steps_of(options.held_contact_time);
   int without_contact = 0;  // steps since any pad touched
   int without_both = 0;     // steps since both pads touched
   for (int i = 1; i <= shake_steps; ++i) {
@@ -348,7 +373,7 @@ GraspTrialResult SimulatorImpl::Run(const Eigen::Isometry3d& T_obj_grasp) const 
     contacts = count_contacts();
     without_contact = contacts.any() ? 0 : without_contact + 1;
     without_both = contacts.both() ? 0 : without_both + 1;
-    if (without_contact >= options.lost_contact_steps || width() < options.min_width ||
+    if (without_contact >= lost_contact_steps || width() < options.min_width ||
         (object_in_hand().translation() - closed_in_hand.translation()).norm() >
             options.lost_distance) {
       lost = true;
@@ -356,7 +381,7 @@ GraspTrialResult SimulatorImpl::Run(const Eigen::Isometry3d& T_obj_grasp) const 
     }
   }
   RelativeMotion(closed_in_hand, object_in_hand(), &result.shaking_linear, &result.shaking_angular);
-  const bool held = !lost && width() >= options.min_width && without_both < options.held_contact_steps;
+  const bool held = !lost && width() >= options.min_width && without_both < held_contact_steps;
   return finish(held ? kHeld : kLostWhileShaking, contacts);
 }
 

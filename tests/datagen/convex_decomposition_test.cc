@@ -1,14 +1,14 @@
 #include "datagen/convex_decomposition.h"
 
+#include "core/file_utils.h"
+#include "core/json_utils.h"
+#include "datasets/procedural.h"
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <fstream>
 #include <string>
-
-#include "core/file_utils.h"
-#include "core/json_utils.h"
-#include "datasets/procedural.h"
 
 namespace gf {
 namespace {

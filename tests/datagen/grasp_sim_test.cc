@@ -1,15 +1,15 @@
 #include "datagen/grasp_sim.h"
 
+#include "core/gripper.h"
+#include "core/mesh.h"
+#include "datagen/convex_decomposition.h"
+#include "datasets/procedural.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <thread>
 #include <vector>
-
-#include "core/gripper.h"
-#include "core/mesh.h"
-#include "datagen/convex_decomposition.h"
-#include "datasets/procedural.h"
 
 namespace gf {
 namespace {
@@ -122,8 +122,8 @@ TEST(GraspSim, ClosingOnNothingIsLostWhileClosing) {
 }
 
 TEST(GraspSim, SqueezedAboveThePadsIsLostWhileClosing) {
-  // A flat block between the fingers but nearer the palm than the pads: the finger bodies squeeze it,
-  // the pads never touch it, so it is not a grasp.
+  // A flat block between the fingers but nearer the palm than the pads: the finger bodies squeeze
+  // it, the pads never touch it, so it is not a grasp.
   const GripperModel gripper = Gripper("franka_panda");
   const Object block = MakeObject(Box(Eigen::Vector3d(0.04, 0.03, 0.015)));
   const double centre_z = 0.075;  // grasp frame: palm ends at 0.066, the pads start at 0.0945
@@ -140,7 +140,8 @@ TEST(GraspSim, TipGraspOfLongObjectFailsTheShake) {
   // 25 cm long along y; the pads overlap its end by 3 mm in y and its top by 4 mm in z.
   const Object stick = MakeObject(Box(Eigen::Vector3d(0.03, 0.25, 0.03)));
   const double overlap = 0.003;
-  const Eigen::Vector3d tcp(0.0, 0.125 + 0.5 * gripper.pad.size.y() - overlap,
+  const Eigen::Vector3d tcp(0.0,
+                            0.125 + 0.5 * gripper.pad.size.y() - overlap,
                             0.015 + 0.5 * gripper.pad.size.z() - 0.004);
   const GraspTrialResult r = RunOnce(gripper, stick, TopGrasp(gripper, tcp));
   SCOPED_TRACE(ToString(r));
@@ -161,11 +162,14 @@ std::vector<Eigen::Matrix4d> MixedGrasps(const GripperModel& gripper) {
   grasps.push_back(TopGrasp(gripper, Eigen::Vector3d(0.008, 0.01, 0.02)));
   Eigen::Matrix4d tilted = TopGrasp(gripper, Eigen::Vector3d(0, 0, 0.02));
   tilted.topLeftCorner<3, 3>() =
-      Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()).toRotationMatrix() * tilted.topLeftCorner<3, 3>();
+      Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()).toRotationMatrix() *
+      tilted.topLeftCorner<3, 3>();
   grasps.push_back(tilted);
   grasps.push_back(TopGrasp(gripper, Eigen::Vector3d(0, 0.06, 0.025)));
-  grasps.push_back(TopGrasp(gripper, Eigen::Vector3d(0.0, 0.025 + 0.5 * gripper.pad.size.y() - 0.003,
-                                                      0.04 + 0.5 * gripper.pad.size.z() - 0.004)));
+  grasps.push_back(TopGrasp(gripper,
+                            Eigen::Vector3d(0.0,
+                                            0.025 + 0.5 * gripper.pad.size.y() - 0.003,
+                                            0.04 + 0.5 * gripper.pad.size.z() - 0.004)));
   return grasps;
 }
 
