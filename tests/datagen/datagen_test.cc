@@ -20,7 +20,8 @@ namespace fs = std::filesystem;
 // One small object set shared by the tests in this file (generated once).
 const std::string& ObjectSet() {
   static const std::string dir = [] {
-    const std::string d = ::testing::TempDir() + "/datagen_test_objects";
+    // Per process: ctest runs each test case as its own process, several at once.
+    const std::string d = ::testing::TempDir() + "/datagen_test_objects_" + std::to_string(getpid());
     fs::remove_all(d);
     GenerateObjectsOptions options;
     options.output_dir = d;
