@@ -10,23 +10,12 @@
 #include <fstream>
 #include <string>
 
+#include "common/test_meshes.h"
+
 namespace gf {
 namespace {
 
-TriangleMesh Box(const Eigen::Vector3d& size) {
-  TriangleMesh mesh;
-  for (int i = 0; i < 8; ++i) {
-    const Eigen::Vector3d sign((i & 1) ? 0.5 : -0.5, (i & 2) ? 0.5 : -0.5, (i & 4) ? 0.5 : -0.5);
-    mesh.vertices.push_back(size.cwiseProduct(sign));
-  }
-  const int quads[6][4] = {
-      {0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  for (const auto& q : quads) {
-    mesh.faces.emplace_back(q[0], q[1], q[2]);
-    mesh.faces.emplace_back(q[0], q[2], q[3]);
-  }
-  return mesh;
-}
+TriangleMesh Box(const Eigen::Vector3d& size) { return testing::MakeBox(size); }
 
 std::string TempPath(const std::string& name) {
   return ::testing::TempDir() + "/gf_convex_decomposition_" + name;
