@@ -115,8 +115,13 @@ bool MeshQuery::Overlaps(const OrientedBox& box) const {
       return true;
     }
   }
-  // No surface crossing: either one solid holds the other entirely, or they are apart.
-  return Contains(box.center) || box.Contains(impl_->mesh.vertices.front());
+  // No surface crossing: either one solid holds the other entirely, or they are apart. The box can only
+  // lie inside the object when its bounds lie inside the object's, which spares most boxes the costly
+  // inside test (three ray casts).
+  const bool box_within_object_bounds =
+      (lo.array() >= obj_lo.array()).all() && (hi.array() <= obj_hi.array()).all();
+  return (box_within_object_bounds && Contains(box.center)) ||
+         box.Contains(impl_->mesh.vertices.front());
 }
 
 SurfaceSample MeshQuery::SampleSurface(Rng* rng) const {
