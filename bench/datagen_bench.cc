@@ -2,17 +2,11 @@
 //
 //   build/bin/gf-bench-datagen [--objects DIR] [--fidelity_trials 1000] [--threads 2]
 //
-// Without --objects it generates the demo object set (10 categories × 3) in a temporary folder. Prints:
-// prefilter candidates/s/core, simulated trials/s/core (one thread), positives/s of a full 2-thread
-// RunDatagen, peak RSS, and label fidelity = agreement of the default simulation settings with a
-// high-fidelity reference (time step / 4, 4× solver iterations) on grasps that reach physics.
-#include <sys/resource.h>
-
-#include <chrono>
-#include <cstdio>
-#include <filesystem>
-#include <memory>
-
+// Without --objects it generates the demo object set (10 categories × 3) in a temporary folder.
+// Prints: prefilter candidates/s/core, simulated trials/s/core (one thread), positives/s of a full
+// 2-thread RunDatagen, peak RSS, and label fidelity = agreement of the default simulation settings
+// with a high-fidelity reference (time step / 4, 4× solver iterations) on grasps that reach
+// physics.
 #include "core/cli.h"
 #include "core/mesh_io.h"
 #include "core/mesh_query.h"
@@ -25,6 +19,13 @@
 #include "datasets/manifest.h"
 #include "datasets/object_set.h"
 
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
 namespace gf {
 namespace {
 
@@ -35,7 +36,8 @@ struct BenchOptions {
   uint64_t seed = 1;
   void Register(OptionRegistry* r) {
     r->Add("objects", &objects_dir, "object set folder (empty: generate the demo set)");
-    r->Add("fidelity_trials", &fidelity_trials, "grasps reaching physics compared with the reference");
+    r->Add(
+        "fidelity_trials", &fidelity_trials, "grasps reaching physics compared with the reference");
     r->Add("threads", &threads, "threads of the full-run part");
     r->Add("seed", &seed, "candidate seed");
   }
@@ -111,14 +113,21 @@ int Run(const BenchOptions& options) {
     }
   }
   std::printf("objects: %zu from %s\n", manifest.objects.size(), objects.c_str());
-  std::printf("convex decomposition: %.1f ms/object\n", 1000 * decompose_seconds / manifest.objects.size());
+  std::printf("convex decomposition: %.1f ms/object\n",
+              1000 * decompose_seconds / manifest.objects.size());
   std::printf("prefilter: %lld candidates, %.0f candidates/s/core, %.1f %% reach physics\n",
-              static_cast<long long>(prefiltered), prefiltered / prefilter_seconds,
+              static_cast<long long>(prefiltered),
+              prefiltered / prefilter_seconds,
               100.0 * survivors / prefiltered);
-  std::printf("simulation: %lld trials, %.0f trials/s/core, %.0f steps/trial, %.1f us/step, %.1f %% held\n",
-              static_cast<long long>(trials), trials / sim_seconds, double(steps) / trials,
-              1e6 * sim_seconds / steps, 100.0 * positives / trials);
-  std::printf("fidelity vs dt/4, 4x iterations: %.1f %% agreement on %lld trials\n", 100.0 * agree / compared,
+  std::printf(
+      "simulation: %lld trials, %.0f trials/s/core, %.0f steps/trial, %.1f us/step, %.1f %% held\n",
+      static_cast<long long>(trials),
+      trials / sim_seconds,
+      double(steps) / trials,
+      1e6 * sim_seconds / steps,
+      100.0 * positives / trials);
+  std::printf("fidelity vs dt/4, 4x iterations: %.1f %% agreement on %lld trials\n",
+              100.0 * agree / compared,
               static_cast<long long>(compared));
 
   DatagenOptions run;
@@ -131,11 +140,17 @@ int Run(const BenchOptions& options) {
   const double t = Now();
   const DatagenSummary summary = RunDatagen(run);
   const double seconds = Now() - t;
-  std::printf("full run (%d threads): %lld candidates, %lld simulated, %lld positive in %.1f s: %.0f positives/s, "
-              "%.0f candidates/s\n",
-              options.threads, static_cast<long long>(summary.candidates),
-              static_cast<long long>(summary.simulated), static_cast<long long>(summary.positives()), seconds,
-              summary.positives() / seconds, summary.candidates / seconds);
+  std::printf(
+      "full run (%d threads): %lld candidates, %lld simulated, %lld positive in %.1f s: %.0f "
+      "positives/s, "
+      "%.0f candidates/s\n",
+      options.threads,
+      static_cast<long long>(summary.candidates),
+      static_cast<long long>(summary.simulated),
+      static_cast<long long>(summary.positives()),
+      seconds,
+      summary.positives() / seconds,
+      summary.candidates / seconds);
   std::printf("peak RSS: %.0f MiB\n", PeakRssMiB());
   return 0;
 }
@@ -145,7 +160,12 @@ int Run(const BenchOptions& options) {
 
 int main(int argc, char** argv) {
   gf::BenchOptions options;
-  return gf::RunCommandLine("gf-bench-datagen", "Datagen throughput, fidelity and memory.", argc, argv, 1,
-                            [&](gf::OptionRegistry* r) { options.Register(r); },
-                            [&] { return gf::Run(options); });
+  return gf::RunCommandLine(
+      "gf-bench-datagen",
+      "Datagen throughput, fidelity and memory.",
+      argc,
+      argv,
+      1,
+      [&](gf::OptionRegistry* r) { options.Register(r); },
+      [&] { return gf::Run(options); });
 }

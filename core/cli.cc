@@ -1,11 +1,11 @@
 #include "core/cli.h"
 
+#include "core/options.h"
+
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
 #include <exception>
-
-#include "core/options.h"
 
 namespace gf {
 

@@ -1,7 +1,8 @@
 // Files that are either complete or absent.
 //
-// Every output of the toolchain is written to a temporary name in the destination folder and renamed
-// when complete, so a file that exists is whole, even after kill -9 (rename is atomic on POSIX).
+// Every output of the toolchain is written to a temporary name in the destination folder and
+// renamed when complete, so a file that exists is whole, even after kill -9 (rename is atomic on
+// POSIX).
 #pragma once
 
 #include <string>
@@ -19,7 +20,8 @@ class AtomicFile {
 
   const std::string& temp_path() const { return temp_path_; }
   const std::string& final_path() const { return final_path_; }
-  // Flushes nothing itself: close any stream on temp_path() first. Throws std::runtime_error on failure.
+  // Flushes nothing itself: close any stream on temp_path() first. Throws std::runtime_error on
+  // failure.
   void Commit();
 
  private:

@@ -1,8 +1,8 @@
 #include "core/grasp_file.h"
 
+#include "core/errors.h"
 #include "core/file_utils.h"
 #include "core/hdf5_utils.h"
-#include "core/errors.h"
 
 #include <cmath>
 #include <stdexcept>

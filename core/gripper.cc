@@ -1,12 +1,12 @@
 #include "core/gripper.h"
 
+#include "core/json_utils.h"
+#include "core/transform.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <stdexcept>
-
-#include "core/json_utils.h"
-#include "core/transform.h"
 
 #ifndef GF_CONFIG_DIR
 #define GF_CONFIG_DIR "configs"
@@ -77,26 +77,34 @@ std::vector<OrientedBox> GripperModel::Pads(double opening) const {
 
 void GripperModel::Check() const {
   Require(max_opening > 0.0 && max_opening < 0.5, name, "max_opening must be in (0, 0.5) m");
-  Require(min_opening >= 0.0 && min_opening < max_opening, name,
+  Require(min_opening >= 0.0 && min_opening < max_opening,
+          name,
           "min_opening must be in [0, max_opening)");
-  Require(tcp_depth > 0.0 && fingertip_depth >= tcp_depth, name,
+  Require(tcp_depth > 0.0 && fingertip_depth >= tcp_depth,
+          name,
           "expected 0 < tcp_depth <= fingertip_depth");
-  Require(finger_force > 0.0 && finger_speed > 0.0, name, "finger_force and finger_speed must be > 0");
+  Require(
+      finger_force > 0.0 && finger_speed > 0.0, name, "finger_force and finger_speed must be > 0");
   Require(hand_mass > 0.0 && finger_mass > 0.0, name, "hand_mass and finger_mass must be > 0");
-  Require(!palm_boxes.empty() && !finger_boxes.empty(), name,
+  Require(!palm_boxes.empty() && !finger_boxes.empty(),
+          name,
           "needs at least one palm box and one finger box");
   Require(control_points.size() == 6, name, "control_points must hold exactly 6 points");
   // The pad's inner face is what the opening measures.
   const double pad_inner_x = pad.center.x() - 0.5 * pad.size.x();
-  Require(std::abs(2.0 * pad_inner_x - max_opening) < 1e-3, name,
-          "pad inner face must sit at x = max_opening / 2 (got x = " +
-              std::to_string(pad_inner_x) + ")");
-  Require(closing_volume.center.x() == 0.0 && closing_volume.size.x() <= max_opening + 1e-9, name,
+  Require(std::abs(2.0 * pad_inner_x - max_opening) < 1e-3,
+          name,
+          "pad inner face must sit at x = max_opening / 2 (got x = " + std::to_string(pad_inner_x) +
+              ")");
+  Require(closing_volume.center.x() == 0.0 && closing_volume.size.x() <= max_opening + 1e-9,
+          name,
           "closing_volume must be centred on x = 0 and no wider than max_opening");
   for (const OrientedBox& finger : finger_boxes) {
-    Require(finger.center.x() > 0.0, name, "finger box '" + finger.name + "' must be on the +x side");
+    Require(
+        finger.center.x() > 0.0, name, "finger box '" + finger.name + "' must be on the +x side");
   }
-  Require(std::abs(pad.center.z() - tcp_depth) < 0.01, name,
+  Require(std::abs(pad.center.z() - tcp_depth) < 0.01,
+          name,
           "tcp_depth should be near the pad centre (within 1 cm)");
   Require(IsRigidTransform(T_armhand_grasp), name, "T_armhand_grasp must be a rigid transform");
 }
@@ -165,8 +173,8 @@ std::string DefaultGripperDir() {
 }
 
 std::string ResolveGripperPath(const std::string& name_or_path) {
-  const bool is_path = name_or_path.size() > 5 &&
-                       name_or_path.compare(name_or_path.size() - 5, 5, ".json") == 0;
+  const bool is_path =
+      name_or_path.size() > 5 && name_or_path.compare(name_or_path.size() - 5, 5, ".json") == 0;
   return is_path ? name_or_path : DefaultGripperDir() + "/" + name_or_path + ".json";
 }
 

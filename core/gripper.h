@@ -1,12 +1,13 @@
 // A parallel-jaw gripper as data, loaded from configs/grippers/*.json.
 //
-// Grasp frame (every gripper): the ACRONYM / 6-DoF GraspNet convention — origin at the hand base, the
-// approach direction is +z, the fingers close along ±x, symmetric about the y-z plane. Nothing in the
-// toolchain hard-codes the Panda: geometry, limits and the arm-side frame all come from the file.
-// The file format is documented field by field in docs/formats.md.
+// Grasp frame (every gripper): the ACRONYM / 6-DoF GraspNet convention — origin at the hand base,
+// the approach direction is +z, the fingers close along ±x, symmetric about the y-z plane. Nothing
+// in the toolchain hard-codes the Panda: geometry, limits and the arm-side frame all come from the
+// file. The file format is documented field by field in docs/formats.md.
 #pragma once
 
 #include <Eigen/Core>
+
 #include <string>
 #include <vector>
 
@@ -28,8 +29,8 @@ struct GripperModel {
   std::string name;
   std::string source_file;  // the JSON it was loaded from ("" when built in code)
 
-  double max_opening = 0.0;     // m, distance between the pads' inner faces when fully open
-  double min_opening = 0.0;     // m, when fully closed
+  double max_opening = 0.0;      // m, distance between the pads' inner faces when fully open
+  double min_opening = 0.0;      // m, when fully closed
   double fingertip_depth = 0.0;  // m, z of the fingertips
   double tcp_depth = 0.0;        // m, z of the tool centre point (pad centre)
   double finger_force = 0.0;     // N per finger, continuous
@@ -41,14 +42,15 @@ struct GripperModel {
   std::vector<OrientedBox> palm_boxes;  // collision boxes of the hand body (do not move)
   // Collision boxes of the +x finger at full opening; the −x finger is its mirror image (x → −x).
   std::vector<OrientedBox> finger_boxes;
-  // The +x finger's contact pad at full opening (inside its finger boxes); its −x face is the inner face.
+  // The +x finger's contact pad at full opening (inside its finger boxes); its −x face is the inner
+  // face.
   OrientedBox pad;
   // The region swept by the pads when closing from full opening (between the open fingers).
   OrientedBox closing_volume;
   // The 6 control points of 6-DoF GraspNet (grasp frame), fed to the evaluator network.
   std::vector<Eigen::Vector3d> control_points;
-  // The arm's end-effector frame (e.g. franka_ros panda_hand) from the grasp frame: T_armhand_grasp.
-  // The Panda's is a rotation of −π/2 about z (its fingers close along y).
+  // The arm's end-effector frame (e.g. franka_ros panda_hand) from the grasp frame:
+  // T_armhand_grasp. The Panda's is a rotation of −π/2 about z (its fingers close along y).
   Eigen::Matrix4d T_armhand_grasp = Eigen::Matrix4d::Identity();
 
   // Collision boxes of palm and both fingers at `opening` (m, clamped to [min, max]), grasp frame.
@@ -63,10 +65,11 @@ struct GripperModel {
 // Loads and checks a gripper file; throws InputError naming the file and field.
 GripperModel LoadGripper(const std::string& path);
 
-// The folder of shipped gripper configs: $GRASPFLOW_CONFIG_DIR/grippers if set, else the source tree's
-// configs/grippers (compiled in).
+// The folder of shipped gripper configs: $GRASPFLOW_CONFIG_DIR/grippers if set, else the source
+// tree's configs/grippers (compiled in).
 std::string DefaultGripperDir();
-// Resolves "franka_panda" to <DefaultGripperDir()>/franka_panda.json; a path ending in .json is used as is.
+// Resolves "franka_panda" to <DefaultGripperDir()>/franka_panda.json; a path ending in .json is
+// used as is.
 std::string ResolveGripperPath(const std::string& name_or_path);
 
 }  // namespace gf

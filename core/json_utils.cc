@@ -1,11 +1,11 @@
 #include "core/json_utils.h"
 
+#include "core/file_utils.h"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
-
-#include "core/file_utils.h"
 
 namespace gf {
 

@@ -3,20 +3,21 @@
 // Include this only from .cc files: nlohmann/json is a large header.
 #pragma once
 
+#include "core/errors.h"
+
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
+
 #include <string>
 #include <vector>
-
-#include "core/errors.h"
 
 namespace gf {
 
 // Parses a JSON file; throws InputError naming the file (and the parser's position) on failure.
 nlohmann::json ReadJsonFile(const std::string& path);
 
-// A view of one JSON object inside a file, for typed, checked field access. `where` is the dotted path
-// of the object inside the file ("" for the root), used in error messages.
+// A view of one JSON object inside a file, for typed, checked field access. `where` is the dotted
+// path of the object inside the file ("" for the root), used in error messages.
 class JsonObject {
  public:
   JsonObject(const nlohmann::json& value, std::string file, std::string where = "");
@@ -49,8 +50,8 @@ class JsonObject {
   std::string where_;
 };
 
-// Writes `value` (pretty-printed) to `path` atomically: a temporary file in the same folder, renamed
-// when complete.
+// Writes `value` (pretty-printed) to `path` atomically: a temporary file in the same folder,
+// renamed when complete.
 void WriteJsonFile(const std::string& path, const nlohmann::json& value);
 
 }  // namespace gf

@@ -50,8 +50,8 @@ void TransformMesh(const Eigen::Affine3d& T_new_old, TriangleMesh* mesh) {
 
 Eigen::Vector3d FaceNormal(const TriangleMesh& mesh, int face) {
   const Eigen::Vector3i& f = mesh.faces[face];
-  const Eigen::Vector3d n = (mesh.vertices[f[1]] - mesh.vertices[f[0]])
-                                .cross(mesh.vertices[f[2]] - mesh.vertices[f[0]]);
+  const Eigen::Vector3d n =
+      (mesh.vertices[f[1]] - mesh.vertices[f[0]]).cross(mesh.vertices[f[2]] - mesh.vertices[f[0]]);
   const double norm = n.norm();
   return norm > 0.0 ? Eigen::Vector3d(n / norm) : Eigen::Vector3d::Zero();
 }
@@ -73,7 +73,8 @@ MeshTopology ComputeTopology(const TriangleMesh& mesh) {
   };
   for (size_t i = 0; i < mesh.faces.size(); ++i) {
     const Eigen::Vector3i& f = mesh.faces[i];
-    if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2] || FaceArea(mesh, static_cast<int>(i)) <= 0.0) {
+    if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2] ||
+        FaceArea(mesh, static_cast<int>(i)) <= 0.0) {
       ++topology.degenerate_faces;
       continue;
     }
@@ -122,8 +123,8 @@ MassProperties ComputeMassProperties(const TriangleMesh& mesh) {
     volume += v;
     const Eigen::Vector3d sum = a + b + c;
     first_moment += v * sum / 4.0;
-    second_moment +=
-        (v / 20.0) * (a * a.transpose() + b * b.transpose() + c * c.transpose() + sum * sum.transpose());
+    second_moment += (v / 20.0) * (a * a.transpose() + b * b.transpose() + c * c.transpose() +
+                                   sum * sum.transpose());
   }
   props.volume = volume;
   if (volume == 0.0) return props;

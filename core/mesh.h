@@ -1,12 +1,13 @@
 // Triangle meshes with per-face part labels, and their mass properties.
 //
-// Every object in the toolchain is a TriangleMesh in metres, in the object frame. Part labels ("handle",
-// "body", ...) travel with the faces so later stages (observations, the handover classifier, evaluation)
-// can tell which part a point or a grasp touches.
+// Every object in the toolchain is a TriangleMesh in metres, in the object frame. Part labels
+// ("handle", "body", ...) travel with the faces so later stages (observations, the handover
+// classifier, evaluation) can tell which part a point or a grasp touches.
 #pragma once
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+
 #include <string>
 #include <vector>
 
@@ -30,9 +31,9 @@ struct TriangleMesh {
   int AddPart(const std::string& name);
 };
 
-// Appends `src` to `dst`, remapping vertex indices and part names. When `src` has no labels its faces get
-// the part `default_part` (added to dst's names) — pass "" to leave them unlabelled, which is only allowed
-// while dst has no labels either.
+// Appends `src` to `dst`, remapping vertex indices and part names. When `src` has no labels its
+// faces get the part `default_part` (added to dst's names) — pass "" to leave them unlabelled,
+// which is only allowed while dst has no labels either.
 void AppendMesh(const TriangleMesh& src, const std::string& default_part, TriangleMesh* dst);
 
 // Applies a rigid transform (or any affine one with positive determinant) to all vertices.
@@ -55,7 +56,8 @@ MeshTopology ComputeTopology(const TriangleMesh& mesh);
 
 struct MassProperties {
   double surface_area = 0.0;  // m²
-  // Signed volume (m³) from the divergence theorem; positive for a closed mesh with outward normals.
+  // Signed volume (m³) from the divergence theorem; positive for a closed mesh with outward
+  // normals.
   double volume = 0.0;
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // centre of volume, object frame
   // Inertia tensor about the centroid for unit density (kg·m² per kg/m³); multiply by density.

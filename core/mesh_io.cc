@@ -1,18 +1,18 @@
 #include "core/mesh_io.h"
 
+#include "core/errors.h"
+#include "core/file_utils.h"
+#include "core/options.h"
+
+#include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
-#include <assimp/Importer.hpp>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-
-#include "core/file_utils.h"
-#include "core/errors.h"
-#include "core/options.h"
 
 namespace gf {
 namespace {
@@ -32,8 +32,8 @@ void AppendNode(const aiScene& scene,
     }
     int part = -1;
     if (parts_from_submeshes) {
-      const std::string name = sub.mName.length > 0 ? sub.mName.C_Str()
-                                                    : "part_" + std::to_string(node.mMeshes[m]);
+      const std::string name =
+          sub.mName.length > 0 ? sub.mName.C_Str() : "part_" + std::to_string(node.mMeshes[m]);
       part = mesh->AddPart(name);
     }
     for (unsigned f = 0; f < sub.mNumFaces; ++f) {
@@ -51,8 +51,8 @@ void AppendNode(const aiScene& scene,
 }
 
 // Some loaders trust the element counts in a header and try to allocate or loop over them (assimp's
-// OFF reader spends about a minute on a file that claims 3.5e11 vertices). Every element takes at least
-// one byte, so counts beyond the file size are rejected before assimp sees the file.
+// OFF reader spends about a minute on a file that claims 3.5e11 vertices). Every element takes at
+// least one byte, so counts beyond the file size are rejected before assimp sees the file.
 void CheckDeclaredElementCounts(const std::string& path) {
   const std::string ext = LowerExtension(path);
   if (ext != "off" && ext != "ply") return;
@@ -84,8 +84,9 @@ void CheckDeclaredElementCounts(const std::string& path) {
   const double size = static_cast<double>(std::filesystem::file_size(path));
   if (declared > size) {
     std::ostringstream message;
-    message << path << ": header: declares " << declared << " vertices and faces, but the file has only "
-            << size << " bytes (corrupt or truncated)";
+    message << path << ": header: declares " << declared
+            << " vertices and faces, but the file has only " << size
+            << " bytes (corrupt or truncated)";
     throw InputError(message.str());
   }
 }
@@ -114,7 +115,8 @@ TriangleMesh LoadMesh(const std::string& path, const MeshLoadOptions& options) {
   if (!FileExists(path)) throw InputError(path + ": no such file");
   CheckDeclaredElementCounts(path);
   Assimp::Importer importer;
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   const aiScene* scene = importer.ReadFile(
       path, aiProcess_Triangulate | aiProcess_SortByPType | aiProcess_ValidateDataStructure);
   if (scene == nullptr) {
@@ -251,7 +253,8 @@ TriangleMesh ReadObjectPly(const std::string& path) {
   bool labelled = !mesh.part_names.empty();
   if (labelled) mesh.face_parts.resize(num_faces);
   for (size_t i = 0; i < num_faces; ++i) {
-    if (*cursor != 3) throw InputError(path + ": faces: face " + std::to_string(i) + " is not a triangle");
+    if (*cursor != 3)
+      throw InputError(path + ": faces: face " + std::to_string(i) + " is not a triangle");
     std::memcpy(mesh.faces[i].data(), cursor + 1, 12);
     int32_t part;
     std::memcpy(&part, cursor + 13, 4);

@@ -1,9 +1,9 @@
 // Reading meshes in any format assimp knows, checking them, and the toolchain's own object PLY.
 #pragma once
 
-#include <string>
-
 #include "core/mesh.h"
+
+#include <string>
 
 namespace gf {
 
@@ -25,8 +25,8 @@ TriangleMesh LoadMesh(const std::string& path, const MeshLoadOptions& options = 
 bool IsMeshFileExtension(const std::string& path);
 
 struct MeshValidationOptions {
-  double min_extent = 0.005;   // m, the largest bounding-box side must be at least this
-  double max_extent = 2.0;     // m, ... and at most this (a table-top object, not a building)
+  double min_extent = 0.005;    // m, the largest bounding-box side must be at least this
+  double max_extent = 2.0;      // m, ... and at most this (a table-top object, not a building)
   int64_t max_faces = 2000000;  // more faces than this is almost certainly a scan to be simplified
   void Check() const;
 };
@@ -37,9 +37,10 @@ void ValidateMesh(const TriangleMesh& mesh,
                   const std::string& file,
                   const MeshValidationOptions& options = {});
 
-// The toolchain's object mesh file: binary little-endian PLY with double vertices, one int `part` per
-// face and the part names in `comment part <index> <name>` header lines (format in docs/formats.md).
-// Other tools (MeshLab, assimp, trimesh) read it as an ordinary PLY. Written atomically.
+// The toolchain's object mesh file: binary little-endian PLY with double vertices, one int `part`
+// per face and the part names in `comment part <index> <name>` header lines (format in
+// docs/formats.md). Other tools (MeshLab, assimp, trimesh) read it as an ordinary PLY. Written
+// atomically.
 void WriteObjectPly(const std::string& path, const TriangleMesh& mesh);
 // Reads a file written by WriteObjectPly; throws InputError for anything else.
 TriangleMesh ReadObjectPly(const std::string& path);

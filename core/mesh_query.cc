@@ -1,5 +1,7 @@
 #include "core/mesh_query.h"
 
+#include "core/rng.h"
+
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
@@ -8,8 +10,6 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
-
-#include "core/rng.h"
 
 namespace gf {
 namespace {
@@ -42,8 +42,8 @@ MeshQuery::MeshQuery(const TriangleMesh& mesh) : impl_(std::make_unique<Impl>())
   double area = 0.0;
   for (size_t i = 0; i < mesh.faces.size(); ++i) {
     const Eigen::Vector3i& f = mesh.faces[i];
-    impl_->triangles.emplace_back(ToPoint(mesh.vertices[f[0]]), ToPoint(mesh.vertices[f[1]]),
-                                  ToPoint(mesh.vertices[f[2]]));
+    impl_->triangles.emplace_back(
+        ToPoint(mesh.vertices[f[0]]), ToPoint(mesh.vertices[f[1]]), ToPoint(mesh.vertices[f[2]]));
     impl_->normals.push_back(FaceNormal(mesh, static_cast<int>(i)));
     area += FaceArea(mesh, static_cast<int>(i));
     impl_->cumulative_area.push_back(area);
@@ -89,7 +89,8 @@ bool MeshQuery::Contains(const Eigen::Vector3d& point) const {
   static const Eigen::Vector3d kDirections[3] = {Eigen::Vector3d(0.5773, 0.5774, 0.5775),
                                                  Eigen::Vector3d(-0.6234, 0.4123, 0.6645),
                                                  Eigen::Vector3d(0.1357, -0.8642, -0.4846)};
-  const double length = 2.0 * (impl_->props.Extent().norm() + (point - impl_->props.centroid).norm()) + 1.0;
+  const double length =
+      2.0 * (impl_->props.Extent().norm() + (point - impl_->props.centroid).norm()) + 1.0;
   int inside_votes = 0;
   for (const Eigen::Vector3d& d : kDirections) {
     const Kernel::Segment_3 segment(ToPoint(point), ToPoint(point + length * d.normalized()));
@@ -110,14 +111,16 @@ bool MeshQuery::Overlaps(const OrientedBox& box) const {
   impl_->tree.all_intersected_primitives(bounds, std::back_inserter(candidates));
   for (const Primitive::Id& id : candidates) {
     const Eigen::Vector3i& f = impl_->mesh.faces[id - impl_->triangles.begin()];
-    if (BoxIntersectsTriangle(box, impl_->mesh.vertices[f[0]], impl_->mesh.vertices[f[1]],
+    if (BoxIntersectsTriangle(box,
+                              impl_->mesh.vertices[f[0]],
+                              impl_->mesh.vertices[f[1]],
                               impl_->mesh.vertices[f[2]])) {
       return true;
     }
   }
-  // No surface crossing: either one solid holds the other entirely, or they are apart. The box can only
-  // lie inside the object when its bounds lie inside the object's, which spares most boxes the costly
-  // inside test (three ray casts).
+  // No surface crossing: either one solid holds the other entirely, or they are apart. The box can
+  // only lie inside the object when its bounds lie inside the object's, which spares most boxes the
+  // costly inside test (three ray casts).
   const bool box_within_object_bounds =
       (lo.array() >= obj_lo.array()).all() && (hi.array() <= obj_hi.array()).all();
   return (box_within_object_bounds && Contains(box.center)) ||
@@ -127,9 +130,9 @@ bool MeshQuery::Overlaps(const OrientedBox& box) const {
 SurfaceSample MeshQuery::SampleSurface(Rng* rng) const {
   const std::vector<double>& cumulative = impl_->cumulative_area;
   const double target = rng->Uniform() * cumulative.back();
-  const int face = static_cast<int>(
-      std::min<size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), target) - cumulative.begin(),
-                       cumulative.size() - 1));
+  const int face = static_cast<int>(std::min<size_t>(
+      std::upper_bound(cumulative.begin(), cumulative.end(), target) - cumulative.begin(),
+      cumulative.size() - 1));
   // Uniform point in the triangle by the square-root method.
   const double r1 = std::sqrt(rng->Uniform()), r2 = rng->Uniform();
   const Eigen::Vector3i& f = impl_->mesh.faces[face];
@@ -145,16 +148,19 @@ bool BoxIntersectsTriangle(const OrientedBox& box,
                            const Eigen::Vector3d& c) {
   // Work in the box frame, where the box is [-h, h].
   const Eigen::Matrix3d Rt = box.rotation.transpose();
-  const Eigen::Vector3d v[3] = {Rt * (a - box.center), Rt * (b - box.center), Rt * (c - box.center)};
+  const Eigen::Vector3d v[3] = {
+      Rt * (a - box.center), Rt * (b - box.center), Rt * (c - box.center)};
   const Eigen::Vector3d h = 0.5 * box.size;
   const auto separated = [&](const Eigen::Vector3d& axis) {
     const double p0 = axis.dot(v[0]), p1 = axis.dot(v[1]), p2 = axis.dot(v[2]);
-    const double r = h.x() * std::abs(axis.x()) + h.y() * std::abs(axis.y()) + h.z() * std::abs(axis.z());
+    const double r =
+        h.x() * std::abs(axis.x()) + h.y() * std::abs(axis.y()) + h.z() * std::abs(axis.z());
     return std::min({p0, p1, p2}) > r || std::max({p0, p1, p2}) < -r;
   };
   // The box's face normals.
   for (int k = 0; k < 3; ++k) {
-    if (std::min({v[0][k], v[1][k], v[2][k]}) > h[k] || std::max({v[0][k], v[1][k], v[2][k]}) < -h[k]) {
+    if (std::min({v[0][k], v[1][k], v[2][k]}) > h[k] ||
+        std::max({v[0][k], v[1][k], v[2][k]}) < -h[k]) {
       return false;
     }
   }

@@ -1,16 +1,18 @@
-// Geometric queries against one object mesh: ray casts, inside tests, box overlap, surface sampling.
+// Geometric queries against one object mesh: ray casts, inside tests, box overlap, surface
+// sampling.
 //
-// Built once per object (a CGAL AABB tree over the faces) and then read-only: any number of threads may
-// query one MeshQuery at the same time. CGAL stays inside mesh_query.cc.
+// Built once per object (a CGAL AABB tree over the faces) and then read-only: any number of threads
+// may query one MeshQuery at the same time. CGAL stays inside mesh_query.cc.
 #pragma once
-
-#include <Eigen/Core>
-#include <memory>
-#include <optional>
-#include <vector>
 
 #include "core/gripper.h"
 #include "core/mesh.h"
+
+#include <Eigen/Core>
+
+#include <memory>
+#include <optional>
+#include <vector>
 
 namespace gf {
 
@@ -46,8 +48,8 @@ class MeshQuery {
                                  double max_distance = 1e9) const;
   // True when the point is strictly inside the closed surface.
   bool Contains(const Eigen::Vector3d& point) const;
-  // True when the solid box (object frame) and the solid object overlap: the surface crosses the box, the
-  // box lies inside the object, or the object lies inside the box.
+  // True when the solid box (object frame) and the solid object overlap: the surface crosses the
+  // box, the box lies inside the object, or the object lies inside the box.
   bool Overlaps(const OrientedBox& box_obj) const;
   // A point on the surface, uniform by area.
   SurfaceSample SampleSurface(Rng* rng) const;

@@ -1,5 +1,7 @@
 #include "core/mesh_repair.h"
 
+#include "core/options.h"
+
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
@@ -13,8 +15,6 @@
 #include <set>
 #include <sstream>
 
-#include "core/options.h"
-
 namespace gf {
 namespace {
 
@@ -24,8 +24,8 @@ using Point = Kernel::Point_3;
 using SurfaceMesh = CGAL::Surface_mesh<Point>;
 using Polygon = std::array<size_t, 3>;
 
-// Merges vertices that fall in the same cell of a grid of `tolerance`. Deterministic: the first vertex
-// (by index) of a cell represents it.
+// Merges vertices that fall in the same cell of a grid of `tolerance`. Deterministic: the first
+// vertex (by index) of a cell represents it.
 std::vector<int> MergeVertices(const std::vector<Eigen::Vector3d>& vertices,
                                double tolerance,
                                std::vector<Eigen::Vector3d>* merged) {
@@ -46,8 +46,8 @@ std::vector<int> MergeVertices(const std::vector<Eigen::Vector3d>& vertices,
 }  // namespace
 
 void MeshRepairOptions::Check() const {
-  CheckOption(merge_tolerance > 0.0 && merge_tolerance < 1e-3, "merge_tolerance",
-              "a length in (0, 1 mm)");
+  CheckOption(
+      merge_tolerance > 0.0 && merge_tolerance < 1e-3, "merge_tolerance", "a length in (0, 1 mm)");
 }
 
 std::string MeshRepairReport::Summary() const {
@@ -55,10 +55,12 @@ std::string MeshRepairReport::Summary() const {
   out << "merged " << merged_vertices << " vertices, dropped " << removed_degenerate_faces
       << " degenerate and " << removed_duplicate_faces << " duplicate faces, stitched "
       << stitched_boundary_edges << " of " << boundary_edges_before << " border edges";
-  if (split_nonmanifold_vertices > 0) out << ", split " << split_nonmanifold_vertices << " vertices";
+  if (split_nonmanifold_vertices > 0)
+    out << ", split " << split_nonmanifold_vertices << " vertices";
   if (reversed_orientation) out << ", reoriented faces";
   out << "; " << (topology.IsWatertight() ? "watertight" : "NOT watertight") << " ("
-      << topology.boundary_edges << " border, " << topology.nonmanifold_edges << " non-manifold edges)";
+      << topology.boundary_edges << " border, " << topology.nonmanifold_edges
+      << " non-manifold edges)";
   return out.str();
 }
 

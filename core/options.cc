@@ -1,11 +1,11 @@
 #include "core/options.h"
 
+#include "core/json_utils.h"
+
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
-
-#include "core/json_utils.h"
 
 namespace gf {
 namespace {
@@ -77,10 +77,18 @@ void OptionRegistry::AddEntry(const std::string& name, Target target, const std:
 
 void OptionRegistry::Add(const std::string& n, bool* v, const std::string& h) { AddEntry(n, v, h); }
 void OptionRegistry::Add(const std::string& n, int* v, const std::string& h) { AddEntry(n, v, h); }
-void OptionRegistry::Add(const std::string& n, int64_t* v, const std::string& h) { AddEntry(n, v, h); }
-void OptionRegistry::Add(const std::string& n, uint64_t* v, const std::string& h) { AddEntry(n, v, h); }
-void OptionRegistry::Add(const std::string& n, double* v, const std::string& h) { AddEntry(n, v, h); }
-void OptionRegistry::Add(const std::string& n, std::string* v, const std::string& h) { AddEntry(n, v, h); }
+void OptionRegistry::Add(const std::string& n, int64_t* v, const std::string& h) {
+  AddEntry(n, v, h);
+}
+void OptionRegistry::Add(const std::string& n, uint64_t* v, const std::string& h) {
+  AddEntry(n, v, h);
+}
+void OptionRegistry::Add(const std::string& n, double* v, const std::string& h) {
+  AddEntry(n, v, h);
+}
+void OptionRegistry::Add(const std::string& n, std::string* v, const std::string& h) {
+  AddEntry(n, v, h);
+}
 void OptionRegistry::Add(const std::string& n, std::vector<std::string>* v, const std::string& h) {
   AddEntry(n, v, h);
 }
@@ -200,7 +208,8 @@ void OptionRegistry::LoadJsonFile(const std::string& path) {
 
 std::string OptionRegistry::Help() const {
   std::ostringstream out;
-  if (!program_.empty()) out << "Usage: " << program_ << " [--config FILE.json] [--name value ...]\n";
+  if (!program_.empty())
+    out << "Usage: " << program_ << " [--config FILE.json] [--name value ...]\n";
   if (!summary_.empty()) out << "\n" << summary_ << "\n";
   out << "\nOptions (defaults in brackets; the same names are the keys of a --config JSON file):\n";
   for (const Entry& e : entries_) {

@@ -1,10 +1,10 @@
 // Options: one struct per component, registered by name for the command line and JSON config files.
 //
 // A component's XxxOptions struct holds its defaults in-class, has `void Check() const` (throws
-// OptionError naming the bad field) and `void Register(OptionRegistry*)`, which maps each field to a
-// name. The same names work as `--name value` on the command line and as keys in a `--config` JSON
-// file; unknown names are rejected in both. Every stage writes the options it used next to its output
-// (OptionsToJson).
+// OptionError naming the bad field) and `void Register(OptionRegistry*)`, which maps each field to
+// a name. The same names work as `--name value` on the command line and as keys in a `--config`
+// JSON file; unknown names are rejected in both. Every stage writes the options it used next to its
+// output (OptionsToJson).
 #pragma once
 
 #include <cstdint>
@@ -51,8 +51,8 @@ class OptionRegistry {
   std::string ToJsonString() const;
 
  private:
-  using Target = std::variant<bool*, int*, int64_t*, uint64_t*, double*, std::string*,
-                              std::vector<std::string>*>;
+  using Target = std::
+      variant<bool*, int*, int64_t*, uint64_t*, double*, std::string*, std::vector<std::string>*>;
   struct Entry {
     std::string name;
     std::string help;

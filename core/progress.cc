@@ -17,7 +17,8 @@ std::string FormatDuration(double seconds) {
   const long total = std::lround(seconds);
   char buffer[32];
   if (total >= 3600) {
-    std::snprintf(buffer, sizeof(buffer), "%ld:%02ld:%02ld", total / 3600, total / 60 % 60, total % 60);
+    std::snprintf(
+        buffer, sizeof(buffer), "%ld:%02ld:%02ld", total / 3600, total / 60 % 60, total % 60);
   } else {
     std::snprintf(buffer, sizeof(buffer), "%ld:%02ld", total / 60, total % 60);
   }
@@ -47,9 +48,9 @@ void ProgressBar::Advance(size_t count) {
   const double since_print = std::chrono::duration<double>(now - last_print_).count();
   const size_t decile = total_ > 0 ? done * 10 / total_ : 0;
   // Plain logs get a line per 10 % only for work that takes a while; short runs print just the end.
-  const bool due = tty_ ? since_print > 0.2
-                        : (since_print > 30.0 ||
-                           (decile > last_printed_decile_ && ElapsedSeconds() > 5.0));
+  const bool due =
+      tty_ ? since_print > 0.2
+           : (since_print > 30.0 || (decile > last_printed_decile_ && ElapsedSeconds() > 5.0));
   if (!due || done >= total_) return;
   last_print_ = now;
   last_printed_decile_ = decile;

@@ -9,7 +9,8 @@
 namespace gf {
 
 // Thread-safe progress bar on stderr. On a terminal it redraws one line at most 5 times a second;
-// otherwise (logs, CI, Slurm) it prints a plain line every 10 % or 30 s, so log files stay readable.
+// otherwise (logs, CI, Slurm) it prints a plain line every 10 % or 30 s, so log files stay
+// readable.
 class ProgressBar {
  public:
   ProgressBar(std::string label, size_t total, bool enabled = true);

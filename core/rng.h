@@ -1,15 +1,17 @@
 // Counter-keyed random numbers.
 //
 // Every random draw in the toolchain comes from an Rng keyed by (seed, stream, index) — for example
-// (run seed, object id, grasp index) — so results never depend on thread count, shard layout or restarts.
-// The generator and the distributions are our own (xoshiro256** seeded by SplitMix64, Box–Muller
-// normals) because std:: distributions differ between standard libraries, and files must be
-// byte-identical for the same seed everywhere. (Normal, UnitVector and UniformRotation call libm's
-// log/sin/cos, whose last bit may differ between C libraries; Uniform and UniformInt do not.)
+// (run seed, object id, grasp index) — so results never depend on thread count, shard layout or
+// restarts. The generator and the distributions are our own (xoshiro256** seeded by SplitMix64,
+// Box–Muller normals) because std:: distributions differ between standard libraries, and files must
+// be byte-identical for the same seed everywhere. (Normal, UnitVector and UniformRotation call
+// libm's log/sin/cos, whose last bit may differ between C libraries; Uniform and UniformInt do
+// not.)
 #pragma once
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+
 #include <cstdint>
 #include <string_view>
 

@@ -48,7 +48,8 @@ Pose7 TransformToPose7(const Eigen::Matrix4d& T) {
 Eigen::Matrix4d Pose7ToTransform(const Pose7& pose) {
   const Eigen::Quaterniond q(pose[0], pose[1], pose[2], pose[3]);
   if (!(q.norm() > 1e-12) || !pose.allFinite()) {
-    throw std::invalid_argument("Pose7ToTransform: quaternion (w,x,y,z) must be finite and non-zero");
+    throw std::invalid_argument(
+        "Pose7ToTransform: quaternion (w,x,y,z) must be finite and non-zero");
   }
   return MakeTransform(q, pose.tail<3>());
 }

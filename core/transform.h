@@ -3,7 +3,8 @@
 // Conventions, used across every file boundary of the toolchain:
 // - A pose is a 4×4 homogeneous matrix T_a_b that maps points from frame b into frame a
 //   (p_a = T_a_b · p_b). A grasp is T_obj_grasp: the gripper frame expressed in the object frame.
-// - Quaternions at file boundaries are stored (w, x, y, z). "Pose7" is (qw, qx, qy, qz, tx, ty, tz).
+// - Quaternions at file boundaries are stored (w, x, y, z). "Pose7" is (qw, qx, qy, qz, tx, ty,
+// tz).
 // - Euler angles are roll-pitch-yaw (r, p, y) about the fixed axes x, then y, then z, i.e.
 //   R = Rz(y) · Ry(p) · Rx(r) — the URDF/ROS "rpy" and the "sxyz" convention of 6-DoF GraspNet.
 // - Batches of poses are flat row-major arrays of N·16 doubles (N×4×4, as HDF5 stores them).
@@ -11,6 +12,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+
 #include <vector>
 
 namespace gf {
@@ -18,12 +20,13 @@ namespace gf {
 using Pose7 = Eigen::Matrix<double, 7, 1>;
 
 Eigen::Matrix4d MakeTransform(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation);
-Eigen::Matrix4d MakeTransform(const Eigen::Quaterniond& rotation, const Eigen::Vector3d& translation);
+Eigen::Matrix4d MakeTransform(const Eigen::Quaterniond& rotation,
+                              const Eigen::Vector3d& translation);
 // Inverse of a rigid transform (uses the transpose of the rotation).
 Eigen::Matrix4d InvertRigid(const Eigen::Matrix4d& T_a_b);
 
-// True when the top-left block is a rotation (orthonormal, det +1) within `tolerance` and the bottom
-// row is (0, 0, 0, 1).
+// True when the top-left block is a rotation (orthonormal, det +1) within `tolerance` and the
+// bottom row is (0, 0, 0, 1).
 bool IsRigidTransform(const Eigen::Matrix4d& T, double tolerance = 1e-6);
 
 Pose7 TransformToPose7(const Eigen::Matrix4d& T);

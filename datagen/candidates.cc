@@ -1,10 +1,10 @@
 #include "datagen/candidates.h"
 
-#include <cmath>
-
 #include "core/options.h"
 #include "core/rng.h"
 #include "core/transform.h"
+
+#include <cmath>
 
 namespace gf {
 
@@ -12,10 +12,13 @@ void CandidateOptions::Check() const {
   CheckOption(antipodal_per_object >= 0, "antipodal", "a count >= 0");
   CheckOption(random_per_object >= 0, "random", "a count >= 0");
   CheckOption(far_per_object >= 0, "far", "a count >= 0");
-  CheckOption(antipodal_per_object + random_per_object + far_per_object > 0, "antipodal",
+  CheckOption(antipodal_per_object + random_per_object + far_per_object > 0,
+              "antipodal",
               "at least one candidate per object in total");
-  CheckOption(cone_angle >= 0.0 && cone_angle < M_PI / 2, "cone_angle", "an angle in [0, pi/2) rad");
-  CheckOption(aligned_roll_fraction >= 0.0 && aligned_roll_fraction <= 1.0, "aligned_roll_fraction",
+  CheckOption(
+      cone_angle >= 0.0 && cone_angle < M_PI / 2, "cone_angle", "an angle in [0, pi/2) rad");
+  CheckOption(aligned_roll_fraction >= 0.0 && aligned_roll_fraction <= 1.0,
+              "aligned_roll_fraction",
               "a fraction in [0, 1]");
   CheckOption(max_attempts >= 1, "max_attempts", "a count >= 1");
 }
@@ -25,8 +28,11 @@ void CandidateOptions::Register(OptionRegistry* r) {
   r->Add("random", &random_per_object, "uniform random candidates per object (around it)");
   r->Add("far", &far_per_object, "far negative candidates per object");
   r->Add("cone_angle", &cone_angle, "antipodal closing-axis spread around the normal, rad");
-  r->Add("aligned_roll_fraction", &aligned_roll_fraction, "share of antipodal rolls snapped to 90 deg steps");
-  r->Add("max_attempts", &max_attempts, "antipodal re-draws when a point is thicker than the opening");
+  r->Add("aligned_roll_fraction",
+         &aligned_roll_fraction,
+         "share of antipodal rolls snapped to 90 deg steps");
+  r->Add(
+      "max_attempts", &max_attempts, "antipodal re-draws when a point is thicker than the opening");
 }
 
 Eigen::Matrix4d GraspFromClosingAxis(const Eigen::Vector3d& center,
@@ -63,7 +69,8 @@ CandidateSampler::CandidateSampler(const MeshQuery& object,
 }
 
 GraspCandidate CandidateSampler::Get(int64_t index) const {
-  if (index < 0 || index >= size()) throw std::out_of_range("CandidateSampler::Get: index out of range");
+  if (index < 0 || index >= size())
+    throw std::out_of_range("CandidateSampler::Get: index out of range");
   Rng rng(seed_, stream_, static_cast<uint64_t>(index));
   if (index < options_.antipodal_per_object) {
     return {Antipodal(&rng), CandidateKind::kAntipodal, index};
@@ -73,7 +80,8 @@ GraspCandidate CandidateSampler::Get(int64_t index) const {
 }
 
 Eigen::Matrix4d CandidateSampler::Antipodal(Rng* rng) const {
-  const double depth_min = gripper_.closing_volume.center.z() - 0.5 * gripper_.closing_volume.size.z();
+  const double depth_min =
+      gripper_.closing_volume.center.z() - 0.5 * gripper_.closing_volume.size.z();
   const double depth_max = gripper_.fingertip_depth;
   SurfaceSample sample{};
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
@@ -102,7 +110,8 @@ Eigen::Matrix4d CandidateSampler::Antipodal(Rng* rng) const {
     if (width <= gripper_.max_opening) break;
   }
   double roll = rng->Uniform(0.0, 2.0 * M_PI);
-  if (rng->Uniform() < options_.aligned_roll_fraction) roll = 0.5 * M_PI * std::floor(roll / (0.5 * M_PI));
+  if (rng->Uniform() < options_.aligned_roll_fraction)
+    roll = 0.5 * M_PI * std::floor(roll / (0.5 * M_PI));
   const double depth = rng->Uniform(depth_min, depth_max);
   return GraspFromClosingAxis(center, axis, roll, depth);
 }

@@ -1,17 +1,18 @@
-// Grasp candidates for one object: antipodal surface samples (ACRONYM / 6-DoF GraspNet style), uniform
-// random poses around the object, and far negatives.
+// Grasp candidates for one object: antipodal surface samples (ACRONYM / 6-DoF GraspNet style),
+// uniform random poses around the object, and far negatives.
 //
-// Candidate i of an object is a pure function of (seed, object id, i): the candidate stream can be cut
-// into chunks, shards or restarts anywhere without changing a single pose.
+// Candidate i of an object is a pure function of (seed, object id, i): the candidate stream can be
+// cut into chunks, shards or restarts anywhere without changing a single pose.
 #pragma once
-
-#include <Eigen/Core>
-#include <cstdint>
-#include <string>
-#include <vector>
 
 #include "core/gripper.h"
 #include "core/mesh_query.h"
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <string>
+#include <vector>
 
 namespace gf {
 
@@ -19,15 +20,15 @@ class OptionRegistry;
 
 struct CandidateOptions {
   int antipodal_per_object = 2000;  // antipodal candidates per object
-  int random_per_object = 500;      // uniform poses in the object's box, grown by the gripper's reach
-  int far_per_object = 50;          // uniform poses outside that box (easy negatives)
-  // Antipodal: closing axis inside a cone of this half-angle around the surface normal (rad); 0 keeps
-  // it on the normal. Spreads candidates beyond the perfectly antipodal ones.
+  int random_per_object = 500;  // uniform poses in the object's box, grown by the gripper's reach
+  int far_per_object = 50;      // uniform poses outside that box (easy negatives)
+  // Antipodal: closing axis inside a cone of this half-angle around the surface normal (rad); 0
+  // keeps it on the normal. Spreads candidates beyond the perfectly antipodal ones.
   double cone_angle = 0.1;
   // Antipodal: share of rolls snapped to one of 4 aligned angles (ACRONYM does this for 25 %).
   double aligned_roll_fraction = 0.25;
-  // Antipodal: a surface point whose through-thickness exceeds the opening is skipped (it could only
-  // collide); its slot is re-drawn from the same stream, up to this many times.
+  // Antipodal: a surface point whose through-thickness exceeds the opening is skipped (it could
+  // only collide); its slot is re-drawn from the same stream, up to this many times.
   int max_attempts = 20;
   int64_t PerObject() const {
     return int64_t{antipodal_per_object} + random_per_object + far_per_object;
@@ -69,8 +70,9 @@ class CandidateSampler {
   Eigen::Vector3d box_min_, box_max_;  // object bounds grown by the gripper's reach
 };
 
-// The grasp frame whose fingers close along `closing_axis` (object frame, any sign) around `center`,
-// rolled by `roll` about that axis, with `center` at depth `depth` along the approach (+z).
+// The grasp frame whose fingers close along `closing_axis` (object frame, any sign) around
+// `center`, rolled by `roll` about that axis, with `center` at depth `depth` along the approach
+// (+z).
 Eigen::Matrix4d GraspFromClosingAxis(const Eigen::Vector3d& center,
                                      const Eigen::Vector3d& closing_axis,
                                      double roll,

@@ -1,15 +1,8 @@
 #include "datagen/datagen.h"
 
-#include <spdlog/spdlog.h>
-
-#include <chrono>
-#include <cstdlib>
-#include <filesystem>
-#include <memory>
-
+#include "core/errors.h"
 #include "core/file_utils.h"
 #include "core/grasp_file.h"
-#include "core/errors.h"
 #include "core/mesh_io.h"
 #include "core/mesh_query.h"
 #include "core/options.h"
@@ -17,6 +10,13 @@
 #include "core/progress.h"
 #include "datagen/geometric_labels.h"
 #include "datasets/manifest.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
 
 namespace gf {
 namespace fs = std::filesystem;
@@ -104,8 +104,8 @@ GraspSet LabelChunk(const ObjectContext& object,
       const auto t1 = std::chrono::steady_clock::now();
       if (!worker.sim) {
         worker.sim = std::make_unique<GraspSimulator>(gripper, options.sim);
-        worker.sim->SetObject(object.hulls, object.query->properties(), object.record->mass,
-                              object.record->friction);
+        worker.sim->SetObject(
+            object.hulls, object.query->properties(), object.record->mass, object.record->friction);
       }
       const GraspTrialResult result = worker.sim->Run(candidate.T_obj_grasp);
       chunk.object_in_gripper[k] = result.held ? 1 : 0;
@@ -140,10 +140,10 @@ ObjectContext PrepareObject(const ObjectRecord& record,
     throw InputError(mesh_path + ": extent: " + std::to_string(props.Extent().maxCoeff()) +
                      " m is larger than max_object_extent");
   }
-  object.sampler =
-      std::make_unique<CandidateSampler>(*object.query, gripper, options.candidates, options.seed, record.id);
-  object.hulls = DecomposeConvexCached(mesh, options.decomposition,
-                                       options.output_dir + "/.cache/" + record.id + ".hulls");
+  object.sampler = std::make_unique<CandidateSampler>(
+      *object.query, gripper, options.candidates, options.seed, record.id);
+  object.hulls = DecomposeConvexCached(
+      mesh, options.decomposition, options.output_dir + "/.cache/" + record.id + ".hulls");
   GraspSet& h = object.header;
   h.object.file = record.mesh;
   h.object.scale = 1.0;  // the stored mesh is already in metres
@@ -170,18 +170,22 @@ ShardSpec ShardSpec::Parse(const std::string& text) {
     if (id == nullptr) return shard;
     const char* count = std::getenv("SLURM_ARRAY_TASK_COUNT");
     const char* min = std::getenv("SLURM_ARRAY_TASK_MIN");
-    if (count == nullptr) throw OptionError("option 'shard': SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not");
+    if (count == nullptr)
+      throw OptionError(
+          "option 'shard': SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not");
     shard.count = ParseCount(count, "SLURM_ARRAY_TASK_COUNT");
-    shard.index = ParseCount(id, "SLURM_ARRAY_TASK_ID") - (min ? ParseCount(min, "SLURM_ARRAY_TASK_MIN") : 0);
+    shard.index =
+        ParseCount(id, "SLURM_ARRAY_TASK_ID") - (min ? ParseCount(min, "SLURM_ARRAY_TASK_MIN") : 0);
   } else {
     const size_t slash = text.find('/');
-    if (slash == std::string::npos) throw OptionError("option 'shard': expected K/N, got '" + text + "'");
+    if (slash == std::string::npos)
+      throw OptionError("option 'shard': expected K/N, got '" + text + "'");
     shard.index = ParseCount(text.substr(0, slash), "K");
     shard.count = ParseCount(text.substr(slash + 1), "N");
   }
   if (shard.count < 1 || shard.index < 0 || shard.index >= shard.count) {
-    throw OptionError("option 'shard': expected 0 <= K < N, got " + std::to_string(shard.index) + "/" +
-                      std::to_string(shard.count));
+    throw OptionError("option 'shard': expected 0 <= K < N, got " + std::to_string(shard.index) +
+                      "/" + std::to_string(shard.count));
   }
   return shard;
 }
@@ -189,7 +193,8 @@ ShardSpec ShardSpec::Parse(const std::string& text) {
 void DatagenOptions::Check() const {
   CheckOption(!objects_dir.empty(), "objects", "a folder with manifest.json");
   CheckOption(!output_dir.empty(), "output", "an output folder");
-  CheckOption(split.empty() || split == "train" || split == "test", "split", "\"\", \"train\" or \"test\"");
+  CheckOption(
+      split.empty() || split == "train" || split == "test", "split", "\"\", \"train\" or \"test\"");
   CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
   CheckOption(chunk_size >= 1, "chunk_size", "a positive count");
   CheckOption(max_object_extent > 0.0, "max_object_extent", "a positive length in metres");
@@ -204,7 +209,9 @@ void DatagenOptions::Register(OptionRegistry* r) {
   r->Add("output", &output_dir, "folder of the grasp files <id>.h5");
   r->Add("gripper", &gripper, "gripper config: a name in configs/grippers/ or a .json path");
   r->Add("seed", &seed, "seed of the candidates: (seed, object id, index) keys every draw");
-  r->Add("shard", &shard, "K/N: this process labels objects K, K+N, ... (default: Slurm array variables)");
+  r->Add("shard",
+         &shard,
+         "K/N: this process labels objects K, K+N, ... (default: Slurm array variables)");
   r->Add("object_ids", &object_ids, "comma-separated object ids (empty: all)");
   r->Add("split", &split, "only train or test objects (empty: both)");
   r->Add("threads", &threads, "worker threads (0: all cores)");
@@ -224,17 +231,20 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
   const ObjectManifest manifest = ReadManifest(options.objects_dir + "/manifest.json");
   for (const std::string& id : options.object_ids) {
     if (manifest.Find(id) == nullptr) {
-      throw OptionError("option 'object_ids': '" + id + "' is not in " + options.objects_dir + "/manifest.json");
+      throw OptionError("option 'object_ids': '" + id + "' is not in " + options.objects_dir +
+                        "/manifest.json");
     }
   }
-  // The shard deal is over the whole sorted manifest, so filters never change which shard owns an object.
+  // The shard deal is over the whole sorted manifest, so filters never change which shard owns an
+  // object.
   std::vector<const ObjectRecord*> mine;
   for (size_t i = 0; i < manifest.objects.size(); ++i) {
     const ObjectRecord& r = manifest.objects[i];
     const bool selected = options.object_ids.empty() ||
                           std::find(options.object_ids.begin(), options.object_ids.end(), r.id) !=
                               options.object_ids.end();
-    if (selected && (options.split.empty() || r.split == options.split) && shard.Owns(i)) mine.push_back(&r);
+    if (selected && (options.split.empty() || r.split == options.split) && shard.Owns(i))
+      mine.push_back(&r);
   }
   CreateDirectories(options.output_dir);
   WriteFileAtomically(options.output_dir + "/datagen_options.json", OptionsToJson(options));
@@ -258,7 +268,12 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
   const int threads = ResolveThreadCount(options.threads);
   const int64_t per_object = options.candidates.PerObject();
   spdlog::info("datagen: shard {}/{}: {} objects ({} already done), {} candidates each, {} threads",
-               shard.index, shard.count, mine.size(), summary.objects_already_done, per_object, threads);
+               shard.index,
+               shard.count,
+               mine.size(),
+               summary.objects_already_done,
+               per_object,
+               threads);
   ProgressBar progress("datagen", todo.size() * static_cast<size_t>(per_object), options.progress);
   for (const ObjectRecord* record : todo) {
     const std::string final_path = options.output_dir + "/" + record->id + ".h5";
@@ -270,12 +285,15 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
       const int64_t total = object.sampler->size();
       for (int64_t begin = 0; begin < total; begin += options.chunk_size) {
         const int64_t end = std::min<int64_t>(total, begin + options.chunk_size);
-        const std::string part = parts_dir + "/chunk_" + std::to_string(begin / options.chunk_size) + ".h5";
+        const std::string part =
+            parts_dir + "/chunk_" + std::to_string(begin / options.chunk_size) + ".h5";
         GraspSet chunk;
         if (FileExists(part)) {
           chunk = ReadGraspFile(part);
-          if (static_cast<int64_t>(chunk.size()) != end - begin || chunk.options_json != options_json) {
-            throw InputError(part + ": checkpoint from a different run (delete " + parts_dir + " to restart)");
+          if (static_cast<int64_t>(chunk.size()) != end - begin ||
+              chunk.options_json != options_json) {
+            throw InputError(part + ": checkpoint from a different run (delete " + parts_dir +
+                             " to restart)");
           }
           progress.Advance(chunk.size());
         } else {
@@ -304,13 +322,19 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
   progress.Finish();
   summary.seconds = SecondsSince(start);
 
-  spdlog::info("datagen: {} objects written, {} already done, {} failed in {}", summary.objects_written,
-               summary.objects_already_done, summary.objects_failed.size(), FormatDuration(summary.seconds));
+  spdlog::info("datagen: {} objects written, {} already done, {} failed in {}",
+               summary.objects_written,
+               summary.objects_already_done,
+               summary.objects_failed.size(),
+               FormatDuration(summary.seconds));
   if (summary.candidates > 0) {
-    spdlog::info("  {} candidates, {} simulated, {} positive ({:.1f} % of all, {:.1f} % of simulated)",
-                 summary.candidates, summary.simulated, summary.positives(),
-                 100.0 * summary.positives() / summary.candidates,
-                 summary.simulated ? 100.0 * summary.positives() / summary.simulated : 0.0);
+    spdlog::info(
+        "  {} candidates, {} simulated, {} positive ({:.1f} % of all, {:.1f} % of simulated)",
+        summary.candidates,
+        summary.simulated,
+        summary.positives(),
+        100.0 * summary.positives() / summary.candidates,
+        summary.simulated ? 100.0 * summary.positives() / summary.simulated : 0.0);
     for (int r = 0; r < kNumGraspReasons; ++r) {
       if (summary.per_reason[r] > 0) {
         spdlog::info("  {:>13}: {}", ToString(static_cast<GraspReason>(r)), summary.per_reason[r]);

@@ -1,24 +1,24 @@
 // RunDatagen: labelled grasps for every object of an object set.
 //
-// Per object: candidates (antipodal, random, far; datagen/candidates.h) → geometric labels (collision,
-// empty; datagen/geometric_labels.h) → a Bullet trial for the survivors (datagen/grasp_sim.h) →
-// grasps/<id>.h5 in the ACRONYM layout (core/grasp_file.h).
+// Per object: candidates (antipodal, random, far; datagen/candidates.h) → geometric labels
+// (collision, empty; datagen/geometric_labels.h) → a Bullet trial for the survivors
+// (datagen/grasp_sim.h) → grasps/<id>.h5 in the ACRONYM layout (core/grasp_file.h).
 //
-// Scale-out and restarts: objects are dealt to shards round-robin by their sorted index (--shard K/N, or
-// Slurm's SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT); an object's candidates are simulated in chunks
-// that are checkpointed under <output>/.parts/<id>/, so a run killed at any moment (kill -9 included)
-// and started again redoes at most the chunks in flight, and the finished files equal those of an
-// uninterrupted run. A finished <id>.h5 is never recomputed.
+// Scale-out and restarts: objects are dealt to shards round-robin by their sorted index (--shard
+// K/N, or Slurm's SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT); an object's candidates are
+// simulated in chunks that are checkpointed under <output>/.parts/<id>/, so a run killed at any
+// moment (kill -9 included) and started again redoes at most the chunks in flight, and the finished
+// files equal those of an uninterrupted run. A finished <id>.h5 is never recomputed.
 #pragma once
+
+#include "datagen/candidates.h"
+#include "datagen/convex_decomposition.h"
+#include "datagen/grasp_sim.h"
 
 #include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include "datagen/candidates.h"
-#include "datagen/convex_decomposition.h"
-#include "datagen/grasp_sim.h"
 
 namespace gf {
 

@@ -23,7 +23,8 @@ GeometricLabel LabelGeometry(const MeshQuery& object,
   for (const OrientedBox& box : GripperBoxesInObjectFrame(gripper, T_obj_grasp)) {
     if (object.Overlaps(box)) return GeometricLabel::kCollision;
   }
-  if (!object.Overlaps(TransformBox(gripper.closing_volume, T_obj_grasp))) return GeometricLabel::kEmpty;
+  if (!object.Overlaps(TransformBox(gripper.closing_volume, T_obj_grasp)))
+    return GeometricLabel::kEmpty;
   return GeometricLabel::kCandidate;
 }
 

@@ -1,11 +1,11 @@
-// Cheap labels before physics: is the open gripper in collision with the object, and is there anything
-// between its fingers?
+// Cheap labels before physics: is the open gripper in collision with the object, and is there
+// anything between its fingers?
 #pragma once
-
-#include <Eigen/Core>
 
 #include "core/gripper.h"
 #include "core/mesh_query.h"
+
+#include <Eigen/Core>
 
 namespace gf {
 

@@ -1,6 +1,6 @@
 // RunImportObjects: a folder of user meshes (ShapeNet, YCB, scans, CAD exports) into an object set.
-#include "core/file_utils.h"
 #include "core/errors.h"
+#include "core/file_utils.h"
 #include "core/mesh_io.h"
 #include "core/mesh_repair.h"
 #include "core/options.h"

@@ -1,12 +1,12 @@
 // gf-datasets: build object sets (procedural or imported) for the rest of the toolchain.
+#include "core/cli.h"
+#include "datasets/object_set.h"
+
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
 #include <cstring>
 #include <string>
-
-#include "core/cli.h"
-#include "datasets/object_set.h"
 
 namespace {
 
@@ -14,11 +14,13 @@ const char* kUsage =
     "Usage: gf-datasets <command> [options]\n"
     "\n"
     "Commands:\n"
-    "  generate   procedural objects of the paper's 10 categories (mug, hammer, bottle, box, cylinder,\n"
+    "  generate   procedural objects of the paper's 10 categories (mug, hammer, bottle, box, "
+    "cylinder,\n"
     "             scissors, spatula, fork, pan, bowl) with part labels\n"
     "  import     a folder of mesh files in any format assimp reads, validated and repaired\n"
     "\n"
-    "Both write <output>/manifest.json and <output>/meshes/<id>.ply. 'gf-datasets <command> --help'\n"
+    "Both write <output>/manifest.json and <output>/meshes/<id>.ply. 'gf-datasets <command> "
+    "--help'\n"
     "lists a command's options.\n";
 
 // Exit 1 when any item failed: the others are written, but a script must notice.
@@ -35,14 +37,22 @@ int main(int argc, char** argv) {
   if (command == "generate") {
     gf::GenerateObjectsOptions options;
     return gf::RunCommandLine(
-        "gf-datasets generate", "Generates labelled, watertight procedural objects.", argc, argv, 2,
+        "gf-datasets generate",
+        "Generates labelled, watertight procedural objects.",
+        argc,
+        argv,
+        2,
         [&](gf::OptionRegistry* r) { options.Register(r); },
         [&] { return ExitCode(gf::RunGenerateObjects(options)); });
   }
   if (command == "import") {
     gf::ImportObjectsOptions options;
     return gf::RunCommandLine(
-        "gf-datasets import", "Imports, validates and repairs a folder of mesh files.", argc, argv, 2,
+        "gf-datasets import",
+        "Imports, validates and repairs a folder of mesh files.",
+        argc,
+        argv,
+        2,
         [&](gf::OptionRegistry* r) { options.Register(r); },
         [&] { return ExitCode(gf::RunImportObjects(options)); });
   }

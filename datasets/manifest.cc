@@ -1,14 +1,14 @@
 #include "datasets/manifest.h"
 
+#include "core/file_utils.h"
+#include "core/json_utils.h"
+#include "core/rng.h"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <map>
 #include <stdexcept>
-
-#include "core/json_utils.h"
-#include "core/file_utils.h"
-#include "core/rng.h"
 
 namespace gf {
 namespace {
@@ -16,8 +16,19 @@ namespace {
 nlohmann::ordered_json ToJson(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
 ObjectRecord ReadRecord(const JsonObject& json) {
-  json.RejectUnknownKeys({"id", "category", "source", "mesh", "scale", "mass", "friction", "parts",
-                          "split", "volume", "extent", "centroid", "watertight"});
+  json.RejectUnknownKeys({"id",
+                          "category",
+                          "source",
+                          "mesh",
+                          "scale",
+                          "mass",
+                          "friction",
+                          "parts",
+                          "split",
+                          "volume",
+                          "extent",
+                          "centroid",
+                          "watertight"});
   ObjectRecord r;
   r.id = json.String("id");
   if (!IsValidObjectId(r.id)) json.Fail("id", "expected [a-z0-9_-]+, got '" + r.id + "'");

@@ -1,11 +1,12 @@
 // The object-set manifest: the list of objects every later stage reads.
 //
-// objects/manifest.json holds, per object: id, category, source, mesh file (relative to the manifest),
-// scale applied at import, mass, friction, part names, train/test split and the mesh's measured
-// properties. Format field by field in docs/formats.md.
+// objects/manifest.json holds, per object: id, category, source, mesh file (relative to the
+// manifest), scale applied at import, mass, friction, part names, train/test split and the mesh's
+// measured properties. Format field by field in docs/formats.md.
 #pragma once
 
 #include <Eigen/Core>
+
 #include <string>
 #include <vector>
 
@@ -22,7 +23,7 @@ struct ObjectRecord {
   std::vector<std::string> parts;
   std::string split;  // "train" or "test"; "" until AssignSplits decides
   // Measured on the stored mesh.
-  double volume = 0.0;  // m³
+  double volume = 0.0;                               // m³
   Eigen::Vector3d extent = Eigen::Vector3d::Zero();  // bounding-box sides, m
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   bool watertight = false;
@@ -49,9 +50,9 @@ bool IsValidObjectId(const std::string& id);
 
 // Deterministic train/test split by object for the records whose split is still "". Within each
 // category the target is round(test_fraction · n) test objects (at least one when n ≥ 2 and
-// test_fraction > 0); objects already assigned keep their split (adding objects later never moves an
-// object between train and test), and the new ones are taken in the order of a hash of (seed, id), so
-// the result does not depend on the order objects were added.
+// test_fraction > 0); objects already assigned keep their split (adding objects later never moves
+// an object between train and test), and the new ones are taken in the order of a hash of (seed,
+// id), so the result does not depend on the order objects were added.
 void AssignSplits(double test_fraction, uint64_t seed, ObjectManifest* manifest);
 
 }  // namespace gf

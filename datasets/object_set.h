@@ -7,12 +7,12 @@
 //   <output>/<command>_report.json  what was written and what failed, with reasons
 #pragma once
 
+#include "core/mesh_io.h"
+#include "core/mesh_repair.h"
+
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include "core/mesh_io.h"
-#include "core/mesh_repair.h"
 
 namespace gf {
 
@@ -30,8 +30,8 @@ struct ObjectDefaults {
 
 struct GenerateObjectsOptions {
   std::string output_dir = "objects";
-  // Category names (all 10 when empty): mug, hammer, bottle, box, cylinder, scissors, spatula, fork,
-  // pan, bowl.
+  // Category names (all 10 when empty): mug, hammer, bottle, box, cylinder, scissors, spatula,
+  // fork, pan, bowl.
   std::vector<std::string> categories;
   int objects_per_category = 3;
   uint64_t seed = 0;          // keys every object's shape: (seed, category, index)
@@ -54,12 +54,13 @@ struct ImportObjectsOptions {
   // When > 0, rescale each object so its largest bounding-box side is this many metres (ShapeNet
   // meshes are normalised to unit size); applied after units and scale.
   double target_size = 0.0;
-  // Move each object so its bounding box is centred in x, y and rests on z = 0 (the procedural set's
-  // frame). Off by default: grasps are then expressed in the file's own frame.
+  // Move each object so its bounding box is centred in x, y and rests on z = 0 (the procedural
+  // set's frame). Off by default: grasps are then expressed in the file's own frame.
   bool recenter = false;
   // Objects that are still open or non-manifold after repair are rejected (physics needs a volume).
   bool require_watertight = true;
-  bool parts_from_submeshes = false;  // label faces by the sub-mesh (OBJ group, glTF node) they came from
+  bool parts_from_submeshes =
+      false;  // label faces by the sub-mesh (OBJ group, glTF node) they came from
   int threads = 0;
   MeshValidationOptions validation;
   MeshRepairOptions repair;
@@ -75,7 +76,8 @@ struct ObjectSetSummary {
   std::string manifest_path;
 };
 
-// Generates the procedural objects and writes (or updates) the manifest. Same options → identical files.
+// Generates the procedural objects and writes (or updates) the manifest. Same options → identical
+// files.
 ObjectSetSummary RunGenerateObjects(const GenerateObjectsOptions& options);
 // Imports every mesh file under input_dir: load, validate, repair, measure, write. A bad file is
 // reported with its reason and skipped; the others are imported.

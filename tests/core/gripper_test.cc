@@ -1,12 +1,12 @@
 #include "core/gripper.h"
 
+#include "core/json_utils.h"
+#include "core/transform.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
-
-#include "core/json_utils.h"
-#include "core/transform.h"
 
 namespace gf {
 namespace {
@@ -31,7 +31,8 @@ TEST_P(ShippedGripper, LoadsAndIsConsistent) {
     const double palm_top = palm.center.z() + 0.5 * palm.size.z();
     EXPECT_GE(g.closing_volume.center.z() - 0.5 * g.closing_volume.size.z(), palm_top - 1e-9);
   }
-  EXPECT_LE(g.closing_volume.center.z() + 0.5 * g.closing_volume.size.z(), g.fingertip_depth + 1e-9);
+  EXPECT_LE(g.closing_volume.center.z() + 0.5 * g.closing_volume.size.z(),
+            g.fingertip_depth + 1e-9);
   // No finger box pokes into the closing volume at full opening: the volume is free space.
   for (const OrientedBox& box : g.CollisionBoxes(g.max_opening)) {
     for (const Eigen::Vector3d& corner : box.Corners()) {
@@ -47,7 +48,9 @@ TEST_P(ShippedGripper, LoadsAndIsConsistent) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Configs, ShippedGripper, ::testing::Values("franka_panda", "robotiq_2f85"));
+INSTANTIATE_TEST_SUITE_P(Configs,
+                         ShippedGripper,
+                         ::testing::Values("franka_panda", "robotiq_2f85"));
 
 TEST(Gripper, PandaMatchesGraspNetAndFrankaRos) {
   const GripperModel g = LoadGripper(GripperFile("franka_panda"));
@@ -58,9 +61,11 @@ TEST(Gripper, PandaMatchesGraspNetAndFrankaRos) {
   EXPECT_LT((g.control_points[2] - Eigen::Vector3d(0.052687, -0.00006, 0.075273)).norm(), 1e-9);
   EXPECT_LT((g.control_points[5] - Eigen::Vector3d(-0.052687, 0.00006, 0.105273)).norm(), 1e-9);
   // franka_ros panda_hand closes along y: the grasp frame's closing axis x is −y of the hand.
-  const Eigen::Vector3d closing_in_hand = g.T_armhand_grasp.topLeftCorner<3, 3>() * Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d closing_in_hand =
+      g.T_armhand_grasp.topLeftCorner<3, 3>() * Eigen::Vector3d::UnitX();
   EXPECT_LT((closing_in_hand - Eigen::Vector3d(0, -1, 0)).norm(), 1e-12);
-  const Eigen::Vector3d approach_in_hand = g.T_armhand_grasp.topLeftCorner<3, 3>() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d approach_in_hand =
+      g.T_armhand_grasp.topLeftCorner<3, 3>() * Eigen::Vector3d::UnitZ();
   EXPECT_LT((approach_in_hand - Eigen::Vector3d::UnitZ()).norm(), 1e-12);
 }
 
@@ -103,7 +108,8 @@ TEST(Gripper, BadFileNamesFileAndField) {
 
 TEST(Gripper, ResolveGripperPath) {
   EXPECT_EQ(ResolveGripperPath("/x/y.json"), "/x/y.json");
-  EXPECT_NE(ResolveGripperPath("franka_panda").find("grippers/franka_panda.json"), std::string::npos);
+  EXPECT_NE(ResolveGripperPath("franka_panda").find("grippers/franka_panda.json"),
+            std::string::npos);
 }
 
 }  // namespace

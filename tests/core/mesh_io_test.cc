@@ -1,13 +1,13 @@
 #include "core/mesh_io.h"
 
+#include "core/json_utils.h"
+#include "core/mesh_repair.h"
+
+#include "common/test_meshes.h"
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
-
-#include "core/json_utils.h"
-#include "core/mesh_repair.h"
-#include "common/test_meshes.h"
 
 namespace gf {
 namespace {
@@ -22,7 +22,8 @@ std::string TempDir(const std::string& name) {
 }
 
 TEST(LoadMesh, ReadsCubesInSeveralFormats) {
-  for (const std::string file : {"/OBJ/box.obj", "/PLY/cube.ply", "/PLY/cube_binary.ply", "/OFF/Cube.off"}) {
+  for (const std::string file :
+       {"/OBJ/box.obj", "/PLY/cube.ply", "/PLY/cube_binary.ply", "/OFF/Cube.off"}) {
     SCOPED_TRACE(file);
     const TriangleMesh mesh = LoadMesh(kModels + file);
     EXPECT_EQ(mesh.NumFaces(), 12u);
@@ -104,7 +105,9 @@ TEST(ObjectPly, RoundTripsExactlyWithLabels) {
   const std::string dir = TempDir("ply");
   TriangleMesh mesh;
   AppendMesh(testing::MakeBox(Eigen::Vector3d(0.1, 0.2, 0.3)), "body", &mesh);
-  AppendMesh(testing::MakeBox(Eigen::Vector3d(0.01, 0.02, 0.03), Eigen::Vector3d(0.2, 0, 0)), "handle", &mesh);
+  AppendMesh(testing::MakeBox(Eigen::Vector3d(0.01, 0.02, 0.03), Eigen::Vector3d(0.2, 0, 0)),
+             "handle",
+             &mesh);
   const std::string path = dir + "/m.ply";
   WriteObjectPly(path, mesh);
   const TriangleMesh back = ReadObjectPly(path);

@@ -1,15 +1,16 @@
 #include "core/mesh_query.h"
 
-#include <gtest/gtest.h>
-
 #include "core/parallel.h"
 #include "core/rng.h"
+
 #include "common/test_meshes.h"
+#include <gtest/gtest.h>
 
 namespace gf {
 namespace {
 
-OrientedBox Box(const Eigen::Vector3d& center, const Eigen::Vector3d& size,
+OrientedBox Box(const Eigen::Vector3d& center,
+                const Eigen::Vector3d& size,
                 const Eigen::Matrix3d& rotation = Eigen::Matrix3d::Identity()) {
   OrientedBox box;
   box.center = center;
@@ -29,7 +30,8 @@ TEST(MeshQuery, RayHitsTheNearFaceWithItsNormal) {
   ASSERT_TRUE(exit.has_value());
   EXPECT_NEAR(exit->distance, 0.15, 1e-12);
   EXPECT_FALSE(query.FirstHit(Eigen::Vector3d(-1, 0, 0), Eigen::Vector3d(-1, 0, 0)).has_value());
-  EXPECT_FALSE(query.FirstHit(Eigen::Vector3d(-1, 0, 0), Eigen::Vector3d(1, 0, 0), 0.5).has_value());
+  EXPECT_FALSE(
+      query.FirstHit(Eigen::Vector3d(-1, 0, 0), Eigen::Vector3d(1, 0, 0), 0.5).has_value());
 }
 
 TEST(MeshQuery, ContainsInsideOutsideAndAlongEdges) {
@@ -42,7 +44,8 @@ TEST(MeshQuery, ContainsInsideOutsideAndAlongEdges) {
   Rng rng(3);
   int errors = 0;
   for (int i = 0; i < 2000; ++i) {
-    const Eigen::Vector3d p(rng.Uniform(-0.08, 0.08), rng.Uniform(-0.08, 0.08), rng.Uniform(-0.08, 0.08));
+    const Eigen::Vector3d p(
+        rng.Uniform(-0.08, 0.08), rng.Uniform(-0.08, 0.08), rng.Uniform(-0.08, 0.08));
     const bool inside = (p.cwiseAbs().array() < 0.05).all();
     errors += query.Contains(p) != inside;
   }
@@ -51,12 +54,13 @@ TEST(MeshQuery, ContainsInsideOutsideAndAlongEdges) {
 
 TEST(MeshQuery, BoxOverlapCoversCrossingContainmentAndSeparation) {
   const MeshQuery query(testing::MakeBox(Eigen::Vector3d(0.1, 0.1, 0.1)));
-  EXPECT_TRUE(query.Overlaps(Box({0.05, 0, 0}, {0.02, 0.02, 0.02})));       // crosses a face
-  EXPECT_TRUE(query.Overlaps(Box({0, 0, 0}, {0.01, 0.01, 0.01})));          // inside the object
-  EXPECT_TRUE(query.Overlaps(Box({0, 0, 0}, {1, 1, 1})));                   // holds the object
-  EXPECT_FALSE(query.Overlaps(Box({0.08, 0, 0}, {0.02, 0.02, 0.02})));      // beside it
+  EXPECT_TRUE(query.Overlaps(Box({0.05, 0, 0}, {0.02, 0.02, 0.02})));   // crosses a face
+  EXPECT_TRUE(query.Overlaps(Box({0, 0, 0}, {0.01, 0.01, 0.01})));      // inside the object
+  EXPECT_TRUE(query.Overlaps(Box({0, 0, 0}, {1, 1, 1})));               // holds the object
+  EXPECT_FALSE(query.Overlaps(Box({0.08, 0, 0}, {0.02, 0.02, 0.02})));  // beside it
   // Rotated 45° about z, a box near the corner: its AABB overlaps, the box itself does not.
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   EXPECT_FALSE(query.Overlaps(Box({0.075, 0.075, 0}, {0.02, 0.02, 0.02}, R)));
   EXPECT_TRUE(query.Overlaps(Box({0.06, 0.06, 0}, {0.04, 0.04, 0.02}, R)));
 }
@@ -65,8 +69,8 @@ TEST(BoxIntersectsTriangle, SeparatingAxes) {
   const OrientedBox box = Box({0, 0, 0}, {2, 2, 2});
   EXPECT_TRUE(BoxIntersectsTriangle(box, {0, 0, 0}, {3, 0, 0}, {0, 3, 0}));
   EXPECT_FALSE(BoxIntersectsTriangle(box, {2, 2, 2}, {3, 2, 2}, {2, 3, 2}));
-  // A long triangle in the plane x + y = c passes the box's vertical edge at (1, 1): it cuts the box
-  // for c < 2 and misses it for c > 2, although its bounds overlap the box in both cases.
+  // A long triangle in the plane x + y = c passes the box's vertical edge at (1, 1): it cuts the
+  // box for c < 2 and misses it for c > 2, although its bounds overlap the box in both cases.
   EXPECT_FALSE(BoxIntersectsTriangle(box, {2.1, 0, -5}, {2.1, 0, 5}, {0, 2.1, 0}));
   EXPECT_TRUE(BoxIntersectsTriangle(box, {1.9, 0, -5}, {1.9, 0, 5}, {0, 1.9, 0}));
   // Edge-on: a thin sliver whose plane cuts the box but which lies beside it.

@@ -1,8 +1,7 @@
 #include "core/mesh_repair.h"
 
-#include <gtest/gtest.h>
-
 #include "common/test_meshes.h"
+#include <gtest/gtest.h>
 
 namespace gf {
 namespace {
@@ -14,7 +13,8 @@ TriangleMesh Unweld(const TriangleMesh& mesh) {
   soup.face_parts = mesh.face_parts;
   for (const Eigen::Vector3i& f : mesh.faces) {
     const int base = static_cast<int>(soup.vertices.size());
-    for (int k = 0; k < 3; ++k) soup.vertices.push_back(mesh.vertices[f[k]] + Eigen::Vector3d::Constant(1e-9 * k));
+    for (int k = 0; k < 3; ++k)
+      soup.vertices.push_back(mesh.vertices[f[k]] + Eigen::Vector3d::Constant(1e-9 * k));
     soup.faces.emplace_back(base, base + 1, base + 2);
   }
   return soup;

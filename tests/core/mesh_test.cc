@@ -1,14 +1,14 @@
 #include "core/mesh.h"
 
-#include <gtest/gtest.h>
-
 #include "common/test_meshes.h"
+#include <gtest/gtest.h>
 
 namespace gf {
 namespace {
 
 TEST(Mesh, BoxMassProperties) {
-  const TriangleMesh box = testing::MakeBox(Eigen::Vector3d(0.1, 0.2, 0.3), Eigen::Vector3d(1, 2, 3));
+  const TriangleMesh box =
+      testing::MakeBox(Eigen::Vector3d(0.1, 0.2, 0.3), Eigen::Vector3d(1, 2, 3));
   const MassProperties p = ComputeMassProperties(box);
   EXPECT_NEAR(p.volume, 0.006, 1e-15);
   EXPECT_NEAR(p.surface_area, 2 * (0.02 + 0.03 + 0.06), 1e-14);

@@ -36,9 +36,16 @@ ExampleOptions ParseArgs(std::vector<const char*> args) {
 }
 
 TEST(OptionRegistry, ParsesEveryType) {
-  const ExampleOptions o = ParseArgs(
-      {"--count", "5", "--scale=0.25", "--verbose", "--seed", "18446744073709551615", "--output", "x",
-       "--names", "p,q,r"});
+  const ExampleOptions o = ParseArgs({"--count",
+                                      "5",
+                                      "--scale=0.25",
+                                      "--verbose",
+                                      "--seed",
+                                      "18446744073709551615",
+                                      "--output",
+                                      "x",
+                                      "--names",
+                                      "p,q,r"});
   EXPECT_EQ(o.count, 5);
   EXPECT_DOUBLE_EQ(o.scale, 0.25);
   EXPECT_TRUE(o.verbose);

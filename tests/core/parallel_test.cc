@@ -1,13 +1,13 @@
 #include "core/parallel.h"
 
+#include "core/file_utils.h"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <cstdio>
 #include <stdexcept>
 #include <vector>
-
-#include "core/file_utils.h"
 
 namespace gf {
 namespace {
@@ -24,7 +24,8 @@ TEST(ParallelFor, VisitsEveryItemOnce) {
 }
 
 TEST(ParallelFor, RethrowsTheFirstError) {
-  EXPECT_THROW(ParallelFor(100, 2,
+  EXPECT_THROW(ParallelFor(100,
+                           2,
                            [](size_t i, int) {
                              if (i == 17) throw std::runtime_error("item 17");
                            }),

@@ -1,17 +1,18 @@
 #include "core/transform.h"
 
+#include "core/rng.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
-
-#include "core/rng.h"
 
 namespace gf {
 namespace {
 
 Eigen::Matrix4d RandomTransform(Rng* rng) {
-  return MakeTransform(rng->UniformRotation(),
-                       Eigen::Vector3d(rng->Uniform(-1, 1), rng->Uniform(-1, 1), rng->Uniform(-1, 1)));
+  return MakeTransform(
+      rng->UniformRotation(),
+      Eigen::Vector3d(rng->Uniform(-1, 1), rng->Uniform(-1, 1), rng->Uniform(-1, 1)));
 }
 
 TEST(Transform, Pose7RoundTrip) {
@@ -28,7 +29,8 @@ TEST(Transform, Pose7RoundTrip) {
 TEST(Transform, RpyRoundTripAndConvention) {
   Rng rng(2);
   for (int i = 0; i < 1000; ++i) {
-    const Eigen::Vector3d rpy(rng.Uniform(-M_PI, M_PI), rng.Uniform(-1.5, 1.5), rng.Uniform(-M_PI, M_PI));
+    const Eigen::Vector3d rpy(
+        rng.Uniform(-M_PI, M_PI), rng.Uniform(-1.5, 1.5), rng.Uniform(-M_PI, M_PI));
     const Eigen::Matrix3d R = RpyToRotation(rpy);
     EXPECT_LT((RotationToRpy(R) - rpy).cwiseAbs().maxCoeff(), 1e-9);
   }

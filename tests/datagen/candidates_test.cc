@@ -1,10 +1,10 @@
 #include "datagen/candidates.h"
 
-#include <gtest/gtest.h>
-
 #include "core/transform.h"
 #include "datagen/geometric_labels.h"
+
 #include "test_objects.h"
+#include <gtest/gtest.h>
 
 namespace gf {
 namespace {

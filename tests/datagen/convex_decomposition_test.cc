@@ -4,13 +4,12 @@
 #include "core/json_utils.h"
 #include "datasets/procedural.h"
 
+#include "common/test_meshes.h"
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <fstream>
 #include <string>
-
-#include "common/test_meshes.h"
 
 namespace gf {
 namespace {

@@ -1,5 +1,9 @@
 #include "datagen/datagen.h"
 
+#include "core/file_utils.h"
+#include "core/grasp_file.h"
+#include "datasets/object_set.h"
+
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -9,10 +13,6 @@
 #include <filesystem>
 #include <thread>
 
-#include "core/file_utils.h"
-#include "core/grasp_file.h"
-#include "datasets/object_set.h"
-
 namespace gf {
 namespace {
 namespace fs = std::filesystem;
@@ -21,7 +21,8 @@ namespace fs = std::filesystem;
 const std::string& ObjectSet() {
   static const std::string dir = [] {
     // Per process: ctest runs each test case as its own process, several at once.
-    const std::string d = ::testing::TempDir() + "/datagen_test_objects_" + std::to_string(getpid());
+    const std::string d =
+        ::testing::TempDir() + "/datagen_test_objects_" + std::to_string(getpid());
     fs::remove_all(d);
     GenerateObjectsOptions options;
     options.output_dir = d;
@@ -70,10 +71,12 @@ TEST(RunDatagen, LabelsEveryObjectWithEveryReason) {
     EXPECT_EQ(set.gripper_type, "franka_panda");
     for (size_t i = 0; i < set.size(); ++i) {
       EXPECT_EQ(set.candidate_index[i], static_cast<int64_t>(i));
-      EXPECT_EQ(set.object_in_gripper[i] == 1, set.reason[i] == static_cast<uint8_t>(GraspReason::kHeld));
+      EXPECT_EQ(set.object_in_gripper[i] == 1,
+                set.reason[i] == static_cast<uint8_t>(GraspReason::kHeld));
     }
     // Far negatives (the last 4) are never in contact.
-    for (size_t i = 80; i < 84; ++i) EXPECT_EQ(set.reason[i], static_cast<uint8_t>(GraspReason::kEmpty));
+    for (size_t i = 80; i < 84; ++i)
+      EXPECT_EQ(set.reason[i], static_cast<uint8_t>(GraspReason::kEmpty));
   }
   // Nothing of the checkpoints is left once an object is finished.
   EXPECT_FALSE(fs::exists(options.output_dir + "/.parts/box_000"));
@@ -101,7 +104,8 @@ TEST(RunDatagen, OneAndTwoThreadsGiveIdenticalFiles) {
   two.output_dir = ::testing::TempDir() + "/datagen_t2b";
   fs::remove_all(two.output_dir);
   RunDatagen(two);
-  for (const std::string& id : kIds) EXPECT_TRUE(Bytes(one.output_dir, id) == Bytes(two.output_dir, id)) << id;
+  for (const std::string& id : kIds)
+    EXPECT_TRUE(Bytes(one.output_dir, id) == Bytes(two.output_dir, id)) << id;
 }
 
 TEST(RunDatagen, ThreeShardsMergedEqualOneRun) {
@@ -119,7 +123,8 @@ TEST(RunDatagen, ThreeShardsMergedEqualOneRun) {
     written += summary.objects_written;
   }
   EXPECT_EQ(written, 3);
-  for (const std::string& id : kIds) EXPECT_TRUE(Bytes(whole.output_dir, id) == Bytes(sharded, id)) << id;
+  for (const std::string& id : kIds)
+    EXPECT_TRUE(Bytes(whole.output_dir, id) == Bytes(sharded, id)) << id;
 }
 
 TEST(RunDatagen, KilledAndResumedEqualsUninterrupted) {
@@ -149,7 +154,8 @@ TEST(RunDatagen, KilledAndResumedEqualsUninterrupted) {
   ASSERT_TRUE(checkpointed);
   ASSERT_FALSE(fs::exists(resumed.output_dir + "/mug_000.h5"));  // it really was interrupted
   RunDatagen(resumed);
-  for (const std::string& id : kIds) EXPECT_TRUE(Bytes(whole.output_dir, id) == Bytes(resumed.output_dir, id)) << id;
+  for (const std::string& id : kIds)
+    EXPECT_TRUE(Bytes(whole.output_dir, id) == Bytes(resumed.output_dir, id)) << id;
   // No temporary file survives the restart.
   for (const auto& entry : fs::recursive_directory_iterator(resumed.output_dir)) {
     EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();

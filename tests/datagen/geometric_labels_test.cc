@@ -1,8 +1,7 @@
 #include "datagen/geometric_labels.h"
 
-#include <gtest/gtest.h>
-
 #include "test_objects.h"
+#include <gtest/gtest.h>
 
 namespace gf {
 namespace {

@@ -5,13 +5,12 @@
 #include "datagen/convex_decomposition.h"
 #include "datasets/procedural.h"
 
+#include "common/test_meshes.h"
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <thread>
 #include <vector>
-
-#include "common/test_meshes.h"
 
 namespace gf {
 namespace {

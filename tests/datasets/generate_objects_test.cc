@@ -1,12 +1,12 @@
-#include <gtest/gtest.h>
-
-#include <filesystem>
-
 #include "core/file_utils.h"
 #include "core/mesh_io.h"
 #include "datasets/manifest.h"
 #include "datasets/object_set.h"
 #include "datasets/procedural.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
 
 namespace gf {
 namespace {

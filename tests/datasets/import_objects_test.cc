@@ -1,12 +1,12 @@
-#include <gtest/gtest.h>
-
-#include <filesystem>
-#include <fstream>
-
 #include "core/json_utils.h"
 #include "core/mesh_io.h"
 #include "datasets/manifest.h"
 #include "datasets/object_set.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
 
 namespace gf {
 namespace {
@@ -45,7 +45,8 @@ TEST(RunImportObjects, ImportsTheGoodNamesTheBroken) {
   options.threads = 2;
   const ObjectSetSummary summary = RunImportObjects(options);
   // The two cube files share an id stem, so both get their extension appended.
-  EXPECT_EQ(summary.written, (std::vector<std::string>{"boxes_box", "boxes_cube_off", "boxes_cube_ply"}));
+  EXPECT_EQ(summary.written,
+            (std::vector<std::string>{"boxes_box", "boxes_cube_off", "boxes_cube_ply"}));
   ASSERT_EQ(summary.failed.size(), 4u);
   for (const auto& [source, reason] : summary.failed) {
     EXPECT_NE(reason.find(fs::path(source).filename().string()), std::string::npos) << reason;
@@ -89,7 +90,8 @@ TEST(RunImportObjects, TargetSizeRecenterAndOpenMeshesWhenAllowed) {
   ASSERT_EQ(manifest.objects.size(), 2u);
   const ObjectRecord& box = *manifest.Find("box");
   EXPECT_NEAR(box.extent.maxCoeff(), 0.06, 1e-9);
-  const MassProperties props = ComputeMassProperties(ReadObjectPly(options.output_dir + "/" + box.mesh));
+  const MassProperties props =
+      ComputeMassProperties(ReadObjectPly(options.output_dir + "/" + box.mesh));
   EXPECT_NEAR(props.bbox_min.z(), 0.0, 1e-12);
   EXPECT_NEAR(props.bbox_min.x() + props.bbox_max.x(), 0.0, 1e-12);
   EXPECT_FALSE(manifest.Find("open")->watertight);

@@ -1,11 +1,11 @@
 #include "datasets/manifest.h"
 
+#include "core/json_utils.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
-
-#include "core/json_utils.h"
 
 namespace gf {
 namespace {
@@ -84,7 +84,8 @@ TEST(Manifest, SplitsAreDeterministicPerCategoryAndOrderFree) {
   ObjectManifest a, b;
   std::vector<ObjectRecord> records;
   for (const std::string category : {"mug", "box", "fork"}) {
-    for (int i = 0; i < 5; ++i) records.push_back(Record(category + "_00" + std::to_string(i), category));
+    for (int i = 0; i < 5; ++i)
+      records.push_back(Record(category + "_00" + std::to_string(i), category));
   }
   for (auto& r : records) r.split = "";
   for (const auto& r : records) a.Upsert(r);
