@@ -34,6 +34,17 @@ void LabelBySplit(const std::vector<std::string>& names, double split_x, Triangl
       names, [split_x](const Eigen::Vector3d& c) { return c.x() >= split_x ? 0 : 1; }, mesh);
 }
 
+// A flat box handle lying along +x from x = 0 to x = length (hammer, spatula).
+TriangleMesh FlatHandle(double length,
+                        double width,
+                        double thickness,
+                        const ProceduralObjectOptions& options) {
+  return BuildBox(Eigen::Vector3d(length, width, thickness),
+                  Eigen::Affine3d(Eigen::Translation3d(0.5 * length, 0.0, 0.0)),
+                  "handle",
+                  options.box_max_edge);
+}
+
 }  // namespace
 
 TriangleMesh BuildBoxObject(const ProceduralObjectOptions& options, ParameterSampler* draw) {
@@ -80,10 +91,7 @@ TriangleMesh BuildHammer(const ProceduralObjectOptions& options, ParameterSample
     squash.scale(Eigen::Vector3d(1.0, 1.0, handle_thickness / handle_width));
     TransformMesh(squash, &handle);
   } else {
-    handle = BuildBox(Eigen::Vector3d(handle_end, handle_width, handle_thickness),
-                      Eigen::Affine3d(Eigen::Translation3d(0.5 * handle_end, 0.0, 0.0)),
-                      "handle",
-                      options.box_max_edge);
+    handle = FlatHandle(handle_end, handle_width, handle_thickness, options);
   }
   return UnionMeshes(head, handle);
 }
@@ -187,10 +195,7 @@ TriangleMesh BuildSpatula(const ProceduralObjectOptions& options, ParameterSampl
   } else {
     // Flat handles are at least 1 mm thicker than the blade, so no faces are coplanar.
     const double handle_thickness = draw->Uniform("handle_thickness", 0.006, 0.01);
-    handle = BuildBox(Eigen::Vector3d(handle_end, handle_width, handle_thickness),
-                      Eigen::Affine3d(Eigen::Translation3d(0.5 * handle_end, 0.0, 0.0)),
-                      "handle",
-                      options.box_max_edge);
+    handle = FlatHandle(handle_end, handle_width, handle_thickness, options);
   }
   return UnionMeshes(blade, handle);
 }
