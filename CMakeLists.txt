@@ -37,6 +37,12 @@ set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE)
 add_subdirectory(core)
 add_subdirectory(datasets)
 add_subdirectory(datagen)
+# Later stages, added as they land.
+foreach(stage augment train refine evaluate)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
+    add_subdirectory(${stage})
+  endif()
+endforeach()
 add_subdirectory(bench)
 
 if(GF_BUILD_TESTS)

@@ -13,8 +13,13 @@ PACKAGES=(
   libhdf5-dev
   # datagen: Bullet physics (float build) and its extras (HACD convex decomposition)
   libbullet-dev libbullet-extras-dev
-  # libtorch's matrix products run on the reference BLAS without it (10-25x slower)
-  libopenblas0-pthread
+  # observations: PCL's voxel grid (common, filters)
+  libpcl-dev
+  # train/refine: libtorch (CPU); its matrix products run on the reference BLAS without
+  # libopenblas0-pthread (10-25x slower)
+  libtorch-dev libopenblas0-pthread
+  # plots (learning curves, report figures)
+  libpng-dev
   # tests: GoogleTest, and assimp's sample and broken meshes for the importer tests
   libgtest-dev assimp-testmodels
 )

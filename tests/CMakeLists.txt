@@ -1,3 +1,8 @@
 add_subdirectory(core)
 add_subdirectory(datasets)
 add_subdirectory(datagen)
+foreach(stage augment train refine evaluate)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
+    add_subdirectory(${stage})
+  endif()
+endforeach()
