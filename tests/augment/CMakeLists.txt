@@ -1,0 +1,5 @@
+gf_add_test(
+  NAME gf_augment_tests
+  SRCS
+    rigid_augmentation_test.cc
+  LINK gf_augment)
