@@ -11,6 +11,7 @@ gf_add_library(
     mesh_io.cc
     mesh_query.cc
     mesh_repair.cc
+    observation_file.cc
     options.cc
     parallel.cc
     progress.cc

@@ -61,6 +61,8 @@ template <typename T>
 hid_t H5MemType() {
   if constexpr (std::is_same_v<T, double>) {
     return H5T_NATIVE_DOUBLE;
+  } else if constexpr (std::is_same_v<T, float>) {
+    return H5T_NATIVE_FLOAT;
   } else {
     static_assert(std::is_integral_v<T> && (sizeof(T) == 1 || sizeof(T) == 4 || sizeof(T) == 8));
     if constexpr (sizeof(T) == 1) return std::is_signed_v<T> ? H5T_NATIVE_INT8 : H5T_NATIVE_UINT8;
@@ -105,9 +107,20 @@ class H5Writer {
              const std::vector<T>& values,
              hid_t file_type,
              const H5Chunking& chunking) {
-    const hsize_t n = values.size();
-    const H5Handle dataset = CreateChunked(name, file_type, {n}, chunking);
-    if (n > 0) Write(dataset, name, H5MemType<T>(), values.data());
+    Array(name, values.data(), {values.size()}, file_type, chunking);
+  }
+  // An N-D array of the given shape (row-major data of shape's product entries), chunked along
+  // the first dimension.
+  template <typename T>
+  void Array(const std::string& name,
+             const T* data,
+             const std::vector<hsize_t>& shape,
+             hid_t file_type,
+             const H5Chunking& chunking) {
+    const H5Handle dataset = CreateChunked(name, file_type, shape, chunking);
+    hsize_t count = 1;
+    for (hsize_t extent : shape) count *= extent;
+    if (count > 0) Write(dataset, name, H5MemType<T>(), data);
   }
   // N×4×4 float64, row-major as numpy has it; written one chunk at a time.
   void Matrices(const std::string& name,

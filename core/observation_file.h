@@ -1,10 +1,11 @@
 // Per-object observation files (observations/<object>.h5): rendered partial point clouds, as a
 // robot's depth cameras would see the object, with the part label of every point.
 //
-// Each cloud fuses several camera views (the paper uses 4) into the object frame and is resampled to
-// a fixed point count, so the clouds of a file stack into one C×N×3 array. The files sit beside the
-// grasp files (same object id, same folder layout), in a group `observations/` that a grasp file may
-// also carry: ReadObservationFile reads the group from either. docs/formats.md lists every field.
+// Each cloud fuses several camera views (the paper uses 4) into the object frame and is resampled
+// to a fixed point count, so the clouds of a file stack into one C×N×3 array. The files sit beside
+// the grasp files (same object id, same folder layout), in a group `observations/` that a grasp
+// file may also carry: ReadObservationFile reads the group from either. docs/formats.md lists every
+// field.
 //
 // Kept free of HDF5 headers on purpose: only observation_file.cc talks to the HDF5 library.
 #pragma once

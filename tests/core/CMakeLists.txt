@@ -7,6 +7,7 @@ gf_add_test(
     mesh_query_test.cc
     mesh_repair_test.cc
     mesh_test.cc
+    observation_file_test.cc
     options_test.cc
     parallel_test.cc
     rng_test.cc
