@@ -162,7 +162,11 @@ OptionRegistry::ParseResult OptionRegistry::Parse(int argc, const char* const* a
     if (eq != std::string::npos) {
       Set(name, arg.substr(eq + 1));
     } else if (std::holds_alternative<bool*>(entry->target)) {
-      Set(name, "true");
+      // "--flag" alone means true; "--flag false" is accepted too, as users write it.
+      const bool has_value = i + 1 < args.size() &&
+                             (args[i + 1] == "true" || args[i + 1] == "false" ||
+                              args[i + 1] == "1" || args[i + 1] == "0");
+      Set(name, has_value ? args[++i] : "true");
     } else {
       if (i + 1 >= args.size()) throw OptionError("option '--" + name + "': missing value");
       Set(name, args[++i]);

@@ -1,6 +1,7 @@
 // gf-datasets: build object sets (procedural or imported) for the rest of the toolchain.
 #include "core/cli.h"
 #include "datasets/object_set.h"
+#include "datasets/render_observations.h"
 
 #include <spdlog/spdlog.h>
 
@@ -18,10 +19,10 @@ const char* kUsage =
     "cylinder,\n"
     "             scissors, spatula, fork, pan, bowl) with part labels\n"
     "  import     a folder of mesh files in any format assimp reads, validated and repaired\n"
+    "  render     partial point clouds of an object set from virtual depth cameras (views fused)\n"
     "\n"
-    "Both write <output>/manifest.json and <output>/meshes/<id>.ply. 'gf-datasets <command> "
-    "--help'\n"
-    "lists a command's options.\n";
+    "generate and import write <output>/manifest.json and <output>/meshes/<id>.ply; render writes\n"
+    "<output>/<id>.h5. 'gf-datasets <command> --help' lists a command's options.\n";
 
 // Exit 1 when any item failed: the others are written, but a script must notice.
 int ExitCode(const gf::ObjectSetSummary& summary) { return summary.failed.empty() ? 0 : 1; }
@@ -55,6 +56,17 @@ int main(int argc, char** argv) {
         2,
         [&](gf::OptionRegistry* r) { options.Register(r); },
         [&] { return ExitCode(gf::RunImportObjects(options)); });
+  }
+  if (command == "render") {
+    gf::RenderObservationsOptions options;
+    return gf::RunCommandLine(
+        "gf-datasets render",
+        "Renders fused partial point clouds of every object from random depth-camera views.",
+        argc,
+        argv,
+        2,
+        [&](gf::OptionRegistry* r) { options.Register(r); },
+        [&] { return gf::RunRenderObservations(options).objects_failed.empty() ? 0 : 1; });
   }
   spdlog::error("unknown command '{}'\n{}", command, kUsage);
   return 2;

@@ -54,6 +54,14 @@ TEST(OptionRegistry, ParsesEveryType) {
   EXPECT_EQ(o.names, (std::vector<std::string>{"p", "q", "r"}));
 }
 
+TEST(OptionRegistry, BoolTakesAnOptionalSeparateValue) {
+  EXPECT_FALSE(ParseArgs({"--verbose", "false", "--count", "2"}).verbose);
+  EXPECT_TRUE(ParseArgs({"--verbose", "1"}).verbose);
+  const ExampleOptions o = ParseArgs({"--verbose", "--count", "3"});
+  EXPECT_TRUE(o.verbose);
+  EXPECT_EQ(o.count, 3);
+}
+
 TEST(OptionRegistry, RejectsBadInputNamingTheOption) {
   ExampleOptions options;
   OptionRegistry registry("prog");

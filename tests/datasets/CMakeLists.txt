@@ -4,6 +4,8 @@ gf_add_test(
     generate_objects_test.cc
     import_objects_test.cc
     manifest_test.cc
+    observation_renderer_test.cc
     procedural_test.cc
+    render_observations_test.cc
     shape_builders_test.cc
   LINK gf_datasets nlohmann_json::nlohmann_json)

@@ -1,0 +1,42 @@
+// RunRenderObservations: rendered partial clouds for every object of an object set.
+//
+// Writes <output>/<id>.h5 (the observations/ group, core/observation_file.h) per object and
+// <output>/render_options.json. Finished files are kept on a rerun, so an interrupted run continues
+// where it stopped; an object that fails (unreadable mesh, invisible) is reported and skipped.
+#pragma once
+
+#include "datasets/observation_renderer.h"
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace gf {
+
+struct RenderObservationsOptions {
+  std::string objects_dir = "objects";  // holds manifest.json
+  std::string output_dir = "observations";
+  uint64_t seed = 0;  // keys every view: (seed, object id, cloud index)
+  int clouds_per_object = 8;
+  std::vector<std::string> object_ids;  // only these (empty: all)
+  int threads = 0;                      // 0: all cores
+  bool progress = true;
+  RenderOptions render;
+  void Check() const;
+  void Register(OptionRegistry* registry);
+};
+
+struct RenderObservationsSummary {
+  int objects_written = 0;
+  int objects_already_done = 0;
+  std::vector<std::pair<std::string, std::string>> objects_failed;  // (id, reason)
+  int64_t views = 0;
+  int64_t rays = 0;
+  double seconds = 0.0;
+  double render_seconds = 0.0;  // thread-seconds spent rendering
+};
+
+RenderObservationsSummary RunRenderObservations(const RenderObservationsOptions& options);
+
+}  // namespace gf
