@@ -1,0 +1,163 @@
+#include "refine/execution_classifier.h"
+
+#include "core/options.h"
+#include "core/parallel.h"
+#include "core/transform.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace gf {
+
+void ExecutionOptions::Check() const {
+  CheckOption(!scene.empty(), "scene", "a scene name or .json path");
+  CheckOption(manipulability_gain > 0.0, "manipulability_gain", "a positive number");
+  CheckOption(manipulability_threshold >= 0.0, "manipulability_threshold", "a number >= 0");
+  CheckOption(q7_samples >= 1 && q7_samples <= 1000, "q7_samples", "an integer in [1, 1000]");
+  CheckOption(pregrasp_distance >= 0.0 && pregrasp_distance < 0.5,
+              "pregrasp_distance",
+              "a distance in [0, 0.5) m");
+  CheckOption(
+      limit_margin >= 0.0 && limit_margin < 0.5, "limit_margin", "a margin in [0, 0.5) rad");
+  CheckOption(violation_gain > 0.0, "violation_gain", "a positive number");
+  CheckOption(reach_weight > 0.0, "reach_weight", "a positive number");
+  CheckOption(table_gain >= 0.0, "table_gain", "a number >= 0");
+  CheckOption(table_margin >= 0.0, "table_margin", "a number >= 0");
+  CheckOption(gradient_step > 0.0 && gradient_step < 0.01, "gradient_step", "a step in (0, 0.01)");
+  CheckOption(threads >= 0, "threads", "an integer >= 0 (0: all cores)");
+}
+
+void ExecutionOptions::Register(OptionRegistry* r) {
+  r->Add("scene", &scene, "E: scene config (robot base, table, object pose): name or .json");
+  r->Add("e_gain", &manipulability_gain, "E: C in p = sigmoid(C (w - w_th))");
+  r->Add("e_threshold", &manipulability_threshold, "E: manipulability threshold w_th");
+  r->Add("e_q7_samples", &q7_samples, "E: q7 grid size for the IK sweep");
+  r->Add(
+      "pregrasp_distance", &pregrasp_distance, "E: pre-grasp distance back along the approach, m");
+  r->Add("e_limit_margin", &limit_margin, "E: joint limits shrunk by this, rad");
+  r->Add("e_violation_gain", &violation_gain, "E: logit per rad of joint-limit excess");
+  r->Add("e_reach_weight", &reach_weight, "E: rad of penalty per m beyond the arm's reach");
+  r->Add("e_table_gain", &table_gain, "E: logit per m of gripper below the table");
+  r->Add("e_table_margin", &table_margin, "E: clearance above the table, m");
+  r->Add("e_gradient_step", &gradient_step, "E: central-difference step, m and rad");
+}
+
+ExecutionClassifier::ExecutionClassifier(const Scene& scene,
+                                         const GripperModel& gripper,
+                                         const ExecutionOptions& options)
+    : scene_(scene), gripper_(gripper), options_(options) {
+  options_.Check();
+  T_base_obj_ = InvertRigid(scene_.T_world_base) * scene_.T_world_obj;
+  T_grasp_armhand_ = InvertRigid(gripper_.T_armhand_grasp);
+  for (const OrientedBox& box : gripper_.CollisionBoxes(gripper_.max_opening)) {
+    for (const Eigen::Vector3d& c : box.Corners()) gripper_corners_.push_back(c);
+  }
+  const double lo = PandaArm::LowerLimits()[6] + options_.limit_margin;
+  const double hi = PandaArm::UpperLimits()[6] - options_.limit_margin;
+  const int n = options_.q7_samples;
+  for (int i = 0; i < n; ++i) {
+    q7_grid_.push_back(n == 1 ? 0.5 * (lo + hi) : lo + (hi - lo) * (i + 0.5) / n);
+  }
+}
+
+Eigen::Matrix4d ExecutionClassifier::FlangePose(const Vector6d& g, double back) const {
+  Eigen::Matrix4d T_obj_grasp = GraspPose(g);
+  T_obj_grasp.topRightCorner<3, 1>() -= back * T_obj_grasp.block<3, 1>(0, 2);
+  return FlangeFromHand(T_base_obj_ * T_obj_grasp * T_grasp_armhand_);
+}
+
+double ExecutionClassifier::TablePenetration(const Vector6d& g) const {
+  const Eigen::Matrix4d T_world_grasp = scene_.T_world_obj * GraspPose(g);
+  const Eigen::Matrix3d R = T_world_grasp.topLeftCorner<3, 3>();
+  const Eigen::Vector3d t = T_world_grasp.topRightCorner<3, 1>();
+  const Eigen::Vector3d approach = R.col(2);
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& corner : gripper_corners_) {
+    const double z = (R * corner + t).z();
+    // The grasp and the pre-grasp (the same box moved back along the approach).
+    lowest = std::min({lowest, z, z - options_.pregrasp_distance * approach.z()});
+  }
+  return std::max(0.0, scene_.table_height + options_.table_margin - lowest);
+}
+
+double ExecutionClassifier::BranchScore(const Vector6d& g,
+                                        double q7,
+                                        int branch,
+                                        ExecutionDetail* detail) const {
+  PandaIkOptions relaxed;
+  relaxed.relaxed = true;
+  relaxed.fk_tolerance = 1e-6;
+  PandaIkSolution at_grasp, at_pregrasp;
+  if (!PandaInverseBranch(FlangePose(g, 0.0), q7, branch, relaxed, 0.0, &at_grasp) ||
+      !PandaInverseBranch(
+          FlangePose(g, options_.pregrasp_distance), q7, branch, relaxed, 0.0, &at_pregrasp)) {
+    return -std::numeric_limits<double>::infinity();
+  }
+  const double violation =
+      JointLimitViolation(at_grasp.q, options_.limit_margin) +
+      JointLimitViolation(at_pregrasp.q, options_.limit_margin) +
+      options_.reach_weight * (at_grasp.reach_excess + at_pregrasp.reach_excess);
+  const double omega = std::min(Manipulability(at_grasp.q), Manipulability(at_pregrasp.q));
+  const double score = options_.manipulability_gain * (omega - options_.manipulability_threshold) -
+                       options_.violation_gain * violation;
+  if (detail != nullptr) {
+    detail->reachable = violation == 0.0;
+    detail->manipulability = omega;
+    detail->q7 = q7;
+    detail->branch = branch;
+    detail->q_grasp = at_grasp.q;
+    detail->q_pregrasp = at_pregrasp.q;
+  }
+  return score;
+}
+
+ExecutionDetail ExecutionClassifier::Explain(const Vector6d& g) const {
+  ExecutionDetail best;
+  double best_score = -std::numeric_limits<double>::infinity();
+  for (double q7 : q7_grid_) {
+    for (int branch = 0; branch < 8; ++branch) {
+      ExecutionDetail detail;
+      const double score = BranchScore(g, q7, branch, &detail);
+      // Prefer exact solutions: a reachable branch always beats a relaxed one of equal score.
+      if (score > best_score) {
+        best_score = score;
+        best = detail;
+      }
+    }
+  }
+  best.table_penetration = TablePenetration(g);
+  if (best.table_penetration > 0.0) best.reachable = false;
+  const double fallback = -options_.manipulability_gain * options_.manipulability_threshold -
+                          options_.violation_gain * 10.0;
+  best.logit = (std::isfinite(best_score) ? best_score : fallback) -
+               options_.table_gain * best.table_penetration;
+  return best;
+}
+
+void ExecutionClassifier::Evaluate(const std::vector<Vector6d>& grasps,
+                                   std::vector<double>* logits,
+                                   std::vector<Vector6d>* gradients) const {
+  logits->assign(grasps.size(), 0.0);
+  if (gradients != nullptr) gradients->assign(grasps.size(), Vector6d::Zero());
+  ParallelFor(grasps.size(), ResolveThreadCount(options_.threads), [&](size_t i, int) {
+    const ExecutionDetail detail = Explain(grasps[i]);
+    (*logits)[i] = detail.logit;
+    if (gradients == nullptr || detail.branch < 0) return;
+    const double h = options_.gradient_step;
+    Vector6d grad;
+    for (int k = 0; k < 6; ++k) {
+      Vector6d gp = grasps[i], gm = grasps[i];
+      gp[k] += h;
+      gm[k] -= h;
+      const double fp = BranchScore(gp, detail.q7, detail.branch, nullptr) -
+                        options_.table_gain * TablePenetration(gp);
+      const double fm = BranchScore(gm, detail.q7, detail.branch, nullptr) -
+                        options_.table_gain * TablePenetration(gm);
+      grad[k] = std::isfinite(fp) && std::isfinite(fm) ? (fp - fm) / (2.0 * h) : 0.0;
+    }
+    (*gradients)[i] = grad;
+  });
+}
+
+}  // namespace gf

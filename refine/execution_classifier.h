@@ -1,0 +1,87 @@
+// E: can the Panda execute the grasp? Analytic IK (refine/panda_arm.h) with q7 swept over a grid,
+// every solution checked by forward kinematics, joint limits, a pre-grasp `pregrasp_distance`
+// back along the approach that must be reachable in the same IK branch, a table the gripper must
+// not enter, and the manipulability ω = √det(J Jᵀ) of the worse of the two arm configurations.
+//
+// logit = max over (q7, branch) of [C·(ω − ω_th) − K_v·(limit excess + w_r·reach excess)]
+//         − K_t·(table penetration of the gripper at grasp or pre-grasp).
+// For reachable grasps the violation terms are 0 and p = σ(C(ω − ω_th)) as in the paper. For
+// unreachable ones the relaxed IK (q4 clamped at full stretch, limits ignored) keeps the score
+// continuous and decreasing with the distance to the reachable set, so the flow's gradient pulls
+// them back (the paper instead maps them to the closest reachable grasp).
+// Gradient: central differences of the winning (q7, branch) term — the smooth piece the max
+// selects — which is the exact derivative wherever the maximiser is unique.
+#pragma once
+
+#include "core/gripper.h"
+#include "refine/classifier.h"
+#include "refine/panda_arm.h"
+#include "refine/scene.h"
+
+#include <string>
+#include <vector>
+
+namespace gf {
+
+class OptionRegistry;
+
+struct ExecutionOptions {
+  std::string scene = "panda_table";       // configs/scenes/<name>.json or a .json path
+  double manipulability_gain = 100.0;      // C (paper: 100)
+  double manipulability_threshold = 0.04;  // ω_th (paper: 0.04)
+  int q7_samples = 24;                     // q7 grid over the joint's range
+  double pregrasp_distance = 0.10;         // m back along the approach
+  double limit_margin = 0.0;               // rad the joint limits are shrunk by
+  double violation_gain = 20.0;            // K_v: logit per rad of joint-limit excess
+  double reach_weight = 10.0;              // w_r: rad per m of reach excess
+  double table_gain = 1000.0;              // K_t: logit per m the gripper reaches into the table
+  double table_margin = 0.005;             // m of clearance the gripper keeps above the table
+  double gradient_step = 1e-4;             // central-difference step, m and rad
+  int threads = 1;                         // grasps evaluated in parallel
+  void Check() const;
+  void Register(OptionRegistry* registry);
+};
+
+struct ExecutionDetail {
+  double logit = 0.0;
+  bool reachable = false;       // exact IK within limits at grasp and pre-grasp, no table contact
+  double manipulability = 0.0;  // ω of the winning branch (min over grasp and pre-grasp)
+  double q7 = 0.0;
+  int branch = -1;
+  Vector7d q_grasp = Vector7d::Zero();
+  Vector7d q_pregrasp = Vector7d::Zero();
+  double table_penetration = 0.0;  // m
+};
+
+class ExecutionClassifier : public GraspClassifier {
+ public:
+  // scene.T_world_obj must already hold the object's pose (PlaceOnTable).
+  ExecutionClassifier(const Scene& scene,
+                      const GripperModel& gripper,
+                      const ExecutionOptions& options);
+  const std::string& name() const override { return name_; }
+  void Evaluate(const std::vector<Vector6d>& grasps,
+                std::vector<double>* logits,
+                std::vector<Vector6d>* gradients) const override;
+
+  // The full search for one grasp (object-frame coordinates).
+  ExecutionDetail Explain(const Vector6d& g) const;
+  // The score of one (q7, branch) term.
+  double BranchScore(const Vector6d& g, double q7, int branch, ExecutionDetail* detail) const;
+  // T_base_flange for a grasp (`back` m along −z of the grasp frame: the pre-grasp).
+  Eigen::Matrix4d FlangePose(const Vector6d& g, double back) const;
+  double TablePenetration(const Vector6d& g) const;
+  const std::vector<double>& q7_grid() const { return q7_grid_; }
+
+ private:
+  std::string name_ = "E";
+  Scene scene_;
+  GripperModel gripper_;
+  ExecutionOptions options_;
+  Eigen::Matrix4d T_base_obj_;
+  Eigen::Matrix4d T_grasp_armhand_;
+  std::vector<Eigen::Vector3d> gripper_corners_;  // collision-box corners, grasp frame
+  std::vector<double> q7_grid_;
+};
+
+}  // namespace gf

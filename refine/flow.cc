@@ -1,0 +1,220 @@
+#include "refine/flow.h"
+
+#include "core/options.h"
+#include "core/rng.h"
+
+#include <algorithm>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+namespace gf {
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// The noise generator of grasp i at step k.
+Rng StepRng(uint64_t seed, const char* what, size_t grasp, int step) {
+  return Rng(seed, HashString(what), (static_cast<uint64_t>(grasp) << 32) | uint32_t(step));
+}
+
+void Record(const FlowOptions& options, const std::vector<Vector6d>& g, FlowResult* result) {
+  if (options.trajectories) result->trajectory.push_back(g);
+}
+
+void Finish(const std::vector<const GraspClassifier*>& classifiers,
+            std::chrono::steady_clock::time_point start,
+            FlowResult* result) {
+  result->final_scores = ScoreGrasps(classifiers, result->grasps, false);
+  ++result->forward_evaluations;
+  result->seconds = Seconds(start);
+}
+
+}  // namespace
+
+Divergence ParseDivergence(const std::string& text) {
+  std::string lower;
+  for (char c : text) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (lower == "kl") return Divergence::kKL;
+  if (lower == "logd") return Divergence::kLogD;
+  if (lower == "js") return Divergence::kJS;
+  throw std::invalid_argument("unknown f-divergence '" + text + "' (expected KL, logD or JS)");
+}
+
+void FlowOptions::Check() const {
+  CheckOption(method == "graspflow" || method == "graspnet" || method == "mh",
+              "method",
+              "graspflow, graspnet or mh");
+  try {
+    ParseDivergence(divergence);
+  } catch (const std::invalid_argument&) {
+    CheckOption(false, "divergence", "KL, logD or JS");
+  }
+  CheckOption(steps >= 0 && steps <= 100000, "steps", "an integer in [0, 100000]");
+  CheckOption(eta_translation >= 0.0 && std::isfinite(eta_translation),
+              "eta_translation",
+              "a step size >= 0");
+  CheckOption(
+      eta_rotation >= 0.0 && std::isfinite(eta_rotation), "eta_rotation", "a step size >= 0");
+  CheckOption(gamma >= 0.0 && std::isfinite(gamma), "gamma", "a noise temperature >= 0");
+  CheckOption(graspnet_max_step > 0.0, "graspnet_max_step", "a positive distance (m)");
+  CheckOption(mh_translation > 0.0, "mh_translation", "a positive distance (m)");
+  CheckOption(mh_rotation > 0.0, "mh_rotation", "a positive angle (rad)");
+  CheckOption(mh_steps >= 0, "mh_steps", "an integer >= 0 (0: equal compute with the flow)");
+}
+
+void FlowOptions::Register(OptionRegistry* r) {
+  r->Add("method", &method, "graspflow | graspnet (gradient ascent) | mh (Metropolis-Hastings)");
+  r->Add("divergence", &divergence, "f-divergence of the flow: KL | logD | JS");
+  r->Add("steps", &steps, "flow / gradient-ascent steps (T)");
+  r->Add("eta_translation", &eta_translation, "flow step size for the translation (m-based)");
+  r->Add("eta_rotation", &eta_rotation, "flow step size for the Euler angles (rad-based)");
+  r->Add("gamma", &gamma, "flow noise temperature: noise sqrt(2 gamma eta) xi");
+  r->Add("graspnet_max_step", &graspnet_max_step, "GraspNet ascent: translation cap per step, m");
+  r->Add("mh_translation", &mh_translation, "MH proposal half-width, m");
+  r->Add("mh_rotation", &mh_rotation, "MH proposal half-width, rad");
+  r->Add("mh_steps", &mh_steps, "MH iterations; 0: equal compute with the flow (measured)");
+  r->Add("seed", &seed, "seed of the flow noise, MH proposals and samplers");
+  r->Add("trajectories", &trajectories, "record every step (written as <out>_trajectory.csv)");
+}
+
+ScoreBatch ScoreGrasps(const std::vector<const GraspClassifier*>& classifiers,
+                       const std::vector<Vector6d>& grasps,
+                       bool with_gradients) {
+  ScoreBatch batch;
+  batch.logits.resize(classifiers.size());
+  if (with_gradients) batch.gradients.resize(classifiers.size());
+  for (size_t c = 0; c < classifiers.size(); ++c) {
+    classifiers[c]->Evaluate(
+        grasps, &batch.logits[c], with_gradients ? &batch.gradients[c] : nullptr);
+  }
+  return batch;
+}
+
+Combined Combine(const ScoreBatch& scores, size_t grasp) {
+  Combined out;
+  double tail_sum = 0.0;  // Σ σ(−lᵢ): 1 − P to first order when P is within rounding of 1
+  for (const std::vector<double>& logits : scores.logits) {
+    out.log_p += LogSigmoid(logits[grasp]);
+    tail_sum += Sigmoid(-logits[grasp]);
+  }
+  double one_minus_p = -std::expm1(out.log_p);
+  if (one_minus_p < 1e-12) one_minus_p = std::max(tail_sum, 1e-300);
+  out.d = out.log_p - std::log(one_minus_p);
+  if (!scores.gradients.empty()) {
+    for (size_t c = 0; c < scores.logits.size(); ++c) {
+      const double weight = std::min(1.0, Sigmoid(-scores.logits[c][grasp]) / one_minus_p);
+      out.grad_d += weight * scores.gradients[c][grasp];
+    }
+  }
+  return out;
+}
+
+FlowResult RunGraspFlow(const std::vector<const GraspClassifier*>& classifiers,
+                        const std::vector<Vector6d>& initial,
+                        const FlowOptions& options) {
+  options.Check();
+  const auto start = std::chrono::steady_clock::now();
+  const Divergence divergence = ParseDivergence(options.divergence);
+  FlowResult result;
+  result.grasps = initial;
+  Record(options, result.grasps, &result);
+  const double noise_t = std::sqrt(2.0 * options.gamma * options.eta_translation);
+  const double noise_r = std::sqrt(2.0 * options.gamma * options.eta_rotation);
+  for (int step = 0; step < options.steps; ++step) {
+    const ScoreBatch scores = ScoreGrasps(classifiers, result.grasps, true);
+    ++result.gradient_evaluations;
+    for (size_t i = 0; i < result.grasps.size(); ++i) {
+      const Combined c = Combine(scores, i);
+      double s = 1.0;
+      if (divergence == Divergence::kLogD) s = Sigmoid(-c.d);
+      if (divergence == Divergence::kJS) s = Sigmoid(c.d);
+      const Vector6d v = s * c.grad_d;
+      Rng rng = StepRng(options.seed, "graspflow-noise", i, step);
+      Vector6d& g = result.grasps[i];
+      for (int k = 0; k < 3; ++k) g[k] += options.eta_translation * v[k] + noise_t * rng.Normal();
+      for (int k = 3; k < 6; ++k) g[k] += options.eta_rotation * v[k] + noise_r * rng.Normal();
+    }
+    Record(options, result.grasps, &result);
+  }
+  Finish(classifiers, start, &result);
+  return result;
+}
+
+FlowResult RunGraspNetAscent(const std::vector<const GraspClassifier*>& classifiers,
+                             const std::vector<Vector6d>& initial,
+                             const FlowOptions& options) {
+  options.Check();
+  const auto start = std::chrono::steady_clock::now();
+  FlowResult result;
+  result.grasps = initial;
+  Record(options, result.grasps, &result);
+  for (int step = 0; step < options.steps; ++step) {
+    const ScoreBatch scores = ScoreGrasps(classifiers, result.grasps, true);
+    ++result.gradient_evaluations;
+    for (size_t i = 0; i < result.grasps.size(); ++i) {
+      const Vector6d grad = Combine(scores, i).grad_d;
+      const double norm_t = grad.head<3>().norm();
+      const double alpha = norm_t > 0.0 ? std::min(options.graspnet_max_step / norm_t, 1.0) : 1.0;
+      result.grasps[i] += alpha * grad;
+    }
+    Record(options, result.grasps, &result);
+  }
+  Finish(classifiers, start, &result);
+  return result;
+}
+
+FlowResult RunMetropolis(const std::vector<const GraspClassifier*>& classifiers,
+                         const std::vector<Vector6d>& initial,
+                         const FlowOptions& options) {
+  options.Check();
+  const auto start = std::chrono::steady_clock::now();
+  FlowResult result;
+  result.grasps = initial;
+  Record(options, result.grasps, &result);
+  const size_t n = initial.size();
+  ScoreBatch current = ScoreGrasps(classifiers, result.grasps, false);
+  ++result.forward_evaluations;
+  std::vector<double> log_p(n);
+  for (size_t i = 0; i < n; ++i) log_p[i] = Combine(current, i).log_p;
+  int64_t accepted = 0;
+  const double log_floor = std::log(1e-4);
+  const int iterations = options.mh_steps;
+  for (int step = 0; step < iterations; ++step) {
+    std::vector<Vector6d> proposal = result.grasps;
+    std::vector<double> log_u(n);
+    for (size_t i = 0; i < n; ++i) {
+      Rng rng = StepRng(options.seed, "metropolis", i, step);
+      for (int k = 0; k < 3; ++k) proposal[i][k] += rng.Uniform(-1.0, 1.0) * options.mh_translation;
+      for (int k = 3; k < 6; ++k) proposal[i][k] += rng.Uniform(-1.0, 1.0) * options.mh_rotation;
+      log_u[i] = std::log(std::max(rng.Uniform(), 1e-300));
+    }
+    const ScoreBatch scores = ScoreGrasps(classifiers, proposal, false);
+    ++result.forward_evaluations;
+    for (size_t i = 0; i < n; ++i) {
+      const double proposed = Combine(scores, i).log_p;
+      if (log_u[i] <= proposed - std::max(log_p[i], log_floor)) {
+        result.grasps[i] = proposal[i];
+        log_p[i] = proposed;
+        ++accepted;
+      }
+    }
+    Record(options, result.grasps, &result);
+  }
+  result.acceptance = iterations > 0 && n > 0 ? double(accepted) / (double(iterations) * n) : 0.0;
+  Finish(classifiers, start, &result);
+  return result;
+}
+
+FlowResult RunRefinement(const std::vector<const GraspClassifier*>& classifiers,
+                         const std::vector<Vector6d>& initial,
+                         const FlowOptions& options) {
+  if (options.method == "graspnet") return RunGraspNetAscent(classifiers, initial, options);
+  if (options.method == "mh") return RunMetropolis(classifiers, initial, options);
+  return RunGraspFlow(classifiers, initial, options);
+}
+
+}  // namespace gf

@@ -1,0 +1,89 @@
+// GraspFlow (Eq. 7 of the paper) and its baselines on a set of classifiers.
+//
+// Classifiers are combined by their product: P(g) = ∏ᵢ σ(lᵢ(g)), the discriminator logit is
+// d = log P − log(1 − P) (= l for a single classifier), and r = (1 − P)/P = e^(−d). The flow
+// g ← g − η ∇g f′(r(g)) + √(2γη) ξ becomes g ← g + η s(d) ∇d + √(2γη) ξ with s = 1 (KL),
+// s = σ(−d) (logD: the velocity is ∇ log P, the sum of the classifiers' log-sigmoid gradients) and
+// s = σ(d) (JS). ∇d = Σᵢ wᵢ ∇lᵢ with wᵢ = σ(−lᵢ)/(1 − P) ∈ [0, 1]. Translation and rotation have
+// their own η; ξ ~ N(0, I) is keyed by (seed, grasp, step), so results do not depend on threads.
+// With KL the chain's stationary density is ∝ exp(d(g)/γ) in the coordinates g = (t, rpy).
+//
+// Baselines: GraspNet's gradient ascent on d with step multiplier min(max_step/‖∇_t d‖, 1) (the
+// translation moves at most 1 cm a step), and Metropolis–Hastings with uniform ±2 cm / ±0.02 rad
+// proposals accepted with probability min(1, P′/max(P, 1e-4)).
+#pragma once
+
+#include "refine/classifier.h"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace gf {
+
+class OptionRegistry;
+
+enum class Divergence { kKL, kLogD, kJS };
+// "KL", "logD", "JS" (case-insensitive); throws std::invalid_argument otherwise.
+Divergence ParseDivergence(const std::string& text);
+
+struct FlowOptions {
+  std::string method = "graspflow";  // graspflow | graspnet | mh
+  std::string divergence = "KL";
+  int steps = 50;  // flow and GraspNet steps (the paper's T)
+  // Step sizes for this project's units (m, rad); calibration in docs/refine.md.
+  double eta_translation = 1e-5;
+  double eta_rotation = 1e-4;
+  double gamma = 1e-4;              // noise temperature γ
+  double graspnet_max_step = 0.01;  // m, GraspNet's cap on the translation step
+  double mh_translation = 0.02;     // m, half-width of the uniform proposal per axis
+  double mh_rotation = 0.02;        // rad, per Euler angle
+  int mh_steps = 135;               // MH iterations (the paper: 135 against 50 flow steps)
+  uint64_t seed = 0;
+  bool trajectories = false;  // record g after every step
+  void Check() const;
+  void Register(OptionRegistry* registry);
+};
+
+// The classifiers' logits for a batch: logits[c][i] of classifier c, grasp i.
+struct ScoreBatch {
+  std::vector<std::vector<double>> logits;
+  std::vector<std::vector<Vector6d>> gradients;  // empty unless asked for
+};
+ScoreBatch ScoreGrasps(const std::vector<const GraspClassifier*>& classifiers,
+                       const std::vector<Vector6d>& grasps,
+                       bool with_gradients);
+
+// For one grasp: log P, d and (optionally) ∇d from the classifiers' logits and gradients.
+struct Combined {
+  double log_p = 0.0;
+  double d = 0.0;
+  Vector6d grad_d = Vector6d::Zero();
+};
+Combined Combine(const ScoreBatch& scores, size_t grasp);
+
+struct FlowResult {
+  std::vector<Vector6d> grasps;
+  std::vector<std::vector<Vector6d>> trajectory;  // [step][grasp], steps + 1 entries when recorded
+  ScoreBatch final_scores;                        // without gradients
+  int64_t gradient_evaluations = 0;               // batch evaluations with gradients
+  int64_t forward_evaluations = 0;                // batch evaluations without gradients
+  double acceptance = 0.0;                        // MH acceptance rate
+  double seconds = 0.0;
+};
+
+FlowResult RunGraspFlow(const std::vector<const GraspClassifier*>& classifiers,
+                        const std::vector<Vector6d>& initial,
+                        const FlowOptions& options);
+FlowResult RunGraspNetAscent(const std::vector<const GraspClassifier*>& classifiers,
+                             const std::vector<Vector6d>& initial,
+                             const FlowOptions& options);
+FlowResult RunMetropolis(const std::vector<const GraspClassifier*>& classifiers,
+                         const std::vector<Vector6d>& initial,
+                         const FlowOptions& options);
+// Dispatches on options.method.
+FlowResult RunRefinement(const std::vector<const GraspClassifier*>& classifiers,
+                         const std::vector<Vector6d>& initial,
+                         const FlowOptions& options);
+
+}  // namespace gf

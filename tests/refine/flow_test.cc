@@ -1,0 +1,192 @@
+#include "refine/flow.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+
+namespace gf {
+namespace {
+
+double NormalCdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
+
+// Kolmogorov–Smirnov distance of samples from N(mean, sd).
+double KsDistance(std::vector<double> x, double mean, double sd) {
+  std::sort(x.begin(), x.end());
+  double d = 0.0;
+  const double n = static_cast<double>(x.size());
+  for (size_t i = 0; i < x.size(); ++i) {
+    const double F = NormalCdf((x[i] - mean) / sd);
+    d = std::max({d, std::abs(F - i / n), std::abs(F - (i + 1) / n)});
+  }
+  return d;
+}
+
+std::vector<Vector6d> Start(int n, const Vector6d& g) { return std::vector<Vector6d>(n, g); }
+
+// With KL the flow is Langevin dynamics whose stationary density is ∝ exp(d/γ). A Gaussian logit
+// l = −½ Σ ((g − μ)/σ)² then gives N(μ, σ²γ) per coordinate: compare the empirical distribution
+// (one sample per independent chain) with it by Kolmogorov–Smirnov and by its moments.
+TEST(GraspFlow, KlStationaryDistributionMatchesTheTargetDensity) {
+  LogisticField field;
+  field.mean << 0.10, -0.05, 0.20, 0.3, -0.2, 1.0;
+  field.sigma << 1.0, 2.0, 1.0, 10.0, 10.0, 10.0;  // target sd = σ√γ: 1 cm, 2 cm, 1 cm, 0.1 rad
+  const AnalyticClassifier classifier(field);
+  FlowOptions options;
+  options.gamma = 1e-4;
+  options.eta_translation = 2e-2;  // effective Langevin step ηγ = 2e-6 m² (target variance 1e-4)
+  options.eta_rotation = 2.0;      // ηγ = 2e-4 rad² (variance 1e-2)
+  options.steps = 1500;
+  options.seed = 11;
+  const int n = 1500;
+  Vector6d start;
+  start << 0.0, 0.0, 0.0, 0.0, 0.0, 0.0;
+  const FlowResult result = RunGraspFlow({&classifier}, Start(n, start), options);
+  const double ks_critical = 1.95 / std::sqrt(double(n));  // α = 0.001
+  for (int k = 0; k < 6; ++k) {
+    std::vector<double> x;
+    for (const Vector6d& g : result.grasps) x.push_back(g[k]);
+    const double sd = field.sigma[k] * std::sqrt(options.gamma);
+    const double mean = std::accumulate(x.begin(), x.end(), 0.0) / n;
+    double var = 0.0;
+    for (double v : x) var += (v - mean) * (v - mean);
+    var /= n - 1;
+    EXPECT_LT(KsDistance(x, field.mean[k], sd), ks_critical) << "coordinate " << k;
+    EXPECT_NEAR(mean, field.mean[k], 4.0 * sd / std::sqrt(double(n))) << "coordinate " << k;
+    EXPECT_NEAR(var / (sd * sd), 1.0, 0.12) << "coordinate " << k;
+  }
+}
+
+// The same chain with the wrong temperature must fail the test: the check has teeth.
+TEST(GraspFlow, StatisticalTestRejectsAWrongTemperature) {
+  LogisticField field;
+  field.sigma << 1.0, -1, -1, -1, -1, -1;
+  const AnalyticClassifier classifier(field);
+  FlowOptions options;
+  options.gamma = 2e-4;  // twice the variance of the N(0, 1e-4) the test assumes
+  options.eta_translation = 1e-2;
+  options.eta_rotation = 0.0;
+  options.steps = 1500;
+  const int n = 1000;
+  const FlowResult result = RunGraspFlow({&classifier}, Start(n, Vector6d::Zero()), options);
+  std::vector<double> x;
+  for (const Vector6d& g : result.grasps) x.push_back(g[0]);
+  EXPECT_GT(KsDistance(x, 0.0, 0.01), 1.95 / std::sqrt(double(n)));
+}
+
+TEST(GraspFlow, MovesGraspsIntoTheHighProbabilityRegion) {
+  // A logistic field rising along x: p = σ(200 (x − 0.03)), plus an independent one in yaw.
+  LogisticField a, b;
+  a.name = "A";
+  a.slope[0] = 200.0;
+  a.mean[0] = 0.03;
+  b.name = "B";
+  b.slope[5] = 10.0;
+  b.mean[5] = 0.2;
+  const AnalyticClassifier ca(a), cb(b);
+  for (const char* divergence : {"KL", "logD", "JS"}) {
+    FlowOptions options;
+    options.divergence = divergence;
+    options.steps = 50;
+    // JS moves by σ(d)·∇d: slow while P is small, so it gets larger steps.
+    const double scale = std::string(divergence) == "JS" ? 20.0 : 1.0;
+    options.eta_translation = 1e-5 * scale;
+    options.eta_rotation = 2e-3 * scale;
+    // JS's velocity σ(d)∇d vanishes where the classifiers reject outright: start at P ≈ 0.01.
+    Vector6d g0 = Vector6d::Zero();
+    g0[0] = 0.015;
+    g0[5] = 0.1;
+    const std::vector<Vector6d> start = Start(20, g0);
+    const ScoreBatch before = ScoreGrasps({&ca, &cb}, start, false);
+    const FlowResult result = RunGraspFlow({&ca, &cb}, start, options);
+    for (size_t i = 0; i < start.size(); ++i) {
+      EXPECT_LT(Combine(before, i).log_p, std::log(0.02));
+      EXPECT_GT(Combine(result.final_scores, i).log_p, std::log(0.5)) << divergence;
+      EXPECT_GT(result.grasps[i][0], 0.03);
+    }
+    EXPECT_EQ(result.gradient_evaluations, 50);
+  }
+}
+
+TEST(GraspFlow, SameSeedSameResultAndTrajectories) {
+  LogisticField field;
+  field.slope << 10, 0, 0, 0, 0, 1;
+  const AnalyticClassifier c(field);
+  FlowOptions options;
+  options.gamma = 1.0;
+  options.steps = 5;
+  options.trajectories = true;
+  const FlowResult a = RunGraspFlow({&c}, Start(4, Vector6d::Zero()), options);
+  const FlowResult b = RunGraspFlow({&c}, Start(4, Vector6d::Zero()), options);
+  ASSERT_EQ(a.trajectory.size(), 6u);
+  for (size_t i = 0; i < 4; ++i) EXPECT_EQ(a.grasps[i], b.grasps[i]);
+  EXPECT_NE(a.grasps[0], a.grasps[1]);  // independent noise per grasp
+  options.seed = 1;
+  const FlowResult c2 = RunGraspFlow({&c}, Start(4, Vector6d::Zero()), options);
+  EXPECT_NE(a.grasps[0], c2.grasps[0]);
+}
+
+TEST(Combine, ProductOfClassifiersAndBoundedWeights) {
+  ScoreBatch s;
+  s.logits = {{2.0}, {-1.0}};
+  Vector6d g1 = Vector6d::Unit(0), g2 = Vector6d::Unit(1);
+  s.gradients = {{g1}, {g2}};
+  const Combined c = Combine(s, 0);
+  const double p = 1 / (1 + std::exp(-2.0)) / (1 + std::exp(1.0));
+  EXPECT_NEAR(c.log_p, std::log(p), 1e-12);
+  EXPECT_NEAR(c.d, std::log(p / (1 - p)), 1e-12);
+  // ∇d = ∇log P / (1 − P), with ∇log P = Σ σ(−lᵢ) ∇lᵢ.
+  EXPECT_NEAR(c.grad_d[0], (1 / (1 + std::exp(2.0))) / (1 - p), 1e-12);
+  EXPECT_NEAR(c.grad_d[1], (1 / (1 + std::exp(-1.0))) / (1 - p), 1e-12);
+  // A single classifier: d is its logit, even when saturated.
+  ScoreBatch one;
+  one.logits = {{60.0}};
+  one.gradients = {{g1}};
+  EXPECT_NEAR(Combine(one, 0).d, 60.0, 1e-6);
+  EXPECT_NEAR(Combine(one, 0).grad_d[0], 1.0, 1e-6);
+}
+
+TEST(Baselines, GradientAscentAndMetropolisImproveTheAnalyticScore) {
+  LogisticField field;
+  field.offset = 2.0;
+  field.mean << 0.05, 0.0, 0.0, 0.0, 0.0, 0.5;
+  field.sigma << 0.02, 0.02, 0.02, -1, -1, 1.0;
+  const AnalyticClassifier c(field);
+  std::vector<Vector6d> start;
+  for (int i = 0; i < 30; ++i) {
+    Vector6d g = Vector6d::Zero();
+    g[1] = -0.03 + 0.002 * i;
+    start.push_back(g);
+  }
+  const ScoreBatch before = ScoreGrasps({&c}, start, false);
+  FlowOptions options;
+  options.steps = 20;
+  const FlowResult ascent = RunGraspNetAscent({&c}, start, options);
+  options.mh_steps = 135;
+  options.seed = 4;
+  const FlowResult mh = RunMetropolis({&c}, start, options);
+  double mean_before = 0, mean_ascent = 0, mean_mh = 0;
+  for (size_t i = 0; i < start.size(); ++i) {
+    mean_before += Combine(before, i).log_p / start.size();
+    mean_ascent += Combine(ascent.final_scores, i).log_p / start.size();
+    mean_mh += Combine(mh.final_scores, i).log_p / start.size();
+  }
+  EXPECT_GT(mean_ascent, std::log(0.8));
+  EXPECT_GT(mean_mh, mean_before + 1.0);
+  EXPECT_GT(mh.acceptance, 0.01);
+  EXPECT_LT(mh.acceptance, 1.0);
+  EXPECT_EQ(mh.forward_evaluations, 137);
+  // The ascent never moves a translation by more than 1 cm per step.
+  options.steps = 1;
+  options.trajectories = true;
+  LogisticField steep;
+  steep.slope[0] = 1e4;
+  const AnalyticClassifier cs(steep);
+  const FlowResult one = RunGraspNetAscent({&cs}, {Vector6d::Zero()}, options);
+  EXPECT_NEAR(one.grasps[0][0], 0.01, 1e-12);
+}
+
+}  // namespace
+}  // namespace gf
