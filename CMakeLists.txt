@@ -12,6 +12,8 @@ endif()
 
 option(GF_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(GF_WERROR "Treat warnings in project code as errors" OFF)
+# Stages left out of the build, e.g. -DGF_SKIP_STAGES="train;refine" on a machine without libtorch.
+set(GF_SKIP_STAGES "" CACHE STRING "Stages (augment, train, refine, evaluate) not to build")
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GraspflowHelpers)
@@ -39,7 +41,7 @@ add_subdirectory(datasets)
 add_subdirectory(datagen)
 # Later stages, added as they land.
 foreach(stage augment train refine evaluate)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt AND NOT stage IN_LIST GF_SKIP_STAGES)
     add_subdirectory(${stage})
   endif()
 endforeach()

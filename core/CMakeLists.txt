@@ -17,6 +17,7 @@ gf_add_library(
     progress.cc
     rng.cc
     transform.cc
-  PUBLIC_LINK Eigen3::Eigen Threads::Threads
-  PRIVATE_LINK nlohmann_json::nlohmann_json spdlog::spdlog assimp::assimp CGAL::CGAL hdf5::hdf5)
+  # nlohmann_json is public for json_fwd.hpp in options.h (header-only).
+  PUBLIC_LINK Eigen3::Eigen Threads::Threads nlohmann_json::nlohmann_json
+  PRIVATE_LINK spdlog::spdlog assimp::assimp CGAL::CGAL hdf5::hdf5)
 target_compile_definitions(gf_core PRIVATE GF_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")

@@ -4,6 +4,7 @@
 #include "core/file_utils.h"
 #include "core/hdf5_utils.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <utility>
@@ -103,6 +104,17 @@ void WriteAll(const GraspSet& set, H5Writer& w) {
   if (!set.candidate_index.empty()) {
     w.Array(g + "candidate_index", set.candidate_index, H5T_STD_I64LE, kIntegerChunks);
   }
+  if (!set.parent_index.empty()) {
+    w.Array(g + "parent_index", set.parent_index, H5T_STD_I64LE, kIntegerChunks);
+  }
+  if (!set.mining.empty()) w.Array(g + "mining", set.mining, H5T_STD_U8LE, kIntegerChunks);
+  if (!set.perturbation.empty()) {
+    w.Array(g + "perturbation",
+            set.perturbation.front().data(),
+            {set.perturbation.size(), 6},
+            H5T_IEEE_F64LE,
+            kFloatChunks);
+  }
 
   const std::string f = kOurFile;
   w.Group("graspflow");
@@ -180,6 +192,20 @@ GraspSet ReadAll(const H5Reader& r) {
   ReadOptional(r, g + "final_width", n, &set.final_width);
   ReadOptional(r, g + "contact_count", n, &set.contact_count);
   ReadOptional(r, g + "candidate_index", n, &set.candidate_index);
+  ReadOptional(r, g + "parent_index", n, &set.parent_index);
+  ReadEnum(r, g + "mining", n, 2, &set.mining);
+  if (r.Has(g + "perturbation")) {
+    const std::vector<double> values = r.Doubles(g + "perturbation", &shape);
+    if (shape != std::vector<hsize_t>{n, 6}) {
+      r.Fail(g + "perturbation",
+             "expected shape " + H5ShapeText({n, 6}) + " (one per grasp), found " +
+                 H5ShapeText(shape));
+    }
+    set.perturbation.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+      std::copy(values.begin() + 6 * i, values.begin() + 6 * i + 6, set.perturbation[i].begin());
+    }
+  }
 
   if (r.Has("graspflow")) {
     const std::string f = kOurFile;
@@ -305,6 +331,17 @@ void GraspSet::Check() const {
   check_size("source", source.size(), true);
   check_size("contact_count", contact_count.size(), true);
   check_size("candidate_index", candidate_index.size(), true);
+  check_size("parent_index", parent_index.size(), true);
+  check_size("mining", mining.size(), true);
+  check_size("perturbation", perturbation.size(), true);
+  for (size_t i = 0; i < mining.size(); ++i) {
+    if (mining[i] > 1) fail("mining", "entry " + std::to_string(i) + " is not 0 or 1");
+  }
+  for (size_t i = 0; i < perturbation.size(); ++i) {
+    for (double v : perturbation[i]) {
+      if (!std::isfinite(v)) fail("perturbation", "entry " + std::to_string(i) + " is not finite");
+    }
+  }
   for (size_t i = 0; i < reason.size(); ++i) {
     if (reason[i] >= kNumGraspReasons) fail("reason", "entry " + std::to_string(i) + " unknown");
   }
@@ -343,6 +380,9 @@ void GraspSet::Append(const GraspSet& other) {
     action("final_width", final_width, other.final_width);
     action("contact_count", contact_count, other.contact_count);
     action("candidate_index", candidate_index, other.candidate_index);
+    action("parent_index", parent_index, other.parent_index);
+    action("mining", mining, other.mining);
+    action("perturbation", perturbation, other.perturbation);
   };
   each([&](const char* field, auto& mine, const auto& theirs) {
     if (mine.empty() != theirs.empty()) {

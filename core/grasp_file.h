@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -89,6 +90,14 @@ struct GraspSet {
   // Index of the grasp in the object's candidate stream, so merged and filtered sets can be traced
   // back to (seed, object, index) and deduplicated.
   std::vector<int64_t> candidate_index;
+  // Provenance of mined grasps (gf-augment), grasps/graspflow/…; each optional.
+  // Index of the grasp this one perturbs, in the grasp file of the same object that was mined.
+  std::vector<int64_t> parent_index;
+  // What the perturbation was mined for: 0 = positive mining, 1 = hard-negative mining.
+  std::vector<uint8_t> mining;
+  // The perturbation, in the parent grasp's frame: (dx, dy, dz) m, then (roll, pitch, yaw) rad
+  // (rpy = Rz·Ry·Rx, core/transform.h). T_obj_grasp = T_obj_parent · T(perturbation).
+  std::vector<std::array<double, 6>> perturbation;
 
   // Run metadata, graspflow/…; all empty/zero in files from other tools.
   std::string options_json;  // the effective options of the run that wrote the file (JSON text)

@@ -163,9 +163,9 @@ OptionRegistry::ParseResult OptionRegistry::Parse(int argc, const char* const* a
       Set(name, arg.substr(eq + 1));
     } else if (std::holds_alternative<bool*>(entry->target)) {
       // "--flag" alone means true; "--flag false" is accepted too, as users write it.
-      const bool has_value = i + 1 < args.size() &&
-                             (args[i + 1] == "true" || args[i + 1] == "false" ||
-                              args[i + 1] == "1" || args[i + 1] == "0");
+      const bool has_value =
+          i + 1 < args.size() && (args[i + 1] == "true" || args[i + 1] == "false" ||
+                                  args[i + 1] == "1" || args[i + 1] == "0");
       Set(name, has_value ? args[++i] : "true");
     } else {
       if (i + 1 >= args.size()) throw OptionError("option '--" + name + "': missing value");
@@ -182,6 +182,16 @@ void OptionRegistry::LoadJsonFile(const std::string& path) {
   } catch (const InputError& e) {
     throw OptionError(e.what());
   }
+  ApplyJson(json, path);
+}
+
+void OptionRegistry::LoadJsonText(const std::string& text, const std::string& where) {
+  const nlohmann::json json = nlohmann::json::parse(text, nullptr, false);
+  if (json.is_discarded()) throw OptionError(where + ": options are not valid JSON");
+  ApplyJson(json, where);
+}
+
+void OptionRegistry::ApplyJson(const nlohmann::json& json, const std::string& path) {
   if (!json.is_object()) throw OptionError(path + ": expected a JSON object of option values");
   for (const auto& item : json.items()) {
     const Entry* entry = Find(item.key());

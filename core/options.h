@@ -7,6 +7,8 @@
 // output (OptionsToJson).
 #pragma once
 
+#include <nlohmann/json_fwd.hpp>
+
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -44,6 +46,8 @@ class OptionRegistry {
   ParseResult Parse(int argc, const char* const* argv, int first = 1);
   // Applies the keys of a JSON object file; throws OptionError naming the file and key.
   void LoadJsonFile(const std::string& path);
+  // The same for JSON text (e.g. the options stored inside an output file); `where` names it.
+  void LoadJsonText(const std::string& text, const std::string& where);
   void Set(const std::string& name, const std::string& text);
 
   std::string Help() const;
@@ -60,6 +64,7 @@ class OptionRegistry {
     std::string default_text;
   };
   void AddEntry(const std::string& name, Target target, const std::string& help);
+  void ApplyJson(const nlohmann::json& json, const std::string& where);
   const Entry* Find(const std::string& name) const;
 
   std::string program_;

@@ -11,10 +11,12 @@ gf_add_library(
   NAME gf_datagen
   SRCS
     candidates.cc
+    checkpointed_chunks.cc
     convex_decomposition.cc
     convex_decomposition_hacd.cc
     datagen.cc
     geometric_labels.cc
+    grasp_labeler.cc
     grasp_sim.cc
     grasp_sim_trial.cc
     hull_cache.cc

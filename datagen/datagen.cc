@@ -8,7 +8,8 @@
 #include "core/options.h"
 #include "core/parallel.h"
 #include "core/progress.h"
-#include "datagen/geometric_labels.h"
+#include "datagen/checkpointed_chunks.h"
+#include "datagen/grasp_labeler.h"
 #include "datasets/manifest.h"
 
 #include <spdlog/spdlog.h>
@@ -49,116 +50,35 @@ GraspSource ToSource(CandidateKind kind) {
   return GraspSource::kRandom;
 }
 
-// Everything one object's chunks need, built once per object.
-struct ObjectContext {
-  const ObjectRecord* record = nullptr;
-  std::unique_ptr<MeshQuery> query;
-  std::unique_ptr<CandidateSampler> sampler;
-  std::vector<HullPoints> hulls;
-  GraspSet header;  // object and gripper info, run metadata; no grasps
-};
-
-// Per-thread state: one Bullet world each (Debian's Bullet has no BT_THREADSAFE).
-struct Worker {
-  std::unique_ptr<GraspSimulator> sim;
-  double prefilter_seconds = 0.0;
-  double sim_seconds = 0.0;
-};
-
-GraspSet LabelChunk(const ObjectContext& object,
-                    const GripperModel& gripper,
-                    const DatagenOptions& options,
+// Labels candidates [begin, end) of one object: sampled in parallel (each keyed by its index),
+// then labelled by the shared ObjectLabeler.
+GraspSet LabelChunk(ObjectLabeler* labeler,
+                    const CandidateSampler& sampler,
+                    const GraspSet& header,
                     int64_t begin,
                     int64_t end,
-                    std::vector<Worker>* workers,
+                    double* sampling_seconds,
                     ProgressBar* progress) {
   const size_t n = static_cast<size_t>(end - begin);
-  GraspSet chunk = object.header;
-  chunk.T_obj_grasp.resize(n);
-  chunk.object_in_gripper.assign(n, 0);
-  chunk.closing_linear.assign(n, 0.0);
-  chunk.closing_angular.assign(n, 0.0);
-  chunk.shaking_linear.assign(n, 0.0);
-  chunk.shaking_angular.assign(n, 0.0);
-  chunk.reason.assign(n, 0);
-  chunk.source.assign(n, 0);
-  chunk.final_width.assign(n, 0.0);
-  chunk.contact_count.assign(n, 0);
-  chunk.candidate_index.assign(n, 0);
-  ParallelFor(n, static_cast<int>(workers->size()), [&](size_t k, int thread) {
-    Worker& worker = (*workers)[thread];
-    const auto t0 = std::chrono::steady_clock::now();
-    const GraspCandidate candidate = object.sampler->Get(begin + static_cast<int64_t>(k));
-    const GeometricLabel label = LabelGeometry(*object.query, gripper, candidate.T_obj_grasp);
-    chunk.T_obj_grasp[k] = candidate.T_obj_grasp;
-    chunk.source[k] = static_cast<uint8_t>(ToSource(candidate.kind));
-    chunk.candidate_index[k] = candidate.index;
-    worker.prefilter_seconds += SecondsSince(t0);
-    if (label == GeometricLabel::kCollision) {
-      chunk.reason[k] = static_cast<uint8_t>(GraspReason::kCollision);
-      chunk.final_width[k] = gripper.max_opening;
-    } else if (label == GeometricLabel::kEmpty) {
-      chunk.reason[k] = static_cast<uint8_t>(GraspReason::kEmpty);
-      chunk.final_width[k] = gripper.min_opening;
-    } else {
-      const auto t1 = std::chrono::steady_clock::now();
-      if (!worker.sim) {
-        worker.sim = std::make_unique<GraspSimulator>(gripper, options.sim);
-        worker.sim->SetObject(
-            object.hulls, object.query->properties(), object.record->mass, object.record->friction);
-      }
-      const GraspTrialResult result = worker.sim->Run(candidate.T_obj_grasp);
-      chunk.object_in_gripper[k] = result.held ? 1 : 0;
-      chunk.reason[k] = result.reason;
-      chunk.closing_linear[k] = result.closing_linear;
-      chunk.closing_angular[k] = result.closing_angular;
-      chunk.shaking_linear[k] = result.shaking_linear;
-      chunk.shaking_angular[k] = result.shaking_angular;
-      chunk.final_width[k] = result.final_width;
-      chunk.contact_count[k] = result.contact_count;
-      worker.sim_seconds += SecondsSince(t1);
-    }
-    if (progress != nullptr) progress->Advance();
+  std::vector<GraspCandidate> candidates(n);
+  const auto t0 = std::chrono::steady_clock::now();
+  ParallelFor(n, labeler->threads(), [&](size_t k, int) {
+    candidates[k] = sampler.Get(begin + static_cast<int64_t>(k));
   });
+  *sampling_seconds += SecondsSince(t0) * labeler->threads();
+  std::vector<Eigen::Matrix4d> poses(n);
+  for (size_t k = 0; k < n; ++k) poses[k] = candidates[k].T_obj_grasp;
+  GraspSet chunk = labeler->Label(poses, progress);
+  chunk.options_json = header.options_json;
+  chunk.seed = header.seed;
+  chunk.producer = header.producer;
+  chunk.source.resize(n);
+  chunk.candidate_index.resize(n);
+  for (size_t k = 0; k < n; ++k) {
+    chunk.source[k] = static_cast<uint8_t>(ToSource(candidates[k].kind));
+    chunk.candidate_index[k] = candidates[k].index;
+  }
   return chunk;
-}
-
-ObjectContext PrepareObject(const ObjectRecord& record,
-                            const GripperModel& gripper,
-                            const DatagenOptions& options,
-                            const std::string& options_json) {
-  ObjectContext object;
-  object.record = &record;
-  const std::string mesh_path = options.objects_dir + "/" + record.mesh;
-  const TriangleMesh mesh = ReadObjectPly(mesh_path);
-  if (!ComputeTopology(mesh).IsWatertight()) {
-    throw InputError(mesh_path + ": mesh: not watertight; physics needs a closed object");
-  }
-  object.query = std::make_unique<MeshQuery>(mesh);
-  const MassProperties& props = object.query->properties();
-  if (props.Extent().maxCoeff() > options.max_object_extent) {
-    throw InputError(mesh_path + ": extent: " + std::to_string(props.Extent().maxCoeff()) +
-                     " m is larger than max_object_extent");
-  }
-  object.sampler = std::make_unique<CandidateSampler>(
-      *object.query, gripper, options.candidates, options.seed, record.id);
-  object.hulls = DecomposeConvexCached(
-      mesh, options.decomposition, options.output_dir + "/.cache/" + record.id + ".hulls");
-  GraspSet& h = object.header;
-  h.object.file = record.mesh;
-  h.object.scale = 1.0;  // the stored mesh is already in metres
-  h.object.mass = record.mass;
-  h.object.friction = record.friction;
-  h.object.volume = props.volume;
-  h.object.density = props.volume > 0 ? record.mass / props.volume : 0.0;
-  h.object.com = props.centroid;
-  h.object.inertia = props.inertia_unit_density * h.object.density;
-  h.gripper_type = gripper.name;
-  h.gripper_configuration = {gripper.max_opening};
-  h.options_json = options_json;
-  h.seed = options.seed;
-  h.producer = kProducer;
-  return object;
 }
 
 }  // namespace
@@ -188,6 +108,29 @@ ShardSpec ShardSpec::Parse(const std::string& text) {
                       "/" + std::to_string(shard.count));
   }
   return shard;
+}
+
+std::vector<const ObjectRecord*> SelectObjects(const ObjectManifest& manifest,
+                                               const std::vector<std::string>& object_ids,
+                                               const std::string& split,
+                                               const ShardSpec& shard,
+                                               const std::string& manifest_dir) {
+  for (const std::string& id : object_ids) {
+    if (manifest.Find(id) == nullptr) {
+      throw OptionError("option 'object_ids': '" + id + "' is not in " + manifest_dir +
+                        "/manifest.json");
+    }
+  }
+  // The shard deal is over the whole sorted manifest, so filters never change which shard owns an
+  // object.
+  std::vector<const ObjectRecord*> selected;
+  for (size_t i = 0; i < manifest.objects.size(); ++i) {
+    const ObjectRecord& r = manifest.objects[i];
+    const bool listed = object_ids.empty() ||
+                        std::find(object_ids.begin(), object_ids.end(), r.id) != object_ids.end();
+    if (listed && (split.empty() || r.split == split) && shard.Owns(i)) selected.push_back(&r);
+  }
+  return selected;
 }
 
 void DatagenOptions::Check() const {
@@ -229,23 +172,8 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
   const ShardSpec shard = ShardSpec::Parse(options.shard);
   const GripperModel gripper = LoadGripper(ResolveGripperPath(options.gripper));
   const ObjectManifest manifest = ReadManifest(options.objects_dir + "/manifest.json");
-  for (const std::string& id : options.object_ids) {
-    if (manifest.Find(id) == nullptr) {
-      throw OptionError("option 'object_ids': '" + id + "' is not in " + options.objects_dir +
-                        "/manifest.json");
-    }
-  }
-  // The shard deal is over the whole sorted manifest, so filters never change which shard owns an
-  // object.
-  std::vector<const ObjectRecord*> mine;
-  for (size_t i = 0; i < manifest.objects.size(); ++i) {
-    const ObjectRecord& r = manifest.objects[i];
-    const bool selected = options.object_ids.empty() ||
-                          std::find(options.object_ids.begin(), options.object_ids.end(), r.id) !=
-                              options.object_ids.end();
-    if (selected && (options.split.empty() || r.split == options.split) && shard.Owns(i))
-      mine.push_back(&r);
-  }
+  const std::vector<const ObjectRecord*> mine =
+      SelectObjects(manifest, options.object_ids, options.split, shard, options.objects_dir);
   CreateDirectories(options.output_dir);
   WriteFileAtomically(options.output_dir + "/datagen_options.json", OptionsToJson(options));
   // The copy inside every grasp file leaves out where and how the run was executed (folders, shard,
@@ -279,31 +207,30 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
     const std::string final_path = options.output_dir + "/" + record->id + ".h5";
     const std::string parts_dir = options.output_dir + "/.parts/" + record->id;
     try {
-      const ObjectContext object = PrepareObject(*record, gripper, options, options_json);
-      std::vector<Worker> workers(threads);
-      GraspSet all = object.header;
-      const int64_t total = object.sampler->size();
-      for (int64_t begin = 0; begin < total; begin += options.chunk_size) {
-        const int64_t end = std::min<int64_t>(total, begin + options.chunk_size);
-        const std::string part =
-            parts_dir + "/chunk_" + std::to_string(begin / options.chunk_size) + ".h5";
-        GraspSet chunk;
-        if (FileExists(part)) {
-          chunk = ReadGraspFile(part);
-          if (static_cast<int64_t>(chunk.size()) != end - begin ||
-              chunk.options_json != options_json) {
-            throw InputError(part + ": checkpoint from a different run (delete " + parts_dir +
-                             " to restart)");
-          }
-          progress.Advance(chunk.size());
-        } else {
-          chunk = LabelChunk(object, gripper, options, begin, end, &workers, &progress);
-          WriteGraspFile(part, chunk);
-        }
-        all.Append(chunk);
-      }
-      WriteGraspFile(final_path, all);
-      fs::remove_all(parts_dir);
+      ObjectLabelerOptions labeler_options;
+      labeler_options.sim = options.sim;
+      labeler_options.decomposition = options.decomposition;
+      labeler_options.max_object_extent = options.max_object_extent;
+      labeler_options.hull_cache_dir = options.output_dir + "/.cache";
+      labeler_options.threads = threads;
+      ObjectLabeler labeler(*record, options.objects_dir, gripper, labeler_options);
+      const CandidateSampler sampler(
+          labeler.query(), gripper, options.candidates, options.seed, record->id);
+      GraspSet header = labeler.Header();
+      header.options_json = options_json;
+      header.seed = options.seed;
+      header.producer = kProducer;
+      double sampling_seconds = 0.0;
+      const GraspSet all = LabelInCheckpointedChunks(
+          final_path,
+          parts_dir,
+          sampler.size(),
+          options.chunk_size,
+          header,
+          [&](int64_t begin, int64_t end) {
+            return LabelChunk(&labeler, sampler, header, begin, end, &sampling_seconds, &progress);
+          },
+          &progress);
       ++summary.objects_written;
       summary.candidates += static_cast<int64_t>(all.size());
       for (size_t i = 0; i < all.size(); ++i) {
@@ -311,10 +238,8 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
         summary.simulated += all.reason[i] != static_cast<uint8_t>(GraspReason::kCollision) &&
                              all.reason[i] != static_cast<uint8_t>(GraspReason::kEmpty);
       }
-      for (const Worker& w : workers) {
-        summary.prefilter_seconds += w.prefilter_seconds;
-        summary.sim_seconds += w.sim_seconds;
-      }
+      summary.prefilter_seconds += sampling_seconds + labeler.prefilter_seconds();
+      summary.sim_seconds += labeler.sim_seconds();
     } catch (const std::exception& e) {
       summary.objects_failed.emplace_back(record->id, e.what());
     }

@@ -1,5 +1,6 @@
 gf_add_test(
   NAME gf_augment_tests
   SRCS
+    mining_test.cc
     rigid_augmentation_test.cc
-  LINK gf_augment)
+  LINK gf_augment gf_datasets)

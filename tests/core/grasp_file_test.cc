@@ -62,6 +62,9 @@ GraspSet MakeSet(size_t n, uint64_t seed = 1) {
     set.final_width.push_back(rng.Uniform(0, 0.08));
     set.contact_count.push_back(static_cast<int32_t>(rng.UniformInt(0, 40)));
     set.candidate_index.push_back(static_cast<int64_t>(i) * 3 + (int64_t{1} << 40));
+    set.parent_index.push_back(static_cast<int64_t>(i / 2));
+    set.mining.push_back(static_cast<uint8_t>(i % 2));
+    set.perturbation.push_back({rng.Uniform(-0.01, 0.01), 0.0, 0.002, 0.1, -0.05, 0.125});
   }
   set.options_json = "{\n  \"seed\": 7,\n  \"note\": \"quotes \\\" and ünïcödé\"\n}";
   set.seed = std::numeric_limits<uint64_t>::max() - 5;  // above INT64_MAX: must stay unsigned
@@ -85,6 +88,9 @@ void ExpectSameSets(const GraspSet& a, const GraspSet& b) {
   EXPECT_EQ(a.final_width, b.final_width);
   EXPECT_EQ(a.contact_count, b.contact_count);
   EXPECT_EQ(a.candidate_index, b.candidate_index);
+  EXPECT_EQ(a.parent_index, b.parent_index);
+  EXPECT_EQ(a.mining, b.mining);
+  EXPECT_EQ(a.perturbation, b.perturbation);
   EXPECT_EQ(a.options_json, b.options_json);
   EXPECT_EQ(a.seed, b.seed);
   EXPECT_EQ(a.producer, b.producer);
@@ -410,6 +416,8 @@ TEST(GraspFileSet, CheckNamesTheBadField) {
   expect_bad([](GraspSet& s) { s.source[0] = kNumGraspSources; }, "source");
   expect_bad([](GraspSet& s) { s.final_width[2] = NAN; }, "final_width");
   expect_bad([](GraspSet& s) { s.candidate_index.pop_back(); }, "candidate_index");
+  expect_bad([](GraspSet& s) { s.mining[0] = 2; }, "mining");
+  expect_bad([](GraspSet& s) { s.perturbation[1][3] = std::nan(""); }, "perturbation");
   expect_bad([](GraspSet& s) { s.T_obj_grasp[0](3, 0) = 1; }, "T_obj_grasp");
   expect_bad([](GraspSet& s) { s.object.scale = 0; }, "object.scale");
   expect_bad([](GraspSet& s) { s.object.file.push_back('\0'); }, "object.file");

@@ -1,0 +1,258 @@
+#include "core/png_plot.h"
+
+#include "core/file_utils.h"
+
+#include <png.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+namespace gf {
+
+namespace {
+
+// 5×7 glyphs, 7 rows of 5 pixels each ('#' set), drawn for this file.
+struct Glyph {
+  char c;
+  const char* rows;  // 35 characters
+};
+constexpr Glyph kFont[] = {
+    {'0', ".###.#...##..###.#.###..##...#.###."}, {'1', "..#...##....#....#....#....#...###."},
+    {'2', ".###.#...#....#...#...#...#...#####"}, {'3', "####.....#....#.###.....#....#####."},
+    {'4', "...#...##..#.#.#..#.#####...#....#."}, {'5', "######....####.....#....#....#####."},
+    {'6', "..##..#...#....####.#...##...#.###."}, {'7', "#####....#...#...#...#....#....#..."},
+    {'8', ".###.#...##...#.###.#...##...#.###."}, {'9', ".###.#...##...#.####....#...#..##.."},
+    {'A', ".###.#...##...#######...##...##...#"}, {'B', "####.#...##...#####.#...##...#####."},
+    {'C', ".###.#...##....#....#....#...#.###."}, {'D', "###..#..#.#...##...##...##..#.###.."},
+    {'E', "######....#....####.#....#....#####"}, {'F', "######....#....####.#....#....#...."},
+    {'G', ".###.#...##....#.####...##...#.####"}, {'H', "#...##...##...#######...##...##...#"},
+    {'I', ".###...#....#....#....#....#...###."}, {'J', "..###...#....#....#....##..#..##..."},
+    {'K', "#...##..#.#.#..##...#.#..#..#.#...#"}, {'L', "#....#....#....#....#....#....#####"},
+    {'M', "#...###.###.#.##.#.##...##...##...#"}, {'N', "#...##...###..##.#.##..###...##...#"},
+    {'O', ".###.#...##...##...##...##...#.###."}, {'P', "####.#...##...#####.#....#....#...."},
+    {'Q', ".###.#...##...##...##.#.##..#..##.#"}, {'R', "####.#...##...#####.#.#..#..#.#...#"},
+    {'S', ".####.....#.....###.....#....#####."}, {'T', "#####..#....#....#....#....#....#.."},
+    {'U', "#...##...##...##...##...##...#.###."}, {'V', "#...##...##...##...##...#.#.#...#.."},
+    {'W', "#...##...##...##.#.##.#.##.#.#.#.#."}, {'X', "#...##...#.#.#...#...#.#.#...##...#"},
+    {'Y', "#...##...#.#.#...#....#....#....#.."}, {'Z', "#####....#...#...#...#...#....#####"},
+    {'.', "...............................##.."}, {'-', "................###................"},
+    {'_', "..............................#####"}, {':', ".......##........##................"},
+    {'/', "....#...#....#...#...#....#...#...."}, {'(', "...#...#...#....#....#.....#.....#."},
+    {')', ".#.....#.....#....#....#...#...#..."}, {'%', "##...##..#...#...#...#...#..##...##"},
+    {'=', "..........#####.....#####.........."}, {',', "...........................#...#..."},
+    {'+', ".......#....#..#####..#....#......."}, {'*', ".......#..#.#.#.###.#.#.#..#......."},
+    {'<', "...#...#...#...#.....#.....#.....#."}, {'>', ".#.....#.....#.....#...#...#...#..."},
+};
+
+const char* GlyphRows(char c) {
+  if (c >= 'a' && c <= 'z') c = static_cast<char>(c - 'a' + 'A');
+  for (const Glyph& g : kFont)
+    if (g.c == c) return g.rows;
+  return nullptr;
+}
+
+class Canvas {
+ public:
+  explicit Canvas(RgbImage* image) : image_(image) {}
+
+  void Pixel(int x, int y, uint32_t rgb) {
+    if (x < 0 || y < 0 || x >= image_->width || y >= image_->height) return;
+    uint8_t* p = &image_->pixels[(static_cast<size_t>(y) * image_->width + x) * 3];
+    p[0] = static_cast<uint8_t>(rgb >> 16);
+    p[1] = static_cast<uint8_t>(rgb >> 8);
+    p[2] = static_cast<uint8_t>(rgb);
+  }
+  void Rect(int x0, int y0, int x1, int y1, uint32_t rgb) {
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) Pixel(x, y, rgb);
+  }
+  // A line `thickness` pixels wide (square brush).
+  void Line(double x0, double y0, double x1, double y1, uint32_t rgb, int thickness) {
+    const int steps = static_cast<int>(std::ceil(std::max(std::abs(x1 - x0), std::abs(y1 - y0))));
+    const int lo = -(thickness - 1) / 2, hi = thickness / 2;
+    for (int s = 0; s <= steps; ++s) {
+      const double t = steps ? double(s) / steps : 0.0;
+      const int x = static_cast<int>(std::lround(x0 + t * (x1 - x0)));
+      const int y = static_cast<int>(std::lround(y0 + t * (y1 - y0)));
+      Rect(x + lo, y + lo, x + hi, y + hi, rgb);
+    }
+  }
+  // Text at (x, y) = top-left, `scale` pixels per font pixel; returns the width drawn.
+  int Text(int x, int y, const std::string& text, uint32_t rgb, int scale = 1, bool vertical = false) {
+    int advance = 0;
+    for (char c : text) {
+      const char* rows = GlyphRows(c);
+      if (rows != nullptr) {
+        for (int r = 0; r < 7; ++r)
+          for (int k = 0; k < 5; ++k) {
+            if (rows[r * 5 + k] != '#') continue;
+            const int u = advance + k * scale, v = r * scale;
+            if (vertical) {
+              Rect(x + v, y - u - scale + 1, x + v + scale - 1, y - u, rgb);
+            } else {
+              Rect(x + u, y + v, x + u + scale - 1, y + v + scale - 1, rgb);
+            }
+          }
+      }
+      advance += 6 * scale;
+    }
+    return advance;
+  }
+
+ private:
+  RgbImage* image_;
+};
+
+int TextWidth(const std::string& text, int scale = 1) {
+  return static_cast<int>(text.size()) * 6 * scale;
+}
+
+// A "nice" tick step (1, 2 or 5 × 10^k) giving about `target` ticks over [lo, hi].
+double TickStep(double lo, double hi, int target) {
+  const double raw = (hi - lo) / std::max(target, 1);
+  const double power = std::pow(10.0, std::floor(std::log10(raw)));
+  for (double m : {1.0, 2.0, 5.0, 10.0})
+    if (m * power >= raw) return m * power;
+  return 10.0 * power;
+}
+
+std::string TickLabel(double value, double step) {
+  char buffer[32];
+  const int decimals = std::max(0, static_cast<int>(-std::floor(std::log10(step) + 1e-9)));
+  std::snprintf(buffer, sizeof(buffer), "%.*f", decimals, std::abs(value) < step * 1e-6 ? 0.0 : value);
+  return buffer;
+}
+
+void DataRange(const LinePlot& plot, bool x_axis, double* lo, double* hi) {
+  const double given_lo = x_axis ? plot.x_min : plot.y_min;
+  const double given_hi = x_axis ? plot.x_max : plot.y_max;
+  if (given_lo < given_hi) {
+    *lo = given_lo;
+    *hi = given_hi;
+    return;
+  }
+  *lo = INFINITY;
+  *hi = -INFINITY;
+  for (const PlotSeries& s : plot.series)
+    for (size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+      const double v = x_axis ? s.x[i] : s.y[i];
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
+      *lo = std::min(*lo, v);
+      *hi = std::max(*hi, v);
+    }
+  if (!(*lo <= *hi)) {
+    *lo = 0.0;
+    *hi = 1.0;
+  }
+  if (*hi - *lo < 1e-12) {
+    *lo -= 0.5;
+    *hi += 0.5;
+  } else if (!x_axis) {
+    const double margin = 0.05 * (*hi - *lo);
+    *lo -= margin;
+    *hi += margin;
+  }
+}
+
+}  // namespace
+
+RgbImage RenderLinePlot(const LinePlot& plot) {
+  RgbImage image;
+  image.width = std::max(plot.width, 200);
+  image.height = std::max(plot.height, 150);
+  image.pixels.assign(static_cast<size_t>(image.width) * image.height * 3, 255);
+  Canvas canvas(&image);
+  const uint32_t kInk = 0x202020, kGrid = 0xe0e0e0;
+  const int left = 70, right = image.width - 20, top = 40, bottom = image.height - 50;
+  double x_lo, x_hi, y_lo, y_hi;
+  DataRange(plot, true, &x_lo, &x_hi);
+  DataRange(plot, false, &y_lo, &y_hi);
+  auto px = [&](double x) { return left + (x - x_lo) / (x_hi - x_lo) * (right - left); };
+  auto py = [&](double y) { return bottom - (y - y_lo) / (y_hi - y_lo) * (bottom - top); };
+  // Grid and tick labels.
+  const double x_step = TickStep(x_lo, x_hi, 8), y_step = TickStep(y_lo, y_hi, 6);
+  for (double x = std::ceil(x_lo / x_step - 1e-9) * x_step; x <= x_hi + 1e-9 * x_step; x += x_step) {
+    const int u = static_cast<int>(std::lround(px(x)));
+    canvas.Rect(u, top, u, bottom, kGrid);
+    const std::string label = TickLabel(x, x_step);
+    canvas.Text(u - TextWidth(label) / 2, bottom + 6, label, kInk);
+  }
+  for (double y = std::ceil(y_lo / y_step - 1e-9) * y_step; y <= y_hi + 1e-9 * y_step; y += y_step) {
+    const int v = static_cast<int>(std::lround(py(y)));
+    canvas.Rect(left, v, right, v, kGrid);
+    const std::string label = TickLabel(y, y_step);
+    canvas.Text(left - 6 - TextWidth(label), v - 3, label, kInk);
+  }
+  canvas.Rect(left, top, left, bottom, kInk);
+  canvas.Rect(left, bottom, right, bottom, kInk);
+  canvas.Rect(right, top, right, bottom, kInk);
+  canvas.Rect(left, top, right, top, kInk);
+  // Series.
+  for (const PlotSeries& s : plot.series) {
+    bool have_last = false;
+    double lu = 0, lv = 0;
+    for (size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) {
+        have_last = false;
+        continue;
+      }
+      const double u = px(s.x[i]), v = py(std::clamp(s.y[i], y_lo, y_hi));
+      if (have_last) canvas.Line(lu, lv, u, v, s.rgb, 2);
+      canvas.Rect(int(std::lround(u)) - 2, int(std::lround(v)) - 2, int(std::lround(u)) + 2,
+                  int(std::lround(v)) + 2, s.rgb);
+      lu = u;
+      lv = v;
+      have_last = true;
+    }
+  }
+  // Title, labels, legend.
+  canvas.Text((image.width - TextWidth(plot.title, 2)) / 2, 10, plot.title, kInk, 2);
+  canvas.Text((left + right - TextWidth(plot.x_label)) / 2, bottom + 24, plot.x_label, kInk);
+  canvas.Text(12, (top + bottom + TextWidth(plot.y_label)) / 2, plot.y_label, kInk, 1, true);
+  int legend_y = top + 8;
+  for (const PlotSeries& s : plot.series) {
+    const int x = right - 16 - TextWidth(s.name) - 24;
+    canvas.Rect(x, legend_y + 2, x + 16, legend_y + 4, s.rgb);
+    canvas.Text(x + 22, legend_y, s.name, kInk);
+    legend_y += 12;
+  }
+  return image;
+}
+
+void WritePng(const std::string& path, const RgbImage& image) {
+  if (image.width <= 0 || image.height <= 0 ||
+      image.pixels.size() != static_cast<size_t>(image.width) * image.height * 3) {
+    throw std::runtime_error(path + ": image size does not match its pixels");
+  }
+  size_t slash = path.find_last_of('/');
+  if (slash != std::string::npos) CreateDirectories(path.substr(0, slash));
+  AtomicFile file(path);
+  FILE* out = std::fopen(file.temp_path().c_str(), "wb");
+  if (out == nullptr) throw std::runtime_error(path + ": cannot open for writing");
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  if (png == nullptr || info == nullptr || setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    std::fclose(out);
+    throw std::runtime_error(path + ": libpng failed to write the image");
+  }
+  png_init_io(png, out);
+  png_set_IHDR(png, info, image.width, image.height, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_write_info(png, info);
+  for (int y = 0; y < image.height; ++y) {
+    png_write_row(png, image.pixels.data() + static_cast<size_t>(y) * image.width * 3);
+  }
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  if (std::fclose(out) != 0) throw std::runtime_error(path + ": write failed");
+  file.Commit();
+}
+
+void WriteLinePlotPng(const std::string& path, const LinePlot& plot) {
+  WritePng(path, RenderLinePlot(plot));
+}
+
+}  // namespace gf

@@ -1,0 +1,45 @@
+// Small PNG line plots (learning curves, evaluation figures) without a plotting library.
+//
+// Renders axes with numbered ticks, one polyline (with point markers) per series, a title, axis
+// labels and a legend, using a built-in 5×7 pixel font (upper-case letters, digits and a few
+// symbols; lower-case text is drawn in capitals). Written with libpng, atomically.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace gf {
+
+struct PlotSeries {
+  std::string name;
+  std::vector<double> x;
+  std::vector<double> y;  // same size as x; non-finite points are skipped
+  uint32_t rgb = 0x1f77b4;
+};
+
+struct LinePlot {
+  std::string title;
+  std::string x_label;
+  std::string y_label;
+  std::vector<PlotSeries> series;
+  // Axis ranges; when min ≥ max the range is taken from the data (with a margin).
+  double x_min = 0.0, x_max = 0.0;
+  double y_min = 0.0, y_max = 0.0;
+  int width = 800;
+  int height = 500;
+};
+
+// An RGB image, row-major, 3 bytes per pixel.
+struct RgbImage {
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> pixels;
+};
+
+RgbImage RenderLinePlot(const LinePlot& plot);
+// Writes an 8-bit RGB PNG atomically; throws std::runtime_error naming the file on failure.
+void WritePng(const std::string& path, const RgbImage& image);
+void WriteLinePlotPng(const std::string& path, const LinePlot& plot);
+
+}  // namespace gf
