@@ -7,7 +7,7 @@ JOBS ?= $(shell nproc)
 RUNS ?= runs/demo
 BIN := $(BUILD)/bin
 
-.PHONY: all deps configure build test demo objects grasps clean help
+.PHONY: all deps configure build test demo objects grasps observations mined clean help
 
 all: build
 
@@ -43,11 +43,29 @@ $(RUNS)/grasps/.done: $(RUNS)/objects/manifest.json
 	  --antipodal $(DEMO_ANTIPODAL) --random $(DEMO_RANDOM) --far $(DEMO_FAR)
 	touch $@
 
+DEMO_CLOUDS ?= 8
+DEMO_MINE_PARENTS ?= 100
+
+# Partial clouds as a robot's depth cameras see them: 4 views fused per cloud, 1024 points.
+$(RUNS)/observations/.done: $(RUNS)/objects/manifest.json
+	$(BIN)/gf-datasets render --objects $(RUNS)/objects --output $(RUNS)/observations --seed 0 \
+	  --clouds $(DEMO_CLOUDS)
+	touch $@
+
+# Positive and hard-negative mining of the training objects' grasps (resumable like datagen).
+$(RUNS)/mined/.done: $(RUNS)/grasps/.done
+	$(BIN)/gf-augment --objects $(RUNS)/objects --grasps $(RUNS)/grasps --output $(RUNS)/mined \
+	  --seed 0 --split train --max_parents $(DEMO_MINE_PARENTS)
+	touch $@
+
 objects: build $(RUNS)/objects/manifest.json
 grasps: objects $(RUNS)/grasps/.done
+observations: objects $(RUNS)/observations/.done
+mined: grasps $(RUNS)/mined/.done
 
-demo: grasps
-	@echo "demo: objects in $(RUNS)/objects (manifest.json, meshes/*.ply), labelled grasps in $(RUNS)/grasps/*.h5"
+demo: grasps observations mined
+	@echo "demo: objects in $(RUNS)/objects (manifest.json, meshes/*.ply), labelled grasps in $(RUNS)/grasps/*.h5,"
+	@echo "      observations in $(RUNS)/observations/*.h5, mined grasps in $(RUNS)/mined/*.h5"
 
 clean:
 	rm -rf $(BUILD) $(RUNS)
