@@ -1,6 +1,7 @@
 # Benchmarks print figures; they are never timed tests. One block per stage, built when it exists.
 gf_add_executable(NAME gf-bench-grasp-sim SRCS grasp_sim_bench.cc LINK gf_datagen gf_datasets)
 gf_add_executable(NAME gf-bench-datagen SRCS datagen_bench.cc LINK gf_datagen gf_datasets)
+gf_add_executable(NAME gf-bench-render SRCS render_bench.cc LINK gf_datasets)
 
 # ---- observations / augment ----
 if(TARGET gf_augment)
