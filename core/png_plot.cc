@@ -80,7 +80,8 @@ class Canvas {
     }
   }
   // Text at (x, y) = top-left, `scale` pixels per font pixel; returns the width drawn.
-  int Text(int x, int y, const std::string& text, uint32_t rgb, int scale = 1, bool vertical = false) {
+  int Text(
+      int x, int y, const std::string& text, uint32_t rgb, int scale = 1, bool vertical = false) {
     int advance = 0;
     for (char c : text) {
       const char* rows = GlyphRows(c);
@@ -121,7 +122,8 @@ double TickStep(double lo, double hi, int target) {
 std::string TickLabel(double value, double step) {
   char buffer[32];
   const int decimals = std::max(0, static_cast<int>(-std::floor(std::log10(step) + 1e-9)));
-  std::snprintf(buffer, sizeof(buffer), "%.*f", decimals, std::abs(value) < step * 1e-6 ? 0.0 : value);
+  std::snprintf(
+      buffer, sizeof(buffer), "%.*f", decimals, std::abs(value) < step * 1e-6 ? 0.0 : value);
   return buffer;
 }
 
@@ -173,13 +175,15 @@ RgbImage RenderLinePlot(const LinePlot& plot) {
   auto py = [&](double y) { return bottom - (y - y_lo) / (y_hi - y_lo) * (bottom - top); };
   // Grid and tick labels.
   const double x_step = TickStep(x_lo, x_hi, 8), y_step = TickStep(y_lo, y_hi, 6);
-  for (double x = std::ceil(x_lo / x_step - 1e-9) * x_step; x <= x_hi + 1e-9 * x_step; x += x_step) {
+  for (double x = std::ceil(x_lo / x_step - 1e-9) * x_step; x <= x_hi + 1e-9 * x_step;
+       x += x_step) {
     const int u = static_cast<int>(std::lround(px(x)));
     canvas.Rect(u, top, u, bottom, kGrid);
     const std::string label = TickLabel(x, x_step);
     canvas.Text(u - TextWidth(label) / 2, bottom + 6, label, kInk);
   }
-  for (double y = std::ceil(y_lo / y_step - 1e-9) * y_step; y <= y_hi + 1e-9 * y_step; y += y_step) {
+  for (double y = std::ceil(y_lo / y_step - 1e-9) * y_step; y <= y_hi + 1e-9 * y_step;
+       y += y_step) {
     const int v = static_cast<int>(std::lround(py(y)));
     canvas.Rect(left, v, right, v, kGrid);
     const std::string label = TickLabel(y, y_step);
@@ -200,8 +204,11 @@ RgbImage RenderLinePlot(const LinePlot& plot) {
       }
       const double u = px(s.x[i]), v = py(std::clamp(s.y[i], y_lo, y_hi));
       if (have_last) canvas.Line(lu, lv, u, v, s.rgb, 2);
-      canvas.Rect(int(std::lround(u)) - 2, int(std::lround(v)) - 2, int(std::lround(u)) + 2,
-                  int(std::lround(v)) + 2, s.rgb);
+      canvas.Rect(int(std::lround(u)) - 2,
+                  int(std::lround(v)) - 2,
+                  int(std::lround(u)) + 2,
+                  int(std::lround(v)) + 2,
+                  s.rgb);
       lu = u;
       lv = v;
       have_last = true;
@@ -239,8 +246,15 @@ void WritePng(const std::string& path, const RgbImage& image) {
     throw std::runtime_error(path + ": libpng failed to write the image");
   }
   png_init_io(png, out);
-  png_set_IHDR(png, info, image.width, image.height, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
-               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_IHDR(png,
+               info,
+               image.width,
+               image.height,
+               8,
+               PNG_COLOR_TYPE_RGB,
+               PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT,
+               PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);
   for (int y = 0; y < image.height; ++y) {
     png_write_row(png, image.pixels.data() + static_cast<size_t>(y) * image.width * 3);

@@ -1,4 +1,5 @@
-// The trained stability classifier p(success | grasp, observed cloud), as refine and evaluate use it.
+// The trained stability classifier p(success | grasp, observed cloud), as refine and evaluate use
+// it.
 //
 // Torch-free on purpose (pimpl): stages that only evaluate a model include this header and link
 // gf_train, without compiling libtorch headers. The model file is the one gf-train writes
@@ -35,8 +36,9 @@ class StabilityEvaluator {
 
   // cloud_F: the object's points in some frame F; T_F_grasp: grasps in the same frame (ACRONYM /
   // 6-DoF GraspNet Panda grasp frame, approach +z, closing along x).
-  // The cloud is resampled to cloud_points() deterministically (a fixed-seed random subset, or all
-  // points plus fixed-seed repeats when it has fewer), then mean-centred, the grasps shifted by the
+  // The cloud is resampled to cloud_points() deterministically (used as is when it has exactly
+  // cloud_points() points, else a fixed-seed random subset, or all points plus fixed-seed repeats
+  // when it has fewer), then mean-centred, the grasps shifted by the
   // same mean. Returns p(success) per grasp. If dlogit_dT is not null, fills
   // d logit / d (entries of the top 3×4 block of T_F_grasp, row-major) per grasp, by autograd
   // through the gripper's control points (the sampling and grouping indices are held fixed).
@@ -45,7 +47,8 @@ class StabilityEvaluator {
                                const std::vector<Eigen::Matrix4d>& T_F_grasp,
                                std::vector<Eigen::Matrix<double, 3, 4>>* dlogit_dT = nullptr) const;
 
-  // Grasps per internal forward pass (default: sized from the network so activations stay in L2/L3).
+  // Grasps per internal forward pass (default: sized from the network so activations stay in
+  // L2/L3).
   int micro_batch() const;
   void set_micro_batch(int grasps);
 

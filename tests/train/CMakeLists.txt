@@ -1,0 +1,12 @@
+find_package(Torch REQUIRED)
+gf_add_test(
+  NAME gf_train_tests
+  SRCS
+    metrics_test.cc
+    network_test.cc
+    png_plot_test.cc
+    point_sampling_test.cc
+    trainer_test.cc
+    training_data_test.cc
+  LINK gf_train ${TORCH_LIBRARIES})
+target_include_directories(gf_train_tests SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})

@@ -1,0 +1,34 @@
+#include "train/metrics.h"
+
+#include <gtest/gtest.h>
+
+namespace gf {
+namespace {
+
+TEST(ComputeBinaryMetrics, RatesAndAuc) {
+  // 4 positives, 4 negatives; threshold 0.5.
+  const std::vector<double> scores = {0.9, 0.8, 0.6, 0.3, 0.7, 0.4, 0.2, 0.1};
+  const std::vector<int> labels = {1, 1, 1, 1, 0, 0, 0, 0};
+  const BinaryMetrics m = ComputeBinaryMetrics(scores, labels);
+  EXPECT_EQ(m.count, 8);
+  EXPECT_EQ(m.positives, 4);
+  EXPECT_DOUBLE_EQ(m.tpr, 0.75);
+  EXPECT_DOUBLE_EQ(m.tnr, 0.75);
+  EXPECT_DOUBLE_EQ(m.balanced_accuracy, 0.75);
+  // Pairs (pos > neg): 0.9,0.8: 4 each; 0.6: 3 (above 0.4,0.2,0.1); 0.3: 2 → 13/16.
+  EXPECT_DOUBLE_EQ(m.roc_auc, 13.0 / 16.0);
+}
+
+TEST(ComputeBinaryMetrics, TiesCountHalf) {
+  const BinaryMetrics m = ComputeBinaryMetrics({0.5, 0.5, 0.5, 0.5}, {1, 0, 1, 0});
+  EXPECT_DOUBLE_EQ(m.roc_auc, 0.5);
+  EXPECT_DOUBLE_EQ(m.tpr, 1.0);
+  EXPECT_DOUBLE_EQ(m.tnr, 0.0);
+}
+
+TEST(ComputeBinaryMetrics, RejectsMismatchedSizes) {
+  EXPECT_THROW(ComputeBinaryMetrics({0.1}, {1, 0}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace gf

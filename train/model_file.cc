@@ -1,0 +1,162 @@
+#include "train/model_file.h"
+
+#include "core/errors.h"
+#include "core/file_utils.h"
+
+#include <nlohmann/json.hpp>
+
+namespace gf {
+
+namespace {
+
+constexpr const char* kFormat = "graspflow-stability-evaluator";
+constexpr int64_t kVersion = 1;
+
+std::string ReadString(torch::serialize::InputArchive& archive, const std::string& key) {
+  c10::IValue value;
+  archive.read(key, value);
+  if (!value.isString()) throw std::runtime_error("'" + key + "' is not a string");
+  return value.toStringRef();
+}
+
+void WriteArchive(const std::string& path, torch::serialize::OutputArchive& archive) {
+  const size_t slash = path.find_last_of('/');
+  if (slash != std::string::npos) CreateDirectories(path.substr(0, slash));
+  AtomicFile file(path);
+  archive.save_to(file.temp_path());
+  file.Commit();
+}
+
+}  // namespace
+
+NetworkOptions NetworkOptionsFromJson(const std::string& json, const std::string& where) {
+  NetworkOptions options;
+  OptionRegistry registry;
+  options.Register(&registry);
+  try {
+    const nlohmann::json parsed = nlohmann::json::parse(json);
+    if (!parsed.is_object()) throw InputError(where + ": field 'network': expected a JSON object");
+    for (const auto& item : parsed.items()) {
+      const nlohmann::json& v = item.value();
+      registry.Set(item.key(), v.is_string() ? v.get<std::string>() : v.dump());
+    }
+    options.Check();
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(where + ": field 'network': expected network options as JSON (" +
+                     std::string(e.what()) + ")");
+  } catch (const OptionError& e) {
+    throw InputError(where + ": field 'network': " + e.what());
+  }
+  return options;
+}
+
+void WriteModelFile(const std::string& path,
+                    GraspEvaluatorNet& net,
+                    const std::string& options_json,
+                    const std::string& gripper_name,
+                    const std::vector<Eigen::Vector3d>& control_points) {
+  torch::serialize::OutputArchive archive;
+  archive.write("format", c10::IValue(std::string(kFormat)));
+  archive.write("version", c10::IValue(kVersion));
+  archive.write("network", c10::IValue(OptionsToJson(net->options())));
+  archive.write("options", c10::IValue(options_json));
+  archive.write("gripper_name", c10::IValue(gripper_name));
+  torch::Tensor points = torch::empty({int64_t(control_points.size()), 3}, torch::kFloat64);
+  for (size_t i = 0; i < control_points.size(); ++i)
+    for (int k = 0; k < 3; ++k) points[i][k] = control_points[i][k];
+  archive.write("control_points", points);
+  torch::serialize::OutputArchive model;
+  net->save(model);
+  archive.write("model", model);
+  WriteArchive(path, archive);
+}
+
+ModelFile ReadModelFile(const std::string& path) {
+  if (!FileExists(path)) throw InputError(path + ": no such model file");
+  ModelFile out;
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(path, torch::Device(torch::kCPU));
+    std::string format;
+    try {
+      format = ReadString(archive, "format");
+    } catch (const std::exception&) {
+      format.clear();
+    }
+    if (format != kFormat) {
+      throw InputError(path + ": field 'format': expected a gf-train model (" + kFormat + ")");
+    }
+    c10::IValue version;
+    archive.read("version", version);
+    if (!version.isInt() || version.toInt() != kVersion) {
+      throw InputError(path + ": field 'version': expected " + std::to_string(kVersion));
+    }
+    out.network = NetworkOptionsFromJson(ReadString(archive, "network"), path);
+    out.options_json = ReadString(archive, "options");
+    out.gripper_name = ReadString(archive, "gripper_name");
+    torch::Tensor points;
+    archive.read("control_points", points);
+    if (points.dim() != 2 || points.size(1) != 3 || points.size(0) < 1) {
+      throw InputError(path + ": field 'control_points': expected an n×3 array");
+    }
+    points = points.to(torch::kFloat64).contiguous();
+    for (int64_t i = 0; i < points.size(0); ++i) {
+      out.control_points.emplace_back(
+          points[i][0].item<double>(), points[i][1].item<double>(), points[i][2].item<double>());
+    }
+    out.net = GraspEvaluatorNet(out.network);
+    torch::serialize::InputArchive model;
+    archive.read("model", model);
+    out.net->load(model);
+    out.net->eval();
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InputError(path + ": not a readable gf-train model file (" +
+                     std::string(e.what()).substr(0, 300) + ")");
+  }
+  return out;
+}
+
+void WriteCheckpoint(const std::string& path,
+                     GraspEvaluatorNet& net,
+                     torch::optim::Adam& optimizer,
+                     const CheckpointInfo& info) {
+  torch::serialize::OutputArchive archive;
+  archive.write("format", c10::IValue(std::string("graspflow-train-checkpoint")));
+  archive.write("epoch", c10::IValue(int64_t(info.epoch)));
+  archive.write("history", c10::IValue(info.history_json));
+  archive.write("resume_key", c10::IValue(info.resume_key));
+  torch::serialize::OutputArchive model, adam;
+  net->save(model);
+  optimizer.save(adam);
+  archive.write("model", model);
+  archive.write("optimizer", adam);
+  WriteArchive(path, archive);
+}
+
+CheckpointInfo ReadCheckpoint(const std::string& path,
+                              GraspEvaluatorNet& net,
+                              torch::optim::Adam& optimizer) {
+  CheckpointInfo info;
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(path, torch::Device(torch::kCPU));
+    c10::IValue epoch;
+    archive.read("epoch", epoch);
+    info.epoch = static_cast<int>(epoch.toInt());
+    info.history_json = ReadString(archive, "history");
+    info.resume_key = ReadString(archive, "resume_key");
+    torch::serialize::InputArchive model, adam;
+    archive.read("model", model);
+    archive.read("optimizer", adam);
+    net->load(model);
+    optimizer.load(adam);
+  } catch (const std::exception& e) {
+    throw InputError(path + ": not a readable gf-train checkpoint (" +
+                     std::string(e.what()).substr(0, 300) + ")");
+  }
+  return info;
+}
+
+}  // namespace gf

@@ -1,0 +1,57 @@
+// Model and checkpoint files of gf-train (internal to gf_train: includes torch).
+//
+// model.pt is a libtorch archive holding: "format" ("graspflow-stability-evaluator"), "version",
+// "network" (the NetworkOptions as JSON: enough to rebuild the module), "options" (the whole
+// training configuration as JSON, for reports), "gripper_name", "control_points" (6×3 float64,
+// grasp frame, m) and "model" (parameters and batch-norm statistics). A checkpoint adds the Adam
+// state, the epoch and the metrics history.
+#pragma once
+
+#include "train/pointnet2.h"
+
+#include <Eigen/Core>
+#include <torch/torch.h>
+
+#include <string>
+#include <vector>
+
+namespace gf {
+
+struct GripperModel;
+
+struct ModelFile {
+  GraspEvaluatorNet net{nullptr};
+  NetworkOptions network;
+  std::string options_json;
+  std::string gripper_name;
+  std::vector<Eigen::Vector3d> control_points;
+};
+
+// Atomic. The module may live on any device; the file always loads on the CPU.
+void WriteModelFile(const std::string& path,
+                    GraspEvaluatorNet& net,
+                    const std::string& options_json,
+                    const std::string& gripper_name,
+                    const std::vector<Eigen::Vector3d>& control_points);
+// Throws InputError naming the file when it is missing or not a gf-train model.
+ModelFile ReadModelFile(const std::string& path);
+
+struct CheckpointInfo {
+  int epoch = 0;  // epochs completed
+  std::string history_json;
+  std::string resume_key;
+};
+void WriteCheckpoint(const std::string& path,
+                     GraspEvaluatorNet& net,
+                     torch::optim::Adam& optimizer,
+                     const CheckpointInfo& info);
+// Loads parameters and optimizer state into `net` / `optimizer` (already built with the same
+// options). Throws InputError naming the file.
+CheckpointInfo ReadCheckpoint(const std::string& path,
+                              GraspEvaluatorNet& net,
+                              torch::optim::Adam& optimizer);
+
+// NetworkOptions from their JSON (OptionsToJson); throws InputError naming `where`.
+NetworkOptions NetworkOptionsFromJson(const std::string& json, const std::string& where);
+
+}  // namespace gf

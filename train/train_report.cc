@@ -1,0 +1,136 @@
+// The trainer's torch-free outputs: metrics.csv, curve.png, the history inside checkpoints.
+#include "core/errors.h"
+#include "core/file_utils.h"
+#include "core/png_plot.h"
+#include "train/trainer.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+
+namespace gf {
+
+void WriteMetricsCsv(const std::string& path, const std::vector<EpochMetrics>& history) {
+  std::string text =
+      "epoch,lr,samples,loss,bce,rotation,translation,train_accuracy,heldout_count,"
+      "heldout_positives,balanced_accuracy,tpr,tnr,roc_auc,accuracy,train_seconds,samples_per_s\n";
+  char line[512];
+  for (const EpochMetrics& m : history) {
+    std::snprintf(
+        line,
+        sizeof(line),
+        "%d,%.6g,%lld,%.6f,%.6f,%.6f,%.8f,%.4f,%lld,%lld,%.4f,%.4f,%.4f,%.4f,%.4f,%.2f,%.1f\n",
+        m.epoch,
+        m.lr,
+        static_cast<long long>(m.samples),
+        m.loss,
+        m.bce,
+        m.rotation,
+        m.translation,
+        m.train_accuracy,
+        static_cast<long long>(m.heldout.count),
+        static_cast<long long>(m.heldout.positives),
+        m.heldout.balanced_accuracy,
+        m.heldout.tpr,
+        m.heldout.tnr,
+        m.heldout.roc_auc,
+        m.heldout.accuracy,
+        m.seconds,
+        m.samples_per_second);
+    text += line;
+  }
+  WriteFileAtomically(path, text);
+}
+
+void WriteLearningCurve(const std::string& path, const std::vector<EpochMetrics>& history) {
+  LinePlot plot;
+  plot.title = "gf-train learning curve";
+  plot.x_label = "epoch";
+  plot.y_label = "metric";
+  plot.y_min = 0.0;
+  plot.y_max = 1.0;
+  plot.x_min = 0.0;
+  plot.x_max = std::max<double>(1.0, history.empty() ? 1.0 : history.back().epoch);
+  PlotSeries ba{"held-out balanced acc", {}, {}, 0x1f77b4};
+  PlotSeries auc{"held-out roc auc", {}, {}, 0xff7f0e};
+  PlotSeries train{"train accuracy", {}, {}, 0x2ca02c};
+  PlotSeries bce{"train bce", {}, {}, 0xd62728};
+  for (const EpochMetrics& m : history) {
+    for (PlotSeries* s : {&ba, &auc, &train, &bce}) s->x.push_back(m.epoch);
+    ba.y.push_back(m.heldout.balanced_accuracy);
+    auc.y.push_back(m.heldout.roc_auc);
+    train.y.push_back(m.train_accuracy);
+    bce.y.push_back(m.bce);
+  }
+  plot.series = {ba, auc, train, bce};
+  WriteLinePlotPng(path, plot);
+}
+
+std::string HistoryToJson(const std::vector<EpochMetrics>& history) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (const EpochMetrics& m : history) {
+    rows.push_back({{"epoch", m.epoch},
+                    {"lr", m.lr},
+                    {"samples", m.samples},
+                    {"loss", m.loss},
+                    {"bce", m.bce},
+                    {"rotation", m.rotation},
+                    {"translation", m.translation},
+                    {"train_accuracy", m.train_accuracy},
+                    {"heldout_count", m.heldout.count},
+                    {"heldout_positives", m.heldout.positives},
+                    {"balanced_accuracy", m.heldout.balanced_accuracy},
+                    {"tpr", m.heldout.tpr},
+                    {"tnr", m.heldout.tnr},
+                    {"roc_auc", m.heldout.roc_auc},
+                    {"accuracy", m.heldout.accuracy},
+                    {"seconds", m.seconds},
+                    {"samples_per_second", m.samples_per_second}});
+  }
+  return rows.dump(1);
+}
+
+std::vector<EpochMetrics> HistoryFromJson(const std::string& json, const std::string& where) {
+  std::vector<EpochMetrics> history;
+  try {
+    for (const nlohmann::json& r : nlohmann::json::parse(json)) {
+      EpochMetrics m;
+      m.epoch = r.at("epoch").get<int>();
+      m.lr = r.at("lr").get<double>();
+      m.samples = r.at("samples").get<int64_t>();
+      m.loss = r.at("loss").get<double>();
+      m.bce = r.at("bce").get<double>();
+      m.rotation = r.at("rotation").get<double>();
+      m.translation = r.at("translation").get<double>();
+      m.train_accuracy = r.at("train_accuracy").get<double>();
+      m.heldout.count = r.at("heldout_count").get<int64_t>();
+      m.heldout.positives = r.at("heldout_positives").get<int64_t>();
+      m.heldout.balanced_accuracy = r.at("balanced_accuracy").get<double>();
+      m.heldout.tpr = r.at("tpr").get<double>();
+      m.heldout.tnr = r.at("tnr").get<double>();
+      m.heldout.roc_auc = r.at("roc_auc").get<double>();
+      m.heldout.accuracy = r.at("accuracy").get<double>();
+      m.seconds = r.at("seconds").get<double>();
+      m.samples_per_second = r.at("samples_per_second").get<double>();
+      history.push_back(m);
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(where + ": field 'history': expected the epoch metrics (" + e.what() + ")");
+  }
+  return history;
+}
+
+std::string ResumeKey(const TrainOptions& options) {
+  TrainOptions key = options;
+  key.data.objects_dir = key.data.grasps_dir = key.data.observations_dir = "";
+  key.data.mined_dir = key.data.mined_dir.empty() ? "" : "mined";
+  key.output_dir = "";
+  key.threads = 0;
+  key.device = "cpu";
+  key.epochs = 0;
+  key.resume = false;
+  key.progress = true;
+  return OptionsToJson(key);
+}
+
+}  // namespace gf

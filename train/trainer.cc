@@ -1,0 +1,410 @@
+#include "train/trainer.h"
+
+#include "core/errors.h"
+#include "core/file_utils.h"
+#include "core/gripper.h"
+#include "core/parallel.h"
+#include "core/progress.h"
+#include "train/model_file.h"
+#include "train/pointnet2.h"
+
+#include <torch/torch.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+namespace gf {
+
+namespace {
+
+constexpr uint64_t kTrainStream = 0x545241494eull;  // "TRAIN", + epoch
+constexpr uint64_t kHeldoutStream = 0x48454c44ull;  // "HELD"
+
+std::string CheckpointPath(const std::string& output_dir, int epoch) {
+  char name[64];
+  std::snprintf(name, sizeof(name), "/checkpoints/epoch_%03d.pt", epoch);
+  return output_dir + name;
+}
+
+// The last epoch with a checkpoint in the output folder (0: none).
+int LastCheckpoint(const std::string& output_dir) {
+  int last = 0;
+  const std::filesystem::path folder = output_dir + "/checkpoints";
+  if (!std::filesystem::is_directory(folder)) return 0;
+  for (const auto& entry : std::filesystem::directory_iterator(folder)) {
+    const std::string name = entry.path().filename().string();
+    int epoch = 0;
+    char tail = 0;
+    if (std::sscanf(name.c_str(), "epoch_%d.p%c", &epoch, &tail) == 2 && tail == 't')
+      last = std::max(last, epoch);
+  }
+  return last;
+}
+
+struct BatchTensors {
+  torch::Tensor xyz, features, label, rotation, translation;
+  Grouping grouping;
+};
+
+BatchTensors ToTensors(SampleBatch& b,
+                       const NetworkOptions& network,
+                       int threads,
+                       const torch::Device& device) {
+  BatchTensors t;
+  const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
+  t.grouping = ComputeGrouping(b.xyz.data(), b.batch, b.points, network, threads);
+  t.xyz = torch::from_blob(b.xyz.data(), {b.batch, b.points, 3}, f32);
+  t.features = torch::from_blob(b.features.data(), {b.batch, b.points, 1}, f32);
+  t.label = torch::from_blob(b.label.data(), {b.batch}, f32);
+  t.rotation = torch::from_blob(b.rotation.data(), {b.batch, 3, 3}, f32);
+  t.translation = torch::from_blob(b.translation.data(), {b.batch, 3}, f32);
+  if (device.type() != torch::kCPU) {
+    for (torch::Tensor* x : {&t.xyz, &t.features, &t.label, &t.rotation, &t.translation})
+      *x = x->to(device);
+    for (torch::Tensor* x : {&t.grouping.sa1_centroids,
+                             &t.grouping.sa1_ball,
+                             &t.grouping.sa2_centroids,
+                             &t.grouping.sa2_ball})
+      *x = x->to(device);
+  }
+  return t;
+}
+
+// min over the grasp and its 180° turn about the approach axis of ‖R̂ − R‖²_F, per sample.
+torch::Tensor SymmetricRotationLoss(const torch::Tensor& rotation6, const torch::Tensor& target) {
+  const torch::Tensor predicted = RotationFrom6d(rotation6);
+  const torch::Tensor flip =
+      torch::tensor({-1.0f, -1.0f, 1.0f}, target.options()).view({1, 1, 3});  // columns x, y
+  const torch::Tensor d1 = (predicted - target).pow(2).sum({1, 2});
+  const torch::Tensor d2 = (predicted - target * flip).pow(2).sum({1, 2});
+  return torch::minimum(d1, d2);
+}
+
+// Held-out probabilities with batch-norm folded, in micro-batches.
+std::vector<double> PredictHeldout(GraspEvaluatorNet& net,
+                                   SampleBatch& heldout,
+                                   int micro_batch,
+                                   int threads,
+                                   const torch::Device& device) {
+  torch::NoGradGuard no_grad;
+  net->eval();
+  const std::vector<FoldedLinear> folded = net->FoldedLayers();
+  std::vector<double> scores;
+  scores.reserve(static_cast<size_t>(heldout.batch));
+  const int points = heldout.points;
+  for (int start = 0; start < heldout.batch; start += micro_batch) {
+    const int count = std::min(micro_batch, heldout.batch - start);
+    SampleBatch part;
+    part.batch = count;
+    part.points = points;
+    part.xyz.assign(heldout.xyz.begin() + size_t(start) * points * 3,
+                    heldout.xyz.begin() + size_t(start + count) * points * 3);
+    part.features.assign(heldout.features.begin() + size_t(start) * points,
+                         heldout.features.begin() + size_t(start + count) * points);
+    part.label.assign(count, 0.0f);
+    part.rotation.assign(size_t(count) * 9, 0.0f);
+    part.translation.assign(size_t(count) * 3, 0.0f);
+    BatchTensors t = ToTensors(part, net->options(), threads, device);
+    const torch::Tensor p =
+        torch::sigmoid(net->Forward(t.xyz, t.features, t.grouping, false, &folded).logit)
+            .to(torch::kCPU, torch::kFloat64)
+            .contiguous();
+    const double* data = p.data_ptr<double>();
+    scores.insert(scores.end(), data, data + count);
+  }
+  return scores;
+}
+
+void PrintEpoch(const EpochMetrics& m, int epochs) {
+  std::printf(
+      "epoch %d/%d  lr %.2e  loss %.4f (bce %.4f rot %.4f trans %.2e)  train acc %.3f  |  "
+      "held-out bal.acc %.3f  TPR %.3f  TNR %.3f  AUC %.3f  (%lld grasps)  %.0f samples/s\n",
+      m.epoch,
+      epochs,
+      m.lr,
+      m.loss,
+      m.bce,
+      m.rotation,
+      m.translation,
+      m.train_accuracy,
+      m.heldout.balanced_accuracy,
+      m.heldout.tpr,
+      m.heldout.tnr,
+      m.heldout.roc_auc,
+      static_cast<long long>(m.heldout.count),
+      m.samples_per_second);
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+void TrainOptions::Check() const {
+  data.Check();
+  network.Check();
+  augmentation.Check();
+  CheckOption(!output_dir.empty(), "output", "an output folder");
+  CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
+  CheckOption(device == "cpu" || device == "cuda", "device", "cpu or cuda");
+  CheckOption(epochs >= 1 && epochs <= 100000, "epochs", "1..100000");
+  CheckOption(batch_size >= 2, "batch_size", "at least 2 (batch-norm)");
+  CheckOption(micro_batch >= 2 && micro_batch <= batch_size,
+              "micro_batch",
+              "between 2 and batch_size (batch-norm needs 2 samples)");
+  CheckOption(lr > 0 && lr < 1, "lr", "a learning rate in (0, 1)");
+  CheckOption(lr_decay > 0 && lr_decay <= 1, "lr_decay", "a factor in (0, 1]");
+  CheckOption(weight_decay >= 0, "weight_decay", "≥ 0");
+  CheckOption(bce_weight >= 0 && rotation_weight >= 0 && translation_weight >= 0 &&
+                  bce_weight + rotation_weight + translation_weight > 0,
+              "bce_weight",
+              "loss weights ≥ 0, not all 0");
+  CheckOption(bce_weight > 0, "bce_weight", "> 0 (the success logit is what the model is for)");
+  CheckOption(hard_negative_share >= 0 && hard_negative_share <= 1,
+              "hard_negative_share",
+              "a share in [0, 1]");
+  CheckOption(epoch_samples >= 0, "epoch_samples", "≥ 0 (0: 2 × train positives)");
+  CheckOption(eval_grasps >= 0, "eval_grasps", "≥ 0 (0: all held-out grasps)");
+  CheckOption(jitter >= 0 && jitter < 0.05, "jitter", "a noise σ in [0, 0.05) m");
+}
+
+void TrainOptions::Register(OptionRegistry* r) {
+  data.Register(r);
+  r->Add("output", &output_dir, "output folder (model.pt, checkpoints/, metrics.csv, curve.png)");
+  r->Add("gripper", &gripper, "gripper config: a name in configs/grippers/ or a .json path");
+  r->Add("seed", &seed, "seed of the initial weights and of every sample draw");
+  r->Add("threads", &threads, "threads (0: all cores)");
+  r->Add("device", &device, "cpu or cuda (needs a CUDA build of libtorch)");
+  r->Add("epochs", &epochs, "epochs to train (a resumed run continues up to this count)");
+  r->Add("batch_size", &batch_size, "samples per optimizer step");
+  r->Add("micro_batch", &micro_batch, "samples per forward/backward pass (gradients add up)");
+  r->Add("lr", &lr, "Adam learning rate of the first epoch");
+  r->Add("lr_decay", &lr_decay, "learning-rate factor per epoch");
+  r->Add("weight_decay", &weight_decay, "Adam weight decay");
+  r->Add("bce_weight", &bce_weight, "weight of the success BCE loss");
+  r->Add("rotation_weight",
+         &rotation_weight,
+         "weight of the pose-reconstruction rotation loss (0: off)");
+  r->Add("translation_weight", &translation_weight, "weight of the translation MSE (0: off)");
+  r->Add(
+      "hard_negative_share", &hard_negative_share, "share of an epoch's negatives that are hard");
+  r->Add("epoch_samples", &epoch_samples, "samples per epoch cap (0: 2 x train positives)");
+  r->Add("eval_grasps", &eval_grasps, "held-out grasps evaluated per epoch (0: all)");
+  r->Add("jitter", &jitter, "per-point Gaussian noise sigma during training, m");
+  r->Add("resume", &resume, "continue from the last checkpoint in the output folder");
+  r->Add("progress", &progress, "show a progress bar");
+  network.Register(r);
+  augmentation.Register(r);
+}
+
+TrainSummary Train(const TrainingData& data,
+                   const TrainOptions& options,
+                   const GripperModel& gripper) {
+  options.Check();
+  const auto start_time = std::chrono::steady_clock::now();
+  const int threads = ResolveThreadCount(options.threads);
+  torch::set_num_threads(threads);
+  if (options.device == "cuda" && !torch::cuda::is_available()) {
+    throw OptionError("option 'device': cuda requested but this libtorch has no usable CUDA");
+  }
+  const torch::Device device(options.device == "cuda" ? torch::kCUDA : torch::kCPU);
+  const std::string eval_role = options.data.eval_split;
+
+  TrainSummary summary;
+  summary.train_objects = data.ObjectCount("train");
+  summary.heldout_objects = data.ObjectCount(eval_role);
+  summary.train_positives = data.Count("train", 1);
+  summary.train_negatives = data.Count("train", 0);
+  if (summary.train_positives == 0 || summary.train_negatives == 0) {
+    throw InputError(
+        "training data: expected positives and negatives among the train objects, got " +
+        std::to_string(summary.train_positives) + " and " +
+        std::to_string(summary.train_negatives));
+  }
+  for (const TrainingObject& o : data.objects) {
+    if (o.clouds.empty()) throw InputError(o.id + ": expected at least one observed cloud");
+  }
+
+  CreateDirectories(options.output_dir + "/checkpoints");
+  const std::string options_json = OptionsToJson(options);
+  WriteFileAtomically(options.output_dir + "/train_options.json", options_json);
+
+  torch::manual_seed(options.seed);
+  GraspEvaluatorNet net(options.network);
+  net->to(device);
+  torch::optim::Adam optimizer(
+      net->parameters(), torch::optim::AdamOptions(options.lr).weight_decay(options.weight_decay));
+  const std::string resume_key = ResumeKey(options);
+
+  std::vector<EpochMetrics> history;
+  if (options.resume) {
+    const int last = LastCheckpoint(options.output_dir);
+    if (last > 0) {
+      const std::string path = CheckpointPath(options.output_dir, last);
+      const CheckpointInfo info = ReadCheckpoint(path, net, optimizer);
+      if (info.resume_key != resume_key) {
+        throw OptionError("--resume: " + path +
+                          " was written with different options; use a new --output or the same "
+                          "options (only folders, threads, device and epochs may change)");
+      }
+      history = HistoryFromJson(info.history_json, path);
+      summary.resumed_from_epoch = info.epoch;
+      std::printf("resuming after epoch %d from %s\n", info.epoch, path.c_str());
+    }
+  }
+
+  SampleOptions sample_options;
+  sample_options.cloud_points = options.network.cloud_points;
+  sample_options.jitter = options.jitter;
+  sample_options.augmentation = options.augmentation;
+  sample_options.control_points = gripper.control_points;
+  SampleOptions heldout_options = sample_options;
+  heldout_options.jitter = 0.0;
+  heldout_options.augmentation.enabled = false;
+
+  const std::vector<SampleRef> heldout_plan =
+      PlanEvaluation(data, eval_role, options.eval_grasps, options.seed);
+  SampleBatch heldout;
+  BuildSamples(data,
+               heldout_plan.data(),
+               static_cast<int>(heldout_plan.size()),
+               heldout_options,
+               options.seed,
+               kHeldoutStream,
+               0,
+               threads,
+               &heldout);
+  std::vector<int> heldout_labels(heldout.label.begin(), heldout.label.end());
+  summary.heldout_grasps = static_cast<int64_t>(heldout_plan.size());
+  std::printf(
+      "train: %d objects, %lld positives, %lld negatives; held-out (%s): %d objects, %zu grasps\n",
+      summary.train_objects,
+      static_cast<long long>(summary.train_positives),
+      static_cast<long long>(summary.train_negatives),
+      eval_role.c_str(),
+      summary.heldout_objects,
+      heldout_plan.size());
+
+  const bool with_pose = options.rotation_weight > 0 || options.translation_weight > 0;
+  const std::string model_path = options.output_dir + "/model.pt";
+  for (int epoch = static_cast<int>(history.size()); epoch < options.epochs; ++epoch) {
+    EpochMetrics m;
+    m.epoch = epoch + 1;
+    m.lr = options.lr * std::pow(options.lr_decay, epoch);
+    for (auto& group : optimizer.param_groups())
+      static_cast<torch::optim::AdamOptions&>(group.options()).lr(m.lr);
+    const std::vector<SampleRef> plan =
+        PlanEpoch(data, options.hard_negative_share, options.epoch_samples, options.seed, epoch);
+    net->train();
+    const auto epoch_start = std::chrono::steady_clock::now();
+    ProgressBar bar(
+        "epoch " + std::to_string(m.epoch) + "/" + std::to_string(options.epochs) + " samples",
+        plan.size(),
+        options.progress);
+    double sum_bce = 0, sum_rot = 0, sum_trans = 0, correct = 0;
+    const size_t total = plan.size();
+    for (size_t begin = 0; begin < total; begin += options.batch_size) {
+      const size_t batch_count = std::min<size_t>(options.batch_size, total - begin);
+      if (batch_count < 2) break;  // batch-norm needs two samples
+      optimizer.zero_grad();
+      // Micro-batch boundaries; a lone last sample joins the previous pass (batch-norm needs 2).
+      std::vector<size_t> cuts;
+      for (size_t c = 0; c < batch_count; c += options.micro_batch) cuts.push_back(c);
+      if (batch_count - cuts.back() == 1) cuts.pop_back();
+      cuts.push_back(batch_count);
+      for (size_t k = 0; k + 1 < cuts.size(); ++k) {
+        const size_t mb = cuts[k], count = cuts[k + 1] - cuts[k];
+        SampleBatch samples;
+        BuildSamples(data,
+                     plan.data() + begin + mb,
+                     static_cast<int>(count),
+                     sample_options,
+                     options.seed,
+                     kTrainStream + static_cast<uint64_t>(epoch),
+                     begin + mb,
+                     threads,
+                     &samples);
+        BatchTensors t = ToTensors(samples, options.network, threads, device);
+        const NetworkOutput out = net->Forward(t.xyz, t.features, t.grouping, with_pose);
+        const torch::Tensor bce = torch::binary_cross_entropy_with_logits(out.logit, t.label);
+        torch::Tensor loss = options.bce_weight * bce;
+        torch::Tensor rot, trans;
+        if (with_pose) {
+          rot = SymmetricRotationLoss(out.rotation6, t.rotation).mean();
+          trans = (out.translation - t.translation).pow(2).sum(1).mean();
+          loss = loss + options.rotation_weight * rot + options.translation_weight * trans;
+        }
+        (loss * (double(count) / double(batch_count))).backward();
+        sum_bce += bce.item<double>() * count;
+        if (with_pose) {
+          sum_rot += rot.item<double>() * count;
+          sum_trans += trans.item<double>() * count;
+        }
+        correct += ((out.logit.detach() >= 0).to(torch::kFloat32) == t.label).sum().item<double>();
+        m.samples += static_cast<int64_t>(count);
+        bar.Advance(count);
+      }
+      optimizer.step();
+    }
+    bar.Finish();
+    m.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
+    m.samples_per_second = m.seconds > 0 ? m.samples / m.seconds : 0.0;
+    const double n = std::max<double>(1.0, m.samples);
+    m.bce = sum_bce / n;
+    m.rotation = sum_rot / n;
+    m.translation = sum_trans / n;
+    m.loss = options.bce_weight * m.bce + options.rotation_weight * m.rotation +
+             options.translation_weight * m.translation;
+    m.train_accuracy = correct / n;
+    const int eval_micro = std::max(2, options.micro_batch);
+    m.heldout = ComputeBinaryMetrics(PredictHeldout(net, heldout, eval_micro, threads, device),
+                                     heldout_labels);
+    history.push_back(m);
+    PrintEpoch(m, options.epochs);
+
+    CheckpointInfo info;
+    info.epoch = m.epoch;
+    info.history_json = HistoryToJson(history);
+    info.resume_key = resume_key;
+    WriteCheckpoint(CheckpointPath(options.output_dir, m.epoch), net, optimizer, info);
+    WriteModelFile(model_path, net, options_json, gripper.name, gripper.control_points);
+    WriteMetricsCsv(options.output_dir + "/metrics.csv", history);
+    WriteLearningCurve(options.output_dir + "/curve.png", history);
+  }
+  summary.history = history;
+  summary.model_path = model_path;
+  summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
+  return summary;
+}
+
+TrainSummary RunTrain(const TrainOptions& options) {
+  options.Check();
+  const GripperModel gripper = LoadGripper(ResolveGripperPath(options.gripper));
+  std::vector<std::string> skipped;
+  const TrainingData data = LoadTrainingData(options.data, &skipped);
+  for (const std::string& s : skipped) std::fprintf(stderr, "skipped %s\n", s.c_str());
+  TrainSummary summary = Train(data, options, gripper);
+  summary.skipped_objects = skipped;
+  if (!summary.history.empty()) {
+    const EpochMetrics& last = summary.history.back();
+    std::printf(
+        "gf-train: %s after %d epochs: held-out (%s, %lld grasps of %d objects) balanced accuracy "
+        "%.3f, TPR %.3f, TNR %.3f, ROC-AUC %.3f; %.0f samples/s; %.1f s\n",
+        summary.model_path.c_str(),
+        last.epoch,
+        options.data.eval_split.c_str(),
+        static_cast<long long>(summary.heldout_grasps),
+        summary.heldout_objects,
+        last.heldout.balanced_accuracy,
+        last.heldout.tpr,
+        last.heldout.tnr,
+        last.heldout.roc_auc,
+        last.samples_per_second,
+        summary.seconds);
+  }
+  return summary;
+}
+
+}  // namespace gf

@@ -1,0 +1,105 @@
+// gf-train: the stability classifier p(success | grasp, observed cloud), trained in libtorch.
+//
+// RunTrain reads the object set, grasp and observation files (train/training_data.h) and calls
+// Train, which tests call directly with in-memory data. Per epoch: a balanced, shuffled plan of
+// samples (every train positive once, as many negatives, a share of them hard), mini-batches of
+// `batch_size` split into `micro_batch`-sized forward/backward passes whose gradients add up
+// (batch-norm statistics are per micro-batch, "ghost" batch-norm, which keeps activations in
+// cache), Adam with lr · lr_decay^epoch, then the held-out metrics with batch-norm folded. Loss:
+// bce_weight·BCE + rotation_weight·min over the gripper's two symmetric poses of ‖R̂ − R‖²_F (6-D
+// rotation representation) + translation_weight·MSE(t̂, t) (m²); a zero weight disables a term.
+//
+// Output folder: train_options.json, checkpoints/epoch_NNN.pt after every epoch (model, Adam state,
+// history), metrics.csv and curve.png (rewritten every epoch), model.pt (the latest model with its
+// configuration embedded: what refine loads, train/stability_evaluator.h), train_summary.json.
+// `--resume` continues from the last checkpoint; every random draw is keyed by (seed, epoch,
+// sample), so a resumed run repeats the uninterrupted one (within floating-point tolerance).
+#pragma once
+
+#include "augment/rigid_augmentation.h"
+#include "core/options.h"
+#include "train/metrics.h"
+#include "train/network_options.h"
+#include "train/training_data.h"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace gf {
+
+struct GripperModel;
+
+struct TrainOptions {
+  DataOptions data;
+  std::string output_dir = "model";
+  std::string gripper = "franka_panda";  // a name in configs/grippers/ or a .json path
+  uint64_t seed = 0;
+  int threads = 0;             // 0: all cores (libtorch intra-op threads and the sample builder)
+  std::string device = "cpu";  // "cpu" or "cuda" (when libtorch was built with CUDA)
+  int epochs = 8;
+  int batch_size = 32;
+  int micro_batch = 16;  // samples per forward/backward pass (≤ batch_size)
+  double lr = 1e-3;
+  double lr_decay = 0.85;  // lr of epoch e (from 0): lr · lr_decay^e
+  double weight_decay = 0.0;
+  double bce_weight = 0.85;
+  double rotation_weight = 0.149;
+  double translation_weight = 0.001;
+  double hard_negative_share = 0.3;  // of the negatives of an epoch
+  int64_t epoch_samples = 0;         // cap per epoch (0: 2 × train positives)
+  int64_t eval_grasps = 4000;        // cap of the held-out set (balanced when capped)
+  double jitter = 0.001;             // m, σ of the per-point noise (training only)
+  bool resume = false;
+  bool progress = true;
+  NetworkOptions network;
+  RigidAugmentationOptions augmentation;
+  void Check() const;
+  void Register(OptionRegistry* registry);
+};
+
+struct EpochMetrics {
+  int epoch = 0;  // 1-based
+  double lr = 0.0;
+  int64_t samples = 0;
+  double loss = 0.0;  // means over the epoch's samples
+  double bce = 0.0;
+  double rotation = 0.0;
+  double translation = 0.0;
+  double train_accuracy = 0.0;  // of the training-mode forward passes
+  BinaryMetrics heldout;
+  double seconds = 0.0;  // training part of the epoch
+  double samples_per_second = 0.0;
+};
+
+struct TrainSummary {
+  std::vector<EpochMetrics> history;
+  std::string model_path;
+  int train_objects = 0;
+  int heldout_objects = 0;
+  int64_t train_positives = 0;
+  int64_t train_negatives = 0;
+  int64_t heldout_grasps = 0;
+  int resumed_from_epoch = 0;  // 0: fresh start
+  std::vector<std::string> skipped_objects;
+  double seconds = 0.0;
+};
+
+// Reads the data, trains, prints a summary (held-out metrics per epoch) and returns it.
+TrainSummary RunTrain(const TrainOptions& options);
+// Trains on in-memory data (data options are ignored).
+TrainSummary Train(const TrainingData& data,
+                   const TrainOptions& options,
+                   const GripperModel& gripper);
+
+// Files written beside the model (train/train_report.cc).
+void WriteMetricsCsv(const std::string& path, const std::vector<EpochMetrics>& history);
+void WriteLearningCurve(const std::string& path, const std::vector<EpochMetrics>& history);
+std::string HistoryToJson(const std::vector<EpochMetrics>& history);
+std::vector<EpochMetrics> HistoryFromJson(const std::string& json, const std::string& where);
+
+// Options that change what a run computes (not folders, threads, device, epochs or display), as
+// JSON: a checkpoint is resumed only when these match.
+std::string ResumeKey(const TrainOptions& options);
+
+}  // namespace gf

@@ -1,0 +1,292 @@
+#include "train/training_data.h"
+
+#include "core/errors.h"
+#include "core/file_utils.h"
+#include "core/grasp_file.h"
+#include "core/observation_file.h"
+#include "core/parallel.h"
+#include "core/rng.h"
+#include "datasets/manifest.h"
+
+#include <algorithm>
+#include <map>
+#include <numeric>
+
+namespace gf {
+
+namespace {
+
+constexpr uint64_t kEpochStream = 0x45504f4348ull;  // "EPOCH"
+constexpr uint64_t kEvalStream = 0x4556414cull;     // "EVAL"
+
+bool IsHardNegative(const GraspSet& set, size_t i) {
+  if (!set.reason.empty()) {
+    const auto r = static_cast<GraspReason>(set.reason[i]);
+    if (r == GraspReason::kLostWhileClosing || r == GraspReason::kLostWhileShaking) return true;
+  }
+  return !set.source.empty() && static_cast<GraspSource>(set.source[i]) == GraspSource::kPerturbed;
+}
+
+void AddGrasps(const GraspSet& set, TrainingObject* object) {
+  for (size_t i = 0; i < set.size(); ++i) {
+    object->T_obj_grasp.push_back(set.T_obj_grasp[i]);
+    const bool positive = set.object_in_gripper[i] == 1;
+    object->label.push_back(positive ? 1 : 0);
+    object->hard.push_back(!positive && IsHardNegative(set, i) ? 1 : 0);
+  }
+}
+
+template <typename T>
+void Shuffle(std::vector<T>* items, Rng& rng) {
+  for (size_t i = items->size(); i > 1; --i) {
+    const size_t j = static_cast<size_t>(rng.UniformInt(0, static_cast<int64_t>(i) - 1));
+    std::swap((*items)[i - 1], (*items)[j]);
+  }
+}
+
+}  // namespace
+
+int64_t TrainingData::Count(const std::string& role, int label) const {
+  int64_t n = 0;
+  for (const TrainingObject& o : objects) {
+    if (o.role != role) continue;
+    n += std::count(o.label.begin(), o.label.end(), static_cast<uint8_t>(label));
+  }
+  return n;
+}
+
+int TrainingData::ObjectCount(const std::string& role) const {
+  return static_cast<int>(std::count_if(
+      objects.begin(), objects.end(), [&](const TrainingObject& o) { return o.role == role; }));
+}
+
+void DataOptions::Check() const {
+  CheckOption(!objects_dir.empty(), "objects", "a folder with manifest.json");
+  CheckOption(!grasps_dir.empty(), "grasps", "a folder of grasp files");
+  CheckOption(!observations_dir.empty(), "observations", "a folder of observation files");
+  CheckOption(
+      eval_split == "test" || eval_split == "validation", "eval_split", "test or validation");
+  CheckOption(validation_per_category >= 1, "validation_per_category", "at least 1");
+}
+
+void DataOptions::Register(OptionRegistry* r) {
+  r->Add("objects", &objects_dir, "object set folder (manifest.json with the train/test split)");
+  r->Add("grasps", &grasps_dir, "folder of grasp files <id>.h5 (gf-datagen or ACRONYM)");
+  r->Add(
+      "observations", &observations_dir, "folder of observation files <id>.h5 (rendered clouds)");
+  r->Add("mined", &mined_dir, "optional folder of mined grasp files <id>.h5 (train objects only)");
+  r->Add("eval_split",
+         &eval_split,
+         "held-out objects: test, or validation (train objects held out, for tuning)");
+  r->Add("validation_per_category",
+         &validation_per_category,
+         "train objects per category held out when eval_split is validation");
+}
+
+TrainingData LoadTrainingData(const DataOptions& options, std::vector<std::string>* skipped) {
+  options.Check();
+  const ObjectManifest manifest = ReadManifest(options.objects_dir + "/manifest.json");
+  // Roles: validation objects are the first train objects of each category by hash of the id.
+  std::map<std::string, std::string> role;
+  std::map<std::string, std::vector<std::pair<uint64_t, std::string>>> train_by_category;
+  for (const ObjectRecord& r : manifest.objects) {
+    role[r.id] = r.split;
+    if (r.split == "train") train_by_category[r.category].push_back({HashString(r.id), r.id});
+  }
+  if (options.eval_split == "validation") {
+    for (auto& [category, ids] : train_by_category) {
+      std::sort(ids.begin(), ids.end());
+      // Keep at least one object of the category for training.
+      const size_t held = std::min<size_t>(options.validation_per_category, ids.size() - 1);
+      for (size_t i = 0; i < held; ++i) role[ids[i].second] = "validation";
+    }
+  }
+  TrainingData data;
+  for (const ObjectRecord& r : manifest.objects) {
+    const std::string object_role = role[r.id];
+    if (object_role != "train" && object_role != options.eval_split) continue;
+    const std::string grasp_path = options.grasps_dir + "/" + r.id + ".h5";
+    const std::string cloud_path = options.observations_dir + "/" + r.id + ".h5";
+    if (!FileExists(grasp_path)) {
+      if (skipped) skipped->push_back(r.id + ": no grasp file " + grasp_path);
+      continue;
+    }
+    if (!FileExists(cloud_path)) {
+      if (skipped) skipped->push_back(r.id + ": no observation file " + cloud_path);
+      continue;
+    }
+    TrainingObject object;
+    object.id = r.id;
+    object.category = r.category;
+    object.role = object_role;
+    const ObservationSet observations = ReadObservationFile(cloud_path);
+    if (observations.clouds.empty() || observations.points_per_cloud() == 0) {
+      throw InputError(cloud_path +
+                       ": field 'observations': expected at least one non-empty cloud");
+    }
+    for (const ObservedCloud& c : observations.clouds) object.clouds.push_back(c.points_obj);
+    AddGrasps(ReadGraspFile(grasp_path), &object);
+    if (object_role == "train" && !options.mined_dir.empty()) {
+      const std::string mined_path = options.mined_dir + "/" + r.id + ".h5";
+      if (FileExists(mined_path)) AddGrasps(ReadGraspFile(mined_path), &object);
+    }
+    data.objects.push_back(std::move(object));
+  }
+  return data;
+}
+
+std::vector<SampleRef> PlanEpoch(
+    const TrainingData& data, double hard_share, int64_t max_samples, uint64_t seed, int epoch) {
+  std::vector<SampleRef> positives, hard, easy;
+  for (size_t o = 0; o < data.objects.size(); ++o) {
+    const TrainingObject& object = data.objects[o];
+    if (object.role != "train") continue;
+    for (size_t g = 0; g < object.label.size(); ++g) {
+      const SampleRef ref{static_cast<int32_t>(o), static_cast<int32_t>(g)};
+      if (object.label[g]) {
+        positives.push_back(ref);
+      } else {
+        (object.hard[g] ? hard : easy).push_back(ref);
+      }
+    }
+  }
+  Rng rng(seed, kEpochStream, static_cast<uint64_t>(epoch));
+  std::vector<SampleRef> plan = positives;
+  const int64_t negatives = static_cast<int64_t>(positives.size());
+  int64_t from_hard = hard.empty() ? 0 : std::llround(hard_share * negatives);
+  if (easy.empty()) from_hard = hard.empty() ? 0 : negatives;
+  for (int64_t i = 0; i < negatives; ++i) {
+    const std::vector<SampleRef>& pool = i < from_hard ? hard : easy;
+    if (pool.empty()) break;
+    plan.push_back(pool[static_cast<size_t>(rng.UniformInt(0, int64_t(pool.size()) - 1))]);
+  }
+  Shuffle(&plan, rng);
+  if (max_samples > 0 && static_cast<int64_t>(plan.size()) > max_samples) plan.resize(max_samples);
+  return plan;
+}
+
+std::vector<SampleRef> PlanEvaluation(const TrainingData& data,
+                                      const std::string& role,
+                                      int64_t max_grasps,
+                                      uint64_t seed) {
+  std::vector<SampleRef> by_label[2];
+  for (size_t o = 0; o < data.objects.size(); ++o) {
+    const TrainingObject& object = data.objects[o];
+    if (object.role != role) continue;
+    for (size_t g = 0; g < object.label.size(); ++g)
+      by_label[object.label[g]].push_back({static_cast<int32_t>(o), static_cast<int32_t>(g)});
+  }
+  std::vector<SampleRef> plan;
+  const bool cap = max_grasps > 0 && int64_t(by_label[0].size() + by_label[1].size()) > max_grasps;
+  for (int label = 0; label < 2; ++label) {
+    std::vector<SampleRef>& refs = by_label[label];
+    if (cap && int64_t(refs.size()) > max_grasps / 2) {
+      Rng rng(seed, kEvalStream, static_cast<uint64_t>(label));
+      Shuffle(&refs, rng);
+      refs.resize(static_cast<size_t>(max_grasps / 2));
+    }
+    plan.insert(plan.end(), refs.begin(), refs.end());
+  }
+  std::sort(plan.begin(), plan.end(), [](const SampleRef& a, const SampleRef& b) {
+    return a.object != b.object ? a.object < b.object : a.grasp < b.grasp;
+  });
+  return plan;
+}
+
+std::vector<Eigen::Vector3f> ResampleCloud(const std::vector<Eigen::Vector3f>& cloud,
+                                           int count,
+                                           Rng& rng) {
+  const int n = static_cast<int>(cloud.size());
+  std::vector<int> order(static_cast<size_t>(n));
+  std::iota(order.begin(), order.end(), 0);
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(static_cast<size_t>(count));
+  // Partial Fisher–Yates: the first min(n, count) positions become a uniform random subset.
+  const int distinct = std::min(n, count);
+  for (int i = 0; i < distinct; ++i) {
+    const int j = static_cast<int>(rng.UniformInt(i, n - 1));
+    std::swap(order[i], order[j]);
+    out.push_back(cloud[static_cast<size_t>(order[i])]);
+  }
+  while (static_cast<int>(out.size()) < count)
+    out.push_back(cloud[static_cast<size_t>(rng.UniformInt(0, n - 1))]);
+  return out;
+}
+
+Eigen::Vector3d WriteNetworkInput(const std::vector<Eigen::Vector3f>& cloud,
+                                  const Eigen::Matrix4d& T_grasp,
+                                  const std::vector<Eigen::Vector3d>& control_points,
+                                  float* xyz,
+                                  float* features) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3f& p : cloud) mean += p.cast<double>();
+  mean /= static_cast<double>(std::max<size_t>(cloud.size(), 1));
+  const Eigen::Vector3f mean_f = mean.cast<float>();
+  size_t k = 0;
+  for (const Eigen::Vector3f& p : cloud) {
+    const Eigen::Vector3f q = p - mean_f;
+    xyz[3 * k] = q.x();
+    xyz[3 * k + 1] = q.y();
+    xyz[3 * k + 2] = q.z();
+    features[k++] = 1.0f;
+  }
+  const Eigen::Matrix3d R = T_grasp.topLeftCorner<3, 3>();
+  const Eigen::Vector3d t = T_grasp.topRightCorner<3, 1>() - mean;
+  for (const Eigen::Vector3d& c : control_points) {
+    const Eigen::Vector3d q = R * c + t;
+    xyz[3 * k] = static_cast<float>(q.x());
+    xyz[3 * k + 1] = static_cast<float>(q.y());
+    xyz[3 * k + 2] = static_cast<float>(q.z());
+    features[k++] = 0.0f;
+  }
+  return mean;
+}
+
+void BuildSamples(const TrainingData& data,
+                  const SampleRef* refs,
+                  int count,
+                  const SampleOptions& options,
+                  uint64_t seed,
+                  uint64_t stream,
+                  uint64_t first_index,
+                  int threads,
+                  SampleBatch* batch) {
+  const int points = options.cloud_points + static_cast<int>(options.control_points.size());
+  batch->batch = count;
+  batch->points = points;
+  batch->xyz.resize(static_cast<size_t>(count) * points * 3);
+  batch->features.resize(static_cast<size_t>(count) * points);
+  batch->label.resize(static_cast<size_t>(count));
+  batch->rotation.resize(static_cast<size_t>(count) * 9);
+  batch->translation.resize(static_cast<size_t>(count) * 3);
+  ParallelFor(static_cast<size_t>(count), threads, [&](size_t i, int) {
+    const TrainingObject& object = data.objects[static_cast<size_t>(refs[i].object)];
+    const size_t g = static_cast<size_t>(refs[i].grasp);
+    Rng rng(seed, stream, first_index + i);
+    const auto& source = object.clouds[static_cast<size_t>(
+        rng.UniformInt(0, static_cast<int64_t>(object.clouds.size()) - 1))];
+    std::vector<Eigen::Vector3f> cloud = ResampleCloud(source, options.cloud_points, rng);
+    std::vector<Eigen::Matrix4d> T = {object.T_obj_grasp[g]};
+    const Eigen::Matrix4d T_aug = DrawRigidAugmentation(options.augmentation, rng);
+    if (options.augmentation.enabled) ApplyRigidAugmentation(T_aug, &cloud, &T);
+    if (options.jitter > 0) {
+      const double clip = 3.0 * options.jitter;
+      for (Eigen::Vector3f& p : cloud)
+        for (int k = 0; k < 3; ++k)
+          p[k] += static_cast<float>(std::clamp(rng.Normal(0.0, options.jitter), -clip, clip));
+    }
+    const Eigen::Vector3d mean = WriteNetworkInput(cloud,
+                                                   T[0],
+                                                   options.control_points,
+                                                   batch->xyz.data() + i * points * 3,
+                                                   batch->features.data() + i * points);
+    batch->label[i] = object.label[g] ? 1.0f : 0.0f;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c)
+        batch->rotation[i * 9 + 3 * r + c] = static_cast<float>(T[0](r, c));
+      batch->translation[i * 3 + r] = static_cast<float>(T[0](r, 3) - mean[r]);
+    }
+  });
+}
+
+}  // namespace gf

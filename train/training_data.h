@@ -1,0 +1,124 @@
+// The training loader: objects with their rendered clouds and labelled grasps, balanced epochs and
+// network inputs built on the fly (torch-free).
+//
+// Split by object: the manifest's "train" objects train; the held-out metrics use the "test"
+// objects, or — for tuning, so that no choice ever looks at test objects — a validation set carved
+// out of the train objects (`eval_split validation`, the first `validation_per_category` train
+// objects of each category in the order of a hash of their id; the test objects are then not even
+// read).
+//
+// A hard negative is a negative that was simulated and lost (reason lost_closing / lost_shaking) or
+// a perturbation of another grasp (source perturbed, e.g. mined by augment); easy ones are the
+// collisions, empty closings and far negatives.
+#pragma once
+
+#include "augment/rigid_augmentation.h"
+#include "core/options.h"
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace gf {
+
+struct TrainingObject {
+  std::string id;
+  std::string category;
+  std::string role;                                  // "train", "validation" or "test"
+  std::vector<std::vector<Eigen::Vector3f>> clouds;  // fused observations, object frame
+  std::vector<Eigen::Matrix4d> T_obj_grasp;
+  std::vector<uint8_t> label;  // 1 = success
+  std::vector<uint8_t> hard;   // 1 = hard negative (only for label 0)
+};
+
+struct TrainingData {
+  std::vector<TrainingObject> objects;
+  int64_t Count(const std::string& role, int label) const;  // grasps of that role and label
+  int ObjectCount(const std::string& role) const;
+};
+
+struct DataOptions {
+  std::string objects_dir = "objects";            // manifest.json (split by object)
+  std::string grasps_dir = "grasps";              // <id>.h5 from gf-datagen or ACRONYM
+  std::string observations_dir = "observations";  // <id>.h5 from gf-datasets render
+  std::string mined_dir;  // optional <id>.h5 of mined grasps (augment), used for train objects
+  std::string eval_split = "test";  // "test" or "validation"
+  int validation_per_category = 1;
+  void Check() const;
+  void Register(OptionRegistry* registry);
+};
+
+// Reads the manifest, grasp and observation files. Objects without a grasp or observation file are
+// skipped and named in `skipped` ("id: reason"); malformed files throw InputError naming the file.
+TrainingData LoadTrainingData(const DataOptions& options, std::vector<std::string>* skipped);
+
+// One sample: grasp `grasp` of object `object`.
+struct SampleRef {
+  int32_t object = 0;
+  int32_t grasp = 0;
+};
+
+// A balanced epoch over the train objects: every positive once, as many negatives (a share
+// `hard_share` of them drawn from the hard negatives, the rest from the easy ones; with
+// replacement), shuffled; truncated to `max_samples` when > 0. Keyed by (seed, epoch).
+std::vector<SampleRef> PlanEpoch(
+    const TrainingData& data, double hard_share, int64_t max_samples, uint64_t seed, int epoch);
+
+// The held-out set: all grasps of the evaluation objects, or — when there are more than
+// `max_grasps` (> 0) — up to max_grasps / 2 positives and as many negatives drawn without
+// replacement, keyed by seed. Sorted by (object, grasp).
+std::vector<SampleRef> PlanEvaluation(const TrainingData& data,
+                                      const std::string& role,
+                                      int64_t max_grasps,
+                                      uint64_t seed);
+
+// How a sample becomes network input.
+struct SampleOptions {
+  int cloud_points = 512;
+  double jitter = 0.0;  // m, Gaussian noise per point coordinate, clipped at 3σ
+  RigidAugmentationOptions augmentation;
+  std::vector<Eigen::Vector3d> control_points;  // gripper frame
+};
+
+// Network inputs of `count` samples, row-major: xyz[b][p][k] with the cloud_points object points
+// (mean-centred) then the control points moved by the (centred) grasp; targets in the same frame.
+struct SampleBatch {
+  int batch = 0;
+  int points = 0;
+  std::vector<float> xyz;          // batch·points·3
+  std::vector<float> features;     // batch·points: 1 object, 0 gripper
+  std::vector<float> label;        // batch
+  std::vector<float> rotation;     // batch·9, row-major R of the centred grasp
+  std::vector<float> translation;  // batch·3
+};
+
+// Sample i uses Rng(seed, stream, first_index + i): the observation, the point subset, the rigid
+// augmentation and the jitter, so a batch never depends on the threads or on earlier batches.
+void BuildSamples(const TrainingData& data,
+                  const SampleRef* refs,
+                  int count,
+                  const SampleOptions& options,
+                  uint64_t seed,
+                  uint64_t stream,
+                  uint64_t first_index,
+                  int threads,
+                  SampleBatch* batch);
+
+class Rng;
+// `count` points of `cloud`: a random subset without repeats when it has enough, otherwise all of
+// them (shuffled) plus random repeats.
+std::vector<Eigen::Vector3f> ResampleCloud(const std::vector<Eigen::Vector3f>& cloud,
+                                           int count,
+                                           Rng& rng);
+
+// Fills one sample's xyz/features (cloud already resampled, in the grasp's frame) and returns the
+// cloud mean it subtracted.
+Eigen::Vector3d WriteNetworkInput(const std::vector<Eigen::Vector3f>& cloud,
+                                  const Eigen::Matrix4d& T_grasp,
+                                  const std::vector<Eigen::Vector3d>& control_points,
+                                  float* xyz,
+                                  float* features);
+
+}  // namespace gf
