@@ -1,12 +1,29 @@
+find_package(PCL REQUIRED COMPONENTS common io features kdtree search)
+
+set(GF_REFINE_PRIVATE_LINK spdlog::spdlog nlohmann_json::nlohmann_json hdf5::hdf5 ${PCL_LIBRARIES})
 gf_add_library(
   NAME gf_refine
   SRCS
     classifier.cc
+    cloud_input.cc
     execution_classifier.cc
     flow.cc
     handover_classifier.cc
     panda_arm.cc
+    refine.cc
+    refine_output.cc
+    samplers.cc
     scene.cc
-  PUBLIC_LINK gf_core
-  PRIVATE_LINK spdlog::spdlog nlohmann_json::nlohmann_json)
-target_compile_definitions(gf_refine PRIVATE GF_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
+    stability_classifier.cc
+  PUBLIC_LINK gf_core gf_datagen
+  PRIVATE_LINK ${GF_REFINE_PRIVATE_LINK})
+target_include_directories(gf_refine SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(gf_refine PRIVATE GF_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs"
+                                             ${PCL_DEFINITIONS})
+# The S classifier wraps the train stage's evaluator when that stage is part of the build.
+if(TARGET gf_train)
+  target_link_libraries(gf_refine PUBLIC gf_train)
+  target_compile_definitions(gf_refine PRIVATE GF_HAVE_TRAIN=1)
+endif()
+
+gf_add_executable(NAME gf-refine SRCS main.cc LINK gf_refine)

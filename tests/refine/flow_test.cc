@@ -157,7 +157,8 @@ TEST(Baselines, GradientAscentAndMetropolisImproveTheAnalyticScore) {
   std::vector<Vector6d> start;
   for (int i = 0; i < 30; ++i) {
     Vector6d g = Vector6d::Zero();
-    g[1] = -0.03 + 0.002 * i;
+    g[0] = -0.02;
+    g[1] = -0.06 + 0.004 * i;
     start.push_back(g);
   }
   const ScoreBatch before = ScoreGrasps({&c}, start, false);

@@ -1,0 +1,234 @@
+#include "refine/cloud_input.h"
+
+#include "core/errors.h"
+#include "core/file_utils.h"
+#include "core/grasp_file.h"
+#include "core/json_utils.h"
+#include "core/observation_file.h"
+#include "core/transform.h"
+
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/conversions.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
+#include <pcl/point_types.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace gf {
+namespace {
+
+std::string Stem(const std::string& path) { return std::filesystem::path(path).stem().string(); }
+
+void CheckPose(const Eigen::Matrix4d& T, const std::string& where) {
+  if (!T.allFinite()) throw InputError(where + ": expected a finite 4x4 pose, got NaN or inf");
+  if (!IsRigidTransform(T, 1e-4)) {
+    throw InputError(where +
+                     ": expected a rigid transform (orthonormal rotation, last row 0 0 0 1)");
+  }
+}
+
+ObjectCloud LoadPclCloud(const std::string& path,
+                         const std::string& extension,
+                         const std::vector<std::string>& part_names) {
+  pcl::PCLPointCloud2 blob;
+  const int status =
+      extension == "pcd" ? pcl::io::loadPCDFile(path, blob) : pcl::io::loadPLYFile(path, blob);
+  if (status < 0) throw InputError(path + ": cannot read the " + extension + " point cloud");
+  bool has_x = false, has_label = false;
+  for (const pcl::PCLPointField& field : blob.fields) {
+    has_x |= field.name == "x";
+    has_label |= field.name == "label";
+  }
+  if (!has_x) throw InputError(path + ": field 'x': the cloud has no x/y/z coordinates");
+  ObjectCloud cloud;
+  cloud.source = path;
+  cloud.object_id = Stem(path);
+  if (has_label) {
+    pcl::PointCloud<pcl::PointXYZL> points;
+    pcl::fromPCLPointCloud2(blob, points);
+    for (const pcl::PointXYZL& p : points) {
+      cloud.points.emplace_back(p.x, p.y, p.z);
+      cloud.labels.push_back(static_cast<int32_t>(p.label));
+    }
+    cloud.part_names = part_names;
+    for (int32_t& label : cloud.labels) {
+      if (label >= static_cast<int32_t>(part_names.size())) label = -1;  // a label without a name
+    }
+  } else {
+    pcl::PointCloud<pcl::PointXYZ> points;
+    pcl::fromPCLPointCloud2(blob, points);
+    for (const pcl::PointXYZ& p : points) cloud.points.emplace_back(p.x, p.y, p.z);
+  }
+  return cloud;
+}
+
+std::vector<Eigen::Matrix4d> ReadCsvGrasps(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open the grasp file");
+  std::vector<Eigen::Matrix4d> grasps;
+  std::string line;
+  int line_number = 0;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (line.empty() || line[0] == '#') continue;
+    for (char& c : line) {
+      if (c == ',' || c == ';' || c == '\t') c = ' ';
+    }
+    std::istringstream fields(line);
+    std::vector<double> values;
+    std::string token;
+    bool numeric = true;
+    while (fields >> token) {
+      char* end = nullptr;
+      const double value = std::strtod(token.c_str(), &end);
+      if (end == token.c_str() || *end != '\0') numeric = false;
+      values.push_back(value);
+    }
+    if (values.empty()) continue;
+    const std::string where = path + ": line " + std::to_string(line_number);
+    if (!numeric) {
+      if (grasps.empty() && line_number == 1) continue;  // a header line
+      throw InputError(where + ": expected 16 numbers (a row-major 4x4 pose)");
+    }
+    if (values.size() != 16) {
+      throw InputError(where + ": expected 16 numbers (a row-major 4x4 pose), got " +
+                       std::to_string(values.size()));
+    }
+    Eigen::Matrix4d T;
+    for (int k = 0; k < 16; ++k) T(k / 4, k % 4) = values[k];
+    CheckPose(T, where);
+    grasps.push_back(T);
+  }
+  return grasps;
+}
+
+std::vector<Eigen::Matrix4d> ReadJsonGrasps(const std::string& path) {
+  const nlohmann::json json = ReadJsonFile(path);
+  const nlohmann::json* list = &json;
+  std::string key;
+  if (json.is_object()) {
+    for (const char* name : {"grasps", "transforms"}) {
+      if (json.contains(name)) {
+        list = &json.at(name);
+        key = name;
+      }
+    }
+    if (key.empty())
+      throw InputError(path + ": expected an array of 4x4 poses or {\"grasps\": [...]}");
+  }
+  if (!list->is_array())
+    throw InputError(path + ": field '" + key + "': expected an array of 4x4 poses");
+  std::vector<Eigen::Matrix4d> grasps;
+  for (size_t i = 0; i < list->size(); ++i) {
+    const std::string where =
+        path + ": field '" + (key.empty() ? "" : key) + "[" + std::to_string(i) + "]'";
+    const nlohmann::json& m = (*list)[i];
+    Eigen::Matrix4d T;
+    bool ok = m.is_array() && m.size() == 4;
+    for (int r = 0; ok && r < 4; ++r) {
+      ok = m[r].is_array() && m[r].size() == 4;
+      for (int c = 0; ok && c < 4; ++c) {
+        ok = m[r][c].is_number();
+        if (ok) T(r, c) = m[r][c].get<double>();
+      }
+    }
+    if (!ok) {
+      // A null in the JSON is how NaN usually arrives.
+      throw InputError(where + ": expected a 4x4 array of finite numbers");
+    }
+    CheckPose(T, where);
+    grasps.push_back(T);
+  }
+  return grasps;
+}
+
+}  // namespace
+
+bool ObjectCloud::HasLabels() const {
+  for (int32_t label : labels) {
+    if (label >= 0) return true;
+  }
+  return false;
+}
+
+void CheckCloud(const ObjectCloud& cloud) {
+  if (cloud.points.empty()) throw InputError(cloud.source + ": the point cloud is empty");
+  for (size_t i = 0; i < cloud.points.size(); ++i) {
+    if (!cloud.points[i].allFinite()) {
+      throw InputError(cloud.source + ": point " + std::to_string(i) +
+                       " is not finite (NaN or inf); remove invalid depth pixels first");
+    }
+  }
+  if (!cloud.labels.empty() && cloud.labels.size() != cloud.points.size()) {
+    throw InputError(cloud.source + ": expected one part label per point");
+  }
+}
+
+ObjectCloud LoadObjectCloud(const std::string& path,
+                            int cloud_index,
+                            const std::vector<std::string>& part_names) {
+  if (!FileExists(path)) throw InputError(path + ": no such file");
+  const std::string extension = LowerExtension(path);
+  ObjectCloud cloud;
+  if (extension == "h5" || extension == "hdf5") {
+    const ObservationSet set = ReadObservationFile(path);
+    if (cloud_index < 0 || cloud_index >= static_cast<int>(set.size())) {
+      throw InputError(path + ": cloud " + std::to_string(cloud_index) +
+                       " requested, the file has " + std::to_string(set.size()));
+    }
+    cloud.source = path;
+    cloud.object_id = set.object_id.empty() ? Stem(path) : set.object_id;
+    cloud.points = set.clouds[cloud_index].points_obj;
+    cloud.labels = set.clouds[cloud_index].part_labels;
+    cloud.part_names = set.part_names;
+  } else if (extension == "pcd" || extension == "ply") {
+    cloud = LoadPclCloud(path, extension, part_names);
+  } else {
+    throw InputError(path + ": unknown cloud format '" + extension +
+                     "' (expected .h5 observations, .pcd or .ply)");
+  }
+  CheckCloud(cloud);
+  return cloud;
+}
+
+std::vector<Eigen::Matrix4d> ReadInitialGrasps(const std::string& path) {
+  if (!FileExists(path)) throw InputError(path + ": no such file");
+  const std::string extension = LowerExtension(path);
+  std::vector<Eigen::Matrix4d> grasps;
+  if (extension == "h5" || extension == "hdf5") {
+    grasps = ReadGraspFile(path).T_obj_grasp;
+    for (size_t i = 0; i < grasps.size(); ++i) {
+      CheckPose(grasps[i], path + ": grasps/transforms[" + std::to_string(i) + "]");
+    }
+  } else if (extension == "csv" || extension == "txt") {
+    grasps = ReadCsvGrasps(path);
+  } else if (extension == "json") {
+    grasps = ReadJsonGrasps(path);
+  } else {
+    throw InputError(path + ": unknown grasp format '" + extension +
+                     "' (expected .h5 (ours or ACRONYM), .csv or .json)");
+  }
+  if (grasps.empty()) throw InputError(path + ": holds no grasps");
+  return grasps;
+}
+
+void WritePcdWithLabels(const std::string& path,
+                        const std::vector<Eigen::Vector3f>& points,
+                        const std::vector<int32_t>& labels) {
+  std::ostringstream out;
+  out << "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z label\n"
+      << "SIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH " << points.size()
+      << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << points.size() << "\nDATA ascii\n";
+  out.precision(9);
+  for (size_t i = 0; i < points.size(); ++i) {
+    out << points[i].x() << ' ' << points[i].y() << ' ' << points[i].z() << ' '
+        << (i < labels.size() && labels[i] >= 0 ? labels[i] : 0) << '\n';
+  }
+  WriteFileAtomically(path, out.str());
+}
+
+}  // namespace gf

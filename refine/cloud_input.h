@@ -1,0 +1,49 @@
+// Inputs of gf-refine: the observed object cloud and initial grasps from files.
+//
+// Clouds: this project's observation files (observations/<id>.h5, core/observation_file.h: one of
+// the fused clouds, in the object frame, with part labels and names), or PCD / PLY files from a
+// camera (PCL's readers; a `label` field, if present, gives the part labels, whose names come from
+// the caller). The cloud's frame is the "object" frame of everything downstream.
+// Grasps: HDF5 grasp files (ours or ACRONYM's, core/grasp_file.h), CSV with 16 numbers per line (a
+// row-major 4×4 T_obj_grasp; a header line and '#' comments are skipped) or JSON (an array of 4×4
+// arrays, or {"grasps": [...]}, or {"transforms": [...]}).
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace gf {
+
+struct ObjectCloud {
+  std::string source;     // the file it came from
+  std::string object_id;  // from an observation file; the file stem otherwise
+  std::vector<Eigen::Vector3f> points;
+  std::vector<int32_t> labels;  // one per point (-1: unlabelled), or empty
+  std::vector<std::string> part_names;
+  bool HasLabels() const;
+};
+
+// Reads cloud `cloud_index` of an observation file, or a .pcd / .ply file. `part_names` names the
+// label values of a PCD/PLY cloud (ignored for observation files, which carry their names).
+// Throws InputError naming the file: unreadable, unknown extension, index out of range, empty,
+// or holding non-finite points.
+ObjectCloud LoadObjectCloud(const std::string& path,
+                            int cloud_index,
+                            const std::vector<std::string>& part_names = {});
+
+// Throws InputError("<source>: ...") for an empty cloud or a non-finite point (its index).
+void CheckCloud(const ObjectCloud& cloud);
+
+// Reads initial grasps T_obj_grasp. Throws InputError naming the file and the line / entry for a
+// malformed, non-finite or non-rigid pose.
+std::vector<Eigen::Matrix4d> ReadInitialGrasps(const std::string& path);
+
+// Writes `points` as an ASCII PCD with a `label` field (tests and examples).
+void WritePcdWithLabels(const std::string& path,
+                        const std::vector<Eigen::Vector3f>& points,
+                        const std::vector<int32_t>& labels);
+
+}  // namespace gf

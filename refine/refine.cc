@@ -1,0 +1,219 @@
+#include "refine/refine.h"
+
+#include "core/errors.h"
+#include "core/file_utils.h"
+#include "core/grasp_file.h"
+#include "core/gripper.h"
+#include "core/hdf5_utils.h"
+#include "core/options.h"
+#include "core/transform.h"
+#include "refine/cloud_input.h"
+#include "refine/refine_output.h"
+#include "refine/stability_classifier.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <numeric>
+
+namespace gf {
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// Owns the classifiers named in the options, in the order given.
+struct ClassifierStack {
+  std::vector<std::unique_ptr<GraspClassifier>> owned;
+  std::vector<const GraspClassifier*> pointers;
+  void Add(std::unique_ptr<GraspClassifier> classifier) {
+    pointers.push_back(classifier.get());
+    owned.push_back(std::move(classifier));
+  }
+};
+
+ClassifierStack BuildClassifiers(const RefineOptions& options,
+                                 const ObjectCloud& cloud,
+                                 const GripperModel& gripper) {
+  ClassifierStack stack;
+  for (const std::string& name : options.classifiers) {
+    if (name == "S") {
+      stack.Add(std::make_unique<StabilityClassifier>(options.model, gripper.name, cloud.points));
+    } else if (name == "E") {
+      Scene scene = LoadScene(ResolveScenePath(options.execution.scene));
+      PlaceOnTable(cloud.points, &scene);
+      ExecutionOptions execution = options.execution;
+      execution.threads = options.threads;
+      stack.Add(std::make_unique<ExecutionClassifier>(scene, gripper, execution));
+    } else if (name == "H") {
+      const std::string category =
+          options.category.empty() ? CategoryFromObjectId(cloud.object_id) : options.category;
+      const std::string part = options.handover.PartFor(category);
+      if (part.empty()) {
+        throw InputError(cloud.source + ": classifier H: no handover part for category '" +
+                         category + "' (set --handover_part or --handover_parts " + category +
+                         ":<part>)");
+      }
+      if (!cloud.HasLabels()) {
+        throw InputError(cloud.source +
+                         ": classifier H needs part labels, and this cloud has none (use an "
+                         "observation file, or a PCD/PLY with a 'label' field and --part_names)");
+      }
+      stack.Add(std::make_unique<HandoverClassifier>(
+          cloud.points, cloud.labels, cloud.part_names, part, gripper.tcp_depth, options.handover));
+    }
+  }
+  return stack;
+}
+
+std::vector<double> Probabilities(const ScoreBatch& scores, size_t grasp) {
+  std::vector<double> p;
+  for (const std::vector<double>& logits : scores.logits) p.push_back(Sigmoid(logits[grasp]));
+  return p;
+}
+
+}  // namespace
+
+std::string CategoryFromObjectId(const std::string& object_id) {
+  size_t end = object_id.size();
+  while (end > 0 && std::isdigit(static_cast<unsigned char>(object_id[end - 1]))) --end;
+  if (end < object_id.size() && end > 1 &&
+      (object_id[end - 1] == '_' || object_id[end - 1] == '-')) {
+    return object_id.substr(0, end - 1);
+  }
+  return object_id;
+}
+
+void RefineOptions::Check() const {
+  CheckOption(!cloud.empty(), "cloud", "an observation .h5, .pcd or .ply file");
+  CheckOption(cloud_index >= 0, "cloud_index", "an index >= 0");
+  CheckOption(!classifiers.empty(), "classifiers", "a list of S, E and/or H (e.g. S,E)");
+  for (size_t i = 0; i < classifiers.size(); ++i) {
+    const std::string& name = classifiers[i];
+    CheckOption(name == "S" || name == "E" || name == "H",
+                "classifiers",
+                "a list of S, E and/or H, got unknown classifier '" + name + "'");
+    CheckOption(std::count(classifiers.begin(), classifiers.end(), name) == 1,
+                "classifiers",
+                "each classifier once, got '" + name + "' twice");
+  }
+  const bool has_s = std::count(classifiers.begin(), classifiers.end(), "S") > 0;
+  CheckOption(!has_s || !model.empty(), "model", "a gf-train model (required by classifier S)");
+  CheckOption(top >= 0, "top", "an integer >= 0 (0: refine all)");
+  CheckOption(print_top >= 0, "print_top", "an integer >= 0");
+  CheckOption(!out.empty() && LowerExtension(out) == "h5", "out", "an output path ending in .h5");
+  CheckOption(threads >= 0, "threads", "an integer >= 0 (0: all cores)");
+  flow.Check();
+  sampler.Check();
+  execution.Check();
+  handover.Check();
+}
+
+void RefineOptions::Register(OptionRegistry* r) {
+  r->Add("cloud", &cloud, "observed cloud: observations/<id>.h5, or a .pcd / .ply file");
+  r->Add("cloud_index", &cloud_index, "which fused cloud of an observation file");
+  r->Add("part_names", &part_names, "names of the label values of a PCD/PLY cloud (a,b,...)");
+  r->Add("category", &category, "object category for H (default: from the object id)");
+  r->Add("grasps", &grasps, "initial grasps: .h5 (ours or ACRONYM), .csv (16 per line) or .json");
+  r->Add("classifiers", &classifiers, "classifiers combined by product: S, S,E or S,E,H ...");
+  r->Add("model", &model, "S: the gf-train model (model.pt or its folder)");
+  r->Add("gripper", &gripper, "gripper config name or .json path");
+  r->Add("top", &top, "refine the best K initial grasps (0: all)");
+  r->Add("print_top", &print_top, "grasps printed at the end");
+  r->Add("out", &out, "output .h5 (also writes .csv and _options.json beside it)");
+  r->Add("threads", &threads, "threads (0: all cores)");
+  r->Add("quiet", &quiet, "no console table");
+  flow.Register(r);
+  sampler.Register(r);
+  execution.Register(r);
+  handover.Register(r);
+}
+
+RefineSummary RunRefine(const RefineOptions& options_in) {
+  RefineOptions options = options_in;
+  options.Check();
+  options.sampler.threads = options.threads;
+  const GripperModel gripper = LoadGripper(ResolveGripperPath(options.gripper));
+  const ObjectCloud cloud = LoadObjectCloud(options.cloud, options.cloud_index, options.part_names);
+  const ClassifierStack stack = BuildClassifiers(options, cloud, gripper);
+
+  // Initial grasps.
+  RefineSummary summary;
+  summary.classifiers = options.classifiers;
+  auto start = std::chrono::steady_clock::now();
+  const std::vector<Eigen::Matrix4d> initial =
+      options.grasps.empty()
+          ? SampleGrasps(cloud.points, gripper, options.sampler, options.flow.seed, cloud.object_id)
+          : ReadInitialGrasps(options.grasps);
+  if (initial.empty()) {
+    throw InputError(cloud.source + ": the " + options.sampler.sampler +
+                     " sampler found no grasp on this cloud (try --sampler uniform or more "
+                     "--sampler_attempts)");
+  }
+  summary.initial = static_cast<int>(initial.size());
+  std::vector<Vector6d> g0;
+  for (const Eigen::Matrix4d& T : initial) g0.push_back(GraspCoordinates(T));
+  const ScoreBatch initial_scores = ScoreGrasps(stack.pointers, g0, false);
+  summary.sample_seconds = Seconds(start);
+
+  // The best `top` initial grasps (ties: lower index first).
+  std::vector<int> order(g0.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::vector<double> log_p0(g0.size());
+  for (size_t i = 0; i < g0.size(); ++i) log_p0[i] = Combine(initial_scores, i).log_p;
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return log_p0[a] > log_p0[b]; });
+  if (options.top > 0 && static_cast<int>(order.size()) > options.top) order.resize(options.top);
+  std::vector<Vector6d> selected;
+  for (int i : order) selected.push_back(g0[i]);
+
+  // Metropolis–Hastings at equal compute: as many forward passes as one flow step costs.
+  FlowOptions flow = options.flow;
+  if (flow.method == "mh" && flow.mh_steps == 0) {
+    start = std::chrono::steady_clock::now();
+    ScoreGrasps(stack.pointers, selected, true);
+    const double with_gradients = Seconds(start);
+    start = std::chrono::steady_clock::now();
+    ScoreGrasps(stack.pointers, selected, false);
+    const double forward = std::max(Seconds(start), 1e-9);
+    flow.mh_steps =
+        std::max(1, static_cast<int>(std::lround(flow.steps * with_gradients / forward)));
+  }
+  summary.mh_steps = flow.method == "mh" ? flow.mh_steps : 0;
+  const FlowResult result = RunRefinement(stack.pointers, selected, flow);
+  summary.refine_seconds = result.seconds;
+
+  for (size_t k = 0; k < selected.size(); ++k) {
+    RefinedGrasp grasp;
+    grasp.T_obj_grasp = GraspPose(result.grasps[k]);
+    grasp.initial_index = order[k];
+    grasp.p = std::exp(Combine(result.final_scores, k).log_p);
+    grasp.initial_p = std::exp(log_p0[order[k]]);
+    grasp.scores = Probabilities(result.final_scores, k);
+    grasp.initial_scores = Probabilities(initial_scores, order[k]);
+    summary.mean_p_before += grasp.initial_p / selected.size();
+    summary.mean_p_after += grasp.p / selected.size();
+    summary.ranked.push_back(grasp);
+  }
+  std::vector<size_t> rank(summary.ranked.size());
+  std::iota(rank.begin(), rank.end(), 0);
+  std::stable_sort(rank.begin(), rank.end(), [&](size_t a, size_t b) {
+    return summary.ranked[a].p > summary.ranked[b].p;
+  });
+  std::vector<RefinedGrasp> ranked;
+  for (size_t k : rank) ranked.push_back(summary.ranked[k]);
+  summary.ranked = ranked;
+
+  WriteRefinedGrasps(options, summary, cloud.object_id);
+  if (options.flow.trajectories) {
+    WriteTrajectoryCsv(TrajectoryPath(options.out), result.trajectory, order);
+  }
+  if (!options.quiet) PrintRefinedGrasps(summary, options.print_top, stdout);
+  return summary;
+}
+
+}  // namespace gf

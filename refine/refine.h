@@ -1,0 +1,71 @@
+// RunRefine: gf-refine's whole job — an observed cloud and initial grasps (a base sampler or a
+// file) in, refined grasps ranked by ∏ᵢ pᵢ out (HDF5 + CSV), with every classifier's score.
+//
+// Steps: load and check the cloud → build the classifiers named in `classifiers` (S: the trained
+// network; E: Panda IK in the scene; H: handover by part) → sample or read the initial grasps →
+// score them and keep the `top` best → refine with `method` (GraspFlow, GraspNet gradient ascent
+// or Metropolis–Hastings) → rank → write <out>.h5 (the ACRONYM grasp layout plus a
+// graspflow/refine/ group of scores), <out>.csv, <out>_options.json and, with --trajectories,
+// <out>_trajectory.csv; print the top grasps.
+#pragma once
+
+#include "refine/execution_classifier.h"
+#include "refine/flow.h"
+#include "refine/handover_classifier.h"
+#include "refine/samplers.h"
+
+#include <string>
+#include <vector>
+
+namespace gf {
+
+class OptionRegistry;
+
+struct RefineOptions {
+  std::string cloud;                    // observations/<id>.h5, or a .pcd / .ply cloud
+  int cloud_index = 0;                  // which fused cloud of an observation file
+  std::vector<std::string> part_names;  // names of the label values of a PCD/PLY cloud
+  std::string category;  // object category for H; "" → from the object id ("hammer_003" → hammer)
+  std::string grasps;    // initial grasps (.h5 ours/ACRONYM, .csv, .json); "" → the sampler
+  std::vector<std::string> classifiers = {"S", "E"};  // any of S, E, H
+  std::string model;                                  // S: gf-train model (model.pt or its folder)
+  std::string gripper = "franka_panda";               // configs/grippers/<name>.json or a path
+  int top = 10;        // refine the best `top` initial grasps (0: all)
+  int print_top = 10;  // grasps printed at the end
+  std::string out = "refined.h5";
+  int threads = 0;  // 0: all cores
+  bool quiet = false;
+  FlowOptions flow;
+  SamplerOptions sampler;
+  ExecutionOptions execution;
+  HandoverOptions handover;
+  void Check() const;
+  void Register(OptionRegistry* registry);
+};
+
+struct RefinedGrasp {
+  Eigen::Matrix4d T_obj_grasp;
+  int initial_index = 0;  // position among the initial grasps
+  double p = 0.0;         // ∏ᵢ pᵢ after refinement
+  double initial_p = 0.0;
+  std::vector<double> scores;          // pᵢ per classifier, after
+  std::vector<double> initial_scores;  // pᵢ before
+};
+
+struct RefineSummary {
+  std::vector<std::string> classifiers;
+  int initial = 0;                   // grasps sampled or read
+  std::vector<RefinedGrasp> ranked;  // best first
+  int mh_steps = 0;                  // MH iterations used
+  double sample_seconds = 0.0;
+  double refine_seconds = 0.0;
+  double mean_p_before = 0.0;  // over the refined grasps
+  double mean_p_after = 0.0;
+};
+
+// The category of an object id: the id without a trailing "_<digits>" ("mug_012" → "mug").
+std::string CategoryFromObjectId(const std::string& object_id);
+
+RefineSummary RunRefine(const RefineOptions& options);
+
+}  // namespace gf

@@ -1,0 +1,35 @@
+// gf-refine's output files (docs/refine.md, docs/formats.md-style field list there):
+// - <out>.h5: the ACRONYM grasp layout (core/grasp_file.h; grasps ranked best first, labels 0 with
+//   reason not_simulated, source perturbed) plus a group graspflow/refine/ with
+//   classifiers (string, comma-separated), scores N×C and initial_scores N×C (pᵢ after / before,
+//   float64), p and initial_p (N, ∏ᵢ pᵢ), initial_index (N, int64).
+// - <out>.csv: one line per ranked grasp: rank, initial_index, p, p_<C>..., initial_p,
+//   initial_p_<C>..., tx, ty, tz, roll, pitch, yaw, T00..T33 (row-major T_obj_grasp).
+// - <out>_options.json: the effective options (loadable with --config).
+// - <out>_trajectory.csv (--trajectories): step, grasp (initial index), tx, ty, tz, roll, pitch,
+// yaw.
+#pragma once
+
+#include "refine/classifier.h"
+#include "refine/refine.h"
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace gf {
+
+std::string CsvPath(const std::string& out_h5);
+std::string TrajectoryPath(const std::string& out_h5);
+std::string OptionsPath(const std::string& out_h5);
+
+void WriteRefinedGrasps(const RefineOptions& options,
+                        const RefineSummary& summary,
+                        const std::string& object_id);
+// trajectory[step][k] for the k-th refined grasp, whose initial index is initial_index[k].
+void WriteTrajectoryCsv(const std::string& path,
+                        const std::vector<std::vector<Vector6d>>& trajectory,
+                        const std::vector<int>& initial_index);
+void PrintRefinedGrasps(const RefineSummary& summary, int count, std::FILE* out);
+
+}  // namespace gf

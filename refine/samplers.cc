@@ -1,0 +1,341 @@
+#include "refine/samplers.h"
+
+#include "core/options.h"
+#include "core/parallel.h"
+#include "core/rng.h"
+#include "core/transform.h"
+#include "datagen/candidates.h"
+
+#include <Eigen/Eigenvalues>
+#include <pcl/features/normal_3d.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <stdexcept>
+
+namespace gf {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct CloudView {
+  const std::vector<Eigen::Vector3f>& points;
+  const std::vector<Eigen::Vector3f>& normals;
+};
+
+// Points within `radius` of `centre` (indices).
+std::vector<int> Neighbours(const std::vector<Eigen::Vector3f>& points,
+                            const Eigen::Vector3f& centre,
+                            float radius) {
+  std::vector<int> out;
+  const float r2 = radius * radius;
+  for (size_t i = 0; i < points.size(); ++i) {
+    if ((points[i] - centre).squaredNorm() <= r2) out.push_back(static_cast<int>(i));
+  }
+  return out;
+}
+
+// The collision boxes and the closing volume, tested for points given in the grasp frame.
+class HandTester {
+ public:
+  HandTester(const GripperModel& gripper, double margin)
+      : boxes_(gripper.CollisionBoxes(gripper.max_opening)),
+        closing_(gripper.closing_volume),
+        margin_(margin) {}
+  bool Collides(const std::vector<Eigen::Vector3d>& points_grasp) const {
+    for (const Eigen::Vector3d& p : points_grasp) {
+      for (const OrientedBox& box : boxes_) {
+        if (box.Contains(p, margin_)) return true;
+      }
+    }
+    return false;
+  }
+  bool InClosing(const Eigen::Vector3d& p) const { return closing_.Contains(p); }
+
+ private:
+  std::vector<OrientedBox> boxes_;
+  OrientedBox closing_;
+  double margin_;
+};
+
+double ReachRadius(const GripperModel& gripper) {
+  double reach = 0.0;
+  for (const OrientedBox& box : gripper.CollisionBoxes(gripper.max_opening)) {
+    for (const Eigen::Vector3d& c : box.Corners()) reach = std::max(reach, c.norm());
+  }
+  return reach;
+}
+
+std::vector<Eigen::Vector3d> ToGraspFrame(const std::vector<Eigen::Vector3f>& points,
+                                          const std::vector<int>& indices,
+                                          const Eigen::Matrix4d& T_obj_grasp) {
+  const Eigen::Matrix3d Rt = T_obj_grasp.topLeftCorner<3, 3>().transpose();
+  const Eigen::Vector3d t = T_obj_grasp.topRightCorner<3, 1>();
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(indices.size());
+  for (int i : indices) out.push_back(Rt * (points[i].cast<double>() - t));
+  return out;
+}
+
+// GPD's antipodal test on the points inside the closing volume.
+bool Antipodal(const CloudView& cloud,
+               const std::vector<int>& indices,
+               const std::vector<Eigen::Vector3d>& points_grasp,
+               const Eigen::Matrix3d& R_obj_grasp,
+               const HandTester& hand,
+               const SamplerOptions& options) {
+  double x_min = 1e9, x_max = -1e9;
+  std::vector<size_t> inside;
+  for (size_t k = 0; k < points_grasp.size(); ++k) {
+    if (!hand.InClosing(points_grasp[k])) continue;
+    inside.push_back(k);
+    x_min = std::min(x_min, points_grasp[k].x());
+    x_max = std::max(x_max, points_grasp[k].x());
+  }
+  if (inside.empty()) return false;
+  const double cos_friction = std::cos(options.friction_angle);
+  int left = 0, right = 0;
+  for (size_t k : inside) {
+    const double nx = (R_obj_grasp.transpose() * cloud.normals[indices[k]].cast<double>()).x();
+    if (points_grasp[k].x() < x_min + 0.003 && nx <= -cos_friction) ++left;
+    if (points_grasp[k].x() > x_max - 0.003 && nx >= cos_friction) ++right;
+  }
+  return left >= options.min_contact_points && right >= options.min_contact_points;
+}
+
+std::optional<Eigen::Matrix4d> GpdAttempt(const CloudView& cloud,
+                                          const GripperModel& gripper,
+                                          const HandTester& hand,
+                                          const SamplerOptions& options,
+                                          double reach,
+                                          Rng* rng) {
+  const int n = static_cast<int>(cloud.points.size());
+  const Eigen::Vector3f& p = cloud.points[rng->UniformInt(0, n - 1)];
+  // Local reference frame from the normals around p.
+  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d mean_normal = Eigen::Vector3d::Zero();
+  for (int i : Neighbours(cloud.points, p, static_cast<float>(options.frame_radius))) {
+    const Eigen::Vector3d normal = cloud.normals[i].cast<double>();
+    M += normal * normal.transpose();
+    mean_normal += normal;
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(M);
+  Eigen::Vector3d normal = eigen.eigenvectors().col(2);
+  if (normal.dot(mean_normal) < 0.0) normal = -normal;
+  const Eigen::Vector3d curvature_axis = eigen.eigenvectors().col(0);
+  const Eigen::Vector3d binormal = curvature_axis.cross(normal);
+  const std::vector<int> indices = Neighbours(cloud.points, p, static_cast<float>(reach));
+  const int first = static_cast<int>(rng->UniformInt(0, options.orientations - 1));
+  for (int o = 0; o < options.orientations; ++o) {
+    const double angle =
+        -0.5 * kPi + kPi * ((first + o) % options.orientations) / options.orientations;
+    // The approach is the inward normal turned about the curvature axis; fingers close along the
+    // binormal turned the same way.
+    const Eigen::Matrix3d turn = AxisAngleRotation(curvature_axis, angle);
+    Eigen::Matrix3d R;
+    R.col(2) = turn * -normal;
+    R.col(0) = turn * binormal;
+    R.col(1) = R.col(2).cross(R.col(0));
+    // Finger placement: lateral offsets across the opening, at the initial bite.
+    const auto pose = [&](double lateral, double bite) {
+      const Eigen::Vector3d origin =
+          p.cast<double>() + lateral * R.col(0) + (bite - gripper.fingertip_depth) * R.col(2);
+      return MakeTransform(R, origin);
+    };
+    std::vector<double> feasible;
+    for (int f = 0; f < options.finger_placements; ++f) {
+      const double lateral =
+          options.finger_placements == 1
+              ? 0.0
+              : gripper.max_opening * (-0.5 + double(f) / (options.finger_placements - 1));
+      const Eigen::Matrix4d T = pose(lateral, options.init_bite);
+      const std::vector<Eigen::Vector3d> local = ToGraspFrame(cloud.points, indices, T);
+      if (hand.Collides(local)) continue;
+      bool any_inside = false;
+      for (const Eigen::Vector3d& q : local) any_inside |= hand.InClosing(q);
+      if (any_inside) feasible.push_back(lateral);
+    }
+    if (feasible.empty()) continue;
+    const double lateral = feasible[feasible.size() / 2];
+    // Deepen in 5 mm steps while the hand stays free.
+    double bite = options.init_bite;
+    const double max_bite = gripper.closing_volume.size.z();
+    while (bite + 0.005 <= max_bite &&
+           !hand.Collides(ToGraspFrame(cloud.points, indices, pose(lateral, bite + 0.005)))) {
+      bite += 0.005;
+    }
+    const Eigen::Matrix4d T = pose(lateral, bite);
+    if (Antipodal(cloud, indices, ToGraspFrame(cloud.points, indices, T), R, hand, options)) {
+      return T;
+    }
+  }
+  return std::nullopt;
+}
+
+std::optional<Eigen::Matrix4d> AntipodalAttempt(const CloudView& cloud,
+                                                const GripperModel& gripper,
+                                                const HandTester& hand,
+                                                const SamplerOptions& options,
+                                                double reach,
+                                                Rng* rng) {
+  const int n = static_cast<int>(cloud.points.size());
+  const int i = static_cast<int>(rng->UniformInt(0, n - 1));
+  const Eigen::Vector3d p = cloud.points[i].cast<double>();
+  const Eigen::Vector3d axis = -cloud.normals[i].cast<double>();  // into the object
+  const double cos_friction = std::cos(options.friction_angle);
+  double best = -1.0;
+  for (size_t j = 0; j < cloud.points.size(); ++j) {
+    const Eigen::Vector3d v = cloud.points[j].cast<double>() - p;
+    const double s = v.dot(axis);
+    if (s < 0.003 || s > gripper.max_opening - 0.004) continue;
+    if ((v - s * axis).norm() > options.pair_radius) continue;
+    if (cloud.normals[j].cast<double>().dot(axis) < cos_friction) continue;
+    best = std::max(best, s);
+  }
+  const double roll0 = rng->Uniform(0.0, 2.0 * kPi);
+  if (best < 0.0) return std::nullopt;
+  const Eigen::Vector3d centre = p + 0.5 * best * axis;
+  const std::vector<int> indices = Neighbours(cloud.points, centre.cast<float>(), float(reach));
+  for (int r = 0; r < 8; ++r) {
+    const Eigen::Matrix4d T =
+        GraspFromClosingAxis(centre, axis, roll0 + r * kPi / 4.0, gripper.tcp_depth);
+    if (!hand.Collides(ToGraspFrame(cloud.points, indices, T))) return T;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+void SamplerOptions::Check() const {
+  CheckOption(sampler == "gpd" || sampler == "antipodal" || sampler == "uniform",
+              "sampler",
+              "gpd, antipodal or uniform");
+  CheckOption(count >= 1 && count <= 1000000, "n", "an integer in [1, 1e6]");
+  CheckOption(max_attempts_per_grasp >= 1, "sampler_attempts", "an integer >= 1");
+  CheckOption(
+      normal_radius > 0.0 && normal_radius < 0.2, "normal_radius", "a radius in (0, 0.2) m");
+  CheckOption(frame_radius > 0.0 && frame_radius < 0.2, "frame_radius", "a radius in (0, 0.2) m");
+  CheckOption(orientations >= 1 && orientations <= 64, "gpd_orientations", "an integer in [1, 64]");
+  CheckOption(finger_placements >= 1 && finger_placements <= 100,
+              "gpd_finger_placements",
+              "an integer in [1, 100]");
+  CheckOption(init_bite >= 0.0 && init_bite < 0.1, "gpd_init_bite", "a depth in [0, 0.1) m");
+  CheckOption(
+      friction_angle > 0.0 && friction_angle < 1.5, "friction_angle", "an angle in (0, 1.5) rad");
+  CheckOption(min_contact_points >= 1, "min_contact_points", "an integer >= 1");
+  CheckOption(pair_radius > 0.0, "pair_radius", "a positive radius (m)");
+  CheckOption(collision_margin >= 0.0, "collision_margin", "a margin >= 0 m");
+}
+
+void SamplerOptions::Register(OptionRegistry* r) {
+  r->Add("sampler", &sampler, "base sampler q0 when no --grasps file: gpd | antipodal | uniform");
+  r->Add("n", &count, "grasps to sample");
+  r->Add("sampler_attempts", &max_attempts_per_grasp, "sampler attempts per requested grasp");
+  r->Add("normal_radius", &normal_radius, "PCL normal-estimation radius, m");
+  r->Add("frame_radius", &frame_radius, "GPD local-frame radius, m");
+  r->Add("gpd_orientations", &orientations, "GPD hand orientations about the curvature axis");
+  r->Add("gpd_finger_placements", &finger_placements, "GPD lateral finger placements");
+  r->Add("gpd_init_bite", &init_bite, "GPD initial bite, m");
+  r->Add("friction_angle", &friction_angle, "antipodal friction-cone half-angle, rad");
+  r->Add("min_contact_points", &min_contact_points, "GPD antipodal test: points per finger side");
+  r->Add("pair_radius", &pair_radius, "antipodal sampler: opposite-point distance to the line, m");
+  r->Add("collision_margin", &collision_margin, "gripper-cloud collision margin, m");
+}
+
+std::vector<Eigen::Vector3f> EstimateNormals(const std::vector<Eigen::Vector3f>& points,
+                                             double radius) {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+  Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
+  for (const Eigen::Vector3f& p : points) {
+    cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+    centroid += p;
+  }
+  centroid /= std::max<size_t>(points.size(), 1);
+  pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> estimation;
+  estimation.setInputCloud(cloud);
+  estimation.setRadiusSearch(radius);
+  pcl::PointCloud<pcl::Normal> normals;
+  estimation.compute(normals);
+  std::vector<Eigen::Vector3f> out(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    Eigen::Vector3f n(normals[i].normal_x, normals[i].normal_y, normals[i].normal_z);
+    const Eigen::Vector3f away = points[i] - centroid;
+    if (!n.allFinite() || n.norm() < 0.5)
+      n = away.norm() > 0 ? away.normalized() : Eigen::Vector3f::UnitZ();
+    if (n.dot(away) < 0.0f) n = -n;
+    out[i] = n.normalized();
+  }
+  return out;
+}
+
+int CountGripperCollisions(const std::vector<Eigen::Vector3f>& points,
+                           const GripperModel& gripper,
+                           const Eigen::Matrix4d& T_obj_grasp,
+                           double margin) {
+  const std::vector<OrientedBox> boxes = gripper.CollisionBoxes(gripper.max_opening);
+  const Eigen::Matrix4d T_grasp_obj = InvertRigid(T_obj_grasp);
+  int count = 0;
+  for (const Eigen::Vector3f& p : points) {
+    const Eigen::Vector3d q = (T_grasp_obj * p.cast<double>().homogeneous()).head<3>();
+    for (const OrientedBox& box : boxes) {
+      if (box.Contains(q, margin)) {
+        ++count;
+        break;
+      }
+    }
+  }
+  return count;
+}
+
+std::vector<Eigen::Matrix4d> SampleGrasps(const std::vector<Eigen::Vector3f>& points,
+                                          const GripperModel& gripper,
+                                          const SamplerOptions& options,
+                                          uint64_t seed,
+                                          const std::string& object_id) {
+  options.Check();
+  if (points.empty()) throw std::invalid_argument("SampleGrasps: the cloud is empty");
+  const uint64_t stream = HashString(object_id + "/" + options.sampler);
+  std::vector<Eigen::Matrix4d> out;
+  if (options.sampler == "uniform") {
+    Eigen::Vector3f lo = points[0], hi = points[0];
+    for (const Eigen::Vector3f& p : points) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    const double grow = gripper.fingertip_depth;
+    for (int i = 0; i < options.count; ++i) {
+      Rng rng(seed, stream, static_cast<uint64_t>(i));
+      const Eigen::Matrix3d R = rng.UniformRotation().toRotationMatrix();
+      Eigen::Vector3d t;
+      for (int k = 0; k < 3; ++k) t[k] = rng.Uniform(lo[k] - grow, hi[k] + grow);
+      out.push_back(MakeTransform(R, t));
+    }
+    return out;
+  }
+  const std::vector<Eigen::Vector3f> normals = EstimateNormals(points, options.normal_radius);
+  const CloudView cloud{points, normals};
+  const HandTester hand(gripper, options.collision_margin);
+  const double reach = ReachRadius(gripper) + 0.01;
+  const int64_t max_attempts = int64_t{options.count} * options.max_attempts_per_grasp;
+  const int64_t block = std::max<int64_t>(64, 2 * options.count);
+  for (int64_t begin = 0; begin < max_attempts && static_cast<int>(out.size()) < options.count;
+       begin += block) {
+    const int64_t size = std::min(block, max_attempts - begin);
+    std::vector<std::optional<Eigen::Matrix4d>> results(size);
+    ParallelFor(size, ResolveThreadCount(options.threads), [&](size_t k, int) {
+      Rng rng(seed, stream, static_cast<uint64_t>(begin + k));
+      results[k] = options.sampler == "gpd"
+                       ? GpdAttempt(cloud, gripper, hand, options, reach, &rng)
+                       : AntipodalAttempt(cloud, gripper, hand, options, reach, &rng);
+    });
+    for (const auto& result : results) {
+      if (result && static_cast<int>(out.size()) < options.count) out.push_back(*result);
+    }
+  }
+  return out;
+}
+
+}  // namespace gf

@@ -1,0 +1,68 @@
+// Base samplers q0 on an observed cloud (object frame): GPD-style hand search, antipodal pairs
+// of the cloud, and uniform poses.
+//
+// - gpd: GPD's candidate generation (ten Pas et al.) on our gripper model. Surface normals from
+//   PCL (NormalEstimation, radius `normal_radius`, oriented away from the cloud's centroid); at a
+//   random point, a local frame from the normals within `frame_radius` (M = Σ n nᵀ: the normal is
+//   the eigenvector of the largest eigenvalue, the curvature axis that of the smallest); hands
+//   rotated about the curvature axis over `orientations` angles in [−π/2, π/2); finger placement
+//   by sliding the hand along the closing axis and pushing it forward from `init_bite` in 5 mm
+//   steps while the gripper's collision boxes stay free of cloud points; the antipodal check
+//   (points near both inner faces whose normals lie within `friction_angle` of the closing axis,
+//   at least `min_contact_points` per side).
+// - antipodal: a point and its normal; the closing axis is the inward normal, the opposite finger
+//   goes to the farthest cloud point within `pair_radius` of that line (closer than the opening)
+//   whose normal points out along the axis; a random roll about the axis; collision-free hands.
+// - uniform: positions uniform in the cloud's box grown by the gripper's reach, uniform rotations.
+// Sample i depends only on (seed, object id, i): same seed → same grasps for any thread count.
+#pragma once
+
+#include "core/gripper.h"
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace gf {
+
+class OptionRegistry;
+
+struct SamplerOptions {
+  std::string sampler = "gpd";  // gpd | antipodal | uniform
+  int count = 200;              // grasps to return (fewer if the attempts run out)
+  int max_attempts_per_grasp = 30;
+  double normal_radius = 0.01;      // m, PCL normal estimation
+  double frame_radius = 0.01;       // m, GPD local frame
+  int orientations = 8;             // GPD hand rotations about the curvature axis
+  int finger_placements = 10;       // GPD lateral placements
+  double init_bite = 0.01;          // m the fingertips reach past the sampled point at first
+  double friction_angle = 0.35;     // rad (20°), antipodal test
+  int min_contact_points = 3;       // per finger side
+  double pair_radius = 0.004;       // m, antipodal sampler: opposite point off the closing line
+  double collision_margin = 0.001;  // m
+  int threads = 1;
+  void Check() const;
+  void Register(OptionRegistry* registry);
+};
+
+// Outward unit normals of `points` (PCL; radius search). A point without enough neighbours gets
+// the direction away from the centroid.
+std::vector<Eigen::Vector3f> EstimateNormals(const std::vector<Eigen::Vector3f>& points,
+                                             double radius);
+
+// T_obj_grasp samples. Throws std::invalid_argument for an empty cloud or an unknown sampler.
+std::vector<Eigen::Matrix4d> SampleGrasps(const std::vector<Eigen::Vector3f>& points,
+                                          const GripperModel& gripper,
+                                          const SamplerOptions& options,
+                                          uint64_t seed,
+                                          const std::string& object_id);
+
+// Cloud points inside the gripper's collision boxes (open) at T_obj_grasp, grown by `margin`.
+int CountGripperCollisions(const std::vector<Eigen::Vector3f>& points,
+                           const GripperModel& gripper,
+                           const Eigen::Matrix4d& T_obj_grasp,
+                           double margin);
+
+}  // namespace gf
