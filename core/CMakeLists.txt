@@ -1,3 +1,6 @@
+# libpng writes the plots (core/png_plot.cc).
+find_package(PNG REQUIRED)
+
 gf_add_library(
   NAME gf_core
   SRCS
@@ -14,10 +17,11 @@ gf_add_library(
     observation_file.cc
     options.cc
     parallel.cc
+    png_plot.cc
     progress.cc
     rng.cc
     transform.cc
   # nlohmann_json is public for json_fwd.hpp in options.h (header-only).
   PUBLIC_LINK Eigen3::Eigen Threads::Threads nlohmann_json::nlohmann_json
-  PRIVATE_LINK spdlog::spdlog assimp::assimp CGAL::CGAL hdf5::hdf5)
+  PRIVATE_LINK spdlog::spdlog assimp::assimp CGAL::CGAL hdf5::hdf5 PNG::PNG)
 target_compile_definitions(gf_core PRIVATE GF_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")

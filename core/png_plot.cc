@@ -228,6 +228,140 @@ RgbImage RenderLinePlot(const LinePlot& plot) {
   return image;
 }
 
+namespace {
+
+// Axes, a y grid with tick labels, the title and the y label for the category charts; returns
+// the y-to-pixel map through lo/hi and the plot box.
+struct CategoryFrame {
+  int left = 70, right = 0, top = 40, bottom = 0;
+  double lo = 0.0, hi = 1.0;
+  double Y(double y) const { return bottom - (y - lo) / (hi - lo) * (bottom - top); }
+};
+
+CategoryFrame DrawCategoryFrame(Canvas& canvas,
+                                const RgbImage& image,
+                                const std::string& title,
+                                const std::string& y_label,
+                                double lo,
+                                double hi) {
+  const uint32_t kInk = 0x202020, kGrid = 0xe0e0e0;
+  CategoryFrame f;
+  f.right = image.width - 20;
+  f.bottom = image.height - 60;
+  f.lo = lo;
+  f.hi = hi > lo ? hi : lo + 1.0;
+  const double step = TickStep(f.lo, f.hi, 6);
+  for (double y = std::ceil(f.lo / step - 1e-9) * step; y <= f.hi + 1e-9 * step; y += step) {
+    const int v = static_cast<int>(std::lround(f.Y(y)));
+    canvas.Rect(f.left, v, f.right, v, kGrid);
+    const std::string label = TickLabel(y, step);
+    canvas.Text(f.left - 6 - TextWidth(label), v - 3, label, kInk);
+  }
+  canvas.Rect(f.left, f.top, f.left, f.bottom, kInk);
+  canvas.Rect(f.left, f.bottom, f.right, f.bottom, kInk);
+  canvas.Text((image.width - TextWidth(title, 2)) / 2, 10, title, kInk, 2);
+  canvas.Text(12, (f.top + f.bottom + TextWidth(y_label)) / 2, y_label, kInk, 1, true);
+  return f;
+}
+
+RgbImage BlankImage(int width, int height) {
+  RgbImage image;
+  image.width = std::max(width, 200);
+  image.height = std::max(height, 150);
+  image.pixels.assign(static_cast<size_t>(image.width) * image.height * 3, 255);
+  return image;
+}
+
+}  // namespace
+
+RgbImage RenderBarChart(const BarChart& chart) {
+  RgbImage image = BlankImage(chart.width, chart.height);
+  Canvas canvas(&image);
+  double hi = chart.y_max;
+  if (!(hi > 0)) {
+    for (double v : chart.values) hi = std::isfinite(v) ? std::max(hi, v) : hi;
+    hi = hi > 0 ? hi * 1.1 : 1.0;
+  }
+  const CategoryFrame f = DrawCategoryFrame(canvas, image, chart.title, chart.y_label, 0.0, hi);
+  const size_t n = chart.categories.size();
+  const double slot = n ? double(f.right - f.left) / n : 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    const int center = static_cast<int>(f.left + (i + 0.5) * slot);
+    const int half = static_cast<int>(slot * 0.3);
+    const double v = i < chart.values.size() ? chart.values[i] : NAN;
+    if (std::isfinite(v)) {
+      const int top = static_cast<int>(std::lround(f.Y(std::min(v, f.hi))));
+      canvas.Rect(center - half, top, center + half, f.bottom - 1, chart.rgb);
+      char text[32];
+      std::snprintf(text, sizeof(text), "%.3g", v);
+      canvas.Text(center - TextWidth(text) / 2, top - 12, text, 0x202020);
+    }
+    canvas.Text(
+        center - TextWidth(chart.categories[i]) / 2, f.bottom + 8, chart.categories[i], 0x202020);
+  }
+  return image;
+}
+
+RgbImage RenderBoxPlot(const BoxPlot& plot) {
+  RgbImage image = BlankImage(plot.width, plot.height);
+  Canvas canvas(&image);
+  std::vector<std::vector<double>> groups;
+  double lo = INFINITY, hi = -INFINITY;
+  for (const BoxGroup& g : plot.groups) {
+    std::vector<double> v;
+    for (double x : g.values)
+      if (std::isfinite(x)) v.push_back(x);
+    std::sort(v.begin(), v.end());
+    if (!v.empty()) lo = std::min(lo, v.front()), hi = std::max(hi, v.back());
+    groups.push_back(v);
+  }
+  if (std::isfinite(plot.reference_line)) {
+    lo = std::min(lo, plot.reference_line);
+    hi = std::max(hi, plot.reference_line);
+  }
+  if (!(lo <= hi)) lo = 0.0, hi = 1.0;
+  const double margin = hi > lo ? 0.08 * (hi - lo) : 0.5;
+  const CategoryFrame f =
+      DrawCategoryFrame(canvas, image, plot.title, plot.y_label, lo - margin, hi + margin);
+  if (std::isfinite(plot.reference_line)) {
+    const int v = static_cast<int>(std::lround(f.Y(plot.reference_line)));
+    for (int x = f.left; x < f.right; x += 8) canvas.Rect(x, v, x + 3, v, 0x909090);
+  }
+  const auto quantile = [](const std::vector<double>& v, double q) {
+    const double pos = q * (v.size() - 1);
+    const size_t i = static_cast<size_t>(pos);
+    return i + 1 < v.size() ? v[i] + (pos - i) * (v[i + 1] - v[i]) : v[i];
+  };
+  const size_t n = groups.size();
+  const double slot = n ? double(f.right - f.left) / n : 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    const int center = static_cast<int>(f.left + (i + 0.5) * slot);
+    const int half = static_cast<int>(slot * 0.25);
+    const std::vector<double>& v = groups[i];
+    const std::string label = plot.groups[i].name + " (" + std::to_string(v.size()) + ")";
+    canvas.Text(center - TextWidth(label) / 2, f.bottom + 8, label, 0x202020);
+    if (v.empty()) continue;
+    const double q1 = quantile(v, 0.25), q2 = quantile(v, 0.5), q3 = quantile(v, 0.75);
+    const double iqr = q3 - q1;
+    double w_lo = q1, w_hi = q3;
+    for (double x : v) {
+      if (x >= q1 - 1.5 * iqr) w_lo = std::min(w_lo, x);
+      if (x <= q3 + 1.5 * iqr) w_hi = std::max(w_hi, x);
+    }
+    const auto y = [&](double value) { return static_cast<int>(std::lround(f.Y(value))); };
+    canvas.Rect(center, y(w_hi), center, y(q3), 0x202020);
+    canvas.Rect(center, y(q1), center, y(w_lo), 0x202020);
+    canvas.Rect(center - half / 2, y(w_hi), center + half / 2, y(w_hi), 0x202020);
+    canvas.Rect(center - half / 2, y(w_lo), center + half / 2, y(w_lo), 0x202020);
+    canvas.Rect(center - half, y(q3), center + half, y(q1), plot.rgb);
+    canvas.Rect(center - half, y(q2) - 1, center + half, y(q2) + 1, 0x202020);
+    for (double x : v) {
+      if (x < w_lo || x > w_hi) canvas.Rect(center - 2, y(x) - 2, center + 2, y(x) + 2, 0xd62728);
+    }
+  }
+  return image;
+}
+
 void WritePng(const std::string& path, const RgbImage& image) {
   if (image.width <= 0 || image.height <= 0 ||
       image.pixels.size() != static_cast<size_t>(image.width) * image.height * 3) {

@@ -5,6 +5,7 @@
 // symbols; lower-case text is drawn in capitals). Written with libpng, atomically.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -38,6 +39,37 @@ struct RgbImage {
 };
 
 RgbImage RenderLinePlot(const LinePlot& plot);
+
+// One bar per category, labelled with its value.
+struct BarChart {
+  std::string title;
+  std::string y_label;
+  std::vector<std::string> categories;
+  std::vector<double> values;  // one per category
+  double y_max = 0.0;          // 0: from the data
+  uint32_t rgb = 0x1f77b4;
+  int width = 800;
+  int height = 500;
+};
+
+// Box plots side by side: median, quartiles, whiskers to the extremes within 1.5 IQR, outliers as
+// dots, and the group's count under its name.
+struct BoxGroup {
+  std::string name;
+  std::vector<double> values;  // non-finite values are skipped
+};
+struct BoxPlot {
+  std::string title;
+  std::string y_label;
+  std::vector<BoxGroup> groups;
+  double reference_line = NAN;  // a dashed horizontal line (e.g. 1 for ratios), NaN: none
+  uint32_t rgb = 0x1f77b4;
+  int width = 800;
+  int height = 500;
+};
+
+RgbImage RenderBarChart(const BarChart& chart);
+RgbImage RenderBoxPlot(const BoxPlot& plot);
 // Writes an 8-bit RGB PNG atomically; throws std::runtime_error naming the file on failure.
 void WritePng(const std::string& path, const RgbImage& image);
 void WriteLinePlotPng(const std::string& path, const LinePlot& plot);

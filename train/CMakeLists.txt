@@ -1,11 +1,9 @@
 # libtorch stays private: stages that use the evaluator include train/stability_evaluator.h only.
 find_package(Torch REQUIRED)
-find_package(PNG REQUIRED)
 
 gf_add_library(
   NAME gf_train
   SRCS
-    ../core/png_plot.cc
     metrics.cc
     model_file.cc
     network_options.cc
@@ -16,7 +14,7 @@ gf_add_library(
     trainer.cc
     training_data.cc
   PUBLIC_LINK gf_core gf_datasets gf_augment
-  PRIVATE_LINK ${TORCH_LIBRARIES} PNG::PNG nlohmann_json::nlohmann_json)
+  PRIVATE_LINK ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
 # Torch's headers warn about their own code; include them as system headers.
 target_include_directories(gf_train SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 

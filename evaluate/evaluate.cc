@@ -1,0 +1,232 @@
+#include "evaluate/evaluate.h"
+
+#include "core/errors.h"
+#include "core/file_utils.h"
+#include "core/grasp_file.h"
+#include "core/json_utils.h"
+#include "core/mesh_io.h"
+#include "core/observation_file.h"
+#include "core/options.h"
+#include "core/parallel.h"
+#include "core/progress.h"
+#include "core/rng.h"
+#include "datagen/datagen.h"
+#include "datasets/manifest.h"
+#include "evaluate/grasp_judge.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace gf {
+namespace {
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// The scene of `options.scene` with the object at a random pose on the table; written to `path`
+// so that refine (through --scene) and the judge see the same table.
+Scene WriteObjectScene(const EvaluateOptions& options,
+                       const std::string& object_id,
+                       const std::string& path) {
+  nlohmann::json json = ReadJsonFile(ResolveScenePath(options.scene));
+  Rng rng(options.seed, HashString(object_id + "/table_pose"));
+  const double x = rng.Uniform(options.table_x_min, options.table_x_max);
+  const double y = rng.Uniform(options.table_y_min, options.table_y_max);
+  const double yaw = rng.Uniform(-M_PI, M_PI);
+  json["name"] = json.value("name", std::string("scene")) + "/" + object_id;
+  json["object"] = {
+      {"frame", "T_world_obj"}, {"translation", {x, y, 0.0}}, {"rpy", {0.0, 0.0, yaw}}};
+  WriteJsonFile(path, json);
+  return LoadScene(path);
+}
+
+const std::vector<std::string>& KnownMethods() {
+  static const std::vector<std::string> names = {
+      "Base", "S", "S+E", "S+E+H", "S-logD", "MH", "GraspNet", "S-standard"};
+  return names;
+}
+
+}  // namespace
+
+RefineOptions MethodRefineOptions(const std::string& method, const EvaluateOptions& options) {
+  RefineOptions r;
+  r.model = options.model;
+  r.flow = options.flow;
+  r.sampler = options.sampler;
+  r.sampler.count = options.grasps;
+  r.execution = options.execution;
+  r.handover = options.handover;
+  r.top = 0;  // every base grasp is refined
+  r.print_top = 0;
+  r.quiet = true;
+  r.threads = options.threads;
+  r.classifiers = {"S"};
+  if (method == "Base") {
+    r.flow.steps = 0;  // scored and ranked by S, not moved
+  } else if (method == "S") {
+  } else if (method == "S+E") {
+    r.classifiers = {"S", "E"};
+  } else if (method == "S+E+H") {
+    r.classifiers = {"S", "E", "H"};
+  } else if (method == "S-logD") {
+    r.flow.divergence = "logD";
+  } else if (method == "MH") {
+    // Equal compute: one MH iteration costs one forward pass, a flow step one forward and one
+    // backward pass; the paper ran 135 MH iterations against 50 flow steps (2.7×).
+    r.flow.method = "mh";
+    r.flow.mh_steps = static_cast<int>(std::lround(2.7 * options.flow.steps));
+  } else if (method == "GraspNet") {
+    r.flow.method = "graspnet";
+  } else if (method == "S-standard") {
+    r.model = options.standard_model;
+  } else {
+    throw OptionError("option 'methods': unknown method '" + method +
+                      "' (Base, S, S+E, S+E+H, S-logD, MH, GraspNet, S-standard)");
+  }
+  return r;
+}
+
+void EvaluateOptions::Check() const {
+  CheckOption(!objects_dir.empty(), "objects", "a folder with manifest.json");
+  CheckOption(!observations_dir.empty(), "observations", "a folder of observation files");
+  CheckOption(!model.empty(), "model", "a gf-train model (the robust classifier)");
+  CheckOption(!output_dir.empty(), "output", "an output folder");
+  CheckOption(
+      split.empty() || split == "train" || split == "test", "split", "\"\", \"train\" or \"test\"");
+  for (const std::string& m : methods) {
+    CheckOption(
+        std::find(KnownMethods().begin(), KnownMethods().end(), m) != KnownMethods().end(),
+        "methods",
+        "names among Base, S, S+E, S+E+H, S-logD, MH, GraspNet, S-standard; got '" + m + "'");
+  }
+  CheckOption(grasps >= 1, "grasps", "at least 1 base grasp per object");
+  CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
+  CheckOption(table_x_min <= table_x_max && table_y_min <= table_y_max,
+              "table_x_min",
+              "min <= max for the object's table position");
+  sim.Check();
+  flow.Check();
+  sampler.Check();
+  execution.Check();
+  handover.Check();
+}
+
+void EvaluateOptions::Register(OptionRegistry* r) {
+  r->Add("objects", &objects_dir, "object set folder (manifest.json from gf-datasets)");
+  r->Add("observations", &observations_dir, "folder of observation files (gf-datasets render)");
+  r->Add("model", &model, "the robust stability model (gf-train output folder or model.pt)");
+  r->Add("standard_model", &standard_model, "the standard model, for S-standard ('' : skip it)");
+  r->Add("output", &output_dir, "report folder");
+  r->Add("split", &split, "objects evaluated: test, train or '' (all)");
+  r->Add("object_ids", &object_ids, "only these objects (empty: the whole split)");
+  r->Add("methods", &methods, "methods compared with Base: S,S+E,S+E+H,S-logD,MH,GraspNet,...");
+  r->Add("seed", &seed, "seed of object poses, base grasps and flow noise");
+  r->Add("grasps", &grasps, "base grasps per object (every one is refined)");
+  r->Add("threads", &threads, "worker threads (0: all cores)");
+  r->Add("progress", &progress, "show a progress bar");
+  r->Add("table_x_min", &table_x_min, "object position on the table, world x range, m");
+  r->Add("table_x_max", &table_x_max, "object position on the table, world x range, m");
+  r->Add("table_y_min", &table_y_min, "object position on the table, world y range, m");
+  r->Add("table_y_max", &table_y_max, "object position on the table, world y range, m");
+  r->Add("scene", &scene, "robot and table: configs/scenes/<name>.json or a path");
+  sim.Register(r);
+  flow.Register(r);
+  sampler.Register(r);
+  execution.Register(r);
+  handover.Register(r);
+}
+
+EvaluateSummary RunEvaluate(const EvaluateOptions& options) {
+  options.Check();
+  const auto start = std::chrono::steady_clock::now();
+  const GripperModel gripper = LoadGripper(ResolveGripperPath("franka_panda"));
+  const ObjectManifest manifest = ReadManifest(options.objects_dir + "/manifest.json");
+  const std::vector<const ObjectRecord*> objects =
+      SelectObjects(manifest, options.object_ids, options.split, ShardSpec{}, options.objects_dir);
+  CreateDirectories(options.output_dir);
+  WriteFileAtomically(options.output_dir + "/evaluate_options.json", OptionsToJson(options));
+
+  EvaluateSummary summary;
+  summary.methods = {"Base"};
+  for (const std::string& m : options.methods) {
+    if (m == "Base") continue;
+    if (m == "S-standard" && options.standard_model.empty()) {
+      spdlog::warn("evaluate: no --standard_model; S-standard is skipped");
+      continue;
+    }
+    summary.methods.push_back(m);
+  }
+  spdlog::info("evaluate: {} objects, {} base grasps each, methods {}",
+               objects.size(),
+               options.grasps,
+               fmt::join(summary.methods, ", "));
+  ProgressBar progress("evaluate", objects.size() * summary.methods.size(), options.progress);
+  for (const ObjectRecord* record : objects) {
+    const std::string& id = record->id;
+    try {
+      const std::string cloud = options.observations_dir + "/" + id + ".h5";
+      if (!FileExists(cloud)) throw InputError(cloud + ": no observation file for the object");
+      const std::string scene_path = options.output_dir + "/scenes/" + id + ".json";
+      CreateDirectories(options.output_dir + "/scenes");
+      Scene scene = WriteObjectScene(options, id, scene_path);
+      // The judge places the object by its mesh (refine, by its observed cloud: a few mm apart).
+      const TriangleMesh mesh = ReadObjectPly(options.objects_dir + "/" + record->mesh);
+      std::vector<Eigen::Vector3f> vertices;
+      for (const Eigen::Vector3d& v : mesh.vertices) vertices.push_back(v.cast<float>());
+      PlaceOnTable(vertices, &scene);
+      const std::string part = options.handover.PartFor(record->category);
+      ObjectLabelerOptions labeler;
+      labeler.sim = options.sim;
+      labeler.threads = options.threads;
+      labeler.hull_cache_dir = options.output_dir + "/.cache";
+      ExecutionOptions execution = options.execution;
+      execution.threads = ResolveThreadCount(options.threads);
+      GraspJudge judge(*record, options.objects_dir, gripper, labeler, scene, execution, part);
+
+      std::vector<OutcomeRow> object_rows;
+      const std::string base_path = options.output_dir + "/refined/Base/" + id + ".h5";
+      for (const std::string& method : summary.methods) {
+        RefineOptions r = MethodRefineOptions(method, options);
+        r.cloud = cloud;
+        r.category = record->category;
+        r.execution.scene = scene_path;
+        r.flow.seed = options.seed;
+        r.out = options.output_dir + "/refined/" + method + "/" + id + ".h5";
+        if (method != "Base") r.grasps = base_path;
+        CreateDirectories(options.output_dir + "/refined/" + method);
+        const RefineSummary refined = RunRefine(r);
+        std::vector<Eigen::Matrix4d> poses;
+        for (const RefinedGrasp& g : refined.ranked) poses.push_back(g.T_obj_grasp);
+        const std::vector<GraspOutcome> outcomes = judge.Judge(poses);
+        for (size_t k = 0; k < outcomes.size(); ++k) {
+          OutcomeRow row;
+          row.object_id = id;
+          row.category = record->category;
+          row.method = method;
+          row.rank = static_cast<int>(k);
+          row.initial_index = refined.ranked[k].initial_index;
+          row.p = refined.ranked[k].p;
+          row.stable = outcomes[k].stable;
+          row.executable = outcomes[k].executable;
+          row.away_from_part = outcomes[k].away_from_part;
+          row.has_part = judge.has_avoid_part();
+          object_rows.push_back(row);
+        }
+        progress.Advance();
+      }
+      summary.rows.insert(summary.rows.end(), object_rows.begin(), object_rows.end());
+    } catch (const std::exception& e) {
+      summary.objects_failed.emplace_back(id, e.what());
+    }
+  }
+  progress.Finish();
+  summary.seconds = SecondsSince(start);
+  for (const auto& [id, reason] : summary.objects_failed) spdlog::error("  {}: {}", id, reason);
+  return summary;
+}
+
+}  // namespace gf
