@@ -1,11 +1,14 @@
-// Does the grasp label converge as the simulation gets finer? Labels the same grasps at time step
-// dt/f and f× solver iterations for f = 1, 2, 4, 8 and prints the agreement of every pair.
+// Does the grasp label converge as the simulation gets finer? Labels the same grasps with several
+// simulation settings (time step dt/f, solver iterations) and prints the agreement of every pair
+// and each setting's trial rate on one core.
 //
 //   build/bin/gf-bench-sim-convergence [--objects DIR] [--trials 600]
+//       [--divisors 1,2,4,8 --iterations 20,40,80,160]
 //
-// If labels converged, agreement with f = 8 would rise towards 100 % as f grows; where it stays
-// flat, the label of those grasps is decided by chaotic contact events, not by the step size, and
-// no step size reproduces a finer reference. Without --objects it generates the demo object set.
+// The defaults are dt/f with f× iterations for f = 1, 2, 4, 8. If labels converged, agreement with
+// the finest setting would rise towards 100 % as f grows; where it stays flat, the label of those
+// grasps is decided by chaotic contact events rather than by the step size, and no step size
+// reproduces a finer reference. Without --objects it generates the demo object set.
 #include "core/cli.h"
 #include "core/mesh_io.h"
 #include "core/mesh_query.h"
@@ -16,6 +19,7 @@
 #include "datasets/manifest.h"
 #include "datasets/object_set.h"
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 
@@ -26,7 +30,11 @@ struct BenchOptions {
   std::string objects_dir;
   int trials = 600;
   uint64_t seed = 1;
+  std::vector<std::string> divisors = {"1", "2", "4", "8"};
+  std::vector<std::string> iterations = {"20", "40", "80", "160"};
   void Register(OptionRegistry* r) {
+    r->Add("divisors", &divisors, "time-step divisors f of the settings (dt/f)");
+    r->Add("iterations", &iterations, "solver iterations of the settings, one per divisor");
     r->Add("objects", &objects_dir, "object set folder (empty: generate the demo set)");
     r->Add("trials", &trials, "grasps reaching physics, spread over the objects");
     r->Add("seed", &seed, "candidate seed");
@@ -44,15 +52,22 @@ int Run(const BenchOptions& options) {
   }
   const ObjectManifest manifest = ReadManifest(objects + "/manifest.json");
   const GripperModel gripper = LoadGripper(ResolveGripperPath("franka_panda"));
-  const int factors[4] = {1, 2, 4, 8};
-  std::vector<GraspSimOptions> sims(4);
-  for (int k = 0; k < 4; ++k) {
-    sims[k].time_step /= factors[k];
-    sims[k].solver_iterations *= factors[k];
+  if (options.divisors.size() != options.iterations.size() || options.divisors.empty()) {
+    throw OptionError("option 'iterations': expected one entry per divisor");
+  }
+  const size_t m = options.divisors.size();
+  std::vector<GraspSimOptions> sims(m);
+  for (size_t k = 0; k < m; ++k) {
+    sims[k].time_step /= std::stod(options.divisors[k]);
+    sims[k].solver_iterations = std::stoi(options.iterations[k]);
+    sims[k].Check();
   }
   const int per_object = (options.trials + static_cast<int>(manifest.objects.size()) - 1) /
                          static_cast<int>(manifest.objects.size());
-  int64_t agree[4][4] = {}, held[4] = {}, compared = 0;
+  std::vector<std::vector<int64_t>> agree(m, std::vector<int64_t>(m, 0));
+  std::vector<int64_t> held(m, 0);
+  std::vector<double> seconds(m, 0.0);
+  int64_t compared = 0;
   for (const ObjectRecord& record : manifest.objects) {
     const TriangleMesh mesh = ReadObjectPly(objects + "/" + record.mesh);
     const MeshQuery query(mesh);
@@ -67,11 +82,15 @@ int Run(const BenchOptions& options) {
     for (int64_t i = 0; i < sampler.size() && done < per_object; ++i) {
       const GraspCandidate c = sampler.Get(i);
       if (LabelGeometry(query, gripper, c.T_obj_grasp) != GeometricLabel::kCandidate) continue;
-      bool labels[4];
-      for (int k = 0; k < 4; ++k) labels[k] = simulators[k]->Run(c.T_obj_grasp).held;
-      for (int a = 0; a < 4; ++a) {
+      std::vector<bool> labels(m);
+      for (size_t k = 0; k < m; ++k) {
+        const auto t0 = std::chrono::steady_clock::now();
+        labels[k] = simulators[k]->Run(c.T_obj_grasp).held;
+        seconds[k] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      }
+      for (size_t a = 0; a < m; ++a) {
         held[a] += labels[a];
-        for (int b = 0; b < 4; ++b) agree[a][b] += labels[a] == labels[b];
+        for (size_t b = 0; b < m; ++b) agree[a][b] += labels[a] == labels[b];
       }
       ++compared, ++done;
     }
@@ -79,13 +98,14 @@ int Run(const BenchOptions& options) {
   std::printf("label agreement over %lld grasps reaching physics (%zu objects)\n",
               static_cast<long long>(compared),
               manifest.objects.size());
-  std::printf("  %-18s", "dt/f, f x iters");
-  for (int f : factors) std::printf("   f=%d ", f);
-  std::printf("  held\n");
-  for (int a = 0; a < 4; ++a) {
-    std::printf("  f=%-16d", factors[a]);
-    for (int b = 0; b < 4; ++b) std::printf(" %5.1f%%", 100.0 * agree[a][b] / compared);
-    std::printf(" %5.1f%%\n", 100.0 * held[a] / compared);
+  std::printf("  %-16s", "dt/f : iters");
+  for (size_t b = 0; b < m; ++b) std::printf("  %8zu", b);
+  std::printf("     held  trials/s\n");
+  for (size_t a = 0; a < m; ++a) {
+    const std::string name = "dt/" + options.divisors[a] + " : " + options.iterations[a];
+    std::printf("  %zu %-14s", a, name.c_str());
+    for (size_t b = 0; b < m; ++b) std::printf("  %7.1f%%", 100.0 * agree[a][b] / compared);
+    std::printf("  %6.1f%%  %8.0f\n", 100.0 * held[a] / compared, compared / seconds[a]);
   }
   return 0;
 }
@@ -97,7 +117,7 @@ int main(int argc, char** argv) {
   gf::BenchOptions options;
   return gf::RunCommandLine(
       "gf-bench-sim-convergence",
-      "Label agreement between simulation step sizes dt/f (f = 1, 2, 4, 8).",
+      "Label agreement between simulation settings (time step, solver iterations).",
       argc,
       argv,
       1,
