@@ -13,6 +13,7 @@
 #include <pcl/io/ply_io.h>
 #include <pcl/point_types.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -72,6 +73,7 @@ std::vector<Eigen::Matrix4d> ReadCsvGrasps(const std::string& path) {
   std::vector<Eigen::Matrix4d> grasps;
   std::string line;
   int line_number = 0;
+  std::vector<int> columns;  // of T00..T33 when a header names them (gf-refine's own CSV)
   while (std::getline(in, line)) {
     ++line_number;
     if (line.empty() || line[0] == '#') continue;
@@ -91,8 +93,29 @@ std::vector<Eigen::Matrix4d> ReadCsvGrasps(const std::string& path) {
     if (values.empty()) continue;
     const std::string where = path + ": line " + std::to_string(line_number);
     if (!numeric) {
-      if (grasps.empty() && line_number == 1) continue;  // a header line
+      if (grasps.empty() && line_number == 1) {  // a header line
+        std::istringstream names(line);
+        std::vector<std::string> header;
+        for (std::string name; names >> name;) header.push_back(name);
+        for (int k = 0; k < 16; ++k) {
+          const std::string want = "T" + std::to_string(k / 4) + std::to_string(k % 4);
+          const auto it = std::find(header.begin(), header.end(), want);
+          if (it != header.end()) columns.push_back(static_cast<int>(it - header.begin()));
+        }
+        if (columns.size() != 16) columns.clear();
+        continue;
+      }
       throw InputError(where + ": expected 16 numbers (a row-major 4x4 pose)");
+    }
+    if (!columns.empty()) {
+      std::vector<double> picked;
+      for (int column : columns) {
+        if (column >= static_cast<int>(values.size())) {
+          throw InputError(where + ": expected a value in column " + std::to_string(column + 1));
+        }
+        picked.push_back(values[column]);
+      }
+      values = picked;
     }
     if (values.size() != 16) {
       throw InputError(where + ": expected 16 numbers (a row-major 4x4 pose), got " +

@@ -100,8 +100,8 @@ bool Antipodal(const CloudView& cloud,
   int left = 0, right = 0;
   for (size_t k : inside) {
     const double nx = (R_obj_grasp.transpose() * cloud.normals[indices[k]].cast<double>()).x();
-    if (points_grasp[k].x() < x_min + 0.003 && nx <= -cos_friction) ++left;
-    if (points_grasp[k].x() > x_max - 0.003 && nx >= cos_friction) ++right;
+    if (points_grasp[k].x() < x_min + options.contact_band && nx <= -cos_friction) ++left;
+    if (points_grasp[k].x() > x_max - options.contact_band && nx >= cos_friction) ++right;
   }
   return left >= options.min_contact_points && right >= options.min_contact_points;
 }
@@ -190,7 +190,7 @@ std::optional<Eigen::Matrix4d> AntipodalAttempt(const CloudView& cloud,
   for (size_t j = 0; j < cloud.points.size(); ++j) {
     const Eigen::Vector3d v = cloud.points[j].cast<double>() - p;
     const double s = v.dot(axis);
-    if (s < 0.003 || s > gripper.max_opening - 0.004) continue;
+    if (s < 0.002 || s > gripper.max_opening - 0.004) continue;
     if ((v - s * axis).norm() > options.pair_radius) continue;
     if (cloud.normals[j].cast<double>().dot(axis) < cos_friction) continue;
     best = std::max(best, s);
@@ -226,6 +226,7 @@ void SamplerOptions::Check() const {
   CheckOption(
       friction_angle > 0.0 && friction_angle < 1.5, "friction_angle", "an angle in (0, 1.5) rad");
   CheckOption(min_contact_points >= 1, "min_contact_points", "an integer >= 1");
+  CheckOption(contact_band > 0.0, "contact_band", "a positive distance (m)");
   CheckOption(pair_radius > 0.0, "pair_radius", "a positive radius (m)");
   CheckOption(collision_margin >= 0.0, "collision_margin", "a margin >= 0 m");
 }
@@ -241,6 +242,7 @@ void SamplerOptions::Register(OptionRegistry* r) {
   r->Add("gpd_init_bite", &init_bite, "GPD initial bite, m");
   r->Add("friction_angle", &friction_angle, "antipodal friction-cone half-angle, rad");
   r->Add("min_contact_points", &min_contact_points, "GPD antipodal test: points per finger side");
+  r->Add("contact_band", &contact_band, "GPD antipodal test: contact band at each side, m");
   r->Add("pair_radius", &pair_radius, "antipodal sampler: opposite-point distance to the line, m");
   r->Add("collision_margin", &collision_margin, "gripper-cloud collision margin, m");
 }

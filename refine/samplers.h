@@ -33,14 +33,17 @@ struct SamplerOptions {
   std::string sampler = "gpd";  // gpd | antipodal | uniform
   int count = 200;              // grasps to return (fewer if the attempts run out)
   int max_attempts_per_grasp = 30;
-  double normal_radius = 0.01;      // m, PCL normal estimation
-  double frame_radius = 0.01;       // m, GPD local frame
-  int orientations = 8;             // GPD hand rotations about the curvature axis
-  int finger_placements = 10;       // GPD lateral placements
-  double init_bite = 0.01;          // m the fingertips reach past the sampled point at first
-  double friction_angle = 0.35;     // rad (20°), antipodal test
-  int min_contact_points = 3;       // per finger side
-  double pair_radius = 0.004;       // m, antipodal sampler: opposite point off the closing line
+  double normal_radius = 0.02;   // m, PCL normal estimation
+  double frame_radius = 0.015;   // m, GPD local frame
+  int orientations = 8;          // GPD hand rotations about the curvature axis
+  int finger_placements = 10;    // GPD lateral placements
+  double init_bite = 0.01;       // m the fingertips reach past the sampled point at first
+  double friction_angle = 0.35;  // rad (20°), antipodal test
+  // Rendered observations hold ~1000 points (about 1 cm apart on a hammer), so the defaults are
+  // looser than GPD's (6 points within 3 mm) and the radii wider than for a dense camera cloud.
+  int min_contact_points = 1;       // per finger side
+  double contact_band = 0.005;      // m: contact points lie this close to the extreme of their side
+  double pair_radius = 0.008;       // m, antipodal sampler: opposite point off the closing line
   double collision_margin = 0.001;  // m
   int threads = 1;
   void Check() const;

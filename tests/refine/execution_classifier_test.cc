@@ -1,0 +1,133 @@
+#include "refine/execution_classifier.h"
+
+#include "core/gripper.h"
+#include "core/rng.h"
+#include "refine/flow.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+
+namespace gf {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+Scene TestScene() {
+  Scene scene = LoadScene(ResolveScenePath("panda_table"));
+  scene.T_world_obj(2, 3) = 0.0;  // object frame on the table, 0.5 m in front of the robot
+  return scene;
+}
+
+GripperModel Panda() { return LoadGripper(ResolveGripperPath("franka_panda")); }
+
+// A top-down grasp whose pads are centred `height` above the table at (x, y) of the object frame.
+Vector6d TopDown(double x, double y, double height, double yaw = 0.0) {
+  Vector6d g;
+  g << x, y, height + 0.1034, kPi, 0.0, yaw;
+  return g;
+}
+
+TEST(ExecutionClassifier, TopDownGraspInFrontIsReachableAndItsIkReproducesThePose) {
+  const ExecutionClassifier e(TestScene(), Panda(), {});
+  const ExecutionDetail d = e.Explain(TopDown(0.0, 0.0, 0.05));
+  EXPECT_TRUE(d.reachable);
+  EXPECT_GT(d.manipulability, 0.04);
+  EXPECT_NEAR(d.logit, 100.0 * (d.manipulability - 0.04), 1e-9);
+  EXPECT_GT(Sigmoid(d.logit), 0.5);
+  EXPECT_LT(
+      (PandaForward(d.q_grasp) - e.FlangePose(TopDown(0.0, 0.0, 0.05), 0.0)).cwiseAbs().maxCoeff(),
+      1e-6);
+  EXPECT_LT((PandaForward(d.q_pregrasp) - e.FlangePose(TopDown(0.0, 0.0, 0.05), 0.1))
+                .cwiseAbs()
+                .maxCoeff(),
+            1e-6);
+  // The pre-grasp is 10 cm above the grasp for a top-down approach.
+  EXPECT_NEAR(PandaForward(d.q_pregrasp)(2, 3) - PandaForward(d.q_grasp)(2, 3), 0.1, 1e-6);
+  EXPECT_EQ(JointLimitViolation(d.q_grasp), 0.0);
+}
+
+TEST(ExecutionClassifier, GripperInTheTableIsNotExecutable) {
+  const ExecutionClassifier e(TestScene(), Panda(), {});
+  const ExecutionDetail d = e.Explain(TopDown(0.0, 0.0, -0.02));  // pads 2 cm below the top
+  EXPECT_FALSE(d.reachable);
+  EXPECT_GT(d.table_penetration, 0.02);
+  EXPECT_LT(Sigmoid(d.logit), 1e-6);
+  // From below the table (approach +z): the hand sits in the table.
+  Vector6d below;
+  below << 0.0, 0.0, -0.15, 0.0, 0.0, 0.0;
+  EXPECT_LT(Sigmoid(e.Explain(below).logit), 1e-6);
+}
+
+TEST(ExecutionClassifier, UnreachableScoreFallsSmoothlyWithDistance) {
+  const ExecutionClassifier e(TestScene(), Panda(), {});
+  double previous = 1e9;
+  for (double x : {0.45, 0.55, 0.65, 0.75}) {  // 0.95 … 1.25 m from the base
+    const ExecutionDetail d = e.Explain(TopDown(x, 0.0, 0.05));
+    EXPECT_FALSE(d.reachable) << x;
+    EXPECT_LT(d.logit, previous) << x;
+    EXPECT_TRUE(std::isfinite(d.logit));
+    previous = d.logit;
+  }
+}
+
+TEST(ExecutionClassifier, GradientMatchesFiniteDifferencesOfTheFullScore) {
+  ExecutionOptions options;
+  const ExecutionClassifier e(TestScene(), Panda(), options);
+  Rng rng(21);
+  int checked = 0, matched = 0;
+  for (int trial = 0; trial < 16; ++trial) {
+    // Around the object, some reachable, some beyond reach, tilted approaches.
+    Vector6d g = TopDown(rng.Uniform(-0.2, 0.5), rng.Uniform(-0.3, 0.3), rng.Uniform(0.03, 0.2));
+    g[3] += rng.Uniform(-0.6, 0.6);
+    g[4] += rng.Uniform(-0.6, 0.6);
+    g[5] = rng.Uniform(-kPi, kPi);
+    std::vector<double> logits;
+    std::vector<Vector6d> grads;
+    e.Evaluate({g}, &logits, &grads);
+    Vector6d numeric;
+    for (int k = 0; k < 6; ++k) {
+      Vector6d p = g, m = g;
+      p[k] += 1e-5;
+      m[k] -= 1e-5;
+      numeric[k] = (e.Explain(p).logit - e.Explain(m).logit) / 2e-5;
+    }
+    ++checked;
+    const double error = (grads[0] - numeric).norm();
+    if (error <= 1e-3 * (1.0 + numeric.norm())) ++matched;
+    EXPECT_GT(grads[0].norm(), 0.0);
+  }
+  // Only grasps whose best (q7, branch) changes within ±1e-5 may differ: rare.
+  EXPECT_GE(matched, checked - 1) << matched << " of " << checked;
+}
+
+TEST(ExecutionClassifier, FlowPullsUnreachableGraspsTowardTheRobot) {
+  const ExecutionClassifier e(TestScene(), Panda(), {});
+  FlowOptions options;
+  options.steps = 30;
+  options.eta_translation = 1e-4;
+  options.eta_rotation = 1e-3;
+  const std::vector<Vector6d> start = {TopDown(0.5, 0.0, 0.05), TopDown(0.45, 0.2, 0.08)};
+  const ScoreBatch before = ScoreGrasps({&e}, start, false);
+  const FlowResult result = RunGraspFlow({&e}, start, options);
+  for (size_t i = 0; i < start.size(); ++i) {
+    EXPECT_GT(result.final_scores.logits[0][i], before.logits[0][i] + 1.0);
+    EXPECT_LT(result.grasps[i][0], start[i][0]);  // moved back toward the base
+  }
+}
+
+TEST(ExecutionClassifier, EvaluationCostStaysSmall) {
+  const ExecutionClassifier e(TestScene(), Panda(), {});
+  std::vector<Vector6d> grasps(20, TopDown(0.0, 0.0, 0.05));
+  std::vector<double> logits;
+  std::vector<Vector6d> grads;
+  const auto start = std::chrono::steady_clock::now();
+  e.Evaluate(grasps, &logits, &grads);
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_LT(ms / grasps.size(), 20.0);  // per grasp with gradient, one thread (generous bound)
+}
+
+}  // namespace
+}  // namespace gf

@@ -1,0 +1,212 @@
+#include "refine/refine.h"
+
+#include "core/errors.h"
+#include "core/file_utils.h"
+#include "core/grasp_file.h"
+#include "core/observation_file.h"
+#include "core/options.h"
+#include "refine/cloud_input.h"
+#include "refine/refine_output.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+namespace gf {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string TempDir(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("gf_refine_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir.string();
+}
+
+// A hammer-like labelled cloud: a 20 × 2.5 × 2.5 cm handle box along −x (label 1) and a
+// 3 × 10 × 2.5 cm head at +x (label 0), points on the surfaces ~5 mm apart.
+ObservationSet HammerObservation() {
+  ObservationSet set;
+  set.object_id = "hammer_007";
+  set.part_names = {"head", "handle"};
+  ObservedCloud cloud;
+  const auto box = [&](Eigen::Vector3f lo, Eigen::Vector3f hi, int label) {
+    const float step = 0.005f;
+    for (float x = lo.x(); x <= hi.x() + 1e-6f; x += step)
+      for (float y = lo.y(); y <= hi.y() + 1e-6f; y += step)
+        for (float z = lo.z(); z <= hi.z() + 1e-6f; z += step) {
+          const bool surface = x - lo.x() < step || hi.x() - x < step || y - lo.y() < step ||
+                               hi.y() - y < step || z - lo.z() < step || hi.z() - z < step;
+          if (!surface) continue;
+          cloud.points_obj.emplace_back(x, y, z);
+          cloud.part_labels.push_back(label);
+        }
+  };
+  box({-0.20f, -0.0125f, 0.0f}, {0.0f, 0.0125f, 0.025f}, 1);
+  box({0.0f, -0.05f, 0.0f}, {0.03f, 0.05f, 0.025f}, 0);
+  cloud.T_obj_camera.push_back(Eigen::Matrix4d::Identity());
+  set.clouds.push_back(cloud);
+  return set;
+}
+
+RefineOptions BaseOptions(const std::string& dir) {
+  const std::string cloud = dir + "/hammer_007.h5";
+  WriteObservationFile(cloud, HammerObservation());
+  RefineOptions options;
+  options.cloud = cloud;
+  options.classifiers = {"E", "H"};
+  options.sampler.sampler = "antipodal";
+  options.sampler.count = 40;
+  options.top = 8;
+  options.out = dir + "/out/refined.h5";
+  options.threads = 2;
+  options.quiet = true;
+  return options;
+}
+
+TEST(RunRefine, RefinesRanksAndWritesReadableFiles) {
+  const std::string dir = TempDir("run");
+  RefineOptions options = BaseOptions(dir);
+  options.flow.trajectories = true;
+  const RefineSummary summary = RunRefine(options);
+  ASSERT_EQ(summary.ranked.size(), 8u);
+  EXPECT_EQ(summary.initial, 40);
+  EXPECT_GE(summary.mean_p_after, summary.mean_p_before);
+  for (size_t i = 1; i < summary.ranked.size(); ++i) {
+    EXPECT_GE(summary.ranked[i - 1].p, summary.ranked[i].p);  // ranked
+  }
+  for (const RefinedGrasp& g : summary.ranked) {
+    ASSERT_EQ(g.scores.size(), 2u);
+    EXPECT_NEAR(g.p, g.scores[0] * g.scores[1], 1e-9);
+  }
+  // The handover classifier pushes grasps off the handle: the best grasp is > 4 cm from its
+  // centroid (−0.1, 0, 0.0125).
+  const Eigen::Vector3d centre = summary.ranked[0].T_obj_grasp.topRightCorner<3, 1>() +
+                                 0.1034 * summary.ranked[0].T_obj_grasp.block<3, 1>(0, 2);
+  EXPECT_GT((centre - Eigen::Vector3d(-0.1, 0.0, 0.0125)).norm(), 0.04);
+  const GraspSet set = ReadGraspFile(options.out);
+  ASSERT_EQ(set.size(), 8u);
+  EXPECT_LT((set.T_obj_grasp[0] - summary.ranked[0].T_obj_grasp).norm(), 1e-12);
+  EXPECT_EQ(set.producer, "gf-refine 0.1.0");
+  std::ifstream csv(CsvPath(options.out));
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("rank,initial_index,p,p_E,p_H,initial_p,initial_p_E,initial_p_H,tx", 0),
+            0u);
+  int lines = 0;
+  for (std::string line; std::getline(csv, line);) ++lines;
+  EXPECT_EQ(lines, 8);
+  EXPECT_TRUE(FileExists(OptionsPath(options.out)));
+  EXPECT_TRUE(FileExists(TrajectoryPath(options.out)));
+  // The refined grasps read back as initial grasps (h5 and CSV) for another run.
+  EXPECT_EQ(ReadInitialGrasps(options.out).size(), 8u);
+  fs::remove_all(dir);
+}
+
+TEST(RunRefine, SameSeedSameOutputForAnyThreadCount) {
+  const std::string dir = TempDir("determinism");
+  RefineOptions options = BaseOptions(dir);
+  options.threads = 1;
+  const RefineSummary a = RunRefine(options);
+  options.threads = 2;
+  const RefineSummary b = RunRefine(options);
+  ASSERT_EQ(a.ranked.size(), b.ranked.size());
+  for (size_t i = 0; i < a.ranked.size(); ++i)
+    EXPECT_EQ(a.ranked[i].T_obj_grasp, b.ranked[i].T_obj_grasp);
+  fs::remove_all(dir);
+}
+
+TEST(RunRefine, BaselinesRunFromAGraspFile) {
+  const std::string dir = TempDir("baselines");
+  RefineOptions options = BaseOptions(dir);
+  RunRefine(options);
+  options.grasps = CsvPath(options.out);  // refine the CSV of the first run again
+  options.out = dir + "/mh.h5";
+  options.flow.method = "mh";
+  options.flow.mh_steps = 0;  // equal compute
+  const RefineSummary mh = RunRefine(options);
+  EXPECT_GE(mh.mh_steps, 1);
+  EXPECT_EQ(mh.initial, 8);
+  options.flow.method = "graspnet";
+  options.out = dir + "/graspnet.h5";
+  EXPECT_EQ(RunRefine(options).ranked.size(), 8u);
+  fs::remove_all(dir);
+}
+
+TEST(RunRefine, BadInputsGetClearErrors) {
+  const std::string dir = TempDir("errors");
+  RefineOptions options = BaseOptions(dir);
+  // Unknown classifier, S without a model, bad output name.
+  options.classifiers = {"S", "X"};
+  EXPECT_THROW(options.Check(), OptionError);
+  options.classifiers = {"S"};
+  EXPECT_THROW(options.Check(), OptionError);
+  options = BaseOptions(dir);
+  // A cloud with a NaN point.
+  ObservationSet set = HammerObservation();
+  std::vector<Eigen::Vector3f> points = set.clouds[0].points_obj;
+  points[5].x() = std::numeric_limits<float>::quiet_NaN();
+  WritePcdWithLabels(dir + "/nan.pcd", points, set.clouds[0].part_labels);
+  options.cloud = dir + "/nan.pcd";
+  try {
+    RunRefine(options);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("point 5 is not finite"), std::string::npos) << e.what();
+  }
+  // An empty cloud.
+  WritePcdWithLabels(dir + "/empty.pcd", {}, {});
+  options.cloud = dir + "/empty.pcd";
+  EXPECT_THROW(RunRefine(options), InputError);
+  // NaN grasps in a CSV file.
+  options = BaseOptions(dir);
+  WriteFileAtomically(dir + "/nan.csv", "1,0,0,0,0,1,0,0,0,0,1,nan,0,0,0,1\n");
+  options.grasps = dir + "/nan.csv";
+  try {
+    RunRefine(options);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("line 1"), std::string::npos) << e.what();
+  }
+  // H on a cloud without labels, and on a category without a handover part.
+  std::vector<int32_t> no_labels;
+  options = BaseOptions(dir);
+  WritePcdWithLabels(dir + "/plain.pcd", set.clouds[0].points_obj, no_labels);
+  options.cloud = dir + "/plain.pcd";  // a 'label' field of zeros, but no --part_names
+  EXPECT_THROW(RunRefine(options), InputError);
+  options = BaseOptions(dir);
+  options.category = "mug";
+  EXPECT_THROW(RunRefine(options), InputError);
+  fs::remove_all(dir);
+}
+
+TEST(CloudInput, PcdLabelsAndGraspFormats) {
+  const std::string dir = TempDir("input");
+  const ObservationSet set = HammerObservation();
+  WritePcdWithLabels(dir + "/c.pcd", set.clouds[0].points_obj, set.clouds[0].part_labels);
+  const ObjectCloud cloud = LoadObjectCloud(dir + "/c.pcd", 0, {"head", "handle"});
+  ASSERT_EQ(cloud.points.size(), set.clouds[0].points_obj.size());
+  EXPECT_EQ(cloud.labels, set.clouds[0].part_labels);
+  EXPECT_EQ(cloud.object_id, "c");
+  EXPECT_EQ(CategoryFromObjectId("hammer_007"), "hammer");
+  EXPECT_EQ(CategoryFromObjectId("my-mug"), "my-mug");
+  WriteFileAtomically(dir + "/g.json",
+                      "{\"grasps\": [[[1,0,0,0.1],[0,1,0,0],[0,0,1,0],[0,0,0,1]]]}");
+  const std::vector<Eigen::Matrix4d> grasps = ReadInitialGrasps(dir + "/g.json");
+  ASSERT_EQ(grasps.size(), 1u);
+  EXPECT_EQ(grasps[0](0, 3), 0.1);
+  WriteFileAtomically(dir + "/bad.json", "[[[1,0,0,null],[0,1,0,0],[0,0,1,0],[0,0,0,1]]]");
+  EXPECT_THROW(ReadInitialGrasps(dir + "/bad.json"), InputError);
+  WriteFileAtomically(dir + "/skew.csv", "2,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1\n");
+  EXPECT_THROW(ReadInitialGrasps(dir + "/skew.csv"), InputError);
+  EXPECT_THROW(LoadObjectCloud(dir + "/missing.ply", 0), InputError);
+  EXPECT_THROW(LoadObjectCloud(dir + "/g.json", 0), InputError);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace gf
