@@ -11,6 +11,9 @@ endif()
 
 # ---- train ----
 if(TARGET gf_train)
+  find_package(Torch REQUIRED)
+  gf_add_executable(NAME gf-bench-train SRCS train_bench.cc LINK gf_train ${TORCH_LIBRARIES})
+  target_include_directories(gf-bench-train SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 endif()
 
 # ---- refine ----

@@ -4,6 +4,7 @@ find_package(Torch REQUIRED)
 gf_add_library(
   NAME gf_train
   SRCS
+    fused_ops.cc
     metrics.cc
     model_file.cc
     network_options.cc

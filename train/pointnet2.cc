@@ -1,7 +1,9 @@
 #include "train/pointnet2.h"
 
-#include "core/parallel.h"
+#include "train/fused_ops.h"
 #include "train/point_sampling.h"
+
+#include <ATen/Parallel.h>
 
 namespace gf {
 
@@ -18,7 +20,7 @@ Grouping ComputeGrouping(
   int64_t* b1_out = g.sa1_ball.data_ptr<int64_t>();
   int64_t* c2_out = g.sa2_centroids.data_ptr<int64_t>();
   int64_t* b2_out = g.sa2_ball.data_ptr<int64_t>();
-  ParallelFor(static_cast<size_t>(batch), threads, [&](size_t b, int) {
+  const auto group_one = [&](int64_t b) {
     const float* cloud = xyz + b * points * 3;
     const std::vector<int32_t> fps1 = FarthestPointSample(cloud, points, s1);
     std::vector<float> c1(static_cast<size_t>(s1) * 3);
@@ -32,11 +34,17 @@ Grouping ComputeGrouping(
       for (int k = 0; k < 3; ++k) c2[3 * j + k] = c1[3 * fps2[j] + k];
     const std::vector<int32_t> ball2 =
         BallQuery(c1.data(), s1, c2.data(), s2, static_cast<float>(o.sa2_radius), k2);
-    const int64_t off1 = int64_t(b) * points, off2 = int64_t(b) * s1;
+    const int64_t off1 = b * points, off2 = b * s1;
     for (int j = 0; j < s1; ++j) c1_out[b * s1 + j] = off1 + fps1[j];
     for (size_t j = 0; j < ball1.size(); ++j) b1_out[b * ball1.size() + j] = off1 + ball1[j];
     for (int j = 0; j < s2; ++j) c2_out[b * s2 + j] = off2 + fps2[j];
     for (size_t j = 0; j < ball2.size(); ++j) b2_out[b * ball2.size() + j] = off2 + ball2[j];
+  };
+  // libtorch's own thread pool (at most `threads` of it): a second pool of threads would fight
+  // libtorch's spinning OpenMP workers for the cores.
+  const int64_t grain = std::max<int64_t>(1, batch / std::max(1, threads));
+  at::parallel_for(0, batch, grain, [&](int64_t first, int64_t last) {
+    for (int64_t b = first; b < last; ++b) group_one(b);
   });
   return g;
 }
@@ -78,6 +86,56 @@ GraspEvaluatorNetImpl::Layer& GraspEvaluatorNetImpl::AddLayer(const std::string&
   return layers_.back();
 }
 
+// Batch-norm over the rows of a channels-last [rows, channels] tensor: libtorch's CPU kernel
+// walks each channel with a stride of `channels`, which is slow for many rows and few channels;
+// these reductions and the fused scale-and-shift run along contiguous rows. Same statistics,
+// running averages and parameters as torch::nn::BatchNorm1d (whose module holds them).
+torch::Tensor BatchNormRows(torch::nn::BatchNorm1dImpl& bn, const torch::Tensor& x, bool training) {
+  torch::Tensor scale, shift;
+  const double eps = bn.options.eps();
+  if (training) {
+    const auto [var, mean] = torch::var_mean(x, {0}, /*unbiased=*/false, /*keepdim=*/false);
+    {
+      torch::NoGradGuard no_grad;
+      const double m = bn.options.momentum().value();
+      const double rows = static_cast<double>(x.size(0));
+      bn.running_mean.mul_(1.0 - m).add_(mean.detach(), m);
+      bn.running_var.mul_(1.0 - m).add_(var.detach(), m * rows / std::max(rows - 1.0, 1.0));
+      bn.num_batches_tracked.add_(1);
+    }
+    scale = bn.weight * torch::rsqrt(var + eps);
+    shift = bn.bias - mean * scale;
+  } else {
+    scale = bn.weight * torch::rsqrt(bn.running_var + eps);
+    shift = bn.bias - bn.running_mean * scale;
+  }
+  return torch::addcmul(shift, x, scale);
+}
+
+torch::Tensor MaxOverGroups(const torch::Tensor& x, int64_t group) {
+  if (x.device().is_cpu() && x.scalar_type() == torch::kFloat32) return GroupMax(x, group);
+  return std::get<0>(x.view({x.size(0) / group, group, x.size(1)}).max(1));
+}
+
+// Batch-norm + ReLU of a layer's linear output: fused on the CPU in training.
+torch::Tensor NormRelu(torch::nn::BatchNorm1dImpl& bn, const torch::Tensor& x, bool training) {
+  if (training && x.device().is_cpu() && x.scalar_type() == torch::kFloat32) {
+    {
+      torch::NoGradGuard no_grad;
+      bn.num_batches_tracked.add_(1);
+    }
+    return BatchNormReluTraining(x,
+                                 bn.weight,
+                                 bn.bias,
+                                 bn.running_mean,
+                                 bn.running_var,
+                                 bn.options.momentum().value(),
+                                 bn.options.eps());
+  }
+  torch::Tensor y = BatchNormRows(bn, x, training);
+  return torch::relu_(y);
+}
+
 torch::Tensor GraspEvaluatorNetImpl::Apply(size_t index,
                                            const torch::Tensor& x,
                                            const std::vector<FoldedLinear>* folded) {
@@ -88,7 +146,7 @@ torch::Tensor GraspEvaluatorNetImpl::Apply(size_t index,
     y = torch::addmm(f.bias, x, f.weight.t());
   } else {
     y = layer.linear->forward(x);
-    if (layer.norm) y = layer.norm->forward(y);
+    return layer.norm ? NormRelu(*layer.norm, y, is_training()) : y;
   }
   if (layer.norm) y = torch::relu_(y);
   return y;
@@ -114,10 +172,9 @@ torch::Tensor GraspEvaluatorNetImpl::GroupedLevel(const torch::Tensor& xyz_rows,
       torch::matmul(xyz_rows.index_select(0, centroids), weight.narrow(1, 0, 3).t());
   torch::Tensor x = per_point.index_select(0, ball).view({rows, group, width});
   x = (x - per_centroid.unsqueeze(1) + bias).view({rows * group, width});
-  if (!folded) x = layer.norm->forward(x);
-  x = torch::relu_(x);
+  x = folded ? torch::relu_(x) : NormRelu(*layer.norm, x, is_training());
   for (size_t i = first + 1; i < first + count; ++i) x = Apply(i, x, folded);
-  return std::get<0>(x.view({rows, group, x.size(1)}).max(1));
+  return MaxOverGroups(x, group);
 }
 
 NetworkOutput GraspEvaluatorNetImpl::Forward(const torch::Tensor& xyz,
@@ -142,7 +199,7 @@ NetworkOutput GraspEvaluatorNetImpl::Forward(const torch::Tensor& xyz,
   const torch::Tensor xyz2 = xyz1.index_select(0, g.sa2_centroids);
   torch::Tensor x = torch::cat({xyz2, l2}, 1);
   for (size_t i = sa3_; i < sa3_ + sa3_count_; ++i) x = Apply(i, x, folded);
-  x = std::get<0>(x.view({batch, options_.sa2_centroids, x.size(1)}).max(1));
+  x = MaxOverGroups(x, options_.sa2_centroids);
   const torch::Tensor trunk = Apply(trunk_, x, folded);
   torch::Tensor h = trunk;
   for (size_t i = head_; i < head_ + head_count_ + 1; ++i) h = Apply(i, h, folded);

@@ -3,6 +3,7 @@
 #include "core/errors.h"
 #include "core/file_utils.h"
 #include "core/rng.h"
+#include "train/fused_ops.h"
 #include "train/model_file.h"
 #include "train/pointnet2.h"
 #include "train/training_data.h"
@@ -50,6 +51,7 @@ StabilityEvaluator::~StabilityEvaluator() = default;
 std::unique_ptr<StabilityEvaluator> StabilityEvaluator::Load(const std::string& model_path) {
   std::string path = model_path;
   if (!path.empty() && FileExists(path + "/model.pt")) path += "/model.pt";
+  KeepFreedMemoryInProcess();
   ModelFile file = ReadModelFile(path);
   auto impl = std::make_unique<Impl>();
   impl->net = file.net;

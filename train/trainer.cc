@@ -5,6 +5,7 @@
 #include "core/gripper.h"
 #include "core/parallel.h"
 #include "core/progress.h"
+#include "train/fused_ops.h"
 #include "train/model_file.h"
 #include "train/pointnet2.h"
 
@@ -201,6 +202,7 @@ TrainSummary Train(const TrainingData& data,
                    const TrainOptions& options,
                    const GripperModel& gripper) {
   options.Check();
+  KeepFreedMemoryInProcess();
   const auto start_time = std::chrono::steady_clock::now();
   const int threads = ResolveThreadCount(options.threads);
   torch::set_num_threads(threads);

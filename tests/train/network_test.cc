@@ -2,6 +2,7 @@
 #include "core/errors.h"
 #include "core/file_utils.h"
 #include "core/gripper.h"
+#include "train/fused_ops.h"
 #include "train/model_file.h"
 #include "train/pointnet2.h"
 #include "train/stability_evaluator.h"
@@ -69,6 +70,43 @@ struct Fixture {
     return ::testing::TempDir() + "/gf_train_net_" + std::to_string(getpid()) + "/" + name;
   }
 };
+
+// The hand-written kernels against libtorch's own batch_norm + relu and max, forward and backward.
+TEST(FusedOps, BatchNormReluAndGroupMaxMatchLibtorch) {
+  torch::manual_seed(1);
+  for (int64_t rows : {7, 3000}) {
+    const int64_t channels = 13;
+    const torch::Tensor x0 = torch::randn({rows, channels}) * 3 + 1;
+    const torch::Tensor gamma0 = torch::rand({channels}) + 0.5, beta0 = torch::randn({channels});
+    const torch::Tensor gy = torch::randn({rows, channels});
+    torch::Tensor mean_a = torch::zeros({channels}), var_a = torch::ones({channels});
+    torch::Tensor mean_b = mean_a.clone(), var_b = var_a.clone();
+    auto x = x0.clone().set_requires_grad(true), g = gamma0.clone().set_requires_grad(true),
+         b = beta0.clone().set_requires_grad(true);
+    const torch::Tensor ya = BatchNormReluTraining(x, g, b, mean_a, var_a, 0.1, 1e-5);
+    ya.backward(gy);
+    auto x2 = x0.clone().set_requires_grad(true), g2 = gamma0.clone().set_requires_grad(true),
+         b2 = beta0.clone().set_requires_grad(true);
+    const torch::Tensor yb =
+        torch::relu(torch::batch_norm(x2, g2, b2, mean_b, var_b, true, 0.1, 1e-5, false));
+    yb.backward(gy);
+    EXPECT_LT((ya - yb).abs().max().item<double>(), 1e-4) << rows;
+    EXPECT_LT((x.grad() - x2.grad()).abs().max().item<double>(), 1e-4) << rows;
+    EXPECT_LT((g.grad() - g2.grad()).abs().max().item<double>(), 1e-3 * rows / 100.0 + 1e-4);
+    EXPECT_LT((b.grad() - b2.grad()).abs().max().item<double>(), 1e-3 * rows / 100.0 + 1e-4);
+    EXPECT_LT((mean_a - mean_b).abs().max().item<double>(), 1e-5);
+    EXPECT_LT((var_a - var_b).abs().max().item<double>(), 1e-4);
+  }
+  const torch::Tensor v0 = torch::randn({5 * 4, 6});
+  auto v = v0.clone().set_requires_grad(true), w = v0.clone().set_requires_grad(true);
+  const torch::Tensor gm = GroupMax(v, 4);
+  const torch::Tensor ref = std::get<0>(w.view({5, 4, 6}).max(1));
+  EXPECT_TRUE(torch::equal(gm, ref));
+  const torch::Tensor gg = torch::randn({5, 6});
+  gm.backward(gg);
+  ref.backward(gg);
+  EXPECT_TRUE(torch::allclose(v.grad(), w.grad()));
+}
 
 TEST(GraspEvaluatorNet, FoldedBatchNormMatchesEvalMode) {
   Fixture fx;

@@ -21,7 +21,7 @@ TrainOptions TinyOptions(const std::string& output) {
   TrainOptions o;
   o.output_dir = output;
   o.network = testing::TinyNetwork();
-  o.threads = 2;
+  o.threads = 1;
   o.epochs = 3;
   o.batch_size = 16;
   o.micro_batch = 8;

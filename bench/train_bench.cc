@@ -1,0 +1,239 @@
+// gf-bench-train: training samples/s and inference grasps/s of the stability network (demo and
+// paper sizes), the time per phase, and the achieved FLOP rate as a fraction of a float GEMM
+// measured in the same run.
+#include "core/cli.h"
+#include "core/file_utils.h"
+#include "core/gripper.h"
+#include "core/options.h"
+#include "core/parallel.h"
+#include "core/rng.h"
+#include "core/transform.h"
+#include "train/fused_ops.h"
+#include "train/model_file.h"
+#include "train/pointnet2.h"
+#include "train/stability_evaluator.h"
+#include "train/trainer.h"
+
+#include <torch/csrc/autograd/profiler_legacy.h>
+#include <torch/torch.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+
+namespace gf {
+namespace {
+
+struct BenchOptions {
+  int threads = 0;
+  double seconds = 3.0;  // per measurement
+  std::string sizes = "demo,paper";
+  int batch_size = 32;
+  int micro_batch = 0;       // 0: the trainer's default (16) for demo, 4 for paper
+  int eval_micro_batch = 0;  // 0: the evaluator's default
+  int gemm_size = 1024;
+  std::string profile;  // chrome-trace JSON of the first training steps
+  void Register(OptionRegistry* r) {
+    r->Add("profile", &profile, "write a libtorch profiler trace of 2 training steps to this file");
+    r->Add("threads", &threads, "threads (0: all cores)");
+    r->Add("seconds", &seconds, "seconds per measurement");
+    r->Add("sizes", &sizes, "demo, paper or demo,paper");
+    r->Add("batch_size", &batch_size, "training batch");
+    r->Add("micro_batch", &micro_batch, "training micro-batch (0: per size default)");
+    r->Add("eval_micro_batch", &eval_micro_batch, "inference micro-batch (0: evaluator default)");
+    r->Add("gemm_size", &gemm_size, "n of the n x n x n float GEMM reference");
+  }
+};
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// Float GEMM rate (FLOP/s) of torch::mm on n×n matrices.
+double MeasureGemm(int n, double seconds) {
+  const torch::Tensor a = torch::randn({n, n}), b = torch::randn({n, n});
+  torch::Tensor c = torch::mm(a, b);
+  int reps = 0;
+  const double start = Now();
+  while (Now() - start < seconds) {
+    torch::mm_out(c, a, b);
+    ++reps;
+  }
+  return 2.0 * n * n * n * reps / (Now() - start);
+}
+
+TrainingData RandomData(const NetworkOptions& network, int grasps) {
+  Rng rng(5);
+  TrainingData data;
+  for (const std::string role : {"train", "test"}) {
+    TrainingObject o;
+    o.id = role;
+    o.category = "box";
+    o.role = role;
+    std::vector<Eigen::Vector3f> cloud;
+    for (int i = 0; i < network.cloud_points; ++i) {
+      cloud.push_back(
+          (Eigen::Vector3d(
+               rng.Uniform(-0.05, 0.05), rng.Uniform(-0.05, 0.05), rng.Uniform(-0.05, 0.05)))
+              .cast<float>());
+    }
+    o.clouds = {cloud};
+    for (int g = 0; g < grasps; ++g) {
+      const Eigen::Matrix3d R = rng.UniformRotation().toRotationMatrix();
+      o.T_obj_grasp.push_back(
+          MakeTransform(R, 0.05 * rng.UnitVector() - R * Eigen::Vector3d(0, 0, 0.1034)));
+      o.label.push_back(g % 2);
+      o.hard.push_back(0);
+    }
+    data.objects.push_back(o);
+  }
+  return data;
+}
+
+void BenchSize(const std::string& name,
+               const NetworkOptions& network,
+               const BenchOptions& bench,
+               int threads,
+               double gemm_rate,
+               const GripperModel& gripper) {
+  const NetworkFlops flops = CountForwardFlops(network);
+  const int micro = bench.micro_batch > 0 ? bench.micro_batch : (name == "paper" ? 4 : 16);
+  std::printf("\n== %s network: %d points, forward %.1f MFLOP/grasp nominal, %.1f executed ==\n",
+              name.c_str(),
+              network.cloud_points,
+              flops.nominal * 1e-6,
+              flops.executed * 1e-6);
+
+  // Phase breakdown of training steps (internal API).
+  const TrainingData data = RandomData(network, 4096);
+  torch::manual_seed(0);
+  GraspEvaluatorNet net(network);
+  torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(1e-3));
+  net->train();
+  SampleOptions so;
+  so.cloud_points = network.cloud_points;
+  so.control_points = gripper.control_points;
+  so.augmentation.enabled = true;
+  std::vector<SampleRef> refs;
+  for (int i = 0; i < 4096; ++i) refs.push_back({0, i});
+  double t_build = 0, t_group = 0, t_forward = 0, t_backward = 0, t_step = 0;
+  int64_t samples = 0;
+  std::unique_ptr<torch::autograd::profiler::RecordProfile> profiler;
+  if (!bench.profile.empty())
+    profiler =
+        std::make_unique<torch::autograd::profiler::RecordProfile>(bench.profile + "." + name);
+  const double start = Now();
+  for (int step = 0; Now() - start < bench.seconds || step < 2; ++step) {
+    if (step == 2) profiler.reset();
+    adam.zero_grad();
+    for (int mb = 0; mb < bench.batch_size; mb += micro) {
+      const int count = std::min(micro, bench.batch_size - mb);
+      double t0 = Now();
+      SampleBatch b;
+      BuildSamples(data, refs.data() + (samples % 3000), count, so, 0, 1, samples, threads, &b);
+      double t1 = Now();
+      const Grouping g = ComputeGrouping(b.xyz.data(), b.batch, b.points, network, threads);
+      double t2 = Now();
+      const auto xyz = torch::from_blob(b.xyz.data(), {b.batch, b.points, 3});
+      const auto f = torch::from_blob(b.features.data(), {b.batch, b.points, 1});
+      const auto label = torch::from_blob(b.label.data(), {b.batch});
+      const NetworkOutput out = net->Forward(xyz, f, g, true);
+      const torch::Tensor loss = torch::binary_cross_entropy_with_logits(out.logit, label) +
+                                 0.1 * out.rotation6.pow(2).mean() +
+                                 0.1 * out.translation.pow(2).mean();
+      double t3 = Now();
+      loss.backward();
+      double t4 = Now();
+      t_build += t1 - t0;
+      t_group += t2 - t1;
+      t_forward += t3 - t2;
+      t_backward += t4 - t3;
+      samples += count;
+    }
+    const double t5 = Now();
+    adam.step();
+    t_step += Now() - t5;
+  }
+  profiler.reset();
+  const double total = Now() - start;
+  const double train_rate = samples / total;
+  const double train_flops = 3.0 * flops.executed * train_rate;
+  std::printf(
+      "training  (batch %d, micro-batch %d): %.0f samples/s  [per sample: build %.0f us, "
+      "FPS+ball %.0f us, forward %.0f us, backward %.0f us, Adam %.0f us]\n",
+      bench.batch_size,
+      micro,
+      train_rate,
+      1e6 * t_build / samples,
+      1e6 * t_group / samples,
+      1e6 * t_forward / samples,
+      1e6 * t_backward / samples,
+      1e6 * t_step / samples);
+  std::printf(
+      "  achieved %.2f GFLOP/s executed (3 x forward) = %.1f %% of GEMM; nominal %.2f GFLOP/s = "
+      "%.1f %%\n",
+      train_flops * 1e-9,
+      100.0 * train_flops / gemm_rate,
+      3.0 * flops.nominal * train_rate * 1e-9,
+      100.0 * 3.0 * flops.nominal * train_rate / gemm_rate);
+
+  // Inference through the public evaluator (folded batch-norm), with and without gradients.
+  const std::string path = "/tmp/gf_bench_train_" + std::to_string(getpid()) + "_" + name + ".pt";
+  WriteModelFile(path, net, "{}", gripper.name, gripper.control_points);
+  const auto evaluator = StabilityEvaluator::Load(path);
+  if (bench.eval_micro_batch > 0) evaluator->set_micro_batch(bench.eval_micro_batch);
+  const std::vector<Eigen::Matrix4d> grasps(data.objects[0].T_obj_grasp.begin(),
+                                            data.objects[0].T_obj_grasp.begin() + 256);
+  for (bool grad : {false, true}) {
+    std::vector<Eigen::Matrix<double, 3, 4>> dT;
+    int64_t evaluated = 0;
+    const double t0 = Now();
+    while (Now() - t0 < bench.seconds || evaluated == 0) {
+      evaluator->Evaluate(data.objects[0].clouds[0], grasps, grad ? &dT : nullptr);
+      evaluated += static_cast<int64_t>(grasps.size());
+    }
+    const double rate = evaluated / (Now() - t0);
+    const double f = (grad ? 3.0 : 1.0) * flops.executed * rate;
+    std::printf("inference %s (micro-batch %d): %.0f grasps/s, %.2f GFLOP/s = %.1f %% of GEMM\n",
+                grad ? "+ d logit/dT" : "p only      ",
+                evaluator->micro_batch(),
+                rate,
+                f * 1e-9,
+                100.0 * f / gemm_rate);
+  }
+  std::remove(path.c_str());
+}
+
+int RunBench(const BenchOptions& bench) {
+  const int threads = ResolveThreadCount(bench.threads);
+  torch::set_num_threads(threads);
+  KeepFreedMemoryInProcess();  // as Train and StabilityEvaluator::Load do
+  const GripperModel gripper = LoadGripper(ResolveGripperPath("franka_panda"));
+  const double gemm = MeasureGemm(bench.gemm_size, bench.seconds);
+  std::printf("threads %d; float GEMM %dx%dx%d (torch::mm): %.1f GFLOP/s\n",
+              threads,
+              bench.gemm_size,
+              bench.gemm_size,
+              bench.gemm_size,
+              gemm * 1e-9);
+  if (bench.sizes.find("demo") != std::string::npos)
+    BenchSize("demo", NetworkOptions(), bench, threads, gemm, gripper);
+  if (bench.sizes.find("paper") != std::string::npos)
+    BenchSize("paper", PaperNetworkOptions(), bench, threads, gemm, gripper);
+  return 0;
+}
+
+}  // namespace
+}  // namespace gf
+
+int main(int argc, char** argv) {
+  gf::BenchOptions options;
+  return gf::RunCommandLine(
+      "gf-bench-train",
+      "Speed of the stability network: training samples/s, inference grasps/s, FLOP rate vs GEMM.",
+      argc,
+      argv,
+      1,
+      [&](gf::OptionRegistry* r) { options.Register(r); },
+      [&] { return gf::RunBench(options); });
+}
