@@ -32,8 +32,8 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
 Scene WriteObjectScene(const EvaluateOptions& options,
                        const std::string& object_id,
                        const std::string& path) {
-  nlohmann::json json = ReadJsonFile(ResolveScenePath(options.scene));
-  Rng rng(options.seed, HashString(object_id + "/table_pose"));
+  nlohmann::json json = ReadJsonFile(ResolveScenePath(options.execution.scene));
+  Rng rng(options.flow.seed, HashString(object_id + "/table_pose"));
   const double x = rng.Uniform(options.table_x_min, options.table_x_max);
   const double y = rng.Uniform(options.table_y_min, options.table_y_max);
   const double yaw = rng.Uniform(-M_PI, M_PI);
@@ -124,7 +124,6 @@ void EvaluateOptions::Register(OptionRegistry* r) {
   r->Add("split", &split, "objects evaluated: test, train or '' (all)");
   r->Add("object_ids", &object_ids, "only these objects (empty: the whole split)");
   r->Add("methods", &methods, "methods compared with Base: S,S+E,S+E+H,S-logD,MH,GraspNet,...");
-  r->Add("seed", &seed, "seed of object poses, base grasps and flow noise");
   r->Add("grasps", &grasps, "base grasps per object (every one is refined)");
   r->Add("threads", &threads, "worker threads (0: all cores)");
   r->Add("progress", &progress, "show a progress bar");
@@ -132,7 +131,6 @@ void EvaluateOptions::Register(OptionRegistry* r) {
   r->Add("table_x_max", &table_x_max, "object position on the table, world x range, m");
   r->Add("table_y_min", &table_y_min, "object position on the table, world y range, m");
   r->Add("table_y_max", &table_y_max, "object position on the table, world y range, m");
-  r->Add("scene", &scene, "robot and table: configs/scenes/<name>.json or a path");
   sim.Register(r);
   flow.Register(r);
   sampler.Register(r);
@@ -194,9 +192,14 @@ EvaluateSummary RunEvaluate(const EvaluateOptions& options) {
         r.cloud = cloud;
         r.category = record->category;
         r.execution.scene = scene_path;
-        r.flow.seed = options.seed;
         r.out = options.output_dir + "/refined/" + method + "/" + id + ".h5";
         if (method != "Base") r.grasps = base_path;
+        // H needs a part to avoid; on other objects S+E+H is S+E (the paper reports handovers on
+        // hammers and spatulas only).
+        if (part.empty()) {
+          r.classifiers.erase(std::remove(r.classifiers.begin(), r.classifiers.end(), "H"),
+                              r.classifiers.end());
+        }
         CreateDirectories(options.output_dir + "/refined/" + method);
         const RefineSummary refined = RunRefine(r);
         std::vector<Eigen::Matrix4d> poses;

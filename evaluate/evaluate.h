@@ -37,19 +37,18 @@ struct EvaluateOptions {
   std::vector<std::string> object_ids;  // only these (empty: the whole split)
   std::vector<std::string> methods = {
       "S", "S+E", "S+E+H", "S-logD", "MH", "GraspNet", "S-standard"};
-  uint64_t seed = 0;  // object poses, base grasps, flow noise
-  int grasps = 50;    // base grasps per object (all refined)
-  int threads = 0;    // 0: all cores
+  int grasps = 50;  // base grasps per object (all refined)
+  int threads = 0;  // 0: all cores
   bool progress = true;
   // Object pose on the table, in the scene's world frame: x and y uniform in these ranges, yaw
   // uniform in [-pi, pi).
   double table_x_min = 0.45, table_x_max = 0.6;
   double table_y_min = -0.2, table_y_max = 0.2;
-  std::string scene = "panda_table";  // the robot, table and default object pose
-  GraspSimOptions sim;                // the trial that judges stability (datagen's defaults)
-  FlowOptions flow;                   // step sizes and steps of every method
-  SamplerOptions sampler;             // the base sampler (count is `grasps`)
-  ExecutionOptions execution;
+  GraspSimOptions sim;  // the trial that judges stability (datagen's defaults)
+  // Step sizes and steps of every method; flow.seed (--seed) also keys the object poses.
+  FlowOptions flow;
+  SamplerOptions sampler;      // the base sampler (count is `grasps`)
+  ExecutionOptions execution;  // execution.scene (--scene): the robot and the table
   HandoverOptions handover;
   void Check() const;
   void Register(OptionRegistry* registry);

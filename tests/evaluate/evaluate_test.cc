@@ -1,0 +1,126 @@
+// RunEvaluate end to end on two procedural objects, with a tiny stability model trained here.
+#include "evaluate/evaluate.h"
+
+#include "core/file_utils.h"
+#include "core/gripper.h"
+#include "datasets/object_set.h"
+#include "datasets/render_observations.h"
+#include "evaluate/report.h"
+#include "train/synthetic_data.h"
+#include "train/trainer.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <map>
+#include <set>
+
+namespace gf {
+namespace {
+namespace fs = std::filesystem;
+
+// Objects, observations and a model, made once per test process.
+const std::string& Fixture() {
+  static const std::string dir = [] {
+    const std::string d = ::testing::TempDir() + "/evaluate_test_" + std::to_string(getpid());
+    fs::remove_all(d);
+    GenerateObjectsOptions objects;
+    objects.output_dir = d + "/objects";
+    objects.categories = {"box", "hammer"};
+    objects.objects_per_category = 1;
+    RunGenerateObjects(objects);
+    RenderObservationsOptions render;
+    render.objects_dir = d + "/objects";
+    render.output_dir = d + "/observations";
+    render.clouds_per_object = 1;
+    render.render.camera = {320, 240, 192.0, 192.0, 160.0, 120.0};
+    render.render.points_per_cloud = 256;
+    render.progress = false;
+    RunRenderObservations(render);
+    TrainOptions train;
+    train.output_dir = d + "/model";
+    train.network = testing::TinyNetwork();
+    train.epochs = 1;
+    train.batch_size = 16;
+    train.micro_batch = 8;
+    train.threads = 2;
+    train.progress = false;
+    Train(testing::SyntheticData(2, 1, 16, 64),
+          train,
+          LoadGripper(ResolveGripperPath("franka_panda")));
+    return d;
+  }();
+  return dir;
+}
+
+EvaluateOptions SmallEvaluation(const std::string& out) {
+  EvaluateOptions options;
+  options.objects_dir = Fixture() + "/objects";
+  options.observations_dir = Fixture() + "/observations";
+  options.model = Fixture() + "/model";
+  options.output_dir = Fixture() + "/" + out;
+  options.split = "";  // both objects
+  options.methods = {"S", "S+E", "S+E+H", "MH", "GraspNet"};
+  options.grasps = 4;
+  options.flow.steps = 3;
+  options.threads = 2;
+  options.progress = false;
+  return options;
+}
+
+TEST(RunEvaluate, EveryMethodRefinesTheSameBaseGraspsAndIsJudged) {
+  const EvaluateOptions options = SmallEvaluation("report");
+  const EvaluateSummary summary = RunEvaluate(options);
+  ASSERT_TRUE(summary.objects_failed.empty()) << summary.objects_failed[0].second;
+  EXPECT_EQ(summary.methods,
+            (std::vector<std::string>{"Base", "S", "S+E", "S+E+H", "MH", "GraspNet"}));
+  std::map<std::pair<std::string, std::string>, std::set<int>> initial;
+  for (const OutcomeRow& row : summary.rows) {
+    initial[{row.method, row.object_id}].insert(row.initial_index);
+    EXPECT_EQ(row.has_part, row.category == "hammer") << row.object_id;
+  }
+  ASSERT_EQ(initial.size(), 12u);  // 6 methods × 2 objects
+  for (const auto& [key, indices] : initial) {
+    const std::set<int>& base = initial.at({"Base", key.second});
+    EXPECT_EQ(indices, base) << key.first << " " << key.second;  // a permutation of Base's grasps
+  }
+  for (const std::string& id : {"box_000", "hammer_000"}) {
+    EXPECT_TRUE(FileExists(options.output_dir + "/scenes/" + id + ".json"));
+    EXPECT_TRUE(FileExists(options.output_dir + "/refined/S+E/" + id + ".h5"));
+  }
+  const std::vector<MethodStats> stats = ComputeMethodStats(summary);
+  ASSERT_EQ(stats.size(), 6u);
+  for (const MethodStats& s : stats) EXPECT_EQ(s.objects, 2) << s.method;
+
+  // The same options give the same judged grasps.
+  const EvaluateSummary again = RunEvaluate(SmallEvaluation("report_again"));
+  ASSERT_EQ(again.rows.size(), summary.rows.size());
+  for (size_t i = 0; i < summary.rows.size(); ++i) {
+    EXPECT_EQ(again.rows[i].stable, summary.rows[i].stable) << i;
+    EXPECT_EQ(again.rows[i].executable, summary.rows[i].executable) << i;
+    EXPECT_EQ(again.rows[i].p, summary.rows[i].p) << i;
+  }
+}
+
+TEST(RunEvaluate, ReportsAnObjectWithoutObservations) {
+  EvaluateOptions options = SmallEvaluation("missing");
+  options.observations_dir = Fixture() + "/no_such_folder";
+  options.object_ids = {"box_000"};
+  options.methods = {"S"};
+  const EvaluateSummary summary = RunEvaluate(options);
+  ASSERT_EQ(summary.objects_failed.size(), 1u);
+  EXPECT_NE(summary.objects_failed[0].second.find("box_000.h5"), std::string::npos);
+}
+
+TEST(EvaluateOptions, RejectsUnknownMethods) {
+  EvaluateOptions options;
+  options.methods = {"S", "Magic"};
+  EXPECT_THROW(options.Check(), OptionError);
+  EXPECT_THROW(MethodRefineOptions("Magic", options), OptionError);
+  EXPECT_EQ(MethodRefineOptions("MH", options).flow.mh_steps, 135);  // 2.7 × 50 flow steps
+  EXPECT_EQ(MethodRefineOptions("Base", options).flow.steps, 0);
+}
+
+}  // namespace
+}  // namespace gf
