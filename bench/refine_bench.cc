@@ -77,30 +77,43 @@ int Run(const BenchOptions& options) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::vector<Vector6d> grasps;
   for (const Eigen::Matrix4d& T : sampled) grasps.push_back(GraspCoordinates(T));
-  std::printf("cloud %s: %zu points; %s sampler: %zu grasps in %.3f s\n", options.cloud.c_str(),
-              cloud.points.size(), options.sampler.c_str(), grasps.size(), sample_seconds);
+  std::printf("cloud %s: %zu points; %s sampler: %zu grasps in %.3f s\n",
+              options.cloud.c_str(),
+              cloud.points.size(),
+              options.sampler.c_str(),
+              grasps.size(),
+              sample_seconds);
 
   // Gradient scales (calibration of the step sizes) over the sampled grasps.
   const FlowOptions defaults;
-  std::printf("\n%-4s %14s %14s %14s %14s %12s\n", "cls", "med|dl/dt| 1/m", "med|dl/drpy|",
-              "eta_t*med (m)", "eta_r*med(rad)", "us/grasp(+g)");
+  std::printf("\n%-4s %14s %14s %14s %14s %12s\n",
+              "cls",
+              "med|dl/dt| 1/m",
+              "med|dl/drpy|",
+              "eta_t*med (m)",
+              "eta_r*med(rad)",
+              "us/grasp(+g)");
   for (const GraspClassifier* c : {s.get(), e.get(), h.get()}) {
     if (c == nullptr) continue;
     std::vector<double> logits;
     std::vector<Vector6d> gradients;
     start = std::chrono::steady_clock::now();
     c->Evaluate(grasps, &logits, &gradients);
-    const double us = 1e6 *
-                      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() /
-                      std::max<size_t>(grasps.size(), 1);
+    const double us =
+        1e6 * std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() /
+        std::max<size_t>(grasps.size(), 1);
     std::vector<double> nt, nr;
     for (const Vector6d& g : gradients) {
       nt.push_back(g.head<3>().norm());
       nr.push_back(g.tail<3>().norm());
     }
-    std::printf("%-4s %14.3g %14.3g %14.3g %14.3g %12.1f\n", c->name().c_str(), Median(nt),
-                Median(nr), defaults.eta_translation * Median(nt),
-                defaults.eta_rotation * Median(nr), us);
+    std::printf("%-4s %14.3g %14.3g %14.3g %14.3g %12.1f\n",
+                c->name().c_str(),
+                Median(nt),
+                Median(nr),
+                defaults.eta_translation * Median(nt),
+                defaults.eta_rotation * Median(nr),
+                us);
   }
 
   // Speed rows.
@@ -119,8 +132,12 @@ int Run(const BenchOptions& options) {
     FlowOptions flow;
     flow.steps = options.steps;
     const FlowResult result = RunGraspFlow(classifiers, batch, flow);
-    std::printf("%-6s %8zu %6d %10.3f %16.1f\n", name.c_str(), batch.size(), flow.steps,
-                result.seconds, batch.size() * flow.steps / result.seconds);
+    std::printf("%-6s %8zu %6d %10.3f %16.1f\n",
+                name.c_str(),
+                batch.size(),
+                flow.steps,
+                result.seconds,
+                batch.size() * flow.steps / result.seconds);
   }
 
   // The paper's real-robot setting: 200 sampled, top 10 refined, 50 steps.
@@ -137,14 +154,21 @@ int Run(const BenchOptions& options) {
   refine.out = "/tmp/gf_bench_refine.h5";
   start = std::chrono::steady_clock::now();
   const RefineSummary summary = RunRefine(refine);
-  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double total =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::string joined;
   for (const std::string& c : refine.classifiers) joined += (joined.empty() ? "" : ",") + c;
-  std::printf("\npaper setting (%s; %d sampled, top %zu refined, 50 steps): %.3f s total "
-              "(sampling + initial scores %.3f s, refinement %.3f s); mean p %.3f -> %.3f\n",
-              joined.c_str(), summary.initial, summary.ranked.size(), total,
-              summary.sample_seconds, summary.refine_seconds, summary.mean_p_before,
-              summary.mean_p_after);
+  std::printf(
+      "\npaper setting (%s; %d sampled, top %zu refined, 50 steps): %.3f s total "
+      "(sampling + initial scores %.3f s, refinement %.3f s); mean p %.3f -> %.3f\n",
+      joined.c_str(),
+      summary.initial,
+      summary.ranked.size(),
+      total,
+      summary.sample_seconds,
+      summary.refine_seconds,
+      summary.mean_p_before,
+      summary.mean_p_after);
   return 0;
 }
 
@@ -154,6 +178,11 @@ int Run(const BenchOptions& options) {
 int main(int argc, char** argv) {
   gf::BenchOptions options;
   return gf::RunCommandLine(
-      "gf-bench-refine", "GraspFlow refinement speed and gradient scales.", argc, argv, 1,
-      [&](gf::OptionRegistry* r) { options.Register(r); }, [&] { return gf::Run(options); });
+      "gf-bench-refine",
+      "GraspFlow refinement speed and gradient scales.",
+      argc,
+      argv,
+      1,
+      [&](gf::OptionRegistry* r) { options.Register(r); },
+      [&] { return gf::Run(options); });
 }
