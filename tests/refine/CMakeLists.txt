@@ -1,10 +1,17 @@
-gf_add_test(
-  NAME gf_refine_tests
-  SRCS
+set(GF_REFINE_TEST_SRCS
     classifier_test.cc
     execution_classifier_test.cc
     flow_test.cc
     panda_arm_test.cc
     refine_test.cc
-    samplers_test.cc
-  LINK gf_refine)
+    samplers_test.cc)
+# The S adapter is tested only when the train stage is built (it needs libtorch to write a model).
+if(TARGET gf_train)
+  list(APPEND GF_REFINE_TEST_SRCS stability_classifier_test.cc)
+endif()
+gf_add_test(NAME gf_refine_tests SRCS ${GF_REFINE_TEST_SRCS} LINK gf_refine)
+if(TARGET gf_train)
+  find_package(Torch REQUIRED)
+  target_link_libraries(gf_refine_tests PRIVATE ${TORCH_LIBRARIES})
+  target_include_directories(gf_refine_tests SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+endif()

@@ -1,0 +1,83 @@
+// The S adapter over the train stage's evaluator (built only with the train stage).
+#include "refine/stability_classifier.h"
+
+#include "core/errors.h"
+#include "core/gripper.h"
+#include "core/rng.h"
+#include "train/model_file.h"
+#include "train/synthetic_data.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+namespace gf {
+namespace {
+
+class StabilityClassifierTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    gripper_ = LoadGripper(ResolveGripperPath("franka_panda"));
+    path_ = (std::filesystem::temp_directory_path() /
+             ("gf_refine_s_" + std::to_string(::getpid()) + ".pt"))
+                .string();
+    torch::manual_seed(3);
+    GraspEvaluatorNet net(testing::TinyNetwork());
+    WriteModelFile(path_, net, "{}", gripper_.name, gripper_.control_points);
+    Rng rng(2);
+    for (int i = 0; i < 200; ++i) {
+      cloud_.push_back(Eigen::Vector3f(float(rng.Uniform(-0.03, 0.03)),
+                                       float(rng.Uniform(-0.02, 0.02)),
+                                       float(rng.Uniform(0.0, 0.06))));
+    }
+  }
+  void TearDown() override { std::filesystem::remove(path_); }
+  GripperModel gripper_;
+  std::string path_;
+  std::vector<Eigen::Vector3f> cloud_;
+};
+
+TEST_F(StabilityClassifierTest, GradientInGraspCoordinatesMatchesFiniteDifferences) {
+  ASSERT_TRUE(StabilityClassifierAvailable());
+  const StabilityClassifier s(path_, gripper_.name, cloud_);
+  EXPECT_EQ(s.name(), "S");
+  std::vector<Vector6d> grasps;
+  Rng rng(5);
+  for (int i = 0; i < 4; ++i) {
+    Vector6d g;
+    g << rng.Uniform(-0.02, 0.02), rng.Uniform(-0.02, 0.02), rng.Uniform(0.1, 0.15),
+        3.1 + rng.Uniform(-0.3, 0.3), rng.Uniform(-0.3, 0.3), rng.Uniform(-3, 3);
+    grasps.push_back(g);
+  }
+  std::vector<double> logits;
+  std::vector<Vector6d> gradients;
+  s.Evaluate(grasps, &logits, &gradients);
+  for (size_t i = 0; i < grasps.size(); ++i) {
+    ASSERT_TRUE(std::isfinite(logits[i]));
+    Vector6d numeric;
+    for (int k = 0; k < 6; ++k) {
+      std::vector<Vector6d> pm = {grasps[i], grasps[i]};
+      pm[0][k] += 1e-4;
+      pm[1][k] -= 1e-4;
+      std::vector<double> l;
+      s.Evaluate(pm, &l, nullptr);
+      numeric[k] = (l[0] - l[1]) / 2e-4;
+    }
+    // float32 network: agreement to a few per cent of the gradient's size.
+    EXPECT_LT((gradients[i] - numeric).norm(), 0.05 * numeric.norm() + 1e-3) << i;
+  }
+}
+
+TEST_F(StabilityClassifierTest, ModelForAnotherGripperIsRejected) {
+  try {
+    StabilityClassifier s(path_, "robotiq_2f85", cloud_);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("trained for gripper 'franka_panda'"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(StabilityClassifier("/nonexistent/model.pt", gripper_.name, cloud_), InputError);
+}
+
+}  // namespace
+}  // namespace gf
