@@ -219,6 +219,12 @@ RgbImage RenderLinePlot(const LinePlot& plot) {
   canvas.Text((left + right - TextWidth(plot.x_label)) / 2, bottom + 24, plot.x_label, kInk);
   canvas.Text(12, (top + bottom + TextWidth(plot.y_label)) / 2, plot.y_label, kInk, 1, true);
   int legend_y = top + 8;
+  size_t widest = 0;
+  for (const PlotSeries& s : plot.series) widest = std::max(widest, s.name.size());
+  if (!plot.series.empty()) {
+    const int x0 = right - 16 - TextWidth(std::string(widest, ' ')) - 30;
+    canvas.Rect(x0, top + 2, right - 4, top + 12 + 12 * int(plot.series.size()), 0xffffff);
+  }
   for (const PlotSeries& s : plot.series) {
     const int x = right - 16 - TextWidth(s.name) - 24;
     canvas.Rect(x, legend_y + 2, x + 16, legend_y + 4, s.rgb);
@@ -264,18 +270,10 @@ CategoryFrame DrawCategoryFrame(Canvas& canvas,
   return f;
 }
 
-RgbImage BlankImage(int width, int height) {
-  RgbImage image;
-  image.width = std::max(width, 200);
-  image.height = std::max(height, 150);
-  image.pixels.assign(static_cast<size_t>(image.width) * image.height * 3, 255);
-  return image;
-}
-
 }  // namespace
 
 RgbImage RenderBarChart(const BarChart& chart) {
-  RgbImage image = BlankImage(chart.width, chart.height);
+  RgbImage image = BlankImage(std::max(chart.width, 200), std::max(chart.height, 150));
   Canvas canvas(&image);
   double hi = chart.y_max;
   if (!(hi > 0)) {
@@ -303,7 +301,7 @@ RgbImage RenderBarChart(const BarChart& chart) {
 }
 
 RgbImage RenderBoxPlot(const BoxPlot& plot) {
-  RgbImage image = BlankImage(plot.width, plot.height);
+  RgbImage image = BlankImage(std::max(plot.width, 200), std::max(plot.height, 150));
   Canvas canvas(&image);
   std::vector<std::vector<double>> groups;
   double lo = INFINITY, hi = -INFINITY;
@@ -360,6 +358,32 @@ RgbImage RenderBoxPlot(const BoxPlot& plot) {
     }
   }
   return image;
+}
+
+RgbImage BlankImage(int width, int height, uint32_t rgb) {
+  RgbImage image;
+  image.width = std::max(width, 1);
+  image.height = std::max(height, 1);
+  image.pixels.resize(static_cast<size_t>(image.width) * image.height * 3);
+  for (size_t i = 0; i < image.pixels.size(); i += 3) {
+    image.pixels[i] = static_cast<uint8_t>(rgb >> 16);
+    image.pixels[i + 1] = static_cast<uint8_t>(rgb >> 8);
+    image.pixels[i + 2] = static_cast<uint8_t>(rgb);
+  }
+  return image;
+}
+
+void FillRect(RgbImage* image, int x0, int y0, int x1, int y1, uint32_t rgb) {
+  Canvas(image).Rect(x0, y0, x1, y1, rgb);
+}
+
+void DrawLine(
+    RgbImage* image, double x0, double y0, double x1, double y1, uint32_t rgb, int thickness) {
+  Canvas(image).Line(x0, y0, x1, y1, rgb, thickness);
+}
+
+void DrawText(RgbImage* image, int x, int y, const std::string& text, uint32_t rgb, int scale) {
+  Canvas(image).Text(x, y, text, rgb, scale);
 }
 
 void WritePng(const std::string& path, const RgbImage& image) {

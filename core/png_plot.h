@@ -69,6 +69,14 @@ struct BoxPlot {
 };
 
 RgbImage RenderBarChart(const BarChart& chart);
+
+// Drawing primitives for renderings, clipped to the image.
+RgbImage BlankImage(int width, int height, uint32_t rgb = 0xffffff);
+void FillRect(RgbImage* image, int x0, int y0, int x1, int y1, uint32_t rgb);
+void DrawLine(
+    RgbImage* image, double x0, double y0, double x1, double y1, uint32_t rgb, int thickness = 1);
+// The built-in 5×7 font, `scale` pixels per font pixel, (x, y) the top-left corner.
+void DrawText(RgbImage* image, int x, int y, const std::string& text, uint32_t rgb, int scale = 1);
 RgbImage RenderBoxPlot(const BoxPlot& plot);
 // Writes an 8-bit RGB PNG atomically; throws std::runtime_error naming the file on failure.
 void WritePng(const std::string& path, const RgbImage& image);

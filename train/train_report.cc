@@ -13,13 +13,14 @@ namespace gf {
 void WriteMetricsCsv(const std::string& path, const std::vector<EpochMetrics>& history) {
   std::string text =
       "epoch,lr,samples,loss,bce,rotation,translation,train_accuracy,heldout_count,"
-      "heldout_positives,balanced_accuracy,tpr,tnr,roc_auc,accuracy,train_seconds,samples_per_s\n";
+      "heldout_positives,balanced_accuracy,tpr,tnr,hard_tnr,roc_auc,accuracy,train_seconds,samples_"
+      "per_s\n";
   char line[512];
   for (const EpochMetrics& m : history) {
     std::snprintf(
         line,
         sizeof(line),
-        "%d,%.6g,%lld,%.6f,%.6f,%.6f,%.8f,%.4f,%lld,%lld,%.4f,%.4f,%.4f,%.4f,%.4f,%.2f,%.1f\n",
+        "%d,%.6g,%lld,%.6f,%.6f,%.6f,%.8f,%.4f,%lld,%lld,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.2f,%.1f\n",
         m.epoch,
         m.lr,
         static_cast<long long>(m.samples),
@@ -33,6 +34,7 @@ void WriteMetricsCsv(const std::string& path, const std::vector<EpochMetrics>& h
         m.heldout.balanced_accuracy,
         m.heldout.tpr,
         m.heldout.tnr,
+        m.heldout_hard_tnr,
         m.heldout.roc_auc,
         m.heldout.accuracy,
         m.seconds,
@@ -82,6 +84,7 @@ std::string HistoryToJson(const std::vector<EpochMetrics>& history) {
                     {"balanced_accuracy", m.heldout.balanced_accuracy},
                     {"tpr", m.heldout.tpr},
                     {"tnr", m.heldout.tnr},
+                    {"hard_tnr", m.heldout_hard_tnr},
                     {"roc_auc", m.heldout.roc_auc},
                     {"accuracy", m.heldout.accuracy},
                     {"seconds", m.seconds},
@@ -108,6 +111,7 @@ std::vector<EpochMetrics> HistoryFromJson(const std::string& json, const std::st
       m.heldout.balanced_accuracy = r.at("balanced_accuracy").get<double>();
       m.heldout.tpr = r.at("tpr").get<double>();
       m.heldout.tnr = r.at("tnr").get<double>();
+      m.heldout_hard_tnr = r.at("hard_tnr").get<double>();
       m.heldout.roc_auc = r.at("roc_auc").get<double>();
       m.heldout.accuracy = r.at("accuracy").get<double>();
       m.seconds = r.at("seconds").get<double>();

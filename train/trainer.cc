@@ -121,7 +121,8 @@ std::vector<double> PredictHeldout(GraspEvaluatorNet& net,
 void PrintEpoch(const EpochMetrics& m, int epochs) {
   std::printf(
       "epoch %d/%d  lr %.2e  loss %.4f (bce %.4f rot %.4f trans %.2e)  train acc %.3f  |  "
-      "held-out bal.acc %.3f  TPR %.3f  TNR %.3f  AUC %.3f  (%lld grasps)  %.0f samples/s\n",
+      "held-out bal.acc %.3f  TPR %.3f  TNR %.3f (hard %.3f)  AUC %.3f  (%lld grasps)  %.0f "
+      "samples/s\n",
       m.epoch,
       epochs,
       m.lr,
@@ -133,6 +134,7 @@ void PrintEpoch(const EpochMetrics& m, int epochs) {
       m.heldout.balanced_accuracy,
       m.heldout.tpr,
       m.heldout.tnr,
+      m.heldout_hard_tnr,
       m.heldout.roc_auc,
       static_cast<long long>(m.heldout.count),
       m.samples_per_second);
@@ -277,6 +279,9 @@ TrainSummary Train(const TrainingData& data,
                threads,
                &heldout);
   std::vector<int> heldout_labels(heldout.label.begin(), heldout.label.end());
+  std::vector<uint8_t> heldout_hard;
+  for (const SampleRef& r : heldout_plan)
+    heldout_hard.push_back(data.objects[r.object].hard[r.grasp]);
   summary.heldout_grasps = static_cast<int64_t>(heldout_plan.size());
   std::printf(
       "train: %d objects, %lld positives, %lld negatives; held-out (%s): %d objects, %zu grasps\n",
@@ -360,8 +365,15 @@ TrainSummary Train(const TrainingData& data,
              options.translation_weight * m.translation;
     m.train_accuracy = correct / n;
     const int eval_micro = std::max(2, options.micro_batch);
-    m.heldout = ComputeBinaryMetrics(PredictHeldout(net, heldout, eval_micro, threads, device),
-                                     heldout_labels);
+    const std::vector<double> scores = PredictHeldout(net, heldout, eval_micro, threads, device);
+    m.heldout = ComputeBinaryMetrics(scores, heldout_labels);
+    int64_t hard = 0, hard_rejected = 0;
+    for (size_t i = 0; i < scores.size(); ++i) {
+      if (!heldout_hard[i]) continue;
+      ++hard;
+      hard_rejected += scores[i] < 0.5;
+    }
+    m.heldout_hard_tnr = hard ? double(hard_rejected) / hard : 0.0;
     history.push_back(m);
     PrintEpoch(m, options.epochs);
 
@@ -393,7 +405,7 @@ TrainSummary RunTrain(const TrainOptions& options) {
     const EpochMetrics& last = summary.history.back();
     std::printf(
         "gf-train: %s after %d epochs: held-out (%s, %lld grasps of %d objects) balanced accuracy "
-        "%.3f, TPR %.3f, TNR %.3f, ROC-AUC %.3f; %.0f samples/s; %.1f s\n",
+        "%.3f, TPR %.3f, TNR %.3f (hard negatives %.3f), ROC-AUC %.3f; %.0f samples/s; %.1f s\n",
         summary.model_path.c_str(),
         last.epoch,
         options.data.eval_split.c_str(),
@@ -402,6 +414,7 @@ TrainSummary RunTrain(const TrainOptions& options) {
         last.heldout.balanced_accuracy,
         last.heldout.tpr,
         last.heldout.tnr,
+        last.heldout_hard_tnr,
         last.heldout.roc_auc,
         last.samples_per_second,
         summary.seconds);

@@ -37,7 +37,7 @@ struct TrainOptions {
   uint64_t seed = 0;
   int threads = 0;             // 0: all cores (libtorch intra-op threads and the sample builder)
   std::string device = "cpu";  // "cpu" or "cuda" (when libtorch was built with CUDA)
-  int epochs = 8;
+  int epochs = 4;
   int batch_size = 32;
   int micro_batch = 16;  // samples per forward/backward pass (≤ batch_size)
   double lr = 1e-3;
@@ -68,7 +68,8 @@ struct EpochMetrics {
   double translation = 0.0;
   double train_accuracy = 0.0;  // of the training-mode forward passes
   BinaryMetrics heldout;
-  double seconds = 0.0;  // training part of the epoch
+  double heldout_hard_tnr = 0.0;  // TNR among the held-out hard negatives (0 when there are none)
+  double seconds = 0.0;           // training part of the epoch
   double samples_per_second = 0.0;
 };
 
