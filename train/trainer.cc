@@ -20,8 +20,9 @@ namespace gf {
 
 namespace {
 
-constexpr uint64_t kTrainStream = 0x545241494eull;  // "TRAIN", + epoch
-constexpr uint64_t kHeldoutStream = 0x48454c44ull;  // "HELD"
+constexpr uint64_t kTrainStream = 0x545241494eull;        // "TRAIN", + epoch
+constexpr uint64_t kHeldoutStream = 0x48454c44ull;        // "HELD"
+constexpr uint64_t kRecalibrationStream = 0x5245434cull;  // "RECL", + epoch
 
 std::string CheckpointPath(const std::string& output_dir, int epoch) {
   char name[64];
@@ -118,6 +119,45 @@ std::vector<double> PredictHeldout(GraspEvaluatorNet& net,
   return scores;
 }
 
+// Cumulative-average batch-norm statistics over `count` samples of the epoch's plan (train-mode
+// forward passes without gradients; the momentum of pass k is 1/(k+1)).
+void RecalibrateBatchNorm(GraspEvaluatorNet& net,
+                          const TrainingData& data,
+                          const std::vector<SampleRef>& plan,
+                          const SampleOptions& sample_options,
+                          const TrainOptions& options,
+                          int epoch,
+                          int threads,
+                          const torch::Device& device) {
+  const int64_t count = std::min<int64_t>(options.bn_recalibration_samples, plan.size());
+  if (count < 2) return;
+  std::vector<torch::nn::BatchNorm1dImpl*> norms;
+  for (const auto& module : net->modules(false)) {
+    if (auto* bn = module->as<torch::nn::BatchNorm1dImpl>()) norms.push_back(bn);
+  }
+  torch::NoGradGuard no_grad;
+  net->train();
+  int pass = 0;
+  for (int64_t begin = 0; begin + 1 < count; begin += options.micro_batch, ++pass) {
+    const int n = static_cast<int>(std::min<int64_t>(options.micro_batch, count - begin));
+    if (n < 2) break;
+    for (auto* bn : norms) bn->options.momentum(1.0 / (pass + 1));
+    SampleBatch samples;
+    BuildSamples(data,
+                 plan.data() + begin,
+                 n,
+                 sample_options,
+                 options.seed,
+                 kRecalibrationStream + static_cast<uint64_t>(epoch),
+                 begin,
+                 threads,
+                 &samples);
+    BatchTensors t = ToTensors(samples, options.network, threads, device);
+    net->Forward(t.xyz, t.features, t.grouping, false);
+  }
+  for (auto* bn : norms) bn->options.momentum(0.1);
+}
+
 void PrintEpoch(const EpochMetrics& m, int epochs) {
   std::printf(
       "epoch %d/%d  lr %.2e  loss %.4f (bce %.4f rot %.4f trans %.2e)  train acc %.3f  |  "
@@ -169,6 +209,7 @@ void TrainOptions::Check() const {
   CheckOption(epoch_samples >= 0, "epoch_samples", "≥ 0 (0: 2 × train positives)");
   CheckOption(eval_grasps >= 0, "eval_grasps", "≥ 0 (0: all held-out grasps)");
   CheckOption(jitter >= 0 && jitter < 0.05, "jitter", "a noise σ in [0, 0.05) m");
+  CheckOption(bn_recalibration_samples >= 0, "bn_recalibration_samples", "≥ 0 (0: off)");
 }
 
 void TrainOptions::Register(OptionRegistry* r) {
@@ -194,6 +235,9 @@ void TrainOptions::Register(OptionRegistry* r) {
   r->Add("epoch_samples", &epoch_samples, "samples per epoch cap (0: 2 x train positives)");
   r->Add("eval_grasps", &eval_grasps, "held-out grasps evaluated per epoch (0: all)");
   r->Add("jitter", &jitter, "per-point Gaussian noise sigma during training, m");
+  r->Add("bn_recalibration_samples",
+         &bn_recalibration_samples,
+         "training samples re-estimating batch-norm statistics after each epoch (0: off)");
   r->Add("resume", &resume, "continue from the last checkpoint in the output folder");
   r->Add("progress", &progress, "show a progress bar");
   network.Register(r);
@@ -364,6 +408,7 @@ TrainSummary Train(const TrainingData& data,
     m.loss = options.bce_weight * m.bce + options.rotation_weight * m.rotation +
              options.translation_weight * m.translation;
     m.train_accuracy = correct / n;
+    RecalibrateBatchNorm(net, data, plan, sample_options, options, epoch, threads, device);
     const int eval_micro = std::max(2, options.micro_batch);
     const std::vector<double> scores = PredictHeldout(net, heldout, eval_micro, threads, device);
     m.heldout = ComputeBinaryMetrics(scores, heldout_labels);

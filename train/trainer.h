@@ -50,6 +50,10 @@ struct TrainOptions {
   int64_t epoch_samples = 0;         // cap per epoch (0: 2 × train positives)
   int64_t eval_grasps = 4000;        // cap of the held-out set (balanced when capped)
   double jitter = 0.001;             // m, σ of the per-point noise (training only)
+  // After each epoch, batch-norm running statistics are re-estimated (cumulative average over this
+  // many training samples, forward only) so that evaluation uses statistics of the final weights,
+  // not a lagging average over the epoch (0: keep the running averages).
+  int64_t bn_recalibration_samples = 1024;
   bool resume = false;
   bool progress = true;
   NetworkOptions network;
