@@ -47,7 +47,10 @@ struct SimulatorImpl;
 
 struct GraspSimOptions {
   double time_step = 1.0 / 240.0;  // s, one Bullet step, no substeps
-  int solver_iterations = 20;      // sequential-impulse iterations per step
+  // Sequential-impulse iterations per step. 40, not 20: with 20 the friction at the pads is under-
+  // resolved (held rate 57 % vs 63 % at 40 or more) and labels agree with a dt/4, 80-iteration
+  // reference on 81 % of grasps, with 40 on 88 % (gf-bench-sim-convergence), at ~25 % more time.
+  int solver_iterations = 40;
   // Closing speed of each finger (m/s); 0 uses the gripper's finger_speed.
   double closing_speed = 0.0;
   // Longest closing phase (s); 0: long enough to close fully from max_opening, plus 20 %.
