@@ -3,6 +3,7 @@ gf_add_library(
   SRCS
     evaluate.cc
     grasp_judge.cc
+    grasp_render.cc
     report.cc
   PUBLIC_LINK gf_core gf_datagen gf_refine
   PRIVATE_LINK spdlog::spdlog nlohmann_json::nlohmann_json)

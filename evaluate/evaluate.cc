@@ -13,12 +13,14 @@
 #include "datagen/datagen.h"
 #include "datasets/manifest.h"
 #include "evaluate/grasp_judge.h"
+#include "evaluate/grasp_render.h"
 
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 
 namespace gf {
 namespace {
@@ -42,6 +44,38 @@ Scene WriteObjectScene(const EvaluateOptions& options,
       {"frame", "T_world_obj"}, {"translation", {x, y, 0.0}}, {"rpy", {0.0, 0.0, yaw}}};
   WriteJsonFile(path, json);
   return LoadScene(path);
+}
+
+// renders/<id>.png: Base's top grasps beside those of the most complete GraspFlow method run.
+std::string RenderObject(const EvaluateOptions& options,
+                         const std::string& cloud_path,
+                         const GripperModel& gripper,
+                         const std::map<std::string, std::vector<Eigen::Matrix4d>>& ranked,
+                         const std::string& id) {
+  std::string best;
+  for (const char* m : {"S+E+H", "S+E", "S"}) {
+    if (ranked.count(m)) {
+      best = m;
+      break;
+    }
+  }
+  if (best.empty() || !ranked.count("Base")) return "";
+  const auto top = [&](const std::string& method, uint32_t rgb) {
+    GraspPanel panel;
+    panel.title = method;
+    const std::vector<Eigen::Matrix4d>& poses = ranked.at(method);
+    for (size_t k = 0; k < poses.size() && k < static_cast<size_t>(options.render_grasps); ++k) {
+      panel.grasps.push_back({poses[k], rgb});
+    }
+    return panel;
+  };
+  const ObservationSet observations = ReadObservationFile(cloud_path);
+  const std::string relative = "renders/" + id + ".png";
+  CreateDirectories(options.output_dir + "/renders");
+  WritePng(options.output_dir + "/" + relative,
+           RenderGraspPanels(
+               observations.clouds.at(0), gripper, {top("Base", 0xd62728), top(best, 0x2ca02c)}));
+  return relative;
 }
 
 const std::vector<std::string>& KnownMethods() {
@@ -105,6 +139,7 @@ void EvaluateOptions::Check() const {
   }
   CheckOption(grasps >= 1, "grasps", "at least 1 base grasp per object");
   CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
+  CheckOption(render_grasps >= 0, "render_grasps", "a count >= 0 (0: no renders)");
   CheckOption(table_x_min <= table_x_max && table_y_min <= table_y_max,
               "table_x_min",
               "min <= max for the object's table position");
@@ -126,6 +161,7 @@ void EvaluateOptions::Register(OptionRegistry* r) {
   r->Add("methods", &methods, "methods compared with Base: S,S+E,S+E+H,S-logD,MH,GraspNet,...");
   r->Add("grasps", &grasps, "base grasps per object (every one is refined)");
   r->Add("threads", &threads, "worker threads (0: all cores)");
+  r->Add("render_grasps", &render_grasps, "top grasps drawn per method in renders/<id>.png");
   r->Add("progress", &progress, "show a progress bar");
   r->Add("table_x_min", &table_x_min, "object position on the table, world x range, m");
   r->Add("table_x_max", &table_x_max, "object position on the table, world x range, m");
@@ -186,6 +222,7 @@ EvaluateSummary RunEvaluate(const EvaluateOptions& options) {
       GraspJudge judge(*record, options.objects_dir, gripper, labeler, scene, execution, part);
 
       std::vector<OutcomeRow> object_rows;
+      std::map<std::string, std::vector<Eigen::Matrix4d>> ranked_poses;
       const std::string base_path = options.output_dir + "/refined/Base/" + id + ".h5";
       for (const std::string& method : summary.methods) {
         RefineOptions r = MethodRefineOptions(method, options);
@@ -205,6 +242,7 @@ EvaluateSummary RunEvaluate(const EvaluateOptions& options) {
         std::vector<Eigen::Matrix4d> poses;
         for (const RefinedGrasp& g : refined.ranked) poses.push_back(g.T_obj_grasp);
         const std::vector<GraspOutcome> outcomes = judge.Judge(poses);
+        ranked_poses[method] = poses;
         for (size_t k = 0; k < outcomes.size(); ++k) {
           OutcomeRow row;
           row.object_id = id;
@@ -222,6 +260,10 @@ EvaluateSummary RunEvaluate(const EvaluateOptions& options) {
         progress.Advance();
       }
       summary.rows.insert(summary.rows.end(), object_rows.begin(), object_rows.end());
+      if (options.render_grasps > 0) {
+        const std::string shown = RenderObject(options, cloud, gripper, ranked_poses, id);
+        if (!shown.empty()) summary.renders.push_back(shown);
+      }
     } catch (const std::exception& e) {
       summary.objects_failed.emplace_back(id, e.what());
     }

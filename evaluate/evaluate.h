@@ -37,8 +37,9 @@ struct EvaluateOptions {
   std::vector<std::string> object_ids;  // only these (empty: the whole split)
   std::vector<std::string> methods = {
       "S", "S+E", "S+E+H", "S-logD", "MH", "GraspNet", "S-standard"};
-  int grasps = 50;  // base grasps per object (all refined)
-  int threads = 0;  // 0: all cores
+  int grasps = 50;        // base grasps per object (all refined)
+  int threads = 0;        // 0: all cores
+  int render_grasps = 5;  // top grasps drawn per panel in renders/<id>.png (0: no renders)
   bool progress = true;
   // Object pose on the table, in the scene's world frame: x and y uniform in these ranges, yaw
   // uniform in [-pi, pi).
@@ -70,7 +71,8 @@ struct OutcomeRow {
 
 struct EvaluateSummary {
   std::vector<OutcomeRow> rows;
-  std::vector<std::string> methods;                                 // Base first, in the order run
+  std::vector<std::string> methods;  // Base first, in the order run
+  std::vector<std::string> renders;  // renders/<id>.png written, relative to the output folder
   std::vector<std::pair<std::string, std::string>> objects_failed;  // (id, reason)
   double seconds = 0.0;
 };

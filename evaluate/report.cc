@@ -337,6 +337,12 @@ void WriteReport(const ReportInputs& inputs,
      << "![relative improvement](relative_improvement.png)\n\n![success](success.png)\n\n"
      << "![first success](first_success.png)\n\n";
   if (!curves.series.empty()) md << "![learning curve](learning_curve.png)\n\n";
+  if (!summary.renders.empty()) {
+    md << "## Grasps on the observed clouds\n\nLeft: Base's top grasps (red); right: the same "
+          "object's top grasps after GraspFlow (green), seen along the first camera.\n\n";
+    for (const std::string& render : summary.renders)
+      md << "![" << render << "](" << render << ")\n\n";
+  }
   md << "Wall time: " << Number(summary.seconds, 1) << " s.\n";
   WriteFileAtomically(dir + "/report.md", md.str());
 }

@@ -88,6 +88,7 @@ TEST(RunEvaluate, EveryMethodRefinesTheSameBaseGraspsAndIsJudged) {
   for (const std::string& id : {"box_000", "hammer_000"}) {
     EXPECT_TRUE(FileExists(options.output_dir + "/scenes/" + id + ".json"));
     EXPECT_TRUE(FileExists(options.output_dir + "/refined/S+E/" + id + ".h5"));
+    EXPECT_TRUE(FileExists(options.output_dir + "/renders/" + id + ".png"));
   }
   const std::vector<MethodStats> stats = ComputeMethodStats(summary);
   ASSERT_EQ(stats.size(), 6u);

@@ -1,0 +1,34 @@
+// Pictures of grasps on an observed cloud, for the report: the cloud seen along its first camera
+// view (orthographic, points coloured by part and shaded by depth, far points drawn first) with
+// each grasp drawn as the gripper's control-point skeleton (palm stem, palm bar, two fingers).
+#pragma once
+
+#include "core/gripper.h"
+#include "core/observation_file.h"
+#include "core/png_plot.h"
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace gf {
+
+struct GraspDrawing {
+  Eigen::Matrix4d T_obj_grasp;
+  uint32_t rgb = 0xd62728;
+};
+
+struct GraspPanel {
+  std::string title;
+  std::vector<GraspDrawing> grasps;
+};
+
+// One panel per entry, side by side, each `panel_size` pixels square, sharing one view and scale
+// so the panels compare directly.
+RgbImage RenderGraspPanels(const ObservedCloud& cloud,
+                           const GripperModel& gripper,
+                           const std::vector<GraspPanel>& panels,
+                           int panel_size = 400);
+
+}  // namespace gf
