@@ -1,6 +1,6 @@
 find_package(PCL REQUIRED COMPONENTS common io features kdtree search)
 
-set(GF_REFINE_PRIVATE_LINK spdlog::spdlog nlohmann_json::nlohmann_json hdf5::hdf5 ${PCL_LIBRARIES})
+set(GF_REFINE_PRIVATE_LINK CGAL::CGAL spdlog::spdlog nlohmann_json::nlohmann_json hdf5::hdf5 ${PCL_LIBRARIES})
 gf_add_library(
   NAME gf_refine
   SRCS
@@ -10,6 +10,7 @@ gf_add_library(
     flow.cc
     handover_classifier.cc
     panda_arm.cc
+    part_segmentation.cc
     refine.cc
     refine_output.cc
     samplers.cc

@@ -5,9 +5,11 @@
 #include "core/grasp_file.h"
 #include "core/gripper.h"
 #include "core/hdf5_utils.h"
+#include "core/mesh_io.h"
 #include "core/options.h"
 #include "core/transform.h"
 #include "refine/cloud_input.h"
+#include "refine/part_segmentation.h"
 #include "refine/refine_output.h"
 #include "refine/stability_classifier.h"
 
@@ -108,6 +110,11 @@ void RefineOptions::Check() const {
   CheckOption(print_top >= 0, "print_top", "an integer >= 0");
   CheckOption(!out.empty() && LowerExtension(out) == "h5", "out", "an output path ending in .h5");
   CheckOption(threads >= 0, "threads", "an integer >= 0 (0: all cores)");
+  CheckOption(sdf_clusters >= 2 && sdf_clusters <= 20, "sdf_clusters", "an integer in [2, 20]");
+  CheckOption(sdf_smoothing >= 0.0 && sdf_smoothing <= 1.0, "sdf_smoothing", "a value in [0, 1]");
+  CheckOption(sdf_handle == "auto" || sdf_handle == "thinnest" || sdf_handle == "thickest",
+              "sdf_handle",
+              "auto, thinnest or thickest");
   flow.Check();
   sampler.Check();
   execution.Check();
@@ -119,6 +126,12 @@ void RefineOptions::Register(OptionRegistry* r) {
   r->Add("cloud_index", &cloud_index, "which fused cloud of an observation file");
   r->Add("part_names", &part_names, "names of the label values of a PCD/PLY cloud (a,b,...)");
   r->Add("category", &category, "object category for H (default: from the object id)");
+  r->Add("mesh", &mesh, "object mesh in the cloud's frame: part labels for an unlabelled cloud");
+  r->Add("sdf_clusters", &sdf_clusters, "SDF segmentation of an unlabelled mesh: clusters");
+  r->Add("sdf_smoothing", &sdf_smoothing, "SDF segmentation: graph-cut smoothness in [0, 1]");
+  r->Add("sdf_handle",
+         &sdf_handle,
+         "SDF segmentation: the handle is the thinnest | thickest part | auto");
   r->Add("grasps", &grasps, "initial grasps: .h5 (ours or ACRONYM), .csv (16 per line) or .json");
   r->Add("classifiers", &classifiers, "classifiers combined by product: S, S,E or S,E,H ...");
   r->Add("model", &model, "S: the gf-train model (model.pt or its folder)");
@@ -139,7 +152,31 @@ RefineSummary RunRefine(const RefineOptions& options_in) {
   options.Check();
   options.sampler.threads = options.threads;
   const GripperModel gripper = LoadGripper(ResolveGripperPath(options.gripper));
-  const ObjectCloud cloud = LoadObjectCloud(options.cloud, options.cloud_index, options.part_names);
+  ObjectCloud cloud = LoadObjectCloud(options.cloud, options.cloud_index, options.part_names);
+  if (!options.mesh.empty() && !cloud.HasLabels()) {
+    TriangleMesh mesh;
+    try {
+      mesh = ReadObjectPly(options.mesh);  // ours, with part labels
+    } catch (const InputError&) {
+      mesh = LoadMesh(options.mesh);  // any other mesh file (assimp), unlabelled
+    }
+    if (!mesh.HasParts()) {
+      SdfSegmentationOptions sdf;
+      sdf.clusters = options.sdf_clusters;
+      sdf.smoothing = options.sdf_smoothing;
+      const std::string category =
+          options.category.empty() ? CategoryFromObjectId(cloud.object_id) : options.category;
+      sdf.handle_rule = options.sdf_handle != "auto" ? options.sdf_handle
+                        : category == "hammer"       ? "thinnest"
+                                                     : "thickest";
+      ApplySegmentation(SegmentMeshBySdf(mesh, sdf), &mesh);
+      if (!options.quiet) {
+        spdlog::info("{}: SDF segmentation into {} parts", options.mesh, mesh.part_names.size());
+      }
+    }
+    cloud.labels = LabelPointsFromMesh(mesh, cloud.points);
+    cloud.part_names = mesh.part_names;
+  }
   const ClassifierStack stack = BuildClassifiers(options, cloud, gripper);
 
   // Initial grasps.

@@ -26,7 +26,15 @@ struct RefineOptions {
   int cloud_index = 0;                  // which fused cloud of an observation file
   std::vector<std::string> part_names;  // names of the label values of a PCD/PLY cloud
   std::string category;  // object category for H; "" → from the object id ("hammer_003" → hammer)
-  std::string grasps;    // initial grasps (.h5 ours/ACRONYM, .csv, .json); "" → the sampler
+  // A mesh of the object in the cloud's frame, for part labels of an unlabelled cloud: its own
+  // face labels (object PLY), or CGAL's shape-diameter-function segmentation when it has none.
+  std::string mesh;
+  int sdf_clusters = 2;         // SDF segmentation: mixture components
+  double sdf_smoothing = 0.02;  // SDF segmentation: graph-cut smoothness
+  // Which SDF part is the handle: thinnest | thickest | auto (thinnest for a hammer, else
+  // thickest).
+  std::string sdf_handle = "auto";
+  std::string grasps;  // initial grasps (.h5 ours/ACRONYM, .csv, .json); "" → the sampler
   std::vector<std::string> classifiers = {"S", "E"};  // any of S, E, H
   std::string model;                                  // S: gf-train model (model.pt or its folder)
   std::string gripper = "franka_panda";               // configs/grippers/<name>.json or a path

@@ -3,6 +3,7 @@ set(GF_REFINE_TEST_SRCS
     execution_classifier_test.cc
     flow_test.cc
     panda_arm_test.cc
+    part_segmentation_test.cc
     refine_test.cc
     samplers_test.cc)
 # The S adapter is tested only when the train stage is built (it needs libtorch to write a model).

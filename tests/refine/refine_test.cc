@@ -3,8 +3,10 @@
 #include "core/errors.h"
 #include "core/file_utils.h"
 #include "core/grasp_file.h"
+#include "core/mesh_io.h"
 #include "core/observation_file.h"
 #include "core/options.h"
+#include "datasets/procedural.h"
 #include "refine/cloud_input.h"
 #include "refine/refine_output.h"
 
@@ -181,6 +183,31 @@ TEST(RunRefine, BadInputsGetClearErrors) {
   options = BaseOptions(dir);
   options.category = "mug";
   EXPECT_THROW(RunRefine(options), InputError);
+  fs::remove_all(dir);
+}
+
+TEST(RunRefine, UnlabelledCloudTakesPartLabelsFromAMesh) {
+  const std::string dir = TempDir("mesh");
+  ProceduralObjectOptions small;
+  small.angular_segments = 24;
+  TriangleMesh mesh = GenerateProceduralObject(ParseObjectCategory("hammer"), 2, small).mesh;
+  std::vector<Eigen::Vector3f> points;
+  for (const Eigen::Vector3d& v : mesh.vertices) points.push_back(v.cast<float>());
+  WritePcdWithLabels(dir + "/hammer_002.pcd", points, {});
+  RefineOptions options = BaseOptions(dir);
+  options.cloud = dir + "/hammer_002.pcd";
+  options.sampler.sampler = "uniform";
+  // Without labels H is refused; with the labelled mesh its labels are transferred, and with the
+  // same mesh unlabelled the SDF segmentation finds a handle.
+  EXPECT_THROW(RunRefine(options), InputError);
+  WriteObjectPly(dir + "/labelled.ply", mesh);
+  options.mesh = dir + "/labelled.ply";
+  EXPECT_EQ(RunRefine(options).ranked.size(), 8u);
+  mesh.face_parts.clear();
+  mesh.part_names.clear();
+  WriteObjectPly(dir + "/plain.ply", mesh);
+  options.mesh = dir + "/plain.ply";
+  EXPECT_EQ(RunRefine(options).ranked.size(), 8u);
   fs::remove_all(dir);
 }
 
