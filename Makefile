@@ -7,7 +7,7 @@ JOBS ?= $(shell nproc)
 RUNS ?= runs/demo
 BIN := $(BUILD)/bin
 
-.PHONY: all deps configure build test demo objects grasps observations mined clean help
+.PHONY: all deps configure build test demo study objects grasps observations mined models report clean help
 
 all: build
 
@@ -58,14 +58,45 @@ $(RUNS)/mined/.done: $(RUNS)/grasps/.done
 	  --seed 0 --split train --max_parents $(DEMO_MINE_PARENTS)
 	touch $@
 
+# The stability classifiers: robust (rigid augmentation, pose loss, mined data) and standard.
+# model.pt is rewritten every epoch, so a stamp marks a finished run; a rerun resumes.
+DEMO_TRAIN_FLAGS ?=
+$(RUNS)/models/robust/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done $(RUNS)/mined/.done
+	$(BIN)/gf-train --config configs/train/robust.json --objects $(RUNS)/objects \
+	  --grasps $(RUNS)/grasps --observations $(RUNS)/observations --mined $(RUNS)/mined \
+	  --output $(RUNS)/models/robust --seed 0 $$(test -d $(RUNS)/models/robust/checkpoints && echo --resume) \
+	  $(DEMO_TRAIN_FLAGS)
+	touch $@
+
+$(RUNS)/models/standard/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done
+	$(BIN)/gf-train --config configs/train/standard.json --objects $(RUNS)/objects \
+	  --grasps $(RUNS)/grasps --observations $(RUNS)/observations \
+	  --output $(RUNS)/models/standard --seed 0 $$(test -d $(RUNS)/models/standard/checkpoints && echo --resume) \
+	  $(DEMO_TRAIN_FLAGS)
+	touch $@
+
+# Refinement and the comparisons on the held-out objects (gf-evaluate calls gf-refine's RunRefine).
+DEMO_EVAL_FLAGS ?= --grasps 20 --steps 30
+$(RUNS)/report/report.md: $(RUNS)/models/robust/.done $(RUNS)/models/standard/.done
+	$(BIN)/gf-evaluate --objects $(RUNS)/objects --observations $(RUNS)/observations \
+	  --model $(RUNS)/models/robust --standard_model $(RUNS)/models/standard \
+	  --output $(RUNS)/report --seed 0 $(DEMO_EVAL_FLAGS)
+
 objects: build $(RUNS)/objects/manifest.json
 grasps: objects $(RUNS)/grasps/.done
 observations: objects $(RUNS)/observations/.done
 mined: grasps $(RUNS)/mined/.done
+models: observations mined $(RUNS)/models/robust/.done $(RUNS)/models/standard/.done
+report: models $(RUNS)/report/report.md
 
-demo: grasps observations mined
-	@echo "demo: objects in $(RUNS)/objects (manifest.json, meshes/*.ply), labelled grasps in $(RUNS)/grasps/*.h5,"
-	@echo "      observations in $(RUNS)/observations/*.h5, mined grasps in $(RUNS)/mined/*.h5"
+demo: report
+	@echo "demo: objects in $(RUNS)/objects, grasps in $(RUNS)/grasps, observations in $(RUNS)/observations,"
+	@echo "      mined grasps in $(RUNS)/mined, models in $(RUNS)/models, the report in $(RUNS)/report/report.md"
+
+# A larger run for the paper's comparisons on held-out objects (see README, "make study").
+study:
+	$(MAKE) demo RUNS=runs/study DEMO_PER_CATEGORY=8 DEMO_ANTIPODAL=3000 DEMO_RANDOM=600 \
+	  DEMO_MINE_PARENTS=200 DEMO_EVAL_FLAGS="--grasps 40 --steps 50"
 
 clean:
 	rm -rf $(BUILD) $(RUNS)
