@@ -54,6 +54,15 @@ class HandTester {
     return false;
   }
   bool InClosing(const Eigen::Vector3d& p) const { return closing_.Contains(p); }
+  // Half-thickness of the hand along the grasp frame's y: points farther off can touch nothing.
+  double SlabHalfWidth() const {
+    double half = 0.0;
+    for (const OrientedBox& box : boxes_) {
+      for (const Eigen::Vector3d& c : box.Corners()) half = std::max(half, std::abs(c.y()));
+    }
+    for (const Eigen::Vector3d& c : closing_.Corners()) half = std::max(half, std::abs(c.y()));
+    return half + margin_;
+  }
 
  private:
   std::vector<OrientedBox> boxes_;
@@ -127,7 +136,8 @@ std::optional<Eigen::Matrix4d> GpdAttempt(const CloudView& cloud,
   if (normal.dot(mean_normal) < 0.0) normal = -normal;
   const Eigen::Vector3d curvature_axis = eigen.eigenvectors().col(0);
   const Eigen::Vector3d binormal = curvature_axis.cross(normal);
-  const std::vector<int> indices = Neighbours(cloud.points, p, static_cast<float>(reach));
+  const std::vector<int> neighbours = Neighbours(cloud.points, p, static_cast<float>(reach));
+  const double slab = hand.SlabHalfWidth();
   const int first = static_cast<int>(rng->UniformInt(0, options.orientations - 1));
   for (int o = 0; o < options.orientations; ++o) {
     const double angle =
@@ -139,6 +149,13 @@ std::optional<Eigen::Matrix4d> GpdAttempt(const CloudView& cloud,
     R.col(2) = turn * -normal;
     R.col(0) = turn * binormal;
     R.col(1) = R.col(2).cross(R.col(0));
+    // Finger placement only shifts the hand along x and z: crop the points to its y slab once.
+    std::vector<int> indices;
+    for (int i : neighbours) {
+      if (std::abs(R.col(1).dot(cloud.points[i].cast<double>() - p.cast<double>())) <= slab) {
+        indices.push_back(i);
+      }
+    }
     // Finger placement: lateral offsets across the opening, at the initial bite.
     const auto pose = [&](double lateral, double bite) {
       const Eigen::Vector3d origin =
