@@ -16,12 +16,15 @@ int main(int argc, char** argv) {
       "Writes\n"
       "<out>.h5 and <out>.csv ranked by the product of the classifiers' probabilities.\n"
       "Example: gf-refine --cloud obs/mug_000.h5 --model model.pt --classifiers S,E --sampler gpd\n"
-      "         --n 200 --top 10 --out refined/mug_000.h5",
+      "         --n 200 --top 10 --out refined/mug_000.h5\n"
+      "Batch: gf-refine --objects objects --observations observations --split test --output_dir "
+      "refined",
       argc,
       argv,
       1,
       [&](gf::OptionRegistry* r) { options.Register(r); },
       [&] {
+        if (!options.objects.empty()) return gf::RunRefineObjects(options).failed.empty() ? 0 : 1;
         gf::RunRefine(options);
         return 0;
       });

@@ -8,6 +8,7 @@
 #include "core/mesh_io.h"
 #include "core/options.h"
 #include "core/transform.h"
+#include "datasets/manifest.h"
 #include "refine/cloud_input.h"
 #include "refine/part_segmentation.h"
 #include "refine/refine_output.h"
@@ -92,7 +93,9 @@ std::string CategoryFromObjectId(const std::string& object_id) {
 }
 
 void RefineOptions::Check() const {
-  CheckOption(!cloud.empty(), "cloud", "an observation .h5, .pcd or .ply file");
+  CheckOption(!cloud.empty() || !objects.empty(), "cloud", "an observation .h5, .pcd or .ply file");
+  CheckOption(
+      split.empty() || split == "train" || split == "test", "split", "train, test or empty");
   CheckOption(cloud_index >= 0, "cloud_index", "an index >= 0");
   CheckOption(!classifiers.empty(), "classifiers", "a list of S, E and/or H (e.g. S,E)");
   for (size_t i = 0; i < classifiers.size(); ++i) {
@@ -138,6 +141,10 @@ void RefineOptions::Register(OptionRegistry* r) {
   r->Add("gripper", &gripper, "gripper config name or .json path");
   r->Add("top", &top, "refine the best K initial grasps (0: all)");
   r->Add("print_top", &print_top, "grasps printed at the end");
+  r->Add("objects", &objects, "batch mode: object set folder (refines every object of --split)");
+  r->Add("observations", &observations, "batch mode: folder of observation files <id>.h5");
+  r->Add("split", &split, "batch mode: train | test | empty for all");
+  r->Add("output_dir", &output_dir, "batch mode: output folder <id>.h5");
   r->Add("out", &out, "output .h5 (also writes .csv and _options.json beside it)");
   r->Add("threads", &threads, "threads (0: all cores)");
   r->Add("quiet", &quiet, "no console table");
@@ -250,6 +257,52 @@ RefineSummary RunRefine(const RefineOptions& options_in) {
     WriteTrajectoryCsv(TrajectoryPath(options.out), result.trajectory, order);
   }
   if (!options.quiet) PrintRefinedGrasps(summary, options.print_top, stdout);
+  return summary;
+}
+
+RefineSetSummary RunRefineObjects(const RefineOptions& options) {
+  options.Check();
+  const ObjectManifest manifest = ReadManifest(options.objects + "/manifest.json");
+  const bool with_h = std::count(options.classifiers.begin(), options.classifiers.end(), "H") > 0;
+  RefineSetSummary summary;
+  for (const ObjectRecord& record : manifest.objects) {
+    if (!options.split.empty() && record.split != options.split) continue;
+    const std::string cloud = options.observations + "/" + record.id + ".h5";
+    if (!FileExists(cloud)) {
+      summary.skipped.emplace_back(record.id, "no observation file " + cloud);
+      continue;
+    }
+    if (with_h && options.handover.PartFor(record.category).empty()) {
+      summary.skipped.emplace_back(record.id, "no handover part for category " + record.category);
+      continue;
+    }
+    RefineOptions one = options;
+    one.objects.clear();
+    one.cloud = cloud;
+    one.category = record.category;
+    one.out = options.output_dir + "/" + record.id + ".h5";
+    try {
+      if (!options.quiet) std::printf("== %s (%s)\n", record.id.c_str(), record.category.c_str());
+      summary.refined.emplace_back(record.id, RunRefine(one));
+    } catch (const std::exception& e) {
+      spdlog::error("{}: {}", record.id, e.what());
+      summary.failed.emplace_back(record.id, e.what());
+    }
+  }
+  double before = 0.0, after = 0.0;
+  for (const auto& [id, s] : summary.refined) {
+    before += s.mean_p_before / summary.refined.size();
+    after += s.mean_p_after / summary.refined.size();
+  }
+  spdlog::info(
+      "refine: {} objects refined ({} skipped, {} failed); mean p over objects {:.3f} -> {:.3f}",
+      summary.refined.size(),
+      summary.skipped.size(),
+      summary.failed.size(),
+      before,
+      after);
+  for (const auto& [id, why] : summary.skipped) spdlog::info("  skipped {}: {}", id, why);
+  for (const auto& [id, why] : summary.failed) spdlog::error("  failed {}: {}", id, why);
   return summary;
 }
 

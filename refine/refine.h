@@ -41,6 +41,13 @@ struct RefineOptions {
   int top = 10;        // refine the best `top` initial grasps (0: all)
   int print_top = 10;  // grasps printed at the end
   std::string out = "refined.h5";
+  // Batch mode (when `objects` is set): every object of the set's `split` that has an observation
+  // file <observations>/<id>.h5 is refined into <output_dir>/<id>.h5 (--cloud and --out unused).
+  // With H, objects whose category has no handover part are skipped (listed in the summary).
+  std::string objects;  // object set folder (manifest.json)
+  std::string observations = "observations";
+  std::string split = "test";  // train | test | "" (all)
+  std::string output_dir = "refined";
   int threads = 0;  // 0: all cores
   bool quiet = false;
   FlowOptions flow;
@@ -75,5 +82,13 @@ struct RefineSummary {
 std::string CategoryFromObjectId(const std::string& object_id);
 
 RefineSummary RunRefine(const RefineOptions& options);
+
+struct RefineSetSummary {
+  std::vector<std::pair<std::string, RefineSummary>> refined;  // (object id, summary)
+  std::vector<std::pair<std::string, std::string>> skipped;    // (id, why)
+  std::vector<std::pair<std::string, std::string>> failed;     // (id, error)
+};
+// Batch mode; per-object failures are caught, reported and listed in the summary.
+RefineSetSummary RunRefineObjects(const RefineOptions& options);
 
 }  // namespace gf

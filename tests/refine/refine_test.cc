@@ -6,6 +6,7 @@
 #include "core/mesh_io.h"
 #include "core/observation_file.h"
 #include "core/options.h"
+#include "datasets/manifest.h"
 #include "datasets/procedural.h"
 #include "refine/cloud_input.h"
 #include "refine/refine_output.h"
@@ -15,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <tuple>
 
 namespace gf {
 namespace {
@@ -208,6 +210,40 @@ TEST(RunRefine, UnlabelledCloudTakesPartLabelsFromAMesh) {
   WriteObjectPly(dir + "/plain.ply", mesh);
   options.mesh = dir + "/plain.ply";
   EXPECT_EQ(RunRefine(options).ranked.size(), 8u);
+  fs::remove_all(dir);
+}
+
+TEST(RunRefineObjects, RefinesTheSplitAndSkipsWhatItCannot) {
+  const std::string dir = TempDir("batch");
+  fs::create_directories(dir + "/observations");
+  WriteObservationFile(dir + "/observations/hammer_007.h5", HammerObservation());
+  WriteObservationFile(dir + "/observations/mug_001.h5", HammerObservation());
+  ObjectManifest manifest;
+  for (const auto& [id, category, split] :
+       std::vector<std::tuple<std::string, std::string, std::string>>{
+           {"hammer_007", "hammer", "test"},      // refined
+           {"mug_001", "mug", "test"},            // no handover part for mugs: skipped with H
+           {"box_002", "box", "test"},            // no observation: skipped
+           {"hammer_008", "hammer", "train"}}) {  // not in the split
+    ObjectRecord record;
+    record.id = id;
+    record.category = category;
+    record.split = split;
+    record.mesh = "meshes/" + id + ".ply";
+    record.parts = {"head", "handle"};
+    manifest.Upsert(record);
+  }
+  WriteManifest(dir + "/manifest.json", manifest);
+  RefineOptions options = BaseOptions(dir);
+  options.objects = dir;
+  options.observations = dir + "/observations";
+  options.output_dir = dir + "/refined";
+  const RefineSetSummary summary = RunRefineObjects(options);
+  ASSERT_EQ(summary.refined.size(), 1u);
+  EXPECT_EQ(summary.refined[0].first, "hammer_007");
+  EXPECT_EQ(summary.skipped.size(), 2u);
+  EXPECT_TRUE(summary.failed.empty());
+  EXPECT_EQ(ReadGraspFile(dir + "/refined/hammer_007.h5").size(), 8u);
   fs::remove_all(dir);
 }
 
