@@ -218,12 +218,14 @@ RgbImage RenderLinePlot(const LinePlot& plot) {
   canvas.Text((image.width - TextWidth(plot.title, 2)) / 2, 10, plot.title, kInk, 2);
   canvas.Text((left + right - TextWidth(plot.x_label)) / 2, bottom + 24, plot.x_label, kInk);
   canvas.Text(12, (top + bottom + TextWidth(plot.y_label)) / 2, plot.y_label, kInk, 1, true);
-  int legend_y = top + 8;
+  // Legend in the lower right corner, on a white box.
+  const int legend_top = bottom - 10 - 12 * static_cast<int>(plot.series.size());
+  int legend_y = legend_top + 4;
   size_t widest = 0;
   for (const PlotSeries& s : plot.series) widest = std::max(widest, s.name.size());
   if (!plot.series.empty()) {
     const int x0 = right - 16 - TextWidth(std::string(widest, ' ')) - 30;
-    canvas.Rect(x0, top + 2, right - 4, top + 12 + 12 * int(plot.series.size()), 0xffffff);
+    canvas.Rect(x0, legend_top, right - 4, bottom - 4, 0xffffff);
   }
   for (const PlotSeries& s : plot.series) {
     const int x = right - 16 - TextWidth(s.name) - 24;
