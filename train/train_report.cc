@@ -124,6 +124,23 @@ std::vector<EpochMetrics> HistoryFromJson(const std::string& json, const std::st
   return history;
 }
 
+void WriteTrainSummary(const std::string& path,
+                       const TrainSummary& summary,
+                       const std::string& eval_split) {
+  nlohmann::json j = {{"model", summary.model_path},
+                      {"eval_split", eval_split},
+                      {"train_objects", summary.train_objects},
+                      {"heldout_objects", summary.heldout_objects},
+                      {"train_positives", summary.train_positives},
+                      {"train_negatives", summary.train_negatives},
+                      {"heldout_grasps", summary.heldout_grasps},
+                      {"resumed_from_epoch", summary.resumed_from_epoch},
+                      {"skipped_objects", summary.skipped_objects},
+                      {"seconds", summary.seconds},
+                      {"history", nlohmann::json::parse(HistoryToJson(summary.history))}};
+  WriteFileAtomically(path, j.dump(2) + "\n");
+}
+
 std::string ResumeKey(const TrainOptions& options) {
   TrainOptions key = options;
   key.data.objects_dir = key.data.grasps_dir = key.data.observations_dir = "";

@@ -446,6 +446,7 @@ TrainSummary RunTrain(const TrainOptions& options) {
   for (const std::string& s : skipped) std::fprintf(stderr, "skipped %s\n", s.c_str());
   TrainSummary summary = Train(data, options, gripper);
   summary.skipped_objects = skipped;
+  WriteTrainSummary(options.output_dir + "/train_summary.json", summary, options.data.eval_split);
   if (!summary.history.empty()) {
     const EpochMetrics& last = summary.history.back();
     std::printf(

@@ -101,6 +101,9 @@ TrainSummary Train(const TrainingData& data,
 void WriteMetricsCsv(const std::string& path, const std::vector<EpochMetrics>& history);
 void WriteLearningCurve(const std::string& path, const std::vector<EpochMetrics>& history);
 std::string HistoryToJson(const std::vector<EpochMetrics>& history);
+void WriteTrainSummary(const std::string& path,
+                       const TrainSummary& summary,
+                       const std::string& eval_split);
 std::vector<EpochMetrics> HistoryFromJson(const std::string& json, const std::string& where);
 
 // Options that change what a run computes (not folders, threads, device, epochs or display), as
