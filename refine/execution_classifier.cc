@@ -113,18 +113,28 @@ double ExecutionClassifier::BranchScore(const Vector6d& g,
 }
 
 ExecutionDetail ExecutionClassifier::Explain(const Vector6d& g) const {
-  ExecutionDetail best;
+  // The best exact (q7, branch) when there is one — the paper's σ(C(ω − ω_th)) — otherwise the
+  // best relaxed one (its violation makes the score fall with the distance to the reachable set).
+  ExecutionDetail best, best_exact;
   double best_score = -std::numeric_limits<double>::infinity();
+  double best_exact_score = best_score;
   for (double q7 : q7_grid_) {
     for (int branch = 0; branch < 8; ++branch) {
       ExecutionDetail detail;
       const double score = BranchScore(g, q7, branch, &detail);
-      // Prefer exact solutions: a reachable branch always beats a relaxed one of equal score.
       if (score > best_score) {
         best_score = score;
         best = detail;
       }
+      if (detail.reachable && score > best_exact_score) {
+        best_exact_score = score;
+        best_exact = detail;
+      }
     }
+  }
+  if (std::isfinite(best_exact_score)) {
+    best = best_exact;
+    best_score = best_exact_score;
   }
   best.table_penetration = TablePenetration(g);
   if (best.table_penetration > 0.0) best.reachable = false;

@@ -4,7 +4,9 @@
 // not enter, and the manipulability ω = √det(J Jᵀ) of the worse of the two arm configurations.
 //
 // logit = max over (q7, branch) of [C·(ω − ω_th) − K_v·(limit excess + w_r·reach excess)]
-//         − K_t·(table penetration of the gripper at grasp or pre-grasp).
+//         − K_t·(table penetration of the gripper at grasp or pre-grasp),
+// where the max runs over the exact branches when the grasp has any (so a reachable grasp scores
+// exactly σ(C(ω − ω_th))) and over the relaxed ones otherwise.
 // For reachable grasps the violation terms are 0 and p = σ(C(ω − ω_th)) as in the paper. For
 // unreachable ones the relaxed IK (q4 clamped at full stretch, limits ignored) keeps the score
 // continuous and decreasing with the distance to the reachable set, so the flow's gradient pulls

@@ -48,6 +48,40 @@ TEST(ExecutionClassifier, TopDownGraspInFrontIsReachableAndItsIkReproducesThePos
   EXPECT_EQ(JointLimitViolation(d.q_grasp), 0.0);
 }
 
+// Explain's verdict agrees with a brute-force search of exact IK solutions (grasp and pre-grasp in
+// the same branch at a grid q7), and reachable grasps get exactly the paper's score.
+TEST(ExecutionClassifier, ReachabilityMatchesAnExactSearch) {
+  const ExecutionClassifier e(TestScene(), Panda(), {});
+  Rng rng(33);
+  int reachable = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    Vector6d g = TopDown(rng.Uniform(-0.3, 0.4), rng.Uniform(-0.4, 0.4), rng.Uniform(0.03, 0.3));
+    g[3] += rng.Uniform(-1.0, 1.0);
+    g[4] += rng.Uniform(-1.0, 1.0);
+    g[5] = rng.Uniform(-kPi, kPi);
+    double best_omega = -1.0;
+    for (double q7 : e.q7_grid()) {
+      for (const PandaIkSolution& a : PandaInverse(e.FlangePose(g, 0.0), q7)) {
+        for (const PandaIkSolution& b : PandaInverse(e.FlangePose(g, 0.1), q7)) {
+          if (a.branch == b.branch) {
+            best_omega = std::max(best_omega, std::min(Manipulability(a.q), Manipulability(b.q)));
+          }
+        }
+      }
+    }
+    const ExecutionDetail d = e.Explain(g);
+    const bool exact = best_omega >= 0.0 && d.table_penetration == 0.0;
+    EXPECT_EQ(d.reachable, exact) << trial;
+    if (exact) {
+      ++reachable;
+      EXPECT_NEAR(d.manipulability, best_omega, 1e-12);
+      EXPECT_NEAR(d.logit, 100.0 * (best_omega - 0.04), 1e-9);
+    }
+  }
+  EXPECT_GT(reachable, 5);
+  EXPECT_LT(reachable, 40);
+}
+
 TEST(ExecutionClassifier, GripperInTheTableIsNotExecutable) {
   const ExecutionClassifier e(TestScene(), Panda(), {});
   const ExecutionDetail d = e.Explain(TopDown(0.0, 0.0, -0.02));  // pads 2 cm below the top
