@@ -64,6 +64,23 @@ std::optional<RayHit> MeshQuery::FirstHit(const Eigen::Vector3d& origin,
   const double norm = direction.norm();
   if (!(norm > 0.0)) throw std::invalid_argument("MeshQuery::FirstHit: zero direction");
   const Eigen::Vector3d unit = direction / norm;
+  // Fast path: the tree's nearest-first traversal. It is exact whenever its answer is a proper
+  // crossing ahead of the origin; a ray starting on the surface (t = 0) or running inside a face's
+  // plane takes the exhaustive path below, which skips those hits.
+  const Kernel::Ray_3 ray(ToPoint(origin), Kernel::Vector_3(unit.x(), unit.y(), unit.z()));
+  if (const auto first = impl_->tree.first_intersection(ray)) {
+    if (const Point* p = boost::get<Point>(&first->first)) {
+      const Eigen::Vector3d point(p->x(), p->y(), p->z());
+      const double t = (point - origin).dot(unit);
+      if (t > 1e-12) {
+        if (t > max_distance) return std::nullopt;
+        const int face = static_cast<int>(first->second - impl_->triangles.begin());
+        return RayHit{t, face, point, impl_->normals[face]};
+      }
+    }
+  } else {
+    return std::nullopt;
+  }
   const Kernel::Segment_3 segment(ToPoint(origin), ToPoint(origin + max_distance * unit));
   std::vector<Tree::Intersection_and_primitive_id<Kernel::Segment_3>::Type> hits;
   impl_->tree.all_intersections(segment, std::back_inserter(hits));

@@ -22,30 +22,30 @@ struct PixelRect {
   int height() const { return v1 - v0; }
 };
 
-// The pixels that can see the sphere (center_obj, radius): the bounds of the projection of the
-// sphere's bounding cube, or the whole image when the cube reaches behind the camera.
-PixelRect SpherePixels(const CameraIntrinsics& camera,
-                       const Eigen::Matrix4d& T_camera_obj,
-                       const Eigen::Vector3d& center_obj,
-                       double radius) {
+// The pixels that can see the mesh: the bounding rectangle of its projected vertices (the mesh
+// lies in their convex hull, whose projection is that of the vertices), or the whole image when a
+// vertex is behind the camera.
+PixelRect MeshPixels(const CameraIntrinsics& camera,
+                     const Eigen::Matrix4d& T_camera_obj,
+                     const std::vector<Eigen::Vector3d>& vertices) {
   PixelRect rect{0, 0, camera.width, camera.height};
   double u_min = std::numeric_limits<double>::infinity(), u_max = -u_min;
   double v_min = u_min, v_max = -u_min;
-  for (int corner = 0; corner < 8; ++corner) {
-    const Eigen::Vector3d offset((corner & 1) ? radius : -radius,
-                                 (corner & 2) ? radius : -radius,
-                                 (corner & 4) ? radius : -radius);
-    const Eigen::Vector3d p = (T_camera_obj * (center_obj + offset).homogeneous()).head<3>();
+  const Eigen::Matrix3d R = T_camera_obj.topLeftCorner<3, 3>();
+  const Eigen::Vector3d t = T_camera_obj.topRightCorner<3, 1>();
+  for (const Eigen::Vector3d& vertex : vertices) {
+    const Eigen::Vector3d p = R * vertex + t;
     if (p.z() <= 1e-6) return rect;
     const double u = camera.cx + camera.fx * p.x() / p.z();
     const double v = camera.cy + camera.fy * p.y() / p.z();
     u_min = std::min(u_min, u), u_max = std::max(u_max, u);
     v_min = std::min(v_min, v), v_max = std::max(v_max, v);
   }
-  rect.u0 = std::clamp(static_cast<int>(std::floor(u_min)), 0, camera.width);
-  rect.u1 = std::clamp(static_cast<int>(std::ceil(u_max)) + 1, 0, camera.width);
-  rect.v0 = std::clamp(static_cast<int>(std::floor(v_min)), 0, camera.height);
-  rect.v1 = std::clamp(static_cast<int>(std::ceil(v_max)) + 1, 0, camera.height);
+  // Pixel (u, v) casts through (u + 0.5, v + 0.5): keep every pixel whose centre can see the mesh.
+  rect.u0 = std::clamp(static_cast<int>(std::floor(u_min - 0.5)), 0, camera.width);
+  rect.u1 = std::clamp(static_cast<int>(std::ceil(u_max + 0.5)), 0, camera.width);
+  rect.v0 = std::clamp(static_cast<int>(std::floor(v_min - 0.5)), 0, camera.height);
+  rect.v1 = std::clamp(static_cast<int>(std::ceil(v_max + 0.5)), 0, camera.height);
   return rect;
 }
 
@@ -129,7 +129,7 @@ DepthView RenderDepthView(const MeshQuery& mesh,
   double radius = 0.0;
   for (const Eigen::Vector3d& v : m.vertices) radius = std::max(radius, (v - center).norm());
   const Eigen::Matrix4d T_camera_obj = InvertRigid(T_obj_camera);
-  const PixelRect rect = SpherePixels(camera, T_camera_obj, center, radius * 1.001);
+  const PixelRect rect = MeshPixels(camera, T_camera_obj, m.vertices);
   const Eigen::Matrix3d R = T_obj_camera.topLeftCorner<3, 3>();
   const Eigen::Vector3d eye = T_obj_camera.topRightCorner<3, 1>();
   const double max_distance =

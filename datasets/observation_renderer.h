@@ -73,7 +73,7 @@ Eigen::Matrix4d LookAtCamera(const Eigen::Vector3d& eye,
                              const Eigen::Vector3d& up = Eigen::Vector3d::UnitZ());
 
 // Ray casts the mesh from T_obj_camera; noise (when enabled) is drawn from rng. Only pixels inside
-// the projection of the object's bounding sphere are cast.
+// the bounding rectangle of the object's projection are cast.
 DepthView RenderDepthView(const MeshQuery& mesh,
                           const CameraIntrinsics& camera,
                           const Eigen::Matrix4d& T_obj_camera,
