@@ -193,7 +193,8 @@ void BenchSize(const std::string& name,
       evaluated += static_cast<int64_t>(grasps.size());
     }
     const double rate = evaluated / (Now() - t0);
-    const double f = (grad ? 3.0 : 1.0) * flops.executed * rate;
+    // With gradients: forward + backward to the activations only (no weight gradients) ≈ 2×.
+    const double f = (grad ? 2.0 : 1.0) * flops.executed * rate;
     std::printf("inference %s (micro-batch %d): %.0f grasps/s, %.2f GFLOP/s = %.1f %% of GEMM\n",
                 grad ? "+ d logit/dT" : "p only      ",
                 evaluator->micro_batch(),
