@@ -197,11 +197,12 @@ class GroupMaxFunction : public torch::autograd::Function<GroupMaxFunction> {
         std::fill(which, which + channels, 0);
         for (int64_t k = 1; k < group; ++k) {
           const float* row = base + k * channels;
-          for (int64_t c = 0; c < channels; ++c) {
-            if (row[c] > best[c]) {
-              best[c] = row[c];
-              which[c] = static_cast<int32_t>(k);
-            }
+          const int32_t kk = static_cast<int32_t>(k);
+          for (int64_t c = 0; c < channels; ++c) {  // branch-free, so it vectorises
+            const float v = row[c];
+            const bool greater = v > best[c];
+            best[c] = greater ? v : best[c];
+            which[c] = greater ? kk : which[c];
           }
         }
       }

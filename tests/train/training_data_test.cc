@@ -112,6 +112,32 @@ TEST(LoadTrainingData, MissingAndBrokenFiles) {
   EXPECT_THROW(LoadTrainingData(no_manifest, nullptr), InputError);
 }
 
+// ACRONYM's files carry transforms and object_in_gripper only (no reason/source): all negatives
+// count as easy, and mined files add grasps to train objects only.
+TEST(LoadTrainingData, AcronymStyleFilesAndMinedGrasps) {
+  const std::string root = WriteDataset("acronym");
+  const TrainingObject o = testing::SyntheticObject("box0", "train", 5, 40, 1);
+  GraspSet acronym;
+  acronym.T_obj_grasp = o.T_obj_grasp;
+  for (uint8_t label : o.label) acronym.object_in_gripper.push_back(label);
+  WriteGraspFile(root + "/grasps/box0.h5", acronym);
+  GraspSet mined = acronym;
+  mined.source.assign(mined.size(), static_cast<uint8_t>(GraspSource::kPerturbed));
+  WriteGraspFile(root + "/mined/box0.h5", mined);
+  WriteGraspFile(root + "/mined/box2.h5", mined);  // a test object: never used
+  DataOptions options = Options(root);
+  options.mined_dir = root + "/mined";
+  const TrainingData data = LoadTrainingData(options, nullptr);
+  for (const TrainingObject& object : data.objects) {
+    if (object.id == "box0") {
+      ASSERT_EQ(object.label.size(), 20u);
+      for (size_t g = 0; g < 10; ++g) EXPECT_EQ(object.hard[g], 0);                  // ACRONYM part
+      for (size_t g = 10; g < 20; ++g) EXPECT_EQ(object.hard[g], !object.label[g]);  // mined
+    }
+    if (object.id == "box2") EXPECT_EQ(object.label.size(), 10u);
+  }
+}
+
 TEST(PlanEpoch, BalancedWithTheHardShareAndKeyedByEpoch) {
   const TrainingData data = testing::SyntheticData(4, 1, 50, 32);
   const std::vector<SampleRef> plan = PlanEpoch(data, 0.5, 0, 9, 0);
