@@ -190,14 +190,30 @@ RefineSummary RunRefine(const RefineOptions& options_in) {
   RefineSummary summary;
   summary.classifiers = options.classifiers;
   auto start = std::chrono::steady_clock::now();
-  const std::vector<Eigen::Matrix4d> initial =
-      options.grasps.empty()
-          ? SampleGrasps(cloud.points, gripper, options.sampler, options.flow.seed, cloud.object_id)
-          : ReadInitialGrasps(options.grasps);
+  std::vector<Eigen::Matrix4d> initial;
+  if (!options.grasps.empty()) {
+    initial = ReadInitialGrasps(options.grasps);
+  } else {
+    // A chain such as "gpd,uniform": each sampler supplies what the ones before it did not find.
+    for (const std::string& name : SamplerChain(options.sampler.sampler)) {
+      const int missing = options.sampler.count - static_cast<int>(initial.size());
+      if (missing <= 0) break;
+      SamplerOptions one = options.sampler;
+      one.sampler = name;
+      one.count = missing;
+      const std::vector<Eigen::Matrix4d> found =
+          SampleGrasps(cloud.points, gripper, one, options.flow.seed, cloud.object_id);
+      if (!options.quiet || static_cast<int>(found.size()) < missing) {
+        spdlog::info(
+            "{}: {} sampler: {} of {} grasps", cloud.object_id, name, found.size(), missing);
+      }
+      initial.insert(initial.end(), found.begin(), found.end());
+    }
+  }
   if (initial.empty()) {
     throw InputError(cloud.source + ": the " + options.sampler.sampler +
-                     " sampler found no grasp on this cloud (try --sampler uniform or more "
-                     "--sampler_attempts)");
+                     " sampler found no grasp on this cloud (try --sampler " +
+                     options.sampler.sampler + ",uniform or more --sampler_attempts)");
   }
   summary.initial = static_cast<int>(initial.size());
   std::vector<Vector6d> g0;

@@ -226,10 +226,23 @@ std::optional<Eigen::Matrix4d> AntipodalAttempt(const CloudView& cloud,
 
 }  // namespace
 
+std::vector<std::string> SamplerChain(const std::string& text) {
+  std::vector<std::string> names;
+  size_t begin = 0;
+  while (begin <= text.size()) {
+    const size_t comma = std::min(text.find(',', begin), text.size());
+    names.push_back(text.substr(begin, comma - begin));
+    begin = comma + 1;
+  }
+  return names;
+}
+
 void SamplerOptions::Check() const {
-  CheckOption(sampler == "gpd" || sampler == "antipodal" || sampler == "uniform",
-              "sampler",
-              "gpd, antipodal or uniform");
+  for (const std::string& name : SamplerChain(sampler)) {
+    CheckOption(name == "gpd" || name == "antipodal" || name == "uniform",
+                "sampler",
+                "gpd, antipodal or uniform, or a comma-separated chain of them (e.g. gpd,uniform)");
+  }
   CheckOption(count >= 1 && count <= 1000000, "n", "an integer in [1, 1e6]");
   CheckOption(max_attempts_per_grasp >= 1, "sampler_attempts", "an integer >= 1");
   CheckOption(
@@ -316,6 +329,10 @@ std::vector<Eigen::Matrix4d> SampleGrasps(const std::vector<Eigen::Vector3f>& po
                                           const std::string& object_id) {
   options.Check();
   if (points.empty()) throw std::invalid_argument("SampleGrasps: the cloud is empty");
+  if (SamplerChain(options.sampler).size() != 1) {
+    throw std::invalid_argument("SampleGrasps: one sampler at a time, got '" + options.sampler +
+                                "'");
+  }
   const uint64_t stream = HashString(object_id + "/" + options.sampler);
   std::vector<Eigen::Matrix4d> out;
   if (options.sampler == "uniform") {

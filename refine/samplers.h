@@ -30,7 +30,7 @@ namespace gf {
 class OptionRegistry;
 
 struct SamplerOptions {
-  std::string sampler = "gpd";  // gpd | antipodal | uniform
+  std::string sampler = "gpd";  // gpd | antipodal | uniform (SampleGrasps); chains in RunRefine
   int count = 200;              // grasps to return (fewer if the attempts run out)
   int max_attempts_per_grasp = 30;
   double normal_radius = 0.02;   // m, PCL normal estimation
@@ -49,6 +49,10 @@ struct SamplerOptions {
   void Check() const;
   void Register(OptionRegistry* registry);
 };
+
+// "gpd,uniform" → {"gpd", "uniform"}: RunRefine asks each sampler in turn for the grasps the ones
+// before it did not find (and says so on the console).
+std::vector<std::string> SamplerChain(const std::string& text);
 
 // Outward unit normals of `points` (PCL; radius search). A point without enough neighbours gets
 // the direction away from the centroid.

@@ -77,6 +77,16 @@ TEST_P(SamplerTest, GraspsAreCollisionFreeAndHoldThePart) {
 
 INSTANTIATE_TEST_SUITE_P(CloudSamplers, SamplerTest, ::testing::Values("gpd", "antipodal"));
 
+TEST(SamplerChain, SplitsAndValidates) {
+  EXPECT_EQ(SamplerChain("gpd,uniform"), (std::vector<std::string>{"gpd", "uniform"}));
+  EXPECT_EQ(SamplerChain("gpd"), (std::vector<std::string>{"gpd"}));
+  SamplerOptions options;
+  options.sampler = "gpd,uniform";
+  EXPECT_NO_THROW(options.Check());
+  options.sampler = "gpd,vae";
+  EXPECT_ANY_THROW(options.Check());
+}
+
 TEST(UniformSampler, CoversTheGrownBox) {
   const std::vector<Eigen::Vector3f> cloud = BoxCloud(Eigen::Vector3f(0.04f, 0.05f, 0.12f), 0.01);
   SamplerOptions options;
