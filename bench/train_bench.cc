@@ -49,17 +49,32 @@ double Now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+// The machine is shared: every figure is the rate of the fastest fifth of its run (consecutive
+// items), for the GEMM reference and the network alike, so a burst of other jobs does not decide
+// the ratio. `durations[i]` is the time of item i, each worth `units`.
+double BestRate(const std::vector<double>& durations, double units) {
+  const size_t n = durations.size(), window = std::max<size_t>(1, n / 5);
+  double best = 0.0, sum = 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    sum += durations[i];
+    if (i >= window) sum -= durations[i - window];
+    if (i + 1 >= window && sum > 0) best = std::max(best, window * units / sum);
+  }
+  return best;
+}
+
 // Float GEMM rate (FLOP/s) of torch::mm on n×n matrices.
 double MeasureGemm(int n, double seconds) {
   const torch::Tensor a = torch::randn({n, n}), b = torch::randn({n, n});
   torch::Tensor c = torch::mm(a, b);
-  int reps = 0;
+  std::vector<double> durations;
   const double start = Now();
-  while (Now() - start < seconds) {
+  while (Now() - start < seconds || durations.size() < 5) {
+    const double t = Now();
     torch::mm_out(c, a, b);
-    ++reps;
+    durations.push_back(Now() - t);
   }
-  return 2.0 * n * n * n * reps / (Now() - start);
+  return BestRate(durations, 2.0 * n * n * n);
 }
 
 TrainingData RandomData(const NetworkOptions& network, int grasps) {
@@ -122,9 +137,11 @@ void BenchSize(const std::string& name,
   if (!bench.profile.empty())
     profiler =
         std::make_unique<torch::autograd::profiler::RecordProfile>(bench.profile + "." + name);
+  std::vector<double> step_seconds;
   const double start = Now();
-  for (int step = 0; Now() - start < bench.seconds || step < 2; ++step) {
+  for (int step = 0; Now() - start < bench.seconds || step < 5; ++step) {
     if (step == 2) profiler.reset();
+    const double step_start = Now();
     adam.zero_grad();
     for (int mb = 0; mb < bench.batch_size; mb += micro) {
       const int count = std::min(micro, bench.batch_size - mb);
@@ -153,17 +170,20 @@ void BenchSize(const std::string& name,
     const double t5 = Now();
     adam.step();
     t_step += Now() - t5;
+    step_seconds.push_back(Now() - step_start);
   }
   profiler.reset();
   const double total = Now() - start;
-  const double train_rate = samples / total;
+  const double mean_rate = samples / total;
+  const double train_rate = BestRate(step_seconds, bench.batch_size);
   const double train_flops = 3.0 * flops.executed * train_rate;
   std::printf(
-      "training  (batch %d, micro-batch %d): %.0f samples/s  [per sample: build %.0f us, "
-      "FPS+ball %.0f us, forward %.0f us, backward %.0f us, Adam %.0f us]\n",
+      "training  (batch %d, micro-batch %d): %.0f samples/s (whole run %.0f)  [per sample: build "
+      "%.0f us, FPS+ball %.0f us, forward %.0f us, backward %.0f us, Adam %.0f us]\n",
       bench.batch_size,
       micro,
       train_rate,
+      mean_rate,
       1e6 * t_build / samples,
       1e6 * t_group / samples,
       1e6 * t_forward / samples,
@@ -186,13 +206,14 @@ void BenchSize(const std::string& name,
                                             data.objects[0].T_obj_grasp.begin() + 256);
   for (bool grad : {false, true}) {
     std::vector<Eigen::Matrix<double, 3, 4>> dT;
-    int64_t evaluated = 0;
+    std::vector<double> call_seconds;
     const double t0 = Now();
-    while (Now() - t0 < bench.seconds || evaluated == 0) {
+    while (Now() - t0 < bench.seconds || call_seconds.size() < 5) {
+      const double t = Now();
       evaluator->Evaluate(data.objects[0].clouds[0], grasps, grad ? &dT : nullptr);
-      evaluated += static_cast<int64_t>(grasps.size());
+      call_seconds.push_back(Now() - t);
     }
-    const double rate = evaluated / (Now() - t0);
+    const double rate = BestRate(call_seconds, static_cast<double>(grasps.size()));
     // With gradients: forward + backward to the activations only (no weight gradients) ≈ 2×.
     const double f = (grad ? 2.0 : 1.0) * flops.executed * rate;
     std::printf("inference %s (micro-batch %d): %.0f grasps/s, %.2f GFLOP/s = %.1f %% of GEMM\n",
