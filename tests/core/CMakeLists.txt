@@ -9,6 +9,7 @@ gf_add_test(
     mesh_test.cc
     observation_file_test.cc
     options_test.cc
+    png_plot_test.cc
     parallel_test.cc
     rng_test.cc
     transform_test.cc

@@ -4,7 +4,6 @@ gf_add_test(
   SRCS
     metrics_test.cc
     network_test.cc
-    png_plot_test.cc
     point_sampling_test.cc
     trainer_test.cc
     training_data_test.cc
