@@ -60,7 +60,8 @@ $(RUNS)/mined/.done: $(RUNS)/grasps/.done
 
 # The stability classifiers: robust (rigid augmentation, pose loss, mined data) and standard.
 # model.pt is rewritten every epoch, so a stamp marks a finished run; a rerun resumes.
-DEMO_TRAIN_FLAGS ?=
+# One thread: libtorch's workers wait for each other on 2 shared cores (docs/train.md).
+DEMO_TRAIN_FLAGS ?= --threads 1
 $(RUNS)/models/robust/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done $(RUNS)/mined/.done
 	$(BIN)/gf-train --config configs/train/robust.json --objects $(RUNS)/objects \
 	  --grasps $(RUNS)/grasps --observations $(RUNS)/observations --mined $(RUNS)/mined \
@@ -76,7 +77,8 @@ $(RUNS)/models/standard/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done
 	touch $@
 
 # Refinement and the comparisons on the held-out objects (gf-evaluate calls gf-refine's RunRefine).
-DEMO_EVAL_FLAGS ?= --grasps 20 --steps 30
+# gpd,uniform: the GPD-style sampler finds no grasp on some thin-walled clouds (bowls).
+DEMO_EVAL_FLAGS ?= --grasps 20 --steps 30 --sampler gpd,uniform
 $(RUNS)/report/report.md: $(RUNS)/models/robust/.done $(RUNS)/models/standard/.done
 	$(BIN)/gf-evaluate --objects $(RUNS)/objects --observations $(RUNS)/observations \
 	  --model $(RUNS)/models/robust --standard_model $(RUNS)/models/standard \
