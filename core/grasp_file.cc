@@ -400,26 +400,9 @@ void GraspSet::Append(const GraspSet& other) {
 }
 
 void WriteGraspFile(const std::string& path, const GraspSet& set) {
-  set.Check();
-  const H5QuietErrors quiet;
-  AtomicFile atomic(path);
-  {
-    H5Writer writer(atomic.temp_path(), path);
-    WriteAll(set, writer);
-    writer.Close();
-  }
-  atomic.Commit();
+  WriteH5FileAtomically(path, set, WriteAll);
 }
 
-GraspSet ReadGraspFile(const std::string& path) {
-  const H5QuietErrors quiet;
-  GraspSet set = ReadAll(H5Reader(path));
-  try {
-    set.Check();  // a safety net: the reader's own checks name the dataset
-  } catch (const std::invalid_argument& e) {
-    throw InputError(path + ": " + e.what());
-  }
-  return set;
-}
+GraspSet ReadGraspFile(const std::string& path) { return ReadH5FileChecked(path, ReadAll); }
 
 }  // namespace gf

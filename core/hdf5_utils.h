@@ -6,6 +6,7 @@
 #pragma once
 
 #include "core/errors.h"
+#include "core/file_utils.h"
 
 #include <Eigen/Core>
 #include <hdf5.h>
@@ -234,5 +235,34 @@ class H5Reader {
   std::string path_;
   H5Handle file_;
 };
+
+// Writes a set to `path` atomically: set.Check() first (std::invalid_argument), then
+// write_all(set, writer) into a temporary in the same folder, renamed when the file is closed.
+template <typename Set, typename WriteAll>
+void WriteH5FileAtomically(const std::string& path, const Set& set, WriteAll&& write_all) {
+  set.Check();
+  const H5QuietErrors quiet;
+  AtomicFile atomic(path);
+  {
+    H5Writer writer(atomic.temp_path(), path);
+    write_all(set, writer);
+    writer.Close();
+  }
+  atomic.Commit();
+}
+
+// Reads a set with read_all(reader) and checks it; a failed Check() — a safety net, since the
+// reader's own checks name the dataset — becomes an InputError naming the file.
+template <typename ReadAll>
+auto ReadH5FileChecked(const std::string& path, ReadAll&& read_all) {
+  const H5QuietErrors quiet;
+  auto set = read_all(H5Reader(path));
+  try {
+    set.Check();
+  } catch (const std::invalid_argument& e) {
+    throw InputError(path + ": " + e.what());
+  }
+  return set;
+}
 
 }  // namespace gf

@@ -171,26 +171,11 @@ void ObservationSet::Check() const {
 }
 
 void WriteObservationFile(const std::string& path, const ObservationSet& set) {
-  set.Check();
-  const H5QuietErrors quiet;
-  AtomicFile atomic(path);
-  {
-    H5Writer writer(atomic.temp_path(), path);
-    WriteAll(set, writer);
-    writer.Close();
-  }
-  atomic.Commit();
+  WriteH5FileAtomically(path, set, WriteAll);
 }
 
 ObservationSet ReadObservationFile(const std::string& path) {
-  const H5QuietErrors quiet;
-  ObservationSet set = ReadAll(H5Reader(path));
-  try {
-    set.Check();
-  } catch (const std::invalid_argument& e) {
-    throw InputError(path + ": " + e.what());
-  }
-  return set;
+  return ReadH5FileChecked(path, ReadAll);
 }
 
 }  // namespace gf
