@@ -11,5 +11,5 @@ int main(int argc, char** argv) {
       argv,
       1,
       [&](gf::OptionRegistry* r) { options.Register(r); },
-      [&] { return gf::RunMining(options).objects_failed.empty() ? 0 : 1; });
+      [&] { return gf::RunMining(options).objects.failed.empty() ? 0 : 1; });
 }

@@ -175,7 +175,7 @@ MiningSummary RunMining(const MiningOptions& raw_options) {
   std::vector<const ObjectRecord*> todo;
   for (const ObjectRecord* r : mine) {
     if (FileExists(options.output_dir + "/" + r->id + ".h5")) {
-      ++summary.objects_already_done;
+      ++summary.objects.already_done;
     } else {
       todo.push_back(r);
     }
@@ -186,7 +186,7 @@ MiningSummary RunMining(const MiningOptions& raw_options) {
       shard.index,
       shard.count,
       mine.size(),
-      summary.objects_already_done,
+      summary.objects.already_done,
       options.positive_per_grasp,
       options.negative_per_grasp,
       threads);
@@ -263,7 +263,7 @@ MiningSummary RunMining(const MiningOptions& raw_options) {
                                                        header,
                                                        label,
                                                        &progress);
-      ++summary.objects_written;
+      ++summary.objects.written;
       summary.parent_grasps += static_cast<int64_t>(parent.size());
       for (int label_value : parent.object_in_gripper) summary.parent_positives += label_value;
       summary.mined += static_cast<int64_t>(mined.size());
@@ -272,17 +272,13 @@ MiningSummary RunMining(const MiningOptions& raw_options) {
         summary.hard_negatives += mined.mining[i] == 1 && mined.object_in_gripper[i] == 0;
       }
     } catch (const std::exception& e) {
-      summary.objects_failed.emplace_back(id, e.what());
+      summary.objects.failed.emplace_back(id, e.what());
     }
   }
   progress.Finish();
   summary.seconds = SecondsSince(start);
-  spdlog::info("augment: {} objects written, {} already done, {} failed in {}",
-               summary.objects_written,
-               summary.objects_already_done,
-               summary.objects_failed.size(),
-               FormatDuration(summary.seconds));
-  if (summary.objects_written > 0) {
+  LogObjectBatch("augment", summary.objects, summary.seconds);
+  if (summary.objects.written > 0) {
     spdlog::info(
         "  {} grasps mined ({} positive, {} hard negatives) from {} positives of {} grasps",
         summary.mined,
@@ -294,7 +290,7 @@ MiningSummary RunMining(const MiningOptions& raw_options) {
                  100.0 * summary.positive_fraction_before(),
                  100.0 * summary.positive_fraction_after());
   }
-  for (const auto& [id, reason] : summary.objects_failed) spdlog::error("  {}: {}", id, reason);
+  LogObjectFailures(summary.objects);
   return summary;
 }
 

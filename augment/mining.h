@@ -15,6 +15,7 @@
 // in gf-datagen.
 #pragma once
 
+#include "core/batch_report.h"
 #include "datagen/datagen.h"
 
 #include <Eigen/Core>
@@ -65,9 +66,7 @@ struct MiningOptions {
 };
 
 struct MiningSummary {
-  int objects_written = 0;
-  int objects_already_done = 0;
-  std::vector<std::pair<std::string, std::string>> objects_failed;  // (id, reason)
+  ObjectBatchReport objects;
   int64_t parent_grasps = 0;     // grasps in the parent files of the objects written
   int64_t parent_positives = 0;  // of which positive
   int64_t mined = 0;             // perturbations labelled

@@ -4,6 +4,7 @@ find_package(PNG REQUIRED)
 gf_add_library(
   NAME gf_core
   SRCS
+    batch_report.cc
     cli.cc
     file_utils.cc
     grasp_file.cc

@@ -188,7 +188,7 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
   std::vector<const ObjectRecord*> todo;
   for (const ObjectRecord* r : mine) {
     if (FileExists(options.output_dir + "/" + r->id + ".h5")) {
-      ++summary.objects_already_done;
+      ++summary.objects.already_done;
     } else {
       todo.push_back(r);
     }
@@ -199,7 +199,7 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
                shard.index,
                shard.count,
                mine.size(),
-               summary.objects_already_done,
+               summary.objects.already_done,
                per_object,
                threads);
   ProgressBar progress("datagen", todo.size() * static_cast<size_t>(per_object), options.progress);
@@ -231,7 +231,7 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
             return LabelChunk(&labeler, sampler, header, begin, end, &sampling_seconds, &progress);
           },
           &progress);
-      ++summary.objects_written;
+      ++summary.objects.written;
       summary.candidates += static_cast<int64_t>(all.size());
       for (size_t i = 0; i < all.size(); ++i) {
         ++summary.per_reason.at(all.reason[i]);
@@ -241,17 +241,13 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
       summary.prefilter_seconds += sampling_seconds + labeler.prefilter_seconds();
       summary.sim_seconds += labeler.sim_seconds();
     } catch (const std::exception& e) {
-      summary.objects_failed.emplace_back(record->id, e.what());
+      summary.objects.failed.emplace_back(record->id, e.what());
     }
   }
   progress.Finish();
   summary.seconds = SecondsSince(start);
 
-  spdlog::info("datagen: {} objects written, {} already done, {} failed in {}",
-               summary.objects_written,
-               summary.objects_already_done,
-               summary.objects_failed.size(),
-               FormatDuration(summary.seconds));
+  LogObjectBatch("datagen", summary.objects, summary.seconds);
   if (summary.candidates > 0) {
     spdlog::info(
         "  {} candidates, {} simulated, {} positive ({:.1f} % of all, {:.1f} % of simulated)",
@@ -266,7 +262,7 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
       }
     }
   }
-  for (const auto& [id, reason] : summary.objects_failed) spdlog::error("  {}: {}", id, reason);
+  LogObjectFailures(summary.objects);
   return summary;
 }
 

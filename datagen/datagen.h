@@ -11,6 +11,7 @@
 // files equal those of an uninterrupted run. A finished <id>.h5 is never recomputed.
 #pragma once
 
+#include "core/batch_report.h"
 #include "datagen/candidates.h"
 #include "datagen/convex_decomposition.h"
 #include "datagen/grasp_sim.h"
@@ -60,9 +61,7 @@ struct DatagenOptions {
 };
 
 struct DatagenSummary {
-  int objects_written = 0;
-  int objects_already_done = 0;
-  std::vector<std::pair<std::string, std::string>> objects_failed;  // (id, reason)
+  ObjectBatchReport objects;
   int64_t candidates = 0;
   int64_t simulated = 0;
   std::array<int64_t, 6> per_reason{};  // indexed by GraspReason

@@ -21,6 +21,6 @@ int main(int argc, char** argv) {
       [&](gf::OptionRegistry* r) { options.Register(r); },
       [&] {
         const gf::DatagenSummary summary = gf::RunDatagen(options);
-        return summary.objects_failed.empty() ? 0 : 1;
+        return summary.objects.failed.empty() ? 0 : 1;
       });
 }

@@ -66,7 +66,7 @@ int main(int argc, char** argv) {
         argv,
         2,
         [&](gf::OptionRegistry* r) { options.Register(r); },
-        [&] { return gf::RunRenderObservations(options).objects_failed.empty() ? 0 : 1; });
+        [&] { return gf::RunRenderObservations(options).objects.failed.empty() ? 0 : 1; });
   }
   spdlog::error("unknown command '{}'\n{}", command, kUsage);
   return 2;

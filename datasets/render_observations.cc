@@ -76,7 +76,7 @@ RenderObservationsSummary RunRenderObservations(const RenderObservationsOptions&
   std::vector<const ObjectRecord*> todo;
   for (const ObjectRecord* r : selected) {
     if (FileExists(options.output_dir + "/" + r->id + ".h5")) {
-      ++summary.objects_already_done;
+      ++summary.objects.already_done;
     } else {
       todo.push_back(r);
     }
@@ -84,7 +84,7 @@ RenderObservationsSummary RunRenderObservations(const RenderObservationsOptions&
   const int threads = ResolveThreadCount(options.threads);
   spdlog::info("render: {} objects ({} already done), {} clouds x {} views each, {} threads",
                selected.size(),
-               summary.objects_already_done,
+               summary.objects.already_done,
                options.clouds_per_object,
                options.render.views_per_cloud,
                threads);
@@ -119,26 +119,22 @@ RenderObservationsSummary RunRenderObservations(const RenderObservationsOptions&
         if (!error.empty()) throw std::runtime_error(error);
       }
       WriteObservationFile(options.output_dir + "/" + record->id + ".h5", set);
-      ++summary.objects_written;
+      ++summary.objects.written;
       summary.views += static_cast<int64_t>(set.size()) * options.render.views_per_cloud;
     } catch (const std::exception& e) {
-      summary.objects_failed.emplace_back(record->id, e.what());
+      summary.objects.failed.emplace_back(record->id, e.what());
     }
   }
   progress.Finish();
   summary.seconds = SecondsSince(start);
   for (double s : thread_seconds) summary.render_seconds += s;
-  spdlog::info("render: {} objects written, {} already done, {} failed in {}",
-               summary.objects_written,
-               summary.objects_already_done,
-               summary.objects_failed.size(),
-               FormatDuration(summary.seconds));
+  LogObjectBatch("render", summary.objects, summary.seconds);
   if (summary.views > 0 && summary.render_seconds > 0) {
     spdlog::info("  {} views, {:.1f} views/s per thread",
                  summary.views,
                  summary.views / summary.render_seconds);
   }
-  for (const auto& [id, reason] : summary.objects_failed) spdlog::error("  {}: {}", id, reason);
+  LogObjectFailures(summary.objects);
   return summary;
 }
 

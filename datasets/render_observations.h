@@ -5,6 +5,7 @@
 // where it stopped; an object that fails (unreadable mesh, invisible) is reported and skipped.
 #pragma once
 
+#include "core/batch_report.h"
 #include "datasets/observation_renderer.h"
 
 #include <cstdint>
@@ -28,9 +29,7 @@ struct RenderObservationsOptions {
 };
 
 struct RenderObservationsSummary {
-  int objects_written = 0;
-  int objects_already_done = 0;
-  std::vector<std::pair<std::string, std::string>> objects_failed;  // (id, reason)
+  ObjectBatchReport objects;
   int64_t views = 0;
   int64_t rays = 0;
   double seconds = 0.0;

@@ -260,17 +260,19 @@ EvaluateSummary RunEvaluate(const EvaluateOptions& options) {
         progress.Advance();
       }
       summary.rows.insert(summary.rows.end(), object_rows.begin(), object_rows.end());
+      ++summary.objects.written;
       if (options.render_grasps > 0) {
         const std::string shown = RenderObject(options, cloud, gripper, ranked_poses, id);
         if (!shown.empty()) summary.renders.push_back(shown);
       }
     } catch (const std::exception& e) {
-      summary.objects_failed.emplace_back(id, e.what());
+      summary.objects.failed.emplace_back(id, e.what());
     }
   }
   progress.Finish();
   summary.seconds = SecondsSince(start);
-  for (const auto& [id, reason] : summary.objects_failed) spdlog::error("  {}: {}", id, reason);
+  LogObjectBatch("evaluate", summary.objects, summary.seconds);
+  LogObjectFailures(summary.objects);
   return summary;
 }
 

@@ -15,6 +15,7 @@
 // S-standard (GraspFlow S with the standard classifier instead of the robust one).
 #pragma once
 
+#include "core/batch_report.h"
 #include "datagen/grasp_labeler.h"
 #include "refine/refine.h"
 
@@ -73,7 +74,7 @@ struct EvaluateSummary {
   std::vector<OutcomeRow> rows;
   std::vector<std::string> methods;  // Base first, in the order run
   std::vector<std::string> renders;  // renders/<id>.png written, relative to the output folder
-  std::vector<std::pair<std::string, std::string>> objects_failed;  // (id, reason)
+  ObjectBatchReport objects;         // written: objects evaluated
   double seconds = 0.0;
 };
 

@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
         gf::WriteReport(inputs, summary, stats);
         spdlog::info("evaluate: report in {}/report.md ({} objects failed)",
                      options.output_dir,
-                     summary.objects_failed.size());
-        return summary.objects_failed.empty() ? 0 : 1;
+                     summary.objects.failed.size());
+        return summary.objects.failed.empty() ? 0 : 1;
       });
 }

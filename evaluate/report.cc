@@ -162,9 +162,9 @@ std::string Tables(const EvaluateSummary& summary, const std::vector<MethodStats
        << (first_count ? Number(first_sum / first_count, 1) : std::string("–")) << " ("
        << s.objects - first_count << " never) |\n";
   }
-  if (!summary.objects_failed.empty()) {
+  if (!summary.objects.failed.empty()) {
     md << "\nObjects that failed:\n";
-    for (const auto& [id, reason] : summary.objects_failed)
+    for (const auto& [id, reason] : summary.objects.failed)
       md << "- " << id << ": " << reason << "\n";
   }
   return md.str();

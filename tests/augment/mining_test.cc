@@ -79,8 +79,8 @@ TEST(Perturbation, StaysInRangeAndActsInTheGraspFrame) {
 TEST(RunMining, MinesWithProvenanceAndRaisesThePositiveShare) {
   const MiningOptions options = SmallMining("mined");
   const MiningSummary summary = RunMining(options);
-  ASSERT_EQ(summary.objects_written, 2)
-      << (summary.objects_failed.empty() ? "" : summary.objects_failed[0].second);
+  ASSERT_EQ(summary.objects.written, 2)
+      << (summary.objects.failed.empty() ? "" : summary.objects.failed[0].second);
   EXPECT_GT(summary.mined_positives, 0);
   EXPECT_GT(summary.positive_fraction_after(), summary.positive_fraction_before());
   for (const std::string& id : kIds) {
@@ -139,8 +139,8 @@ TEST(RunMining, SameSeedSameBytesForAnyThreadCountAndRerunKeepsFiles) {
   MiningOptions rerun = SmallMining("one", 1);
   rerun.output_dir = Labelled() + "/two";  // SmallMining cleared "one"; mine into "two" again
   const MiningSummary summary = RunMining(rerun);
-  EXPECT_EQ(summary.objects_already_done, 2);
-  EXPECT_EQ(summary.objects_written, 0);
+  EXPECT_EQ(summary.objects.already_done, 2);
+  EXPECT_EQ(summary.objects.written, 0);
 }
 
 TEST(RunMining, ReportsAMissingGraspFileAndMinesTheRest) {
@@ -151,10 +151,10 @@ TEST(RunMining, ReportsAMissingGraspFileAndMinesTheRest) {
   fs::copy_file(Labelled() + "/grasps/box_000.h5", grasps + "/box_000.h5");
   options.grasps_dir = grasps;
   const MiningSummary summary = RunMining(options);
-  EXPECT_EQ(summary.objects_written, 1);
-  ASSERT_EQ(summary.objects_failed.size(), 1u);
-  EXPECT_EQ(summary.objects_failed[0].first, "cylinder_000");
-  EXPECT_NE(summary.objects_failed[0].second.find("cylinder_000.h5"), std::string::npos);
+  EXPECT_EQ(summary.objects.written, 1);
+  ASSERT_EQ(summary.objects.failed.size(), 1u);
+  EXPECT_EQ(summary.objects.failed[0].first, "cylinder_000");
+  EXPECT_NE(summary.objects.failed[0].second.find("cylinder_000.h5"), std::string::npos);
   EXPECT_FALSE(fs::exists(options.output_dir + "/cylinder_000.h5"));
 }
 

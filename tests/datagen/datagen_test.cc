@@ -58,8 +58,8 @@ const std::vector<std::string> kIds = {"box_000", "cylinder_000", "mug_000"};
 TEST(RunDatagen, LabelsEveryObjectWithEveryReason) {
   const DatagenOptions options = SmallRun(::testing::TempDir() + "/datagen_basic");
   const DatagenSummary summary = RunDatagen(options);
-  EXPECT_EQ(summary.objects_written, 3);
-  EXPECT_TRUE(summary.objects_failed.empty());
+  EXPECT_EQ(summary.objects.written, 3);
+  EXPECT_TRUE(summary.objects.failed.empty());
   EXPECT_EQ(summary.candidates, 3 * 84);
   EXPECT_GT(summary.simulated, 0);
   EXPECT_GT(summary.positives(), 0);
@@ -83,8 +83,8 @@ TEST(RunDatagen, LabelsEveryObjectWithEveryReason) {
   EXPECT_TRUE(fs::exists(options.output_dir + "/datagen_options.json"));
   // A second run finds everything done.
   const DatagenSummary again = RunDatagen(options);
-  EXPECT_EQ(again.objects_written, 0);
-  EXPECT_EQ(again.objects_already_done, 3);
+  EXPECT_EQ(again.objects.written, 0);
+  EXPECT_EQ(again.objects.already_done, 3);
 }
 
 TEST(RunDatagen, OneAndTwoThreadsGiveIdenticalFiles) {
@@ -119,8 +119,8 @@ TEST(RunDatagen, ThreeShardsMergedEqualOneRun) {
     shard.output_dir = sharded;
     shard.shard = std::to_string(k) + "/3";
     const DatagenSummary summary = RunDatagen(shard);
-    EXPECT_EQ(summary.objects_written, 1) << k;  // 3 objects dealt round-robin
-    written += summary.objects_written;
+    EXPECT_EQ(summary.objects.written, 1) << k;  // 3 objects dealt round-robin
+    written += summary.objects.written;
   }
   EXPECT_EQ(written, 3);
   for (const std::string& id : kIds)

@@ -46,8 +46,8 @@ RenderObservationsOptions SmallRun(const std::string& dir, const std::string& ou
 TEST(RunRenderObservations, WritesLabelledCloudsIdenticalForAnyThreadCount) {
   const std::string dir = MakeObjects("threads");
   const RenderObservationsSummary one = RunRenderObservations(SmallRun(dir, "one", 1));
-  EXPECT_EQ(one.objects_written, 2);
-  EXPECT_TRUE(one.objects_failed.empty());
+  EXPECT_EQ(one.objects.written, 2);
+  EXPECT_TRUE(one.objects.failed.empty());
   EXPECT_EQ(one.views, 2 * 3 * 4);
   RunRenderObservations(SmallRun(dir, "two", 2));
   for (const std::string id : {"box_000", "mug_000"}) {
@@ -71,15 +71,15 @@ TEST(RunRenderObservations, KeepsFinishedFilesAndReportsBadObjects) {
   const std::string dir = MakeObjects("rerun");
   RunRenderObservations(SmallRun(dir, "obs", 2));
   const RenderObservationsSummary again = RunRenderObservations(SmallRun(dir, "obs", 2));
-  EXPECT_EQ(again.objects_written, 0);
-  EXPECT_EQ(again.objects_already_done, 2);
+  EXPECT_EQ(again.objects.written, 0);
+  EXPECT_EQ(again.objects.already_done, 2);
 
   fs::remove(dir + "/obs/box_000.h5");
   std::ofstream(dir + "/objects/meshes/box_000.ply") << "ply\nformat ascii 1.0\nend_header\n";
   const RenderObservationsSummary broken = RunRenderObservations(SmallRun(dir, "obs", 2));
-  ASSERT_EQ(broken.objects_failed.size(), 1u);
-  EXPECT_EQ(broken.objects_failed[0].first, "box_000");
-  EXPECT_NE(broken.objects_failed[0].second.find("box_000.ply"), std::string::npos);
+  ASSERT_EQ(broken.objects.failed.size(), 1u);
+  EXPECT_EQ(broken.objects.failed[0].first, "box_000");
+  EXPECT_NE(broken.objects.failed[0].second.find("box_000.ply"), std::string::npos);
   EXPECT_FALSE(fs::exists(dir + "/obs/box_000.h5"));
 }
 

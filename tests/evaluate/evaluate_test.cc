@@ -72,7 +72,7 @@ EvaluateOptions SmallEvaluation(const std::string& out) {
 TEST(RunEvaluate, EveryMethodRefinesTheSameBaseGraspsAndIsJudged) {
   const EvaluateOptions options = SmallEvaluation("report");
   const EvaluateSummary summary = RunEvaluate(options);
-  ASSERT_TRUE(summary.objects_failed.empty()) << summary.objects_failed[0].second;
+  ASSERT_TRUE(summary.objects.failed.empty()) << summary.objects.failed[0].second;
   EXPECT_EQ(summary.methods,
             (std::vector<std::string>{"Base", "S", "S+E", "S+E+H", "MH", "GraspNet"}));
   std::map<std::pair<std::string, std::string>, std::set<int>> initial;
@@ -110,8 +110,8 @@ TEST(RunEvaluate, ReportsAnObjectWithoutObservations) {
   options.object_ids = {"box_000"};
   options.methods = {"S"};
   const EvaluateSummary summary = RunEvaluate(options);
-  ASSERT_EQ(summary.objects_failed.size(), 1u);
-  EXPECT_NE(summary.objects_failed[0].second.find("box_000.h5"), std::string::npos);
+  ASSERT_EQ(summary.objects.failed.size(), 1u);
+  EXPECT_NE(summary.objects.failed[0].second.find("box_000.h5"), std::string::npos);
 }
 
 TEST(EvaluateOptions, RejectsUnknownMethods) {
