@@ -120,8 +120,8 @@ void MiningOptions::Check() const {
   CheckOption(positive_per_grasp + negative_per_grasp >= 1,
               "positive_per_grasp",
               "at least one perturbation per grasp (positive or negative)");
-  CheckRange(positive_range, "positive");
-  CheckRange(negative_range, "negative");
+  CheckRange(PositiveRange(), "positive");
+  CheckRange(NegativeRange(), "negative");
   ShardSpec::Parse(shard);
 }
 
@@ -139,21 +139,25 @@ void MiningOptions::Register(OptionRegistry* r) {
   r->Add("progress", &progress, "show a progress bar");
   r->Add("max_parents", &max_parents, "positives perturbed per object, at random (0: all)");
   r->Add("positive_per_grasp", &positive_per_grasp, "positive-mining perturbations per positive");
-  r->Add("positive_translation", &positive_range.translation[0], "positive mining: ± m per axis");
-  r->Add("positive_rotation", &positive_range.rpy[0], "positive mining: ± rad per Euler angle");
+  r->Add("positive_translation", &positive_translation, "positive mining: ± m per axis");
+  r->Add("positive_rotation", &positive_rotation, "positive mining: ± rad per Euler angle");
   r->Add("negative_per_grasp", &negative_per_grasp, "hard-negative perturbations per positive");
-  r->Add("negative_translation", &negative_range.translation[0], "hard negatives: ± m per axis");
-  r->Add("negative_roll", &negative_range.rpy[0], "hard negatives: ± rad roll");
-  r->Add("negative_pitch", &negative_range.rpy[1], "hard negatives: ± rad pitch");
-  r->Add("negative_yaw", &negative_range.rpy[2], "hard negatives: ± rad yaw");
+  r->Add("negative_translation", &negative_translation, "hard negatives: ± m per axis");
+  r->Add("negative_roll", &negative_rpy[0], "hard negatives: ± rad roll");
+  r->Add("negative_pitch", &negative_rpy[1], "hard negatives: ± rad pitch");
+  r->Add("negative_yaw", &negative_rpy[2], "hard negatives: ± rad yaw");
 }
 
-MiningSummary RunMining(const MiningOptions& raw_options) {
-  // One translation (and for positives one rotation) range for all axes on the command line.
-  MiningOptions options = raw_options;
-  options.positive_range.translation.setConstant(raw_options.positive_range.translation[0]);
-  options.positive_range.rpy.setConstant(raw_options.positive_range.rpy[0]);
-  options.negative_range.translation.setConstant(raw_options.negative_range.translation[0]);
+PerturbationRange MiningOptions::PositiveRange() const {
+  return {Eigen::Vector3d::Constant(positive_translation),
+          Eigen::Vector3d::Constant(positive_rotation)};
+}
+
+PerturbationRange MiningOptions::NegativeRange() const {
+  return {Eigen::Vector3d::Constant(negative_translation), negative_rpy};
+}
+
+MiningSummary RunMining(const MiningOptions& options) {
   options.Check();
   const auto start = std::chrono::steady_clock::now();
   const ShardSpec shard = ShardSpec::Parse(options.shard);
@@ -170,16 +174,12 @@ MiningSummary RunMining(const MiningOptions& raw_options) {
   const std::string options_json = OptionsToJson(portable);
   const int per_parent = options.positive_per_grasp + options.negative_per_grasp;
   const int threads = ResolveThreadCount(options.threads);
+  const PerturbationRange positive_range = options.PositiveRange();
+  const PerturbationRange negative_range = options.NegativeRange();
 
   MiningSummary summary;
-  std::vector<const ObjectRecord*> todo;
-  for (const ObjectRecord* r : mine) {
-    if (FileExists(options.output_dir + "/" + r->id + ".h5")) {
-      ++summary.objects.already_done;
-    } else {
-      todo.push_back(r);
-    }
-  }
+  const std::vector<const ObjectRecord*> todo =
+      ObjectsWithoutOutput(mine, options.output_dir, &summary.objects.already_done);
   spdlog::info(
       "augment: shard {}/{}: {} objects ({} already done), {}+{} perturbations per "
       "positive, {} threads",
@@ -239,8 +239,7 @@ MiningSummary RunMining(const MiningOptions& raw_options) {
           // Keyed by the parent's index in its file and j, so choosing other parents or chunks
           // never changes a perturbation.
           Rng rng(options.seed, stream, static_cast<uint64_t>(p) * per_parent + j);
-          perturbations[k] =
-              DrawPerturbation(kind[k] == 0 ? options.positive_range : options.negative_range, rng);
+          perturbations[k] = DrawPerturbation(kind[k] == 0 ? positive_range : negative_range, rng);
           poses[k] = ApplyPerturbation(parent.T_obj_grasp[p], perturbations[k]);
           parent_index[k] = p;
         }

@@ -58,9 +58,13 @@ struct MiningOptions {
   // when there are more.
   int max_parents = 0;
   int positive_per_grasp = 10;
-  PerturbationRange positive_range{{0.01, 0.01, 0.01}, {0.125, 0.125, 0.125}};
+  double positive_translation = 0.01;  // ± m per axis
+  double positive_rotation = 0.125;    // ± rad per Euler angle
   int negative_per_grasp = 10;
-  PerturbationRange negative_range{{0.03, 0.03, 0.03}, {0.6, 0.2, 0.6}};
+  double negative_translation = 0.03;              // ± m per axis
+  Eigen::Vector3d negative_rpy = {0.6, 0.2, 0.6};  // ± rad roll, pitch, yaw
+  PerturbationRange PositiveRange() const;
+  PerturbationRange NegativeRange() const;
   void Check() const;
   void Register(OptionRegistry* registry);
 };

@@ -185,14 +185,8 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
   const std::string options_json = OptionsToJson(portable);
 
   DatagenSummary summary;
-  std::vector<const ObjectRecord*> todo;
-  for (const ObjectRecord* r : mine) {
-    if (FileExists(options.output_dir + "/" + r->id + ".h5")) {
-      ++summary.objects.already_done;
-    } else {
-      todo.push_back(r);
-    }
-  }
+  const std::vector<const ObjectRecord*> todo =
+      ObjectsWithoutOutput(mine, options.output_dir, &summary.objects.already_done);
   const int threads = ResolveThreadCount(options.threads);
   const int64_t per_object = options.candidates.PerObject();
   spdlog::info("datagen: shard {}/{}: {} objects ({} already done), {} candidates each, {} threads",

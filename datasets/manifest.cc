@@ -162,4 +162,19 @@ void AssignSplits(double test_fraction, uint64_t seed, ObjectManifest* manifest)
   }
 }
 
+std::vector<const ObjectRecord*> ObjectsWithoutOutput(
+    const std::vector<const ObjectRecord*>& objects,
+    const std::string& output_dir,
+    int* already_done) {
+  std::vector<const ObjectRecord*> todo;
+  for (const ObjectRecord* r : objects) {
+    if (FileExists(output_dir + "/" + r->id + ".h5")) {
+      ++*already_done;
+    } else {
+      todo.push_back(r);
+    }
+  }
+  return todo;
+}
+
 }  // namespace gf

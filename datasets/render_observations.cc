@@ -73,14 +73,8 @@ RenderObservationsSummary RunRenderObservations(const RenderObservationsOptions&
   const std::string options_json = OptionsToJson(portable);
 
   RenderObservationsSummary summary;
-  std::vector<const ObjectRecord*> todo;
-  for (const ObjectRecord* r : selected) {
-    if (FileExists(options.output_dir + "/" + r->id + ".h5")) {
-      ++summary.objects.already_done;
-    } else {
-      todo.push_back(r);
-    }
-  }
+  const std::vector<const ObjectRecord*> todo =
+      ObjectsWithoutOutput(selected, options.output_dir, &summary.objects.already_done);
   const int threads = ResolveThreadCount(options.threads);
   spdlog::info("render: {} objects ({} already done), {} clouds x {} views each, {} threads",
                selected.size(),

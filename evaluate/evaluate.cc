@@ -206,12 +206,7 @@ EvaluateSummary RunEvaluate(const EvaluateOptions& options) {
       if (!FileExists(cloud)) throw InputError(cloud + ": no observation file for the object");
       const std::string scene_path = options.output_dir + "/scenes/" + id + ".json";
       CreateDirectories(options.output_dir + "/scenes");
-      Scene scene = WriteObjectScene(options, id, scene_path);
-      // The judge places the object by its mesh (refine, by its observed cloud: a few mm apart).
-      const TriangleMesh mesh = ReadObjectPly(options.objects_dir + "/" + record->mesh);
-      std::vector<Eigen::Vector3f> vertices;
-      for (const Eigen::Vector3d& v : mesh.vertices) vertices.push_back(v.cast<float>());
-      PlaceOnTable(vertices, &scene);
+      const Scene scene = WriteObjectScene(options, id, scene_path);
       const std::string part = options.handover.PartFor(record->category);
       ObjectLabelerOptions labeler;
       labeler.sim = options.sim;

@@ -16,8 +16,12 @@ GraspJudge::GraspJudge(const ObjectRecord& record,
                        const std::string& avoid_part)
     : gripper_(gripper), execution_options_(execution) {
   labeler_ = std::make_unique<ObjectLabeler>(record, objects_dir, gripper, labeler);
-  execution_ = std::make_unique<ExecutionClassifier>(scene, gripper, execution);
   const TriangleMesh& mesh = labeler_->query().mesh();
+  std::vector<Eigen::Vector3f> vertices;
+  for (const Eigen::Vector3d& v : mesh.vertices) vertices.push_back(v.cast<float>());
+  Scene placed = scene;
+  PlaceOnTable(vertices, &placed);
+  execution_ = std::make_unique<ExecutionClassifier>(placed, gripper, execution);
   if (!avoid_part.empty()) {
     const int part = mesh.PartIndex(avoid_part);
     if (part < 0) {

@@ -35,7 +35,9 @@ struct GraspOutcome {
 
 class GraspJudge {
  public:
-  // `scene` must hold the object's pose on the table. `avoid_part` is the part name a person takes
+  // `scene` holds the object's pose on the table; with scene.place_on_table the judge rests the
+  // mesh's lowest point on the table (refine rests the observed cloud's: a few mm apart).
+  // `avoid_part` is the part name a person takes
   // ("" : none). Throws InputError for an unusable mesh (as ObjectLabeler).
   GraspJudge(const ObjectRecord& record,
              const std::string& objects_dir,

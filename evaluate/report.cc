@@ -272,7 +272,7 @@ void WriteReport(const ReportInputs& inputs,
   BarChart bars;
   bars.title = "Success rate (stable and executable)";
   bars.y_label = "share of grasps";
-  for (const std::string& m : {"Base", "S", "S+E", "S+E+H"}) {
+  for (const char* m : {"Base", "S", "S+E", "S+E+H"}) {
     if (const MethodStats* s = Find(stats, m)) {
       bars.categories.push_back(m);
       bars.values.push_back(s->success_rate);

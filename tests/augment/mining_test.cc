@@ -98,7 +98,7 @@ TEST(RunMining, MinesWithProvenanceAndRaisesThePositiveShare) {
       EXPECT_TRUE(mined.T_obj_grasp[i].isApprox(
           ApplyPerturbation(parent.T_obj_grasp[p], mined.perturbation[i]), 1e-12));
       const PerturbationRange& range =
-          mined.mining[i] == 0 ? options.positive_range : options.negative_range;
+          mined.mining[i] == 0 ? options.PositiveRange() : options.NegativeRange();
       for (int k = 0; k < 3; ++k)
         EXPECT_LE(std::abs(mined.perturbation[i][k]), range.translation[k]);
       positive_mining += mined.mining[i] == 0;
@@ -160,7 +160,7 @@ TEST(RunMining, ReportsAMissingGraspFileAndMinesTheRest) {
 
 TEST(MiningOptions, RejectsBadRangesAndOutputOverInput) {
   MiningOptions options;
-  options.positive_range.translation[0] = -0.01;
+  options.positive_translation = -0.01;
   EXPECT_THROW(options.Check(), OptionError);
   options = MiningOptions();
   options.output_dir = options.grasps_dir;

@@ -85,7 +85,7 @@ TEST(RunEvaluate, EveryMethodRefinesTheSameBaseGraspsAndIsJudged) {
     const std::set<int>& base = initial.at({"Base", key.second});
     EXPECT_EQ(indices, base) << key.first << " " << key.second;  // a permutation of Base's grasps
   }
-  for (const std::string& id : {"box_000", "hammer_000"}) {
+  for (const char* id : {"box_000", "hammer_000"}) {
     EXPECT_TRUE(FileExists(options.output_dir + "/scenes/" + id + ".json"));
     EXPECT_TRUE(FileExists(options.output_dir + "/refined/S+E/" + id + ".h5"));
     EXPECT_TRUE(FileExists(options.output_dir + "/renders/" + id + ".png"));

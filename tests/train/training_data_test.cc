@@ -134,7 +134,9 @@ TEST(LoadTrainingData, AcronymStyleFilesAndMinedGrasps) {
       for (size_t g = 0; g < 10; ++g) EXPECT_EQ(object.hard[g], 0);                  // ACRONYM part
       for (size_t g = 10; g < 20; ++g) EXPECT_EQ(object.hard[g], !object.label[g]);  // mined
     }
-    if (object.id == "box2") EXPECT_EQ(object.label.size(), 10u);
+    if (object.id == "box2") {
+      EXPECT_EQ(object.label.size(), 10u);
+    }
   }
 }
 
