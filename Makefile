@@ -96,9 +96,12 @@ demo: report
 	@echo "      mined grasps in $(RUNS)/mined, models in $(RUNS)/models, the report in $(RUNS)/report/report.md"
 
 # A larger run for the paper's comparisons on held-out objects (see README, "make study").
+# Run with -j2: the two classifiers then train side by side, one thread each.
+STUDY_VARS = RUNS=runs/study DEMO_PER_CATEGORY=8 DEMO_ANTIPODAL=3000 DEMO_RANDOM=600 \
+  DEMO_MINE_PARENTS=200 DEMO_TRAIN_FLAGS="--threads 1 --epochs 8 --epoch_samples 24000" \
+  DEMO_EVAL_FLAGS="--grasps 40 --steps 50"
 study:
-	$(MAKE) demo RUNS=runs/study DEMO_PER_CATEGORY=8 DEMO_ANTIPODAL=3000 DEMO_RANDOM=600 \
-	  DEMO_MINE_PARENTS=200 DEMO_EVAL_FLAGS="--grasps 40 --steps 50"
+	$(MAKE) demo $(STUDY_VARS)
 
 clean:
 	rm -rf $(BUILD) $(RUNS)

@@ -92,6 +92,7 @@ RefineOptions MethodRefineOptions(const std::string& method, const EvaluateOptio
   r.flow = options.flow;
   r.sampler = options.sampler;
   r.sampler.count = options.grasps;
+  r.stability = options.stability;
   r.execution = options.execution;
   r.handover = options.handover;
   r.top = 0;  // every base grasp is refined
@@ -109,10 +110,13 @@ RefineOptions MethodRefineOptions(const std::string& method, const EvaluateOptio
   } else if (method == "S-logD") {
     r.flow.divergence = "logD";
   } else if (method == "MH") {
-    // Equal compute: one MH iteration costs one forward pass, a flow step one forward and one
-    // backward pass; the paper ran 135 MH iterations against 50 flow steps (2.7×).
+    // Equal compute: one MH iteration costs one forward pass of S. A flow step with autograd
+    // costs a forward and a backward pass (the paper ran 135 MH iterations against 50 flow steps,
+    // 2.7×); with the smoothed gradient it costs 13 forward passes (the grasp and its 12
+    // neighbours).
     r.flow.method = "mh";
-    r.flow.mh_steps = static_cast<int>(std::lround(2.7 * options.flow.steps));
+    const double passes_per_step = options.stability.gradient == "smoothed" ? 13.0 : 2.7;
+    r.flow.mh_steps = static_cast<int>(std::lround(passes_per_step * options.flow.steps));
   } else if (method == "GraspNet") {
     r.flow.method = "graspnet";
   } else if (method == "S-standard") {
@@ -146,6 +150,7 @@ void EvaluateOptions::Check() const {
   sim.Check();
   flow.Check();
   sampler.Check();
+  stability.Check();
   execution.Check();
   handover.Check();
 }
@@ -170,6 +175,7 @@ void EvaluateOptions::Register(OptionRegistry* r) {
   sim.Register(r);
   flow.Register(r);
   sampler.Register(r);
+  stability.Register(r);
   execution.Register(r);
   handover.Register(r);
 }

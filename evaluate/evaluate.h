@@ -50,6 +50,7 @@ struct EvaluateOptions {
   // Step sizes and steps of every method; flow.seed (--seed) also keys the object poses.
   FlowOptions flow;
   SamplerOptions sampler;      // the base sampler (count is `grasps`)
+  StabilityOptions stability;  // how S's gradient is taken
   ExecutionOptions execution;  // execution.scene (--scene): the robot and the table
   HandoverOptions handover;
   void Check() const;

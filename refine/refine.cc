@@ -46,7 +46,8 @@ ClassifierStack BuildClassifiers(const RefineOptions& options,
   ClassifierStack stack;
   for (const std::string& name : options.classifiers) {
     if (name == "S") {
-      stack.Add(std::make_unique<StabilityClassifier>(options.model, gripper.name, cloud.points));
+      stack.Add(std::make_unique<StabilityClassifier>(
+          options.model, gripper.name, cloud.points, options.stability));
     } else if (name == "E") {
       Scene scene = LoadScene(ResolveScenePath(options.execution.scene));
       PlaceOnTable(cloud.points, &scene);
@@ -120,6 +121,7 @@ void RefineOptions::Check() const {
               "auto, thinnest or thickest");
   flow.Check();
   sampler.Check();
+  stability.Check();
   execution.Check();
   handover.Check();
 }
@@ -150,6 +152,7 @@ void RefineOptions::Register(OptionRegistry* r) {
   r->Add("quiet", &quiet, "no console table");
   flow.Register(r);
   sampler.Register(r);
+  stability.Register(r);
   execution.Register(r);
   handover.Register(r);
 }

@@ -13,6 +13,7 @@
 #include "refine/flow.h"
 #include "refine/handover_classifier.h"
 #include "refine/samplers.h"
+#include "refine/stability_classifier.h"
 
 #include <string>
 #include <vector>
@@ -52,6 +53,7 @@ struct RefineOptions {
   bool quiet = false;
   FlowOptions flow;
   SamplerOptions sampler;
+  StabilityOptions stability;
   ExecutionOptions execution;
   HandoverOptions handover;
   void Check() const;

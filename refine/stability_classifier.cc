@@ -1,6 +1,7 @@
 #include "refine/stability_classifier.h"
 
 #include "core/errors.h"
+#include "core/options.h"
 
 #include <algorithm>
 #include <cmath>
@@ -12,14 +13,47 @@
 
 namespace gf {
 
+void StabilityOptions::Check() const {
+  CheckOption(
+      gradient == "smoothed" || gradient == "autograd", "s_gradient", "smoothed or autograd");
+  CheckOption(smoothing_translation > 0.0 && smoothing_translation < 0.1,
+              "s_smoothing_translation",
+              "a distance in (0, 0.1) m");
+  CheckOption(smoothing_rotation > 0.0 && smoothing_rotation < 1.0,
+              "s_smoothing_rotation",
+              "an angle in (0, 1) rad");
+}
+
+void StabilityOptions::Register(OptionRegistry* r) {
+  r->Add("s_gradient",
+         &gradient,
+         "S gradient: smoothed (central differences of the full network, regrouping included) | "
+         "autograd (fixed grouping)");
+  r->Add("s_smoothing_translation", &smoothing_translation, "S smoothed gradient: h, m");
+  r->Add("s_smoothing_rotation", &smoothing_rotation, "S smoothed gradient: h, rad");
+}
+
 #ifdef GF_HAVE_TRAIN
+
+namespace {
+
+double Logit(double p) {
+  const double clamped = std::clamp(p, 1e-16, 1.0 - 1e-16);
+  return std::log(clamped) - std::log1p(-clamped);
+}
+
+}  // namespace
 
 bool StabilityClassifierAvailable() { return true; }
 
 StabilityClassifier::StabilityClassifier(const std::string& model_path,
                                          const std::string& gripper_name,
-                                         std::vector<Eigen::Vector3f> cloud_obj)
-    : evaluator_(StabilityEvaluator::Load(model_path)), cloud_obj_(std::move(cloud_obj)) {
+                                         std::vector<Eigen::Vector3f> cloud_obj,
+                                         const StabilityOptions& options)
+    : evaluator_(StabilityEvaluator::Load(model_path)),
+      cloud_obj_(std::move(cloud_obj)),
+      options_(options) {
+  options_.Check();
   if (evaluator_->gripper_name() != gripper_name) {
     throw InputError(model_path + ": the model was trained for gripper '" +
                      evaluator_->gripper_name() + "', but refine uses '" + gripper_name +
@@ -30,21 +64,40 @@ StabilityClassifier::StabilityClassifier(const std::string& model_path,
 void StabilityClassifier::Evaluate(const std::vector<Vector6d>& grasps,
                                    std::vector<double>* logits,
                                    std::vector<Vector6d>* gradients) const {
+  const bool smoothed = gradients != nullptr && options_.gradient == "smoothed";
+  // Smoothed: grasp i at index 13·i, then its ±h neighbours along each coordinate, in one batch.
+  const size_t stride = smoothed ? 13 : 1;
   std::vector<Eigen::Matrix4d> poses;
-  poses.reserve(grasps.size());
-  for (const Vector6d& g : grasps) poses.push_back(GraspPose(g));
+  poses.reserve(grasps.size() * stride);
+  for (const Vector6d& g : grasps) {
+    poses.push_back(GraspPose(g));
+    if (!smoothed) continue;
+    for (int k = 0; k < 6; ++k) {
+      const double h = k < 3 ? options_.smoothing_translation : options_.smoothing_rotation;
+      for (const double sign : {1.0, -1.0}) {
+        Vector6d moved = g;
+        moved[k] += sign * h;
+        poses.push_back(GraspPose(moved));
+      }
+    }
+  }
+  const bool autograd = gradients != nullptr && !smoothed;
   std::vector<Matrix34d> dlogit_dT;
   const std::vector<double> p =
-      evaluator_->Evaluate(cloud_obj_, poses, gradients != nullptr ? &dlogit_dT : nullptr);
+      evaluator_->Evaluate(cloud_obj_, poses, autograd ? &dlogit_dT : nullptr);
   logits->resize(grasps.size());
+  for (size_t i = 0; i < grasps.size(); ++i) (*logits)[i] = Logit(p[stride * i]);
+  if (gradients == nullptr) return;
+  gradients->resize(grasps.size());
   for (size_t i = 0; i < grasps.size(); ++i) {
-    const double clamped = std::clamp(p[i], 1e-16, 1.0 - 1e-16);
-    (*logits)[i] = std::log(clamped) - std::log1p(-clamped);
-  }
-  if (gradients != nullptr) {
-    gradients->resize(grasps.size());
-    for (size_t i = 0; i < grasps.size(); ++i) {
+    if (autograd) {
       (*gradients)[i] = ChainToCoordinates(dlogit_dT[i], grasps[i]);
+      continue;
+    }
+    for (int k = 0; k < 6; ++k) {
+      const double h = k < 3 ? options_.smoothing_translation : options_.smoothing_rotation;
+      (*gradients)[i][k] =
+          (Logit(p[stride * i + 1 + 2 * k]) - Logit(p[stride * i + 2 + 2 * k])) / (2.0 * h);
     }
   }
 }
@@ -55,7 +108,8 @@ bool StabilityClassifierAvailable() { return false; }
 
 StabilityClassifier::StabilityClassifier(const std::string& model_path,
                                          const std::string&,
-                                         std::vector<Eigen::Vector3f>) {
+                                         std::vector<Eigen::Vector3f>,
+                                         const StabilityOptions&) {
   throw std::runtime_error("classifier S (" + model_path +
                            "): this build has no train stage (gf_train); rebuild with train/");
 }

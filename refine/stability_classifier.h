@@ -1,5 +1,15 @@
 // S: the trained stability network (train/stability_evaluator.h) behind the classifier interface.
 // Built only when the train stage is (GF_HAVE_TRAIN); the header stays torch-free.
+//
+// Two gradients. "autograd" differentiates the network through the gripper control points with
+// the sampling and grouping held fixed. But farthest-point sampling and ball query regroup as the
+// control points move, so the logit is only piecewise smooth: along a line it jumps by ~0.3–0.5
+// every few millimetres, and the autograd slope at a point (a few logit/m on the demo model) says
+// little about the centimetre-scale trend the flow should follow (e.g. −3 logit/m at a grasp whose
+// logit falls from 1.1 to −1.6 two centimetres further along the approach). "smoothed" (the
+// default) takes central differences of the full network, regrouping included, at ±h in each of
+// the six coordinates: the slope of the logit averaged over a box of ±h, at 12 forward passes a
+// grasp (about 4× the cost of autograd's forward and backward pass).
 #pragma once
 
 #include "refine/classifier.h"
@@ -13,6 +23,15 @@
 namespace gf {
 
 class StabilityEvaluator;
+class OptionRegistry;
+
+struct StabilityOptions {
+  std::string gradient = "smoothed";     // smoothed | autograd
+  double smoothing_translation = 0.005;  // h for the translation, m
+  double smoothing_rotation = 0.05;      // h for the Euler angles, rad
+  void Check() const;
+  void Register(OptionRegistry* registry);
+};
 
 // True when this build has the train stage (and so the S classifier).
 bool StabilityClassifierAvailable();
@@ -24,11 +43,12 @@ class StabilityClassifier : public GraspClassifier {
   // train stage.
   StabilityClassifier(const std::string& model_path,
                       const std::string& gripper_name,
-                      std::vector<Eigen::Vector3f> cloud_obj);
+                      std::vector<Eigen::Vector3f> cloud_obj,
+                      const StabilityOptions& options = {});
   ~StabilityClassifier() override;
   const std::string& name() const override { return name_; }
-  // logit = log(p / (1 − p)) (clamped to ±36 where p rounds to 0 or 1); gradient by autograd
-  // through the gripper's control points, chained to (t, rpy).
+  // logit = log(p / (1 − p)) (clamped to ±36 where p rounds to 0 or 1); gradient as chosen by
+  // the options (see the top of this file), with respect to (t, rpy).
   void Evaluate(const std::vector<Vector6d>& grasps,
                 std::vector<double>* logits,
                 std::vector<Vector6d>* gradients) const override;
@@ -37,6 +57,7 @@ class StabilityClassifier : public GraspClassifier {
   std::string name_ = "S";
   std::shared_ptr<const StabilityEvaluator> evaluator_;  // shared_ptr: fine while incomplete
   std::vector<Eigen::Vector3f> cloud_obj_;
+  StabilityOptions options_;
 };
 
 }  // namespace gf

@@ -119,7 +119,11 @@ TEST(EvaluateOptions, RejectsUnknownMethods) {
   options.methods = {"S", "Magic"};
   EXPECT_THROW(options.Check(), OptionError);
   EXPECT_THROW(MethodRefineOptions("Magic", options), OptionError);
-  EXPECT_EQ(MethodRefineOptions("MH", options).flow.mh_steps, 135);  // 2.7 × 50 flow steps
+  // Equal compute: 13 forward passes per smoothed-gradient flow step, 2.7 with autograd (the
+  // paper's 135 MH iterations against 50 flow steps).
+  EXPECT_EQ(MethodRefineOptions("MH", options).flow.mh_steps, 650);
+  options.stability.gradient = "autograd";
+  EXPECT_EQ(MethodRefineOptions("MH", options).flow.mh_steps, 135);
   EXPECT_EQ(MethodRefineOptions("Base", options).flow.steps, 0);
 }
 

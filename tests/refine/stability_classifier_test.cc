@@ -3,6 +3,7 @@
 
 #include "core/errors.h"
 #include "core/gripper.h"
+#include "core/options.h"
 #include "core/rng.h"
 #include "train/model_file.h"
 #include "train/synthetic_data.h"
@@ -37,10 +38,7 @@ class StabilityClassifierTest : public ::testing::Test {
   std::vector<Eigen::Vector3f> cloud_;
 };
 
-TEST_F(StabilityClassifierTest, GradientInGraspCoordinatesMatchesFiniteDifferences) {
-  ASSERT_TRUE(StabilityClassifierAvailable());
-  const StabilityClassifier s(path_, gripper_.name, cloud_);
-  EXPECT_EQ(s.name(), "S");
+std::vector<Vector6d> SomeGrasps() {
   std::vector<Vector6d> grasps;
   Rng rng(5);
   for (int i = 0; i < 4; ++i) {
@@ -49,6 +47,16 @@ TEST_F(StabilityClassifierTest, GradientInGraspCoordinatesMatchesFiniteDifferenc
         3.1 + rng.Uniform(-0.3, 0.3), rng.Uniform(-0.3, 0.3), rng.Uniform(-3, 3);
     grasps.push_back(g);
   }
+  return grasps;
+}
+
+TEST_F(StabilityClassifierTest, AutogradGradientInGraspCoordinatesMatchesFiniteDifferences) {
+  ASSERT_TRUE(StabilityClassifierAvailable());
+  StabilityOptions options;
+  options.gradient = "autograd";
+  const StabilityClassifier s(path_, gripper_.name, cloud_, options);
+  EXPECT_EQ(s.name(), "S");
+  const std::vector<Vector6d> grasps = SomeGrasps();
   std::vector<double> logits;
   std::vector<Vector6d> gradients;
   s.Evaluate(grasps, &logits, &gradients);
@@ -66,6 +74,40 @@ TEST_F(StabilityClassifierTest, GradientInGraspCoordinatesMatchesFiniteDifferenc
     // float32 network: agreement to a few per cent of the gradient's size.
     EXPECT_LT((gradients[i] - numeric).norm(), 0.05 * numeric.norm() + 1e-3) << i;
   }
+}
+
+TEST_F(StabilityClassifierTest, SmoothedGradientIsTheCentralDifferenceAtTheSmoothingScale) {
+  StabilityOptions options;  // the default: smoothed, h = 5 mm and 0.05 rad
+  ASSERT_EQ(options.gradient, "smoothed");
+  const StabilityClassifier s(path_, gripper_.name, cloud_, options);
+  const std::vector<Vector6d> grasps = SomeGrasps();
+  std::vector<double> logits, plain;
+  std::vector<Vector6d> gradients;
+  s.Evaluate(grasps, &logits, &gradients);
+  s.Evaluate(grasps, &plain, nullptr);
+  for (size_t i = 0; i < grasps.size(); ++i) {
+    EXPECT_NEAR(logits[i], plain[i], 1e-9) << "the logit must not depend on the gradient mode";
+    for (int k = 0; k < 6; ++k) {
+      const double h = k < 3 ? options.smoothing_translation : options.smoothing_rotation;
+      std::vector<Vector6d> pm = {grasps[i], grasps[i]};
+      pm[0][k] += h;
+      pm[1][k] -= h;
+      std::vector<double> l;
+      s.Evaluate(pm, &l, nullptr);
+      // float32 network: the batch layout changes the logits by ~1e-7.
+      const double numeric = (l[0] - l[1]) / (2 * h);
+      EXPECT_NEAR(gradients[i][k], numeric, 1e-6 / h + 1e-3 * std::abs(numeric)) << i << " " << k;
+    }
+  }
+}
+
+TEST_F(StabilityClassifierTest, BadSmoothingOptionsAreRefused) {
+  StabilityOptions options;
+  options.gradient = "numeric";
+  EXPECT_THROW(options.Check(), OptionError);
+  options = StabilityOptions();
+  options.smoothing_translation = 0.0;
+  EXPECT_THROW(options.Check(), OptionError);
 }
 
 TEST_F(StabilityClassifierTest, ModelForAnotherGripperIsRejected) {
