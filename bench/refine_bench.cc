@@ -50,9 +50,13 @@ int Run(const BenchOptions& options) {
   CheckOption(!options.cloud.empty(), "cloud", "an observation file");
   const GripperModel gripper = LoadGripper(ResolveGripperPath("franka_panda"));
   const ObjectCloud cloud = LoadObjectCloud(options.cloud, 0);
-  std::unique_ptr<GraspClassifier> s, e, h;
+  std::unique_ptr<GraspClassifier> s, s_autograd, e, h;
   if (!options.model.empty()) {
     s = std::make_unique<StabilityClassifier>(options.model, gripper.name, cloud.points);
+    StabilityOptions autograd;
+    autograd.gradient = "autograd";
+    s_autograd =
+        std::make_unique<StabilityClassifier>(options.model, gripper.name, cloud.points, autograd);
   }
   Scene scene = LoadScene(ResolveScenePath("panda_table"));
   PlaceOnTable(cloud.points, &scene);
@@ -86,14 +90,16 @@ int Run(const BenchOptions& options) {
 
   // Gradient scales (calibration of the step sizes) over the sampled grasps.
   const FlowOptions defaults;
-  std::printf("\n%-4s %14s %14s %14s %14s %12s\n",
+  std::printf("\n%-10s %14s %14s %14s %14s %12s\n",
               "cls",
               "med|dl/dt| 1/m",
               "med|dl/drpy|",
               "eta_t*med (m)",
               "eta_r*med(rad)",
               "us/grasp(+g)");
-  for (const GraspClassifier* c : {s.get(), e.get(), h.get()}) {
+  const std::vector<std::pair<std::string, const GraspClassifier*>> rows = {
+      {"S", s.get()}, {"S(autograd)", s_autograd.get()}, {"E", e.get()}, {"H", h.get()}};
+  for (const auto& [label, c] : rows) {
     if (c == nullptr) continue;
     std::vector<double> logits;
     std::vector<Vector6d> gradients;
@@ -107,8 +113,8 @@ int Run(const BenchOptions& options) {
       nt.push_back(g.head<3>().norm());
       nr.push_back(g.tail<3>().norm());
     }
-    std::printf("%-4s %14.3g %14.3g %14.3g %14.3g %12.1f\n",
-                c->name().c_str(),
+    std::printf("%-10s %14.3g %14.3g %14.3g %14.3g %12.1f\n",
+                label.c_str(),
                 Median(nt),
                 Median(nr),
                 defaults.eta_translation * Median(nt),
@@ -120,6 +126,7 @@ int Run(const BenchOptions& options) {
   std::vector<std::pair<std::string, std::vector<const GraspClassifier*>>> sets;
   if (s) {
     sets.push_back({"S", {s.get()}});
+    sets.push_back({"S(autograd)", {s_autograd.get()}});
     sets.push_back({"S,E", {s.get(), e.get()}});
     if (h) sets.push_back({"S,E,H", {s.get(), e.get(), h.get()}});
   }
@@ -127,12 +134,12 @@ int Run(const BenchOptions& options) {
   if (h) sets.push_back({"E,H", {e.get(), h.get()}});
   std::vector<Vector6d> batch(grasps.begin(),
                               grasps.begin() + std::min<size_t>(options.batch, grasps.size()));
-  std::printf("\n%-6s %8s %6s %10s %16s\n", "set", "grasps", "steps", "seconds", "grasp-steps/s");
+  std::printf("\n%-11s %8s %6s %10s %16s\n", "set", "grasps", "steps", "seconds", "grasp-steps/s");
   for (const auto& [name, classifiers] : sets) {
     FlowOptions flow;
     flow.steps = options.steps;
     const FlowResult result = RunGraspFlow(classifiers, batch, flow);
-    std::printf("%-6s %8zu %6d %10.3f %16.1f\n",
+    std::printf("%-11s %8zu %6d %10.3f %16.1f\n",
                 name.c_str(),
                 batch.size(),
                 flow.steps,

@@ -4,6 +4,8 @@
 #include "core/parallel.h"
 #include "core/transform.h"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -24,8 +26,12 @@ void ExecutionOptions::Check() const {
   CheckOption(reach_weight > 0.0, "reach_weight", "a positive number");
   CheckOption(table_gain >= 0.0, "table_gain", "a number >= 0");
   CheckOption(table_margin >= 0.0, "table_margin", "a number >= 0");
+  CheckOption(unexecutable_offset >= 0.0, "e_unexecutable_offset", "a number >= 0");
   CheckOption(gradient_step > 0.0 && gradient_step < 0.01, "gradient_step", "a step in (0, 0.01)");
   CheckOption(threads >= 0, "threads", "an integer >= 0 (0: all cores)");
+  CheckOption(project_step > 0.0 && project_step <= M_PI / 2,
+              "e_project_step",
+              "an angle in (0, pi/2] rad");
 }
 
 void ExecutionOptions::Register(OptionRegistry* r) {
@@ -40,7 +46,15 @@ void ExecutionOptions::Register(OptionRegistry* r) {
   r->Add("e_reach_weight", &reach_weight, "E: rad of penalty per m beyond the arm's reach");
   r->Add("e_table_gain", &table_gain, "E: logit per m of gripper below the table");
   r->Add("e_table_margin", &table_margin, "E: clearance above the table, m");
+  r->Add("e_unexecutable_offset",
+         &unexecutable_offset,
+         "E: an unexecutable grasp's logit is at most minus this");
   r->Add("e_gradient_step", &gradient_step, "E: central-difference step, m and rad");
+  r->Add("e_project",
+         &project,
+         "E: before the flow, turn each unexecutable grasp about its closing axis to the closest "
+         "executable one");
+  r->Add("e_project_step", &project_step, "E: angle step of that search, rad");
 }
 
 ExecutionClassifier::ExecutionClassifier(const Scene& scene,
@@ -142,7 +156,44 @@ ExecutionDetail ExecutionClassifier::Explain(const Vector6d& g) const {
                           options_.violation_gain * 10.0;
   best.logit = (std::isfinite(best_score) ? best_score : fallback) -
                options_.table_gain * best.table_penetration;
+  // Not executable is not executable: the gentle gains shape the slope that leads back to the
+  // executable set, and the offset keeps p small everywhere outside it.
+  if (!best.reachable) best.logit = std::min(best.logit, 0.0) - options_.unexecutable_offset;
   return best;
+}
+
+bool ExecutionClassifier::Executable(const Vector6d& g) const {
+  const ExecutionDetail detail = Explain(g);
+  return detail.reachable && detail.manipulability >= options_.manipulability_threshold;
+}
+
+std::optional<Vector6d> ExecutionClassifier::ClosestExecutable(const Vector6d& g) const {
+  if (Executable(g)) return g;
+  const Eigen::Matrix4d T_obj_grasp = GraspPose(g);
+  // The turn is about the grasp frame's x axis (closing) through the TCP, so the pads stay on
+  // the same contact line.
+  Eigen::Matrix4d T_grasp_tcp = Eigen::Matrix4d::Identity();
+  T_grasp_tcp(2, 3) = gripper_.tcp_depth;
+  const Eigen::Matrix4d T_tcp_grasp = InvertRigid(T_grasp_tcp);
+  const int turns = static_cast<int>(std::floor(M_PI / options_.project_step + 1e-9));
+  for (int k = 0; k <= turns; ++k) {
+    for (const double sign : {1.0, -1.0}) {
+      if (k == 0 && sign < 0) continue;
+      const double angle = sign * k * options_.project_step;
+      for (const bool flip : {false, true}) {
+        if (k == 0 && !flip) continue;  // g itself
+        Eigen::Matrix4d turn = Eigen::Matrix4d::Identity();
+        turn.topLeftCorner<3, 3>() = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitX()).matrix();
+        Eigen::Matrix4d flip_z = Eigen::Matrix4d::Identity();
+        if (flip)
+          flip_z.topLeftCorner<3, 3>() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).matrix();
+        const Vector6d candidate =
+            GraspCoordinates(T_obj_grasp * T_grasp_tcp * turn * T_tcp_grasp * flip_z);
+        if (Executable(candidate)) return candidate;
+      }
+    }
+  }
+  return std::nullopt;
 }
 
 void ExecutionClassifier::Evaluate(const std::vector<Vector6d>& grasps,

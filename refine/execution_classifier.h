@@ -6,11 +6,13 @@
 // logit = max over (q7, branch) of [C·(ω − ω_th) − K_v·(limit excess + w_r·reach excess)]
 //         − K_t·(table penetration of the gripper at grasp or pre-grasp),
 // where the max runs over the exact branches when the grasp has any (so a reachable grasp scores
-// exactly σ(C(ω − ω_th))) and over the relaxed ones otherwise.
+// exactly σ(C(ω − ω_th))) and over the relaxed ones otherwise; a grasp that is unreachable or in
+// the table then scores min(that, 0) − K_u, so p ≤ σ(−K_u) however small its violation.
 // For reachable grasps the violation terms are 0 and p = σ(C(ω − ω_th)) as in the paper. For
 // unreachable ones the relaxed IK (q4 clamped at full stretch, limits ignored) keeps the score
-// continuous and decreasing with the distance to the reachable set, so the flow's gradient pulls
-// them back (the paper instead maps them to the closest reachable grasp).
+// decreasing with the distance to the reachable set, so the flow's gradient pulls them back.
+// Before the flow, RunRefine maps each unexecutable grasp to the closest executable one with the
+// same contacts (ClosestExecutable), as the paper maps them to the closest reachable grasp.
 // Gradient: central differences of the winning (q7, branch) term — the smooth piece the max
 // selects — which is the exact derivative wherever the maximiser is unique.
 #pragma once
@@ -20,6 +22,7 @@
 #include "refine/panda_arm.h"
 #include "refine/scene.h"
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,12 +37,20 @@ struct ExecutionOptions {
   int q7_samples = 24;                     // q7 grid over the joint's range
   double pregrasp_distance = 0.10;         // m back along the approach
   double limit_margin = 0.0;               // rad the joint limits are shrunk by
-  double violation_gain = 20.0;            // K_v: logit per rad of joint-limit excess
-  double reach_weight = 10.0;              // w_r: rad per m of reach excess
-  double table_gain = 1000.0;              // K_t: logit per m the gripper reaches into the table
-  double table_margin = 0.005;             // m of clearance the gripper keeps above the table
-  double gradient_step = 1e-4;             // central-difference step, m and rad
-  int threads = 1;                         // grasps evaluated in parallel
+  // K_v and K_t: chosen on training objects (docs/refine.md, "Step sizes"); steeper values pull
+  // unexecutable grasps off the object before S can hold them.
+  double violation_gain = 2.0;  // K_v: logit per rad of joint-limit excess
+  double reach_weight = 10.0;   // w_r: rad per m of reach excess
+  double table_gain = 100.0;    // K_t: logit per m the gripper reaches into the table
+  // K_u: an unexecutable grasp scores at most −K_u (p ≤ σ(−5) = 0.007), whatever its gentle slope.
+  double unexecutable_offset = 5.0;
+  double table_margin = 0.005;  // m of clearance the gripper keeps above the table
+  double gradient_step = 1e-4;  // central-difference step, m and rad
+  // Before the flow, map every grasp E rejects to the closest executable one with the same finger
+  // contacts (ClosestExecutable): the paper maps unreachable grasps to the closest reachable grasp.
+  bool project = true;
+  double project_step = 0.0872664626;  // rad (5°) between the turns tried about the closing axis
+  int threads = 1;                     // grasps evaluated in parallel
   void Check() const;
   void Register(OptionRegistry* registry);
 };
@@ -68,6 +79,15 @@ class ExecutionClassifier : public GraspClassifier {
 
   // The full search for one grasp (object-frame coordinates).
   ExecutionDetail Explain(const Vector6d& g) const;
+  // Executable: the exact IK succeeds at grasp and pre-grasp, clear of the table, with ω ≥ ω_th.
+  bool Executable(const Vector6d& g) const;
+  // The executable grasp closest to g that keeps its finger contacts: g turned about its closing
+  // axis through the TCP by the smallest angle on a grid of `project_step` (either way, up to
+  // 180°), each angle also tried with the hand flipped about the approach axis (the Panda's two
+  // fingers are alike, so the flip is the same grasp). Returns g when it is executable already and
+  // nullopt when no angle works. A grasp from below an object on a table, or one whose palm would
+  // hit the table, is so turned over the object instead of being dragged off it by the flow.
+  std::optional<Vector6d> ClosestExecutable(const Vector6d& g) const;
   // The score of one (q7, branch) term.
   double BranchScore(const Vector6d& g, double q7, int branch, ExecutionDetail* detail) const;
   // T_base_flange for a grasp (`back` m along −z of the grasp frame: the pre-grasp).

@@ -7,6 +7,7 @@
 #include "core/hdf5_utils.h"
 #include "core/mesh_io.h"
 #include "core/options.h"
+#include "core/parallel.h"
 #include "core/transform.h"
 #include "datasets/manifest.h"
 #include "refine/cloud_input.h"
@@ -22,6 +23,7 @@
 #include <cstdio>
 #include <memory>
 #include <numeric>
+#include <optional>
 
 namespace gf {
 namespace {
@@ -73,6 +75,32 @@ ClassifierStack BuildClassifiers(const RefineOptions& options,
     }
   }
   return stack;
+}
+
+// With E: the grasps E rejects start the flow from the closest executable grasp with the same
+// finger contacts (ExecutionClassifier::ClosestExecutable), where one exists.
+void ProjectToExecutable(const ClassifierStack& stack,
+                         const RefineOptions& options,
+                         std::vector<Vector6d>* grasps,
+                         RefineSummary* summary) {
+  if (!options.execution.project) return;
+  const ExecutionClassifier* e = nullptr;
+  for (const GraspClassifier* c : stack.pointers) {
+    if (c->name() == "E") e = dynamic_cast<const ExecutionClassifier*>(c);
+  }
+  if (e == nullptr) return;
+  std::vector<int> outcome(grasps->size(), 0);  // 0 executable, 1 turned, 2 none found
+  ParallelFor(grasps->size(), ResolveThreadCount(options.threads), [&](size_t i, int) {
+    const std::optional<Vector6d> closest = e->ClosestExecutable((*grasps)[i]);
+    if (!closest) {
+      outcome[i] = 2;
+    } else if (*closest != (*grasps)[i]) {
+      (*grasps)[i] = *closest;
+      outcome[i] = 1;
+    }
+  });
+  summary->projected = static_cast<int>(std::count(outcome.begin(), outcome.end(), 1));
+  summary->unexecutable = static_cast<int>(std::count(outcome.begin(), outcome.end(), 2));
 }
 
 std::vector<double> Probabilities(const ScoreBatch& scores, size_t grasp) {
@@ -233,6 +261,15 @@ RefineSummary RunRefine(const RefineOptions& options_in) {
   if (options.top > 0 && static_cast<int>(order.size()) > options.top) order.resize(options.top);
   std::vector<Vector6d> selected;
   for (int i : order) selected.push_back(g0[i]);
+  ProjectToExecutable(stack, options, &selected, &summary);
+  if (!options.quiet && (summary.projected > 0 || summary.unexecutable > 0)) {
+    spdlog::info(
+        "E: {} of {} grasps turned about their closing axis to the closest executable "
+        "grasp; {} have no executable turn",
+        summary.projected,
+        selected.size(),
+        summary.unexecutable);
+  }
 
   // Metropolis–Hastings at equal compute: as many forward passes as one flow step costs.
   FlowOptions flow = options.flow;

@@ -74,6 +74,10 @@ struct RefineSummary {
   int initial = 0;                   // grasps sampled or read
   std::vector<RefinedGrasp> ranked;  // best first
   int mh_steps = 0;                  // MH iterations used
+  // With E (execution.project): grasps turned to the closest executable one before the flow, and
+  // grasps for which no executable turn exists (they start the flow as they are).
+  int projected = 0;
+  int unexecutable = 0;
   double sample_seconds = 0.0;
   double refine_seconds = 0.0;
   double mean_p_before = 0.0;  // over the refined grasps

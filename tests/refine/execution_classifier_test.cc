@@ -4,6 +4,7 @@
 #include "core/rng.h"
 #include "refine/flow.h"
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -87,11 +88,13 @@ TEST(ExecutionClassifier, GripperInTheTableIsNotExecutable) {
   const ExecutionDetail d = e.Explain(TopDown(0.0, 0.0, -0.02));  // pads 2 cm below the top
   EXPECT_FALSE(d.reachable);
   EXPECT_GT(d.table_penetration, 0.02);
-  EXPECT_LT(Sigmoid(d.logit), 1e-6);
+  // Unexecutable: at most σ(−K_u), and lower the deeper the gripper is in the table.
+  EXPECT_LT(d.logit, -5.0);
+  EXPECT_LT(e.Explain(TopDown(0.0, 0.0, -0.04)).logit, d.logit - 1.0);
   // From below the table (approach +z): the hand sits in the table.
   Vector6d below;
   below << 0.0, 0.0, -0.15, 0.0, 0.0, 0.0;
-  EXPECT_LT(Sigmoid(e.Explain(below).logit), 1e-6);
+  EXPECT_LT(e.Explain(below).logit, -5.0);
 }
 
 TEST(ExecutionClassifier, UnreachableScoreFallsSmoothlyWithDistance) {
@@ -149,6 +152,37 @@ TEST(ExecutionClassifier, FlowPullsUnreachableGraspsTowardTheRobot) {
     EXPECT_GT(result.final_scores.logits[0][i], before.logits[0][i] + 1.0);
     EXPECT_LT(result.grasps[i][0], start[i][0]);  // moved back toward the base
   }
+}
+
+TEST(ExecutionClassifier, ClosestExecutableTurnsAGraspFromBelowOverTheObject) {
+  const ExecutionClassifier e(TestScene(), Panda(), {});
+  const GripperModel gripper = Panda();
+  // Pads 4 cm above the table, approaching from below at 60° from vertical: the palm is under the
+  // table, so E rejects it.
+  Vector6d below;
+  below << 0.0, 0.0, 0.0, 0.0, 0.0, 0.0;
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T.topLeftCorner<3, 3>() = Eigen::AngleAxisd(kPi / 3, Eigen::Vector3d::UnitX()).matrix();
+  const Eigen::Vector3d tcp(0.0, 0.0, 0.04);
+  T.topRightCorner<3, 1>() = tcp - gripper.tcp_depth * T.block<3, 1>(0, 2);
+  below = GraspCoordinates(T);
+  ASSERT_FALSE(e.Executable(below));
+  const std::optional<Vector6d> closest = e.ClosestExecutable(below);
+  ASSERT_TRUE(closest.has_value());
+  EXPECT_TRUE(e.Executable(*closest));
+  const Eigen::Matrix4d T_closest = GraspPose(*closest);
+  // Same contact line: the TCP stays and the closing axis stays (up to the finger flip).
+  EXPECT_LT(
+      (T_closest.block<3, 1>(0, 3) + gripper.tcp_depth * T_closest.block<3, 1>(0, 2) - tcp).norm(),
+      1e-9);
+  EXPECT_NEAR(std::abs(T_closest.block<3, 1>(0, 0).dot(T.block<3, 1>(0, 0))), 1.0, 1e-9);
+  // The approach now points down (from above the table).
+  EXPECT_LT(T_closest(2, 2), 0.0);
+  // An executable grasp is returned as it is; one far out of reach has no executable turn.
+  const Vector6d top = TopDown(0.0, 0.0, 0.05);
+  ASSERT_TRUE(e.Executable(top));
+  EXPECT_EQ(*e.ClosestExecutable(top), top);
+  EXPECT_FALSE(e.ClosestExecutable(TopDown(1.5, 0.0, 0.05)).has_value());
 }
 
 TEST(ExecutionClassifier, EvaluationCostStaysSmall) {
