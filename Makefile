@@ -99,7 +99,7 @@ demo: report
 # Run with -j2: the two classifiers then train side by side, one thread each.
 STUDY_VARS = RUNS=runs/study DEMO_PER_CATEGORY=8 DEMO_ANTIPODAL=3000 DEMO_RANDOM=600 \
   DEMO_MINE_PARENTS=200 DEMO_TRAIN_FLAGS="--threads 1 --epochs 8 --epoch_samples 24000" \
-  DEMO_EVAL_FLAGS="--grasps 40 --steps 30"
+  DEMO_EVAL_FLAGS="--grasps 40 --steps 30 --sampler gpd,uniform"
 study:
 	$(MAKE) demo $(STUDY_VARS)
 
