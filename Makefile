@@ -77,8 +77,9 @@ $(RUNS)/models/standard/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done
 	touch $@
 
 # Refinement and the comparisons on the held-out objects (gf-evaluate calls gf-refine's RunRefine).
-# gpd,uniform: the GPD-style sampler finds no grasp on some thin-walled clouds (bowls).
-DEMO_EVAL_FLAGS ?= --grasps 20 --steps 30 --sampler gpd,uniform
+# gpd,uniform: the GPD-style sampler finds no grasp on some thin-walled clouds (bowls). 10 grasps per
+# object keep the demo within 10 minutes (the smoothed S gradient costs 13 forward passes a step).
+DEMO_EVAL_FLAGS ?= --grasps 10 --steps 30 --sampler gpd,uniform
 $(RUNS)/report/report.md: $(RUNS)/models/robust/.done $(RUNS)/models/standard/.done
 	$(BIN)/gf-evaluate --objects $(RUNS)/objects --observations $(RUNS)/observations \
 	  --model $(RUNS)/models/robust --standard_model $(RUNS)/models/standard \
