@@ -111,6 +111,32 @@ TEST(RunRefine, RefinesRanksAndWritesReadableFiles) {
   fs::remove_all(dir);
 }
 
+// With E, RunRefine starts the flow from the closest executable turn of each rejected grasp: with
+// no flow steps, every grasp it counts as turned or executable comes out executable.
+TEST(RunRefine, UnexecutableGraspsStartFromTheClosestExecutableTurn) {
+  const std::string dir = TempDir("project");
+  RefineOptions options = BaseOptions(dir);
+  options.classifiers = {"E"};
+  options.sampler.sampler = "uniform";
+  options.top = 0;
+  options.flow.steps = 0;
+  const RefineSummary turned = RunRefine(options);
+  options.execution.project = false;
+  const RefineSummary plain = RunRefine(options);
+  ASSERT_EQ(turned.ranked.size(), plain.ranked.size());
+  EXPECT_EQ(plain.projected, 0);
+  EXPECT_GT(turned.projected, 0);
+  const auto executable = [](const RefineSummary& s) {
+    int n = 0;
+    for (const RefinedGrasp& g : s.ranked) n += g.scores[0] >= 0.5;
+    return n;
+  };
+  // p_E ≥ 0.5 exactly for executable grasps (reachable with ω ≥ ω_th).
+  EXPECT_EQ(executable(turned), executable(plain) + turned.projected);
+  EXPECT_EQ(executable(turned) + turned.unexecutable, static_cast<int>(turned.ranked.size()));
+  fs::remove_all(dir);
+}
+
 TEST(RunRefine, SameSeedSameOutputForAnyThreadCount) {
   const std::string dir = TempDir("determinism");
   RefineOptions options = BaseOptions(dir);
