@@ -110,13 +110,10 @@ RefineOptions MethodRefineOptions(const std::string& method, const EvaluateOptio
   } else if (method == "S-logD") {
     r.flow.divergence = "logD";
   } else if (method == "MH") {
-    // Equal compute: one MH iteration costs one forward pass of S. A flow step with autograd
-    // costs a forward and a backward pass (the paper ran 135 MH iterations against 50 flow steps,
-    // 2.7×); with the smoothed gradient it costs 13 forward passes (the grasp and its 12
-    // neighbours).
+    // Equal compute: one MH iteration costs one forward pass of S, a flow step one gradient.
     r.flow.method = "mh";
-    const double passes_per_step = options.stability.gradient == "smoothed" ? 13.0 : 2.7;
-    r.flow.mh_steps = static_cast<int>(std::lround(passes_per_step * options.flow.steps));
+    r.flow.mh_steps = static_cast<int>(
+        std::lround(options.stability.ForwardPassesPerGradient() * options.flow.steps));
   } else if (method == "GraspNet") {
     r.flow.method = "graspnet";
   } else if (method == "S-standard") {

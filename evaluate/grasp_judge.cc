@@ -14,7 +14,7 @@ GraspJudge::GraspJudge(const ObjectRecord& record,
                        const Scene& scene,
                        const ExecutionOptions& execution,
                        const std::string& avoid_part)
-    : gripper_(gripper), execution_options_(execution) {
+    : gripper_(gripper) {
   labeler_ = std::make_unique<ObjectLabeler>(record, objects_dir, gripper, labeler);
   const TriangleMesh& mesh = labeler_->query().mesh();
   std::vector<Eigen::Vector3f> vertices;
@@ -47,8 +47,7 @@ std::vector<GraspOutcome> GraspJudge::Judge(const std::vector<Eigen::Matrix4d>& 
     o.stable = trials.object_in_gripper[i] == 1;
     o.reason = trials.reason[i];
     const ExecutionDetail detail = execution_->Explain(GraspCoordinates(T_obj_grasp[i]));
-    o.executable =
-        detail.reachable && detail.manipulability >= execution_options_.manipulability_threshold;
+    o.executable = detail.executable;
     o.manipulability = detail.reachable ? detail.manipulability : 0.0;
     const OrientedBox closing = TransformBox(gripper_.closing_volume, T_obj_grasp[i]);
     for (const Eigen::Matrix3d& t : part_triangles_) {

@@ -53,7 +53,6 @@ class GraspJudge {
 
  private:
   GripperModel gripper_;
-  ExecutionOptions execution_options_;
   std::unique_ptr<ObjectLabeler> labeler_;
   std::unique_ptr<ExecutionClassifier> execution_;
   std::vector<Eigen::Matrix3d> part_triangles_;  // columns: the corners, object frame

@@ -4,8 +4,6 @@
 #include "core/parallel.h"
 #include "core/transform.h"
 
-#include <Eigen/Geometry>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -159,36 +157,33 @@ ExecutionDetail ExecutionClassifier::Explain(const Vector6d& g) const {
   // Not executable is not executable: the gentle gains shape the slope that leads back to the
   // executable set, and the offset keeps p small everywhere outside it.
   if (!best.reachable) best.logit = std::min(best.logit, 0.0) - options_.unexecutable_offset;
+  best.executable = best.reachable && best.manipulability >= options_.manipulability_threshold;
   return best;
 }
 
-bool ExecutionClassifier::Executable(const Vector6d& g) const {
-  const ExecutionDetail detail = Explain(g);
-  return detail.reachable && detail.manipulability >= options_.manipulability_threshold;
-}
+bool ExecutionClassifier::Executable(const Vector6d& g) const { return Explain(g).executable; }
 
 std::optional<Vector6d> ExecutionClassifier::ClosestExecutable(const Vector6d& g) const {
   if (Executable(g)) return g;
   const Eigen::Matrix4d T_obj_grasp = GraspPose(g);
   // The turn is about the grasp frame's x axis (closing) through the TCP, so the pads stay on
   // the same contact line.
-  Eigen::Matrix4d T_grasp_tcp = Eigen::Matrix4d::Identity();
-  T_grasp_tcp(2, 3) = gripper_.tcp_depth;
+  const Eigen::Matrix4d T_grasp_tcp =
+      MakeTransform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.0, 0.0, gripper_.tcp_depth));
   const Eigen::Matrix4d T_tcp_grasp = InvertRigid(T_grasp_tcp);
+  const Eigen::Matrix4d flip_z =
+      MakeTransform(AxisAngleRotation(Eigen::Vector3d::UnitZ(), M_PI), Eigen::Vector3d::Zero());
   const int turns = static_cast<int>(std::floor(M_PI / options_.project_step + 1e-9));
   for (int k = 0; k <= turns; ++k) {
     for (const double sign : {1.0, -1.0}) {
       if (k == 0 && sign < 0) continue;
       const double angle = sign * k * options_.project_step;
+      const Eigen::Matrix4d turn = MakeTransform(AxisAngleRotation(Eigen::Vector3d::UnitX(), angle),
+                                                 Eigen::Vector3d::Zero());
+      const Eigen::Matrix4d T_obj_turned = T_obj_grasp * T_grasp_tcp * turn * T_tcp_grasp;
       for (const bool flip : {false, true}) {
         if (k == 0 && !flip) continue;  // g itself
-        Eigen::Matrix4d turn = Eigen::Matrix4d::Identity();
-        turn.topLeftCorner<3, 3>() = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitX()).matrix();
-        Eigen::Matrix4d flip_z = Eigen::Matrix4d::Identity();
-        if (flip)
-          flip_z.topLeftCorner<3, 3>() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).matrix();
-        const Vector6d candidate =
-            GraspCoordinates(T_obj_grasp * T_grasp_tcp * turn * T_tcp_grasp * flip_z);
+        const Vector6d candidate = GraspCoordinates(flip ? T_obj_turned * flip_z : T_obj_turned);
         if (Executable(candidate)) return candidate;
       }
     }

@@ -58,6 +58,7 @@ struct ExecutionOptions {
 struct ExecutionDetail {
   double logit = 0.0;
   bool reachable = false;       // exact IK within limits at grasp and pre-grasp, no table contact
+  bool executable = false;      // reachable with ω ≥ ω_th
   double manipulability = 0.0;  // ω of the winning branch (min over grasp and pre-grasp)
   double q7 = 0.0;
   int branch = -1;

@@ -73,10 +73,9 @@ void StabilityClassifier::Evaluate(const std::vector<Vector6d>& grasps,
     poses.push_back(GraspPose(g));
     if (!smoothed) continue;
     for (int k = 0; k < 6; ++k) {
-      const double h = k < 3 ? options_.smoothing_translation : options_.smoothing_rotation;
       for (const double sign : {1.0, -1.0}) {
         Vector6d moved = g;
-        moved[k] += sign * h;
+        moved[k] += sign * options_.SmoothingStep(k);
         poses.push_back(GraspPose(moved));
       }
     }
@@ -95,9 +94,8 @@ void StabilityClassifier::Evaluate(const std::vector<Vector6d>& grasps,
       continue;
     }
     for (int k = 0; k < 6; ++k) {
-      const double h = k < 3 ? options_.smoothing_translation : options_.smoothing_rotation;
-      (*gradients)[i][k] =
-          (Logit(p[stride * i + 1 + 2 * k]) - Logit(p[stride * i + 2 + 2 * k])) / (2.0 * h);
+      (*gradients)[i][k] = (Logit(p[stride * i + 1 + 2 * k]) - Logit(p[stride * i + 2 + 2 * k])) /
+                           (2.0 * options_.SmoothingStep(k));
     }
   }
 }

@@ -29,6 +29,12 @@ struct StabilityOptions {
   std::string gradient = "smoothed";     // smoothed | autograd
   double smoothing_translation = 0.005;  // h for the translation, m
   double smoothing_rotation = 0.05;      // h for the Euler angles, rad
+  // h of coordinate k of g = (t, rpy).
+  double SmoothingStep(int k) const { return k < 3 ? smoothing_translation : smoothing_rotation; }
+  // Cost of one gradient in forward passes of the network: the grasp and its 12 neighbours when
+  // smoothed; a forward and a backward pass with autograd (the paper's 135 MH iterations against
+  // 50 flow steps, 2.7×). Metropolis–Hastings at equal compute uses it.
+  double ForwardPassesPerGradient() const { return gradient == "smoothed" ? 13.0 : 2.7; }
   void Check() const;
   void Register(OptionRegistry* registry);
 };
