@@ -6,11 +6,16 @@
 // Prints: prefilter candidates/s/core, simulated trials/s/core (one thread), positives/s of a full
 // 2-thread RunDatagen, peak RSS, and label fidelity = agreement of the default simulation settings
 // with a high-fidelity reference (time step / 4, 4× solver iterations) on grasps that reach
-// physics.
+// physics. Next to it, the ceiling any setting can reach: how often the reference (and the default)
+// reproduces its own label when the grasp moves by --jitter (0.1 mm) along its frame's diagonal. A
+// label that flips under a 0.1 mm shift is decided by the chaos of stick and slip at the pads, not
+// by the step size, so no default agrees with one reference run more often than the reference
+// agrees with itself.
 #include "core/cli.h"
 #include "core/mesh_io.h"
 #include "core/mesh_query.h"
 #include "core/options.h"
+#include "core/transform.h"
 #include "datagen/candidates.h"
 #include "datagen/convex_decomposition.h"
 #include "datagen/datagen.h"
@@ -22,6 +27,7 @@
 #include <sys/resource.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -34,7 +40,11 @@ struct BenchOptions {
   int fidelity_trials = 1000;
   int threads = 2;
   uint64_t seed = 1;
+  double jitter = 1e-4;  // m
   void Register(OptionRegistry* r) {
+    r->Add("jitter",
+           &jitter,
+           "pose shift (m) of the reproducibility check: the reference against itself");
     r->Add("objects", &objects_dir, "object set folder (empty: generate the demo set)");
     r->Add(
         "fidelity_trials", &fidelity_trials, "grasps reaching physics compared with the reference");
@@ -74,6 +84,9 @@ int Run(const BenchOptions& options) {
   ConvexDecompositionOptions decomposition;
 
   int64_t prefiltered = 0, survivors = 0, trials = 0, agree = 0, compared = 0, positives = 0;
+  int64_t reference_repeats = 0, default_repeats = 0;
+  const Eigen::Matrix4d T_grasp_shifted = MakeTransform(
+      Eigen::Matrix3d::Identity(), Eigen::Vector3d::Constant(options.jitter / std::sqrt(3.0)));
   int64_t steps = 0;
   double prefilter_seconds = 0, sim_seconds = 0, decompose_seconds = 0;
   const int per_object_fidelity =
@@ -106,7 +119,11 @@ int Run(const BenchOptions& options) {
       steps += result.steps;
       positives += result.held;
       if (object_compared < per_object_fidelity) {
-        agree += ref.Run(c.T_obj_grasp).held == result.held;
+        const bool reference_held = ref.Run(c.T_obj_grasp).held;
+        const Eigen::Matrix4d T_obj_shifted = c.T_obj_grasp * T_grasp_shifted;
+        agree += reference_held == result.held;
+        reference_repeats += ref.Run(T_obj_shifted).held == reference_held;
+        default_repeats += sim.Run(T_obj_shifted).held == result.held;
         ++compared;
         ++object_compared;
       }
@@ -129,6 +146,12 @@ int Run(const BenchOptions& options) {
   std::printf("fidelity vs dt/4, 4x iterations: %.1f %% agreement on %lld trials\n",
               100.0 * agree / compared,
               static_cast<long long>(compared));
+  std::printf(
+      "reproducibility under a %.2f mm pose shift: reference %.1f %%, default %.1f %% (the ceiling "
+      "of the fidelity)\n",
+      1000 * options.jitter,
+      100.0 * reference_repeats / compared,
+      100.0 * default_repeats / compared);
 
   DatagenOptions run;
   run.objects_dir = objects;

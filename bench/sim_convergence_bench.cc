@@ -10,6 +10,7 @@
 // grasps is decided by chaotic contact events rather than by the step size, and no step size
 // reproduces a finer reference. Without --objects it generates the demo object set.
 #include "core/cli.h"
+#include "core/errors.h"
 #include "core/mesh_io.h"
 #include "core/mesh_query.h"
 #include "datagen/candidates.h"
@@ -20,8 +21,10 @@
 #include "datasets/object_set.h"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 
 namespace gf {
 namespace {
@@ -32,7 +35,16 @@ struct BenchOptions {
   uint64_t seed = 1;
   std::vector<std::string> divisors = {"1", "2", "4", "8"};
   std::vector<std::string> iterations = {"20", "40", "80", "160"};
+  std::string csv_path;
+  GraspSimOptions sim;  // the base settings, each divided by a divisor
+  double pose_jitter = 0.0;
   void Register(OptionRegistry* r) {
+    sim.Register(r);
+    r->Add("pose_jitter",
+           &pose_jitter,
+           "shift every grasp by this distance (m) along its frame's (1,1,1) diagonal, to measure "
+           "how much a label depends on the exact pose (compare the --csv of two runs)");
+    r->Add("csv", &csv_path, "also write every trial of every setting to this CSV file");
     r->Add("divisors", &divisors, "time-step divisors f of the settings (dt/f)");
     r->Add("iterations", &iterations, "solver iterations of the settings, one per divisor");
     r->Add("objects", &objects_dir, "object set folder (empty: generate the demo set)");
@@ -56,7 +68,7 @@ int Run(const BenchOptions& options) {
     throw OptionError("option 'iterations': expected one entry per divisor");
   }
   const size_t m = options.divisors.size();
-  std::vector<GraspSimOptions> sims(m);
+  std::vector<GraspSimOptions> sims(m, options.sim);
   for (size_t k = 0; k < m; ++k) {
     sims[k].time_step /= std::stod(options.divisors[k]);
     sims[k].solver_iterations = std::stoi(options.iterations[k]);
@@ -68,6 +80,14 @@ int Run(const BenchOptions& options) {
   std::vector<int64_t> held(m, 0);
   std::vector<double> seconds(m, 0.0);
   int64_t compared = 0;
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> csv(nullptr, &std::fclose);
+  if (!options.csv_path.empty()) {
+    csv.reset(std::fopen(options.csv_path.c_str(), "w"));
+    if (!csv) throw InputError(options.csv_path + ": cannot open for writing");
+    std::fprintf(csv.get(),
+                 "object,candidate,setting,held,reason,closing_linear,closing_angular,"
+                 "shaking_linear,shaking_angular,final_width,contact_count,steps\n");
+  }
   for (const ObjectRecord& record : manifest.objects) {
     const TriangleMesh mesh = ReadObjectPly(objects + "/" + record.mesh);
     const MeshQuery query(mesh);
@@ -82,11 +102,32 @@ int Run(const BenchOptions& options) {
     for (int64_t i = 0; i < sampler.size() && done < per_object; ++i) {
       const GraspCandidate c = sampler.Get(i);
       if (LabelGeometry(query, gripper, c.T_obj_grasp) != GeometricLabel::kCandidate) continue;
+      Eigen::Matrix4d T_obj_grasp = c.T_obj_grasp;
+      T_obj_grasp.block<3, 1>(0, 3) +=
+          T_obj_grasp.block<3, 3>(0, 0) *
+          Eigen::Vector3d::Constant(options.pose_jitter / std::sqrt(3.0));
       std::vector<bool> labels(m);
       for (size_t k = 0; k < m; ++k) {
         const auto t0 = std::chrono::steady_clock::now();
-        labels[k] = simulators[k]->Run(c.T_obj_grasp).held;
+        const GraspTrialResult r = simulators[k]->Run(T_obj_grasp);
         seconds[k] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        labels[k] = r.held;
+        if (csv) {
+          std::fprintf(csv.get(),
+                       "%s,%lld,%zu,%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%d\n",
+                       record.id.c_str(),
+                       static_cast<long long>(i),
+                       k,
+                       r.held ? 1 : 0,
+                       r.reason,
+                       r.closing_linear,
+                       r.closing_angular,
+                       r.shaking_linear,
+                       r.shaking_angular,
+                       r.final_width,
+                       r.contact_count,
+                       r.steps);
+        }
       }
       for (size_t a = 0; a < m; ++a) {
         held[a] += labels[a];
