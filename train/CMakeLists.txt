@@ -5,12 +5,14 @@ gf_add_library(
   NAME gf_train
   SRCS
     fused_ops.cc
+    grouped_mlp.cc
     metrics.cc
     model_file.cc
     network_options.cc
     point_sampling.cc
     pointnet2.cc
     stability_evaluator.cc
+    tile_kernels.cc
     train_report.cc
     trainer.cc
     training_data.cc

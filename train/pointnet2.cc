@@ -1,6 +1,7 @@
 #include "train/pointnet2.h"
 
 #include "train/fused_ops.h"
+#include "train/grouped_mlp.h"
 #include "train/point_sampling.h"
 
 #include <ATen/Parallel.h>
@@ -159,6 +160,7 @@ torch::Tensor GraspEvaluatorNetImpl::GroupedLevel(const torch::Tensor& xyz_rows,
                                                   size_t first,
                                                   size_t count,
                                                   int group,
+                                                  int groups_per_cloud,
                                                   const std::vector<FoldedLinear>* folded) {
   Layer& layer = layers_[first];
   const torch::Tensor& weight = folded ? (*folded)[first].weight : layer.linear->weight;
@@ -170,6 +172,35 @@ torch::Tensor GraspEvaluatorNetImpl::GroupedLevel(const torch::Tensor& xyz_rows,
       torch::matmul(torch::cat({xyz_rows, feature_rows}, 1), weight.t());
   const torch::Tensor per_centroid =
       torch::matmul(xyz_rows.index_select(0, centroids), weight.narrow(1, 0, 3).t());
+  if (per_point.device().is_cpu() && per_point.scalar_type() == torch::kFloat32 &&
+      (folded != nullptr || is_training())) {
+    // Fused tiles (train/grouped_mlp.h); the same function and gradients as the ops below.
+    const GroupedLevelInput input{per_point, per_centroid, ball, group, groups_per_cloud};
+    std::vector<GroupedLayer> params(count);
+    bool same_norm = true;
+    for (size_t i = 0; i < count; ++i) {
+      Layer& li = layers_[first + i];
+      if (i > 0) params[i].weight = folded ? (*folded)[first + i].weight : li.linear->weight;
+      params[i].bias = folded ? (*folded)[first + i].bias : li.linear->bias;
+      if (folded) continue;
+      params[i].gamma = li.norm->weight;
+      params[i].beta = li.norm->bias;
+      params[i].running_mean = li.norm->running_mean;
+      params[i].running_var = li.norm->running_var;
+      same_norm = same_norm &&
+                  li.norm->options.momentum().value() == layer.norm->options.momentum().value() &&
+                  li.norm->options.eps() == layer.norm->options.eps();
+    }
+    if (folded) return GroupedMlpFolded(input, params);
+    if (same_norm) {
+      {
+        torch::NoGradGuard no_grad;
+        for (size_t i = 0; i < count; ++i) layers_[first + i].norm->num_batches_tracked.add_(1);
+      }
+      return GroupedMlpTraining(
+          input, params, layer.norm->options.momentum().value(), layer.norm->options.eps());
+    }
+  }
   torch::Tensor x = per_point.index_select(0, ball).view({rows, group, width});
   x = (x - per_centroid.unsqueeze(1) + bias).view({rows * group, width});
   x = folded ? torch::relu_(x) : NormRelu(*layer.norm, x, is_training());
@@ -192,10 +223,18 @@ NetworkOutput GraspEvaluatorNetImpl::Forward(const torch::Tensor& xyz,
                                         sa1_,
                                         sa1_count_,
                                         options_.sa1_samples,
+                                        options_.sa1_centroids,
                                         folded);
   const torch::Tensor xyz1 = xyz_rows.index_select(0, g.sa1_centroids);
-  const torch::Tensor l2 = GroupedLevel(
-      xyz1, l1, g.sa2_centroids, g.sa2_ball, sa2_, sa2_count_, options_.sa2_samples, folded);
+  const torch::Tensor l2 = GroupedLevel(xyz1,
+                                        l1,
+                                        g.sa2_centroids,
+                                        g.sa2_ball,
+                                        sa2_,
+                                        sa2_count_,
+                                        options_.sa2_samples,
+                                        options_.sa2_centroids,
+                                        folded);
   const torch::Tensor xyz2 = xyz1.index_select(0, g.sa2_centroids);
   torch::Tensor x = torch::cat({xyz2, l2}, 1);
   for (size_t i = sa3_; i < sa3_ + sa3_count_; ++i) x = Apply(i, x, folded);

@@ -81,6 +81,7 @@ class GraspEvaluatorNetImpl : public torch::nn::Module {
                              size_t first_layer,
                              size_t layer_count,
                              int group,
+                             int groups_per_cloud,
                              const std::vector<FoldedLinear>* folded);
 
   NetworkOptions options_;

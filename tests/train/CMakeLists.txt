@@ -2,6 +2,7 @@ find_package(Torch REQUIRED)
 gf_add_test(
   NAME gf_train_tests
   SRCS
+    grouped_mlp_test.cc
     metrics_test.cc
     network_test.cc
     point_sampling_test.cc
