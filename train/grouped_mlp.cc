@@ -458,28 +458,29 @@ variable_list GroupedMlpTrainingFunction::backward(AutogradContext* ctx,
     // Dense part of dW = Σ_r (b0 + b1·z_r) a_rᵀ = b0 ⊗ Σa + diag(b1)·(W·Gram + b ⊗ Σa).
     dW_last.assign(c_last * cp, 0.0);
     db_last.assign(c_last, 0.0);
+    // Loops ordered so that the innermost runs along contiguous rows (vectorised).
+    std::vector<double> wg(cp), Md(cp * cp, 0.0), vd(cp, 0.0);
     for (int64_t c = 0; c < c_last; ++c) {
-      for (int64_t j = 0; j < cp; ++j) {
-        double wg = 0.0;
-        for (int64_t k = 0; k < cp; ++k) wg += double(W[c * cp + k]) * gram[k * cp + j];
-        dW_last[c * cp + j] = ng.b0d[c] * suma[j] + ng.b1d[c] * (wg + double(b[c]) * suma[j]);
+      std::fill(wg.begin(), wg.end(), 0.0);
+      for (int64_t k = 0; k < cp; ++k) {
+        const double w = W[c * cp + k];
+        const double* gk = gram.data() + k * cp;
+        for (int64_t j = 0; j < cp; ++j) wg[j] += w * gk[j];
       }
+      for (int64_t j = 0; j < cp; ++j)
+        dW_last[c * cp + j] = ng.b0d[c] * suma[j] + ng.b1d[c] * (wg[j] + double(b[c]) * suma[j]);
       db_last[c] = ng.ad[c] * sums[c] + R * ng.b0d[c] + ng.b1d[c] * zsum[c];
+      // M += W[c]ᵀ b1[c] W[c], v += W[c]ᵀ (b0[c] + b1[c]·b[c]).
+      const double vc = ng.b0d[c] + ng.b1d[c] * double(b[c]);
+      for (int64_t j = 0; j < cp; ++j) {
+        const double t = double(W[c * cp + j]) * ng.b1d[c];
+        double* mj = Md.data() + j * cp;
+        for (int64_t k = 0; k < cp; ++k) mj[k] += t * double(W[c * cp + k]);
+        vd[j] += double(W[c * cp + j]) * vc;
+      }
     }
     // da = a·M + v with M = Wᵀ diag(b1) W, v = Wᵀ (b0 + b1·b); then the sparse rows.
-    std::vector<float> M(cp * cp), vv(cp);
-    for (int64_t j = 0; j < cp; ++j) {
-      for (int64_t k = 0; k < cp; ++k) {
-        double m = 0.0;
-        for (int64_t c = 0; c < c_last; ++c)
-          m += double(W[c * cp + j]) * ng.b1d[c] * double(W[c * cp + k]);
-        M[j * cp + k] = static_cast<float>(m);
-      }
-      double t = 0.0;
-      for (int64_t c = 0; c < c_last; ++c)
-        t += double(W[c * cp + j]) * (ng.b0d[c] + ng.b1d[c] * double(b[c]));
-      vv[j] = static_cast<float>(t);
-    }
+    std::vector<float> M(Md.begin(), Md.end()), vv(vd.begin(), vd.end());
     std::vector<double> moments(v.blocks * 2 * cp, 0.0);
     std::vector<float> dw_sparse(v.blocks * c_last * cp, 0.0f);
     const float* sp = scale[last - 1].data_ptr<float>();

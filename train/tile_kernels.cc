@@ -183,44 +183,53 @@ GF_CLONES void AddColumnSums(const float* __restrict x, int64_t rows, int64_t c,
   for (int64_t j = 0; j < c; ++j) acc[j] += sv[j];
 }
 
-GF_CLONES void GroupArgMax(const float* __restrict x,
-                           int64_t group,
-                           int64_t c,
-                           float* __restrict best,
-                           int32_t* __restrict which) {
-  for (int64_t j = 0; j < c; ++j) {
+// Running max (Greater) or min of 16 channels over the rows, with the first row reaching it,
+// held in registers.
+template <bool Greater>
+__attribute__((always_inline)) inline void Extreme16(
+    const float* x, int64_t group, int64_t c, float* best, int32_t* which) {
+  typedef int32_t V16i __attribute__((vector_size(64), aligned(4), may_alias));
+  V16 b = GF_LOAD16(x);
+  V16i w = V16i{};
+  for (int64_t k = 1; k < group; ++k) {
+    const V16 v = GF_LOAD16(x + k * c);
+    const V16i take = Greater ? (v > b) : (v < b);
+    b = take ? v : b;
+    w = take ? V16i{} + static_cast<int32_t>(k) : w;
+  }
+  GF_STORE16(best, b);
+  *reinterpret_cast<V16i*>(which) = w;
+}
+
+template <bool Greater>
+__attribute__((always_inline)) inline void Extreme(const float* __restrict x,
+                                                   int64_t group,
+                                                   int64_t c,
+                                                   float* __restrict best,
+                                                   int32_t* __restrict which) {
+  int64_t j0 = 0;
+  for (; j0 + 16 <= c; j0 += 16) Extreme16<Greater>(x + j0, group, c, best + j0, which + j0);
+  for (int64_t j = j0; j < c; ++j) {
     best[j] = x[j];
     which[j] = 0;
   }
-  for (int64_t k = 1; k < group; ++k) {
+  for (int64_t k = 1; k < group && j0 < c; ++k) {
     const float* row = x + k * c;
     const int32_t kk = static_cast<int32_t>(k);
-    for (int64_t j = 0; j < c; ++j) {  // branch-free, so it vectorises
-      const bool greater = row[j] > best[j];
-      best[j] = greater ? row[j] : best[j];
-      which[j] = greater ? kk : which[j];
+    for (int64_t j = j0; j < c; ++j) {  // branch-free
+      const bool take = Greater ? row[j] > best[j] : row[j] < best[j];
+      best[j] = take ? row[j] : best[j];
+      which[j] = take ? kk : which[j];
     }
   }
 }
 
-GF_CLONES void GroupArgMin(const float* __restrict x,
-                           int64_t group,
-                           int64_t c,
-                           float* __restrict best,
-                           int32_t* __restrict which) {
-  for (int64_t j = 0; j < c; ++j) {
-    best[j] = x[j];
-    which[j] = 0;
-  }
-  for (int64_t k = 1; k < group; ++k) {
-    const float* row = x + k * c;
-    const int32_t kk = static_cast<int32_t>(k);
-    for (int64_t j = 0; j < c; ++j) {
-      const bool less = row[j] < best[j];
-      best[j] = less ? row[j] : best[j];
-      which[j] = less ? kk : which[j];
-    }
-  }
+GF_CLONES void GroupArgMax(const float* x, int64_t group, int64_t c, float* best, int32_t* which) {
+  Extreme<true>(x, group, c, best, which);
+}
+
+GF_CLONES void GroupArgMin(const float* x, int64_t group, int64_t c, float* best, int32_t* which) {
+  Extreme<false>(x, group, c, best, which);
 }
 
 void GroupExtremes(const float* x,
