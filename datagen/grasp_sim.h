@@ -92,7 +92,9 @@ struct GraspSimOptions {
   double min_finger_mass = 0.1;
   // Torsional friction of the pads (m, Bullet's spinning coefficient; times the object's friction):
   // resists the object turning about the closing axis beyond what the contact patch's own friction
-  // gives. 0: only the patch, which is what tells a corner grasp from a face grasp.
+  // gives. 0: only the patch, which is what tells a corner grasp from a face grasp. Not monotone in
+  // Bullet: on the end of a stick 0.005 and 0.01 hold less than 0 or 0.02 (gf-bench-sim-convergence
+  // on the demo set: 0.01 raises the fidelity from 87 % to 90 %, docs/datagen.md).
   double pad_spinning_friction = 0.0;
 
   void Check() const;

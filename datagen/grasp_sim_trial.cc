@@ -209,6 +209,10 @@ GraspTrialResult SimulatorImpl::Run(const Eigen::Isometry3d& T_obj_grasp) const 
                              kObjectGroup,
                              false);
     w.fingers[f]->setSpinningFriction(btScalar(options.pad_spinning_friction * kScale));
+    // Bullet adds the torsional friction row only to contacts with a positive rolling friction, so
+    // without this the spinning coefficient would be ignored; 1e-9 resists rolling by nothing
+    // measurable.
+    if (options.pad_spinning_friction > 0.0) w.fingers[f]->setRollingFriction(btScalar(1e-9));
     // Friction anchors hold a sticking contact at its first position instead of letting it creep.
     w.fingers[f]->setCollisionFlags(w.fingers[f]->getCollisionFlags() |
                                     btCollisionObject::CF_HAS_FRICTION_ANCHOR);

@@ -143,6 +143,25 @@ TEST(GraspSim, TipGraspOfLongObjectFailsTheShake) {
   EXPECT_TRUE(middle.held);
 }
 
+// Torsional pad friction resists the object turning about the closing axis, which the pitch shake
+// drives: the end of a long stick (half of each pad on it), lost with the patch's own friction, is
+// held with it. (Bullet
+// ignores a spinning coefficient unless rolling friction is positive too; this fails if the
+// simulator forgets that.)
+TEST(GraspSim, PadSpinningFrictionResistsTurningInTheHand) {
+  const GripperModel gripper = Gripper("franka_panda");
+  const Object stick = MakeObject(Box(Eigen::Vector3d(0.03, 0.25, 0.03)));
+  const Eigen::Matrix4d T_obj_grasp = TopGrasp(gripper, Eigen::Vector3d(0.0, 0.125, 0.005));
+  const GraspTrialResult patch_only = RunOnce(gripper, stick, T_obj_grasp);
+  GraspSimOptions options;
+  options.pad_spinning_friction = 0.02;
+  const GraspTrialResult torsional = RunOnce(gripper, stick, T_obj_grasp, options);
+  SCOPED_TRACE(ToString(patch_only) + " | " + ToString(torsional));
+  EXPECT_FALSE(patch_only.held);
+  EXPECT_TRUE(torsional.held);
+  EXPECT_LT(torsional.shaking_angular, 0.5 * patch_only.shaking_angular);
+}
+
 // Grasps of one box: centred, off-centre, tilted, beside it, and the tip of a stick.
 std::vector<Eigen::Matrix4d> MixedGrasps(const GripperModel& gripper) {
   std::vector<Eigen::Matrix4d> grasps;
