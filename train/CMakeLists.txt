@@ -5,7 +5,9 @@ gf_add_library(
   NAME gf_train
   SRCS
     fused_ops.cc
-    grouped_mlp.cc
+    grouped_mlp_folded.cc
+    grouped_mlp_level.cc
+    grouped_mlp_training.cc
     metrics.cc
     model_file.cc
     network_options.cc

@@ -1,5 +1,6 @@
+// Training kernels of the grouped levels (train/grouped_mlp.h).
 #include "train/grouped_mlp.h"
-
+#include "train/grouped_mlp_level.h"
 #include "train/tile_kernels.h"
 
 #include <ATen/Parallel.h>
@@ -12,86 +13,11 @@ namespace gf {
 
 namespace {
 
+using grouped_mlp_internal::Contiguous;
+using grouped_mlp_internal::Level;
+using grouped_mlp_internal::NeedsBackward;
 using torch::autograd::AutogradContext;
 using torch::autograd::variable_list;
-
-// Rows of a tile (kept in L1/L2) and of a reduction block (whole clouds, so that the scatter of
-// the backward pass writes disjoint rows per block).
-constexpr int64_t kTileRows = 256;
-constexpr int64_t kBlockRows = 2048;
-
-torch::Tensor Contiguous(const torch::Tensor& t) { return t.detach().contiguous(); }
-
-// Raw view of a level: sizes, inputs and weights (kept alive by `keep`).
-struct Level {
-  int64_t groups = 0, group = 0, rows = 0, layers = 0, gpc = 0, points = 0;
-  int64_t tile_groups = 1, block_groups = 1, blocks = 1, max_width = 0;
-  std::vector<int64_t> width;
-  const float* P = nullptr;
-  const float* Q = nullptr;
-  const int64_t* ball = nullptr;
-  std::vector<const float*> W, Wt, bias;  // W[i], Wt[i] for i ≥ 1
-  std::vector<torch::Tensor> keep;
-
-  Level(const GroupedLevelInput& in, const std::vector<GroupedLayer>& params) {
-    layers = static_cast<int64_t>(params.size());
-    TORCH_CHECK(layers >= 1, "GroupedMlp: at least one layer");
-    const torch::Tensor p = Contiguous(in.per_point), q = Contiguous(in.per_centroid);
-    const torch::Tensor b = in.ball.contiguous();
-    TORCH_CHECK(p.scalar_type() == torch::kFloat32 && b.scalar_type() == torch::kInt64);
-    keep = {p, q, b};
-    P = p.data_ptr<float>();
-    Q = q.data_ptr<float>();
-    ball = b.data_ptr<int64_t>();
-    points = p.size(0);
-    groups = q.size(0);
-    group = in.group;
-    rows = groups * group;
-    gpc = in.groups_per_cloud;
-    TORCH_CHECK(b.numel() == rows && gpc > 0 && groups % gpc == 0, "GroupedMlp: bad grouping");
-    width.push_back(p.size(1));
-    W.push_back(nullptr);
-    Wt.push_back(nullptr);
-    for (int64_t i = 0; i < layers; ++i) {
-      const torch::Tensor bi = Contiguous(params[i].bias);
-      keep.push_back(bi);
-      bias.push_back(bi.data_ptr<float>());
-      if (i == 0) continue;
-      const torch::Tensor w = Contiguous(params[i].weight), wt = w.t().contiguous();
-      TORCH_CHECK(w.size(1) == width.back(), "GroupedMlp: layer widths do not chain");
-      keep.push_back(w);
-      keep.push_back(wt);
-      width.push_back(w.size(0));
-      W.push_back(w.data_ptr<float>());
-      Wt.push_back(wt.data_ptr<float>());
-    }
-    max_width = *std::max_element(width.begin(), width.end());
-    tile_groups = std::max<int64_t>(1, kTileRows / group);
-    const int64_t clouds_per_block = std::max<int64_t>(1, kBlockRows / (gpc * group));
-    block_groups = clouds_per_block * gpc;
-    blocks = (groups + block_groups - 1) / block_groups;
-  }
-
-  int64_t TileRowsMax() const { return tile_groups * group; }
-
-  // fn(block, first group, end group) for every tile, blocks in parallel (tiles of a block in
-  // order).
-  template <typename Fn>
-  void ForEachTile(const Fn& fn) const {
-    at::parallel_for(0, blocks, 1, [&](int64_t b0, int64_t b1) {
-      for (int64_t b = b0; b < b1; ++b) {
-        const int64_t end = std::min(groups, (b + 1) * block_groups);
-        for (int64_t g = b * block_groups; g < end; g += tile_groups)
-          fn(b, g, std::min(end, g + tile_groups));
-      }
-    });
-  }
-
-  // z0 = (P[ball] − Q) + b0 for the rows of groups [g0, g1).
-  void Gather(int64_t g0, int64_t g1, float* z) const {
-    GatherRows(P, Q, ball, bias[0], width[0], g0, g1, group, z);
-  }
-};
 
 // Per-thread tile buffers.
 struct Scratch {
@@ -205,47 +131,43 @@ class GroupedMlpTrainingFunction : public torch::autograd::Function<GroupedMlpTr
         }
       }
       std::vector<double> partial(v.blocks * 2 * c, 0.0);
-      at::parallel_for(0, v.blocks, 1, [&](int64_t b0, int64_t b1) {
-        Scratch s(v);
-        for (int64_t b = b0; b < b1; ++b) {
-          const int64_t end = std::min(G, (b + 1) * v.block_groups);
-          for (int64_t g0 = b * v.block_groups; g0 < end; g0 += v.tile_groups) {
-            const int64_t g1 = std::min(end, g0 + v.tile_groups), rows = (g1 - g0) * K;
-            const float* z;
-            if (i == 0) {
-              z = pre(0, g0, g1, s);
-            } else {
-              float* out = i < last ? stored[i].data_ptr<float>() + g0 * K * c : s.y.data();
-              compute(i, g0, g1, s, out);
-              z = out;
-            }
-            AddMoments(z, rows, c, shift.data(), partial.data() + b * 2 * c);
-            if (i != last) continue;
-            for (int64_t g = g0; g < g1; ++g)
-              GroupExtremes(z + (g - g0) * K * c,
-                            K,
-                            c,
-                            mx.data() + g * c,
-                            amx.data() + g * c,
-                            mn.data() + g * c,
-                            amn.data() + g * c);
-            if (!need_backward || L == 1) continue;
-            // Input of the last layer (s.a, from compute): Gram matrix and column sums.
-            SmallGemm(c_prev,
-                      c_prev,
-                      rows,
-                      s.a.data(),
-                      1,
-                      c_prev,
-                      s.a.data(),
-                      c_prev,
-                      gram_partial.data() + b * c_prev * c_prev,
-                      c_prev,
-                      true);
-            AddColumnSums(s.a.data(), rows, c_prev, suma_partial.data() + b * c_prev);
-          }
-        }
-      });
+      v.ForEachTile([&] { return Scratch(v); },
+                    [&](Scratch& s, int64_t b, int64_t g0, int64_t g1) {
+                      const int64_t rows = (g1 - g0) * K;
+                      const float* z;
+                      if (i == 0) {
+                        z = pre(0, g0, g1, s);
+                      } else {
+                        float* out =
+                            i < last ? stored[i].data_ptr<float>() + g0 * K * c : s.y.data();
+                        compute(i, g0, g1, s, out);
+                        z = out;
+                      }
+                      AddMoments(z, rows, c, shift.data(), partial.data() + b * 2 * c);
+                      if (i != last) return;
+                      for (int64_t g = g0; g < g1; ++g)
+                        GroupExtremes(z + (g - g0) * K * c,
+                                      K,
+                                      c,
+                                      mx.data() + g * c,
+                                      amx.data() + g * c,
+                                      mn.data() + g * c,
+                                      amn.data() + g * c);
+                      if (!need_backward || L == 1) return;
+                      // Input of the last layer (s.a, from compute): Gram matrix and column sums.
+                      SmallGemm(c_prev,
+                                c_prev,
+                                rows,
+                                s.a.data(),
+                                1,
+                                c_prev,
+                                s.a.data(),
+                                c_prev,
+                                gram_partial.data() + b * c_prev * c_prev,
+                                c_prev,
+                                true);
+                      AddColumnSums(s.a.data(), rows, c_prev, suma_partial.data() + b * c_prev);
+                    });
       // Statistics → batch-norm of layer i (as BatchNormReluTraining).
       const std::vector<double> sums = SumBlocks(partial, v.blocks, 2 * c);
       Norm& n = norms[i];
@@ -485,33 +407,28 @@ variable_list GroupedMlpTrainingFunction::backward(AutogradContext* ctx,
     std::vector<float> dw_sparse(v.blocks * c_last * cp, 0.0f);
     const float* sp = scale[last - 1].data_ptr<float>();
     const float* op = offset[last - 1].data_ptr<float>();
-    at::parallel_for(0, v.blocks, 1, [&](int64_t b0, int64_t b1) {
-      Scratch s(v);
-      for (int64_t blk = b0; blk < b1; ++blk) {
-        const int64_t end = std::min(G, (blk + 1) * v.block_groups);
-        for (int64_t g0 = blk * v.block_groups; g0 < end; g0 += v.tile_groups) {
-          const int64_t g1 = std::min(end, g0 + v.tile_groups), rows = (g1 - g0) * K;
-          const float* z = pre(last - 1, g0, g1, s.z.data());
-          AffineRelu(z, rows, cp, sp, op, s.a.data());
-          float* da = s.d.data();
-          for (int64_t r = 0; r < rows; ++r) std::copy(vv.begin(), vv.end(), da + r * cp);
-          SmallGemm(rows, cp, cp, s.a.data(), cp, 1, M.data(), cp, da, cp, true);
-          float* dws = dw_sparse.data() + blk * c_last * cp;
-          for (int64_t g = g0; g < g1; ++g)
-            for (int64_t c = 0; c < c_last; ++c) {
-              const float gv = gsel[g * c_last + c];
-              if (gv == 0.0f) continue;
-              const float w = ng.a[c] * gv;
-              const int64_t r = (g - g0) * K + pa[g * c_last + c];
-              AddScaled(w, W + c * cp, cp, da + r * cp);
-              AddScaled(w, s.a.data() + r * cp, cp, dws + c * cp);
-            }
-          float* gout = grads[last - 1].data_ptr<float>() + g0 * K * cp;
-          MaskPositive(s.a.data(), da, rows * cp, gout);
-          AddGradMoments(gout, z, rows, cp, moments.data() + blk * 2 * cp);
-        }
-      }
-    });
+    v.ForEachTile([&] { return Scratch(v); },
+                  [&](Scratch& s, int64_t blk, int64_t g0, int64_t g1) {
+                    const int64_t rows = (g1 - g0) * K;
+                    const float* z = pre(last - 1, g0, g1, s.z.data());
+                    AffineRelu(z, rows, cp, sp, op, s.a.data());
+                    float* da = s.d.data();
+                    for (int64_t r = 0; r < rows; ++r) std::copy(vv.begin(), vv.end(), da + r * cp);
+                    SmallGemm(rows, cp, cp, s.a.data(), cp, 1, M.data(), cp, da, cp, true);
+                    float* dws = dw_sparse.data() + blk * c_last * cp;
+                    for (int64_t g = g0; g < g1; ++g)
+                      for (int64_t c = 0; c < c_last; ++c) {
+                        const float gv = gsel[g * c_last + c];
+                        if (gv == 0.0f) continue;
+                        const float w = ng.a[c] * gv;
+                        const int64_t r = (g - g0) * K + pa[g * c_last + c];
+                        AddScaled(w, W + c * cp, cp, da + r * cp);
+                        AddScaled(w, s.a.data() + r * cp, cp, dws + c * cp);
+                      }
+                    float* gout = grads[last - 1].data_ptr<float>() + g0 * K * cp;
+                    MaskPositive(s.a.data(), da, rows * cp, gout);
+                    AddGradMoments(gout, z, rows, cp, moments.data() + blk * 2 * cp);
+                  });
     const std::vector<double> sparse = SumBlocks(dw_sparse, v.blocks, c_last * cp);
     for (int64_t e = 0; e < c_last * cp; ++e) dW_last[e] += sparse[e];
     out[slot_last] = FloatTensor(dW_last, {c_last, cp});
@@ -535,12 +452,10 @@ variable_list GroupedMlpTrainingFunction::backward(AutogradContext* ctx,
     std::vector<float> dw(v.blocks * c * cp, 0.0f);
     const float* sp = scale[i - 1].data_ptr<float>();
     const float* op = offset[i - 1].data_ptr<float>();
-    at::parallel_for(0, v.blocks, 1, [&](int64_t b0, int64_t b1) {
-      Scratch s(v);
-      for (int64_t blk = b0; blk < b1; ++blk) {
-        const int64_t end = std::min(G, (blk + 1) * v.block_groups);
-        for (int64_t g0 = blk * v.block_groups; g0 < end; g0 += v.tile_groups) {
-          const int64_t g1 = std::min(end, g0 + v.tile_groups), rows = (g1 - g0) * K;
+    v.ForEachTile(
+        [&] { return Scratch(v); },
+        [&](Scratch& s, int64_t blk, int64_t g0, int64_t g1) {
+          const int64_t rows = (g1 - g0) * K;
           const float* z = stored[i].data_ptr<float>() + g0 * K * c;
           const float* gi = grads[i].data_ptr<float>() + g0 * K * c;
           float* dz = s.y.data();
@@ -554,9 +469,7 @@ variable_list GroupedMlpTrainingFunction::backward(AutogradContext* ctx,
           float* gout = grads[i - 1].data_ptr<float>() + g0 * K * cp;
           MaskPositive(s.a.data(), da, rows * cp, gout);
           AddGradMoments(gout, zp, rows, cp, moments.data() + blk * 2 * cp);
-        }
-      }
-    });
+        });
     out[slot] = FloatTensor(SumBlocks(dw, v.blocks, c * cp), {c, cp});
     out[slot + 1] = FloatTensor(SumBlocks(dbias, v.blocks, c), {c});
     sums = SumBlocks(moments, v.blocks, 2 * cp);
@@ -621,159 +534,6 @@ variable_list GroupedMlpTrainingFunction::backward(AutogradContext* ctx,
   return out;
 }
 
-// ---- Inference with folded batch-norm ----
-
-// Whole MLP of the rows of groups [g0, g1): activations of every layer into acts[i] (tile-local).
-void FoldedTile(const Level& v, int64_t g0, int64_t g1, std::vector<std::vector<float>>& acts) {
-  const int64_t rows = (g1 - g0) * v.group;
-  v.Gather(g0, g1, acts[0].data());
-  ReluInPlace(acts[0].data(), rows * v.width[0]);
-  for (int64_t i = 1; i < v.layers; ++i) {
-    const int64_t c = v.width[i], cp = v.width[i - 1];
-    float* y = acts[i].data();
-    for (int64_t r = 0; r < rows; ++r) std::copy(v.bias[i], v.bias[i] + c, y + r * c);
-    SmallGemm(rows, c, cp, acts[i - 1].data(), cp, 1, v.Wt[i], c, y, c, true);
-    ReluInPlace(y, rows * c);
-  }
-}
-
-std::vector<std::vector<float>> TileBuffers(const Level& v) {
-  std::vector<std::vector<float>> acts(v.layers);
-  for (int64_t i = 0; i < v.layers; ++i) acts[i].resize(v.TileRowsMax() * v.width[i]);
-  return acts;
-}
-
-class GroupedMlpFoldedFunction : public torch::autograd::Function<GroupedMlpFoldedFunction> {
- public:
-  static torch::Tensor forward(AutogradContext* ctx,
-                               at::TensorList tensors,
-                               int64_t group,
-                               int64_t groups_per_cloud,
-                               bool need_backward) {
-    const Level v = MakeLevel(tensors, group, groups_per_cloud);
-    const int64_t c_last = v.width.back();
-    torch::Tensor pooled = torch::empty({v.groups, c_last}, torch::kFloat32);
-    float* po = pooled.data_ptr<float>();
-    at::parallel_for(0, v.blocks, 1, [&](int64_t b0, int64_t b1) {
-      std::vector<std::vector<float>> acts = TileBuffers(v);
-      std::vector<int32_t> which(c_last);
-      for (int64_t blk = b0; blk < b1; ++blk) {
-        const int64_t end = std::min(v.groups, (blk + 1) * v.block_groups);
-        for (int64_t g0 = blk * v.block_groups; g0 < end; g0 += v.tile_groups) {
-          const int64_t g1 = std::min(end, g0 + v.tile_groups);
-          FoldedTile(v, g0, g1, acts);
-          for (int64_t g = g0; g < g1; ++g)
-            GroupArgMax(acts.back().data() + (g - g0) * v.group * c_last,
-                        v.group,
-                        c_last,
-                        po + g * c_last,
-                        which.data());
-        }
-      }
-    });
-    if (need_backward) {
-      ctx->save_for_backward(tensors.vec());
-      ctx->saved_data["group"] = group;
-      ctx->saved_data["groups_per_cloud"] = groups_per_cloud;
-    }
-    return pooled;
-  }
-
-  static variable_list backward(AutogradContext* ctx, variable_list grad_outputs) {
-    const variable_list tensors = ctx->get_saved_variables();
-    const Level v = MakeLevel(
-        tensors, ctx->saved_data["group"].toInt(), ctx->saved_data["groups_per_cloud"].toInt());
-    const int64_t L = v.layers, K = v.group, c_last = v.width.back(), c0 = v.width[0];
-    const torch::Tensor dpooled = grad_outputs[0].contiguous();
-    const float* pd = dpooled.data_ptr<float>();
-    torch::Tensor dP = torch::zeros({v.points, c0}, torch::kFloat32);
-    torch::Tensor dQ = torch::empty({v.groups, c0}, torch::kFloat32);
-    float* pP = dP.data_ptr<float>();
-    float* pQ = dQ.data_ptr<float>();
-    at::parallel_for(0, v.blocks, 1, [&](int64_t b0, int64_t b1) {
-      std::vector<std::vector<float>> acts = TileBuffers(v), grads = TileBuffers(v);
-      std::vector<float> best(c_last);
-      std::vector<int32_t> which(c_last);
-      for (int64_t blk = b0; blk < b1; ++blk) {
-        const int64_t end = std::min(v.groups, (blk + 1) * v.block_groups);
-        for (int64_t g0 = blk * v.block_groups; g0 < end; g0 += v.tile_groups) {
-          const int64_t g1 = std::min(end, g0 + v.tile_groups), rows = (g1 - g0) * K;
-          FoldedTile(v, g0, g1, acts);
-          // Layer L−1 → the gradient of layer L−2's activation, along the argmax rows only.
-          const int64_t top = L - 1;
-          float* gtop = grads[top].data();
-          if (L == 1) std::fill(gtop, gtop + rows * c_last, 0.0f);
-          float* gprev = L > 1 ? grads[top - 1].data() : nullptr;
-          const int64_t cp = L > 1 ? v.width[top - 1] : 0;
-          if (L > 1) std::fill(gprev, gprev + rows * cp, 0.0f);
-          for (int64_t g = g0; g < g1; ++g) {
-            GroupArgMax(
-                acts[top].data() + (g - g0) * K * c_last, K, c_last, best.data(), which.data());
-            for (int64_t c = 0; c < c_last; ++c) {
-              const float d = best[c] > 0.0f ? pd[g * c_last + c] : 0.0f;
-              if (d == 0.0f) continue;
-              const int64_t r = (g - g0) * K + which[c];
-              if (L == 1) {
-                gtop[r * c_last + c] = d;
-                continue;
-              }
-              AddScaled(d, v.W[top] + c * cp, cp, gprev + r * cp);
-            }
-          }
-          // Down the chain: ReLU mask, then the transposed weight.
-          for (int64_t i = L - 2; i >= 0; --i) {
-            const int64_t c = v.width[i];
-            float* gi = grads[i].data();
-            const float* ai = acts[i].data();
-            MaskPositive(ai, gi, rows * c, gi);
-            if (i == 0) break;
-            SmallGemm(rows,
-                      v.width[i - 1],
-                      c,
-                      gi,
-                      c,
-                      1,
-                      v.W[i],
-                      v.width[i - 1],
-                      grads[i - 1].data(),
-                      v.width[i - 1],
-                      false);
-          }
-          // Scatter dz0 (in grads[0]) into per_point and per_centroid.
-          for (int64_t g = g0; g < g1; ++g)
-            ScatterGroup(
-                grads[0].data() + (g - g0) * K * c0, K, c0, v.ball + g * K, pP, pQ + g * c0);
-        }
-      }
-    });
-    variable_list out(tensors.size() + 3);
-    out[0] = dP;
-    out[1] = dQ;
-    return out;
-  }
-
- private:
-  // Tensor list: P, Q, ball, b0, then W_i, b_i for i ≥ 1.
-  static Level MakeLevel(at::TensorList tensors, int64_t group, int64_t groups_per_cloud) {
-    GroupedLevelInput in{tensors[0], tensors[1], tensors[2], group, groups_per_cloud};
-    const int64_t layers = (static_cast<int64_t>(tensors.size()) - 4) / 2 + 1;
-    std::vector<GroupedLayer> params(layers);
-    params[0].bias = tensors[3];
-    for (int64_t i = 1; i < layers; ++i) {
-      params[i].weight = tensors[4 + 2 * (i - 1)];
-      params[i].bias = tensors[5 + 2 * (i - 1)];
-    }
-    return Level(in, params);
-  }
-};
-
-bool NeedsBackward(const std::vector<torch::Tensor>& tensors) {
-  if (!torch::GradMode::is_enabled()) return false;
-  for (const torch::Tensor& t : tensors)
-    if (t.defined() && t.requires_grad()) return true;
-  return false;
-}
-
 }  // namespace
 
 torch::Tensor GroupedMlpTraining(const GroupedLevelInput& input,
@@ -793,19 +553,6 @@ torch::Tensor GroupedMlpTraining(const GroupedLevelInput& input,
   const bool need = NeedsBackward(tensors);
   return GroupedMlpTrainingFunction::apply(
       at::TensorList(tensors), input.group, input.groups_per_cloud, momentum, eps, need);
-}
-
-torch::Tensor GroupedMlpFolded(const GroupedLevelInput& input,
-                               const std::vector<GroupedLayer>& layers) {
-  std::vector<torch::Tensor> tensors = {
-      input.per_point, input.per_centroid, input.ball, layers[0].bias};
-  for (size_t i = 1; i < layers.size(); ++i) {
-    tensors.push_back(layers[i].weight);
-    tensors.push_back(layers[i].bias);
-  }
-  const bool need = NeedsBackward(tensors);
-  return GroupedMlpFoldedFunction::apply(
-      at::TensorList(tensors), input.group, input.groups_per_cloud, need);
 }
 
 }  // namespace gf
