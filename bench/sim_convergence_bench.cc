@@ -13,6 +13,7 @@
 #include "core/errors.h"
 #include "core/mesh_io.h"
 #include "core/mesh_query.h"
+#include "core/transform.h"
 #include "datagen/candidates.h"
 #include "datagen/convex_decomposition.h"
 #include "datagen/geometric_labels.h"
@@ -80,6 +81,8 @@ int Run(const BenchOptions& options) {
   std::vector<int64_t> held(m, 0);
   std::vector<double> seconds(m, 0.0);
   int64_t compared = 0;
+  const Eigen::Matrix4d T_grasp_shifted = MakeTransform(
+      Eigen::Matrix3d::Identity(), Eigen::Vector3d::Constant(options.pose_jitter / std::sqrt(3.0)));
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> csv(nullptr, &std::fclose);
   if (!options.csv_path.empty()) {
     csv.reset(std::fopen(options.csv_path.c_str(), "w"));
@@ -102,10 +105,7 @@ int Run(const BenchOptions& options) {
     for (int64_t i = 0; i < sampler.size() && done < per_object; ++i) {
       const GraspCandidate c = sampler.Get(i);
       if (LabelGeometry(query, gripper, c.T_obj_grasp) != GeometricLabel::kCandidate) continue;
-      Eigen::Matrix4d T_obj_grasp = c.T_obj_grasp;
-      T_obj_grasp.block<3, 1>(0, 3) +=
-          T_obj_grasp.block<3, 3>(0, 0) *
-          Eigen::Vector3d::Constant(options.pose_jitter / std::sqrt(3.0));
+      const Eigen::Matrix4d T_obj_grasp = c.T_obj_grasp * T_grasp_shifted;
       std::vector<bool> labels(m);
       for (size_t k = 0; k < m; ++k) {
         const auto t0 = std::chrono::steady_clock::now();

@@ -15,69 +15,59 @@ typedef float V16 __attribute__((vector_size(64), aligned(4), may_alias));
 #define GF_LOAD16(p) (*reinterpret_cast<const V16*>(p))
 #define GF_STORE16(p, v) (*reinterpret_cast<V16*>(p) = (v))
 
+// The operands of one SmallGemm call (see train/tile_kernels.h).
+struct GemmOperands {
+  const float* a;
+  int64_t a_row, a_col;
+  const float* b;
+  int64_t ldb;
+  float* c;
+  int64_t ldc;
+  bool accumulate;
+};
+
 // Rows [i0, i0 + R) × columns [j0, j0 + 16·W) of C, all of k.
 template <int R, int W>
 __attribute__((always_inline)) inline void Block(int64_t i0,
                                                  int64_t j0,
                                                  int64_t k,
-                                                 const float* a,
-                                                 int64_t a_row,
-                                                 int64_t a_col,
-                                                 const float* b,
-                                                 int64_t ldb,
-                                                 float* c,
-                                                 int64_t ldc,
-                                                 bool accumulate) {
+                                                 const GemmOperands& o) {
   V16 acc[R][W];
   for (int r = 0; r < R; ++r)
     for (int w = 0; w < W; ++w)
-      acc[r][w] = accumulate ? GF_LOAD16(c + (i0 + r) * ldc + j0 + 16 * w) : V16{};
-  const float* ai = a + i0 * a_row;
+      acc[r][w] = o.accumulate ? GF_LOAD16(o.c + (i0 + r) * o.ldc + j0 + 16 * w) : V16{};
+  const float* ai = o.a + i0 * o.a_row;
   for (int64_t kk = 0; kk < k; ++kk) {
     V16 bv[W];
-    for (int w = 0; w < W; ++w) bv[w] = GF_LOAD16(b + kk * ldb + j0 + 16 * w);
-    const float* ak = ai + kk * a_col;
+    for (int w = 0; w < W; ++w) bv[w] = GF_LOAD16(o.b + kk * o.ldb + j0 + 16 * w);
+    const float* ak = ai + kk * o.a_col;
     for (int r = 0; r < R; ++r) {
-      const float x = ak[r * a_row];
+      const float x = ak[r * o.a_row];
       for (int w = 0; w < W; ++w) acc[r][w] = acc[r][w] + x * bv[w];
     }
   }
   for (int r = 0; r < R; ++r)
-    for (int w = 0; w < W; ++w) GF_STORE16(c + (i0 + r) * ldc + j0 + 16 * w, acc[r][w]);
+    for (int w = 0; w < W; ++w) GF_STORE16(o.c + (i0 + r) * o.ldc + j0 + 16 * w, acc[r][w]);
 }
 
+// All rows of the 16·W columns from j0, in blocks of R rows.
 template <int W>
 __attribute__((always_inline)) inline void Columns(int64_t m,
                                                    int64_t j0,
                                                    int64_t k,
-                                                   const float* a,
-                                                   int64_t a_row,
-                                                   int64_t a_col,
-                                                   const float* b,
-                                                   int64_t ldb,
-                                                   float* c,
-                                                   int64_t ldc,
-                                                   bool accumulate) {
+                                                   const GemmOperands& o) {
   constexpr int R = W == 2 ? 6 : 8;
   int64_t i = 0;
-  for (; i + R <= m; i += R) Block<R, W>(i, j0, k, a, a_row, a_col, b, ldb, c, ldc, accumulate);
-  for (; i < m; ++i) Block<1, W>(i, j0, k, a, a_row, a_col, b, ldb, c, ldc, accumulate);
+  for (; i + R <= m; i += R) Block<R, W>(i, j0, k, o);
+  for (; i < m; ++i) Block<1, W>(i, j0, k, o);
 }
 
-__attribute__((target_clones("avx512f", "avx2", "default"))) void GemmVector(int64_t m,
-                                                                             int64_t n,
-                                                                             int64_t k,
-                                                                             const float* a,
-                                                                             int64_t a_row,
-                                                                             int64_t a_col,
-                                                                             const float* b,
-                                                                             int64_t ldb,
-                                                                             float* c,
-                                                                             int64_t ldc,
-                                                                             bool accumulate) {
+// The first n columns (a multiple of 16).
+__attribute__((target_clones("avx512f", "avx2", "default"))) void GemmVector(
+    int64_t m, int64_t n, int64_t k, const GemmOperands& o) {
   int64_t j = 0;
-  for (; j + 32 <= n; j += 32) Columns<2>(m, j, k, a, a_row, a_col, b, ldb, c, ldc, accumulate);
-  for (; j + 16 <= n; j += 16) Columns<1>(m, j, k, a, a_row, a_col, b, ldb, c, ldc, accumulate);
+  for (; j + 32 <= n; j += 32) Columns<2>(m, j, k, o);
+  for (; j + 16 <= n; j += 16) Columns<1>(m, j, k, o);
 }
 
 }  // namespace
@@ -298,7 +288,8 @@ void SmallGemm(int64_t m,
                int64_t ldc,
                bool accumulate) {
   const int64_t vector_n = n / 16 * 16;
-  if (vector_n > 0) GemmVector(m, vector_n, k, a, a_row, a_col, b, ldb, c, ldc, accumulate);
+  if (vector_n > 0)
+    GemmVector(m, vector_n, k, GemmOperands{a, a_row, a_col, b, ldb, c, ldc, accumulate});
   // Remaining columns (widths that are not a multiple of 16), in the same order of k.
   for (int64_t i = 0; i < m; ++i) {
     for (int64_t j = vector_n; j < n; ++j) {
