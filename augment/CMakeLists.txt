@@ -2,7 +2,6 @@ gf_add_library(
   NAME gf_augment
   SRCS
     mining.cc
-    rigid_augmentation.cc
   PUBLIC_LINK gf_core gf_datagen
   PRIVATE_LINK spdlog::spdlog)
 

@@ -3,13 +3,13 @@
 #include "core/errors.h"
 #include "core/file_utils.h"
 #include "core/grasp_file.h"
+#include "core/manifest.h"
 #include "core/parallel.h"
 #include "core/progress.h"
 #include "core/rng.h"
 #include "core/transform.h"
 #include "datagen/checkpointed_chunks.h"
 #include "datagen/grasp_labeler.h"
-#include "datasets/manifest.h"
 
 #include <spdlog/spdlog.h>
 
@@ -22,10 +22,6 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kProducer = "gf-augment 0.1.0";
-
-double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 // The simulation the parent grasps were labelled with, read from the options stored in their file,
 // so that mined labels mean what the parents' labels mean.
@@ -74,9 +70,152 @@ void CheckRange(const PerturbationRange& range, const std::string& name) {
               name + "_translation",
               "lengths >= 0 in metres");
   CheckOption(
-      range.rpy.allFinite() && (range.rpy.array() >= 0).all() && (range.rpy.array() <= M_PI).all(),
+      range.rpy.allFinite() && (range.rpy.array() >= 0).all() && (range.rpy.array() <= kPi).all(),
       name + "_rotation",
       "angles in [0, pi] radians");
+}
+
+// What every object's mining shares: the run's options, the gripper, the options stored in every
+// mined file (without folders, shard and threads, so the bytes do not depend on where the run was).
+struct MiningContext {
+  explicit MiningContext(const MiningOptions& run_options)
+      : options(run_options),
+        gripper(LoadGripper(ResolveGripperPath(run_options.gripper))),
+        per_parent(run_options.positive_per_grasp + run_options.negative_per_grasp),
+        threads(ResolveThreadCount(run_options.threads)),
+        positive_range(run_options.PositiveRange()),
+        negative_range(run_options.NegativeRange()) {
+    MiningOptions portable = run_options;
+    portable.objects_dir = portable.grasps_dir = portable.output_dir = portable.shard = "";
+    portable.threads = 0;
+    portable.progress = true;
+    options_json = OptionsToJson(portable);
+  }
+  const MiningOptions& options;
+  GripperModel gripper;
+  std::string options_json;
+  int per_parent;
+  int threads;
+  PerturbationRange positive_range;
+  PerturbationRange negative_range;
+};
+
+// The progress total: every object's chosen positives times the perturbations per parent (grasp
+// files read fast). A file that cannot be read is reported with its reason when its turn comes.
+size_t CountPerturbations(const ObjectBatch& batch, const MiningContext& context) {
+  size_t total = 0;
+  for (const ObjectRecord* r : batch.todo()) {
+    try {
+      const GraspSet parent = ReadGraspFile(context.options.grasps_dir + "/" + r->id + ".h5");
+      total += ChooseParents(parent, context.options, r->id).size() * context.per_parent;
+    } catch (const std::exception&) {
+    }
+  }
+  return total;
+}
+
+// Perturbations [begin, end) of one object's parents, labelled. Each is keyed by the parent's
+// index in its file and its number j, so choosing other parents or chunks never changes a draw.
+GraspSet MinePerturbations(const MiningContext& context,
+                           const GraspSet& parent,
+                           const std::vector<int64_t>& parents,
+                           uint64_t stream,
+                           const GraspSet& header,
+                           int64_t begin,
+                           int64_t end,
+                           ObjectLabeler* labeler,
+                           ProgressBar* progress) {
+  const MiningOptions& options = context.options;
+  const int per_parent = context.per_parent;
+  const size_t n = static_cast<size_t>(end - begin);
+  std::vector<Eigen::Matrix4d> poses(n);
+  std::vector<std::array<double, 6>> perturbations(n);
+  std::vector<int64_t> parent_index(n);
+  std::vector<uint8_t> kind(n);
+  for (size_t k = 0; k < n; ++k) {
+    const int64_t item = begin + static_cast<int64_t>(k);
+    const int64_t p = parents[item / per_parent];
+    const int j = static_cast<int>(item % per_parent);
+    kind[k] = j < options.positive_per_grasp ? 0 : 1;
+    Rng rng(options.seed, stream, static_cast<uint64_t>(p) * per_parent + j);
+    perturbations[k] =
+        DrawPerturbation(kind[k] == 0 ? context.positive_range : context.negative_range, rng);
+    poses[k] = ApplyPerturbation(parent.T_obj_grasp[p], perturbations[k]);
+    parent_index[k] = p;
+  }
+  GraspSet chunk = labeler->Label(poses, progress);
+  chunk.options_json = header.options_json;
+  chunk.seed = header.seed;
+  chunk.producer = header.producer;
+  chunk.source.assign(n, static_cast<uint8_t>(GraspSource::kPerturbed));
+  chunk.candidate_index.resize(n);
+  for (size_t k = 0; k < n; ++k) chunk.candidate_index[k] = begin + static_cast<int64_t>(k);
+  chunk.parent_index = std::move(parent_index);
+  chunk.mining = std::move(kind);
+  chunk.perturbation = std::move(perturbations);
+  return chunk;
+}
+
+// One object: its positives perturbed and labelled in checkpointed chunks into <output>/<id>.h5.
+void MineObject(const ObjectRecord& record,
+                const MiningContext& context,
+                ProgressBar* progress,
+                MiningSummary* summary) {
+  const MiningOptions& options = context.options;
+  const std::string& id = record.id;
+  const std::string parent_path = options.grasps_dir + "/" + id + ".h5";
+  if (!FileExists(parent_path)) throw InputError(parent_path + ": no grasp file to mine");
+  const GraspSet parent = ReadGraspFile(parent_path);
+  const std::vector<int64_t> parents = ChooseParents(parent, options, id);
+  ObjectLabelerOptions labeler_options = ParentLabelerOptions(parent, parent_path);
+  labeler_options.threads = context.threads;
+  // Reuse the hulls datagen computed for this object (the cache checks that they match).
+  labeler_options.hull_cache_dir = options.output_dir + "/.cache";
+  const std::string datagen_hulls = options.grasps_dir + "/.cache/" + id + ".hulls";
+  const std::string our_hulls = labeler_options.hull_cache_dir + "/" + id + ".hulls";
+  if (FileExists(datagen_hulls) && !FileExists(our_hulls)) {
+    CreateDirectories(labeler_options.hull_cache_dir);
+    fs::copy_file(datagen_hulls, our_hulls);
+  }
+  ObjectLabeler labeler(record, options.objects_dir, context.gripper, labeler_options);
+  GraspSet header = labeler.Header();
+  header.options_json = context.options_json;
+  header.seed = options.seed;
+  header.producer = kProducer;
+  const int64_t total = static_cast<int64_t>(parents.size()) * context.per_parent;
+  const uint64_t stream = HashString(id + "/mining");
+  const GraspSet mined = LabelInCheckpointedChunks(
+      options.output_dir + "/" + id + ".h5",
+      options.output_dir + "/.parts/" + id,
+      total,
+      options.chunk_size,
+      header,
+      [&](int64_t begin, int64_t end) {
+        return MinePerturbations(
+            context, parent, parents, stream, header, begin, end, &labeler, progress);
+      },
+      progress);
+  summary->parent_grasps += static_cast<int64_t>(parent.size());
+  for (int label_value : parent.object_in_gripper) summary->parent_positives += label_value;
+  summary->mined += static_cast<int64_t>(mined.size());
+  for (size_t i = 0; i < mined.size(); ++i) {
+    summary->mined_positives += mined.object_in_gripper[i];
+    summary->hard_negatives += mined.mining[i] == 1 && mined.object_in_gripper[i] == 0;
+  }
+}
+
+// The mining counts, after the batch line.
+void LogMiningCounts(const MiningSummary& summary) {
+  if (summary.objects.written == 0) return;
+  spdlog::info("  {} grasps mined ({} positive, {} hard negatives) from {} positives of {} grasps",
+               summary.mined,
+               summary.mined_positives,
+               summary.hard_negatives,
+               summary.parent_positives,
+               summary.parent_grasps);
+  spdlog::info("  positive share: {:.1f} % before, {:.1f} % after mining",
+               100.0 * summary.positive_fraction_before(),
+               100.0 * summary.positive_fraction_after());
 }
 
 }  // namespace
@@ -159,137 +298,34 @@ PerturbationRange MiningOptions::NegativeRange() const {
 
 MiningSummary RunMining(const MiningOptions& options) {
   options.Check();
-  const auto start = std::chrono::steady_clock::now();
-  const ShardSpec shard = ShardSpec::Parse(options.shard);
-  const GripperModel gripper = LoadGripper(ResolveGripperPath(options.gripper));
-  const ObjectManifest manifest = ReadManifest(options.objects_dir + "/manifest.json");
-  const std::vector<const ObjectRecord*> mine =
-      SelectObjects(manifest, options.object_ids, options.split, shard, options.objects_dir);
-  CreateDirectories(options.output_dir);
-  WriteFileAtomically(options.output_dir + "/augment_options.json", OptionsToJson(options));
-  MiningOptions portable = options;
-  portable.objects_dir = portable.grasps_dir = portable.output_dir = portable.shard = "";
-  portable.threads = 0;
-  portable.progress = true;
-  const std::string options_json = OptionsToJson(portable);
-  const int per_parent = options.positive_per_grasp + options.negative_per_grasp;
-  const int threads = ResolveThreadCount(options.threads);
-  const PerturbationRange positive_range = options.PositiveRange();
-  const PerturbationRange negative_range = options.NegativeRange();
+  ObjectBatchSpec spec;
+  spec.stage = "augment";
+  spec.objects_dir = options.objects_dir;
+  spec.object_ids = options.object_ids;
+  spec.split = options.split;
+  spec.shard = ShardSpec::Parse(options.shard);
+  spec.output_dir = options.output_dir;
+  spec.options_json = OptionsToJson(options);
+  const MiningContext context(options);
+  const ObjectBatch batch(spec);
 
   MiningSummary summary;
-  const std::vector<const ObjectRecord*> todo =
-      ObjectsWithoutOutput(mine, options.output_dir, &summary.objects.already_done);
   spdlog::info(
       "augment: shard {}/{}: {} objects ({} already done), {}+{} perturbations per "
       "positive, {} threads",
-      shard.index,
-      shard.count,
-      mine.size(),
-      summary.objects.already_done,
+      spec.shard.index,
+      spec.shard.count,
+      batch.selected().size(),
+      batch.already_done(),
       options.positive_per_grasp,
       options.negative_per_grasp,
-      threads);
-  // The progress total needs every object's positive count; grasp files read fast.
-  size_t total_items = 0;
-  for (const ObjectRecord* r : todo) {
-    try {
-      const GraspSet parent = ReadGraspFile(options.grasps_dir + "/" + r->id + ".h5");
-      total_items += ChooseParents(parent, options, r->id).size() * per_parent;
-    } catch (const std::exception&) {
-      // Reported with its reason when the object's turn comes.
-    }
-  }
-  ProgressBar progress("augment", total_items, options.progress);
-  for (const ObjectRecord* record : todo) {
-    const std::string id = record->id;
-    try {
-      const std::string parent_path = options.grasps_dir + "/" + id + ".h5";
-      if (!FileExists(parent_path)) throw InputError(parent_path + ": no grasp file to mine");
-      const GraspSet parent = ReadGraspFile(parent_path);
-      const std::vector<int64_t> parents = ChooseParents(parent, options, id);
-      ObjectLabelerOptions labeler_options = ParentLabelerOptions(parent, parent_path);
-      labeler_options.threads = threads;
-      // Reuse the hulls datagen computed for this object (the cache checks that they match).
-      labeler_options.hull_cache_dir = options.output_dir + "/.cache";
-      const std::string datagen_hulls = options.grasps_dir + "/.cache/" + id + ".hulls";
-      const std::string our_hulls = labeler_options.hull_cache_dir + "/" + id + ".hulls";
-      if (FileExists(datagen_hulls) && !FileExists(our_hulls)) {
-        CreateDirectories(labeler_options.hull_cache_dir);
-        fs::copy_file(datagen_hulls, our_hulls);
-      }
-      ObjectLabeler labeler(*record, options.objects_dir, gripper, labeler_options);
-      GraspSet header = labeler.Header();
-      header.options_json = options_json;
-      header.seed = options.seed;
-      header.producer = kProducer;
-      const int64_t total = static_cast<int64_t>(parents.size()) * per_parent;
-      const uint64_t stream = HashString(id + "/mining");
-      const auto label = [&](int64_t begin, int64_t end) {
-        const size_t n = static_cast<size_t>(end - begin);
-        std::vector<Eigen::Matrix4d> poses(n);
-        std::vector<std::array<double, 6>> perturbations(n);
-        std::vector<int64_t> parent_index(n);
-        std::vector<uint8_t> kind(n);
-        for (size_t k = 0; k < n; ++k) {
-          const int64_t item = begin + static_cast<int64_t>(k);
-          const int64_t p = parents[item / per_parent];
-          const int j = static_cast<int>(item % per_parent);
-          kind[k] = j < options.positive_per_grasp ? 0 : 1;
-          // Keyed by the parent's index in its file and j, so choosing other parents or chunks
-          // never changes a perturbation.
-          Rng rng(options.seed, stream, static_cast<uint64_t>(p) * per_parent + j);
-          perturbations[k] = DrawPerturbation(kind[k] == 0 ? positive_range : negative_range, rng);
-          poses[k] = ApplyPerturbation(parent.T_obj_grasp[p], perturbations[k]);
-          parent_index[k] = p;
-        }
-        GraspSet chunk = labeler.Label(poses, &progress);
-        chunk.options_json = header.options_json;
-        chunk.seed = header.seed;
-        chunk.producer = header.producer;
-        chunk.source.assign(n, static_cast<uint8_t>(GraspSource::kPerturbed));
-        chunk.candidate_index.resize(n);
-        for (size_t k = 0; k < n; ++k) chunk.candidate_index[k] = begin + static_cast<int64_t>(k);
-        chunk.parent_index = std::move(parent_index);
-        chunk.mining = std::move(kind);
-        chunk.perturbation = std::move(perturbations);
-        return chunk;
-      };
-      const GraspSet mined = LabelInCheckpointedChunks(options.output_dir + "/" + id + ".h5",
-                                                       options.output_dir + "/.parts/" + id,
-                                                       total,
-                                                       options.chunk_size,
-                                                       header,
-                                                       label,
-                                                       &progress);
-      ++summary.objects.written;
-      summary.parent_grasps += static_cast<int64_t>(parent.size());
-      for (int label_value : parent.object_in_gripper) summary.parent_positives += label_value;
-      summary.mined += static_cast<int64_t>(mined.size());
-      for (size_t i = 0; i < mined.size(); ++i) {
-        summary.mined_positives += mined.object_in_gripper[i];
-        summary.hard_negatives += mined.mining[i] == 1 && mined.object_in_gripper[i] == 0;
-      }
-    } catch (const std::exception& e) {
-      summary.objects.failed.emplace_back(id, e.what());
-    }
-  }
-  progress.Finish();
-  summary.seconds = SecondsSince(start);
-  LogObjectBatch("augment", summary.objects, summary.seconds);
-  if (summary.objects.written > 0) {
-    spdlog::info(
-        "  {} grasps mined ({} positive, {} hard negatives) from {} positives of {} grasps",
-        summary.mined,
-        summary.mined_positives,
-        summary.hard_negatives,
-        summary.parent_positives,
-        summary.parent_grasps);
-    spdlog::info("  positive share: {:.1f} % before, {:.1f} % after mining",
-                 100.0 * summary.positive_fraction_before(),
-                 100.0 * summary.positive_fraction_after());
-  }
-  LogObjectFailures(summary.objects);
+      context.threads);
+  ProgressBar progress("augment", CountPerturbations(batch, context), options.progress);
+  summary.objects = batch.Run(
+      [&](const ObjectRecord& record) { MineObject(record, context, &progress, &summary); },
+      &progress);
+  summary.seconds = batch.Seconds();
+  batch.LogSummary(summary.objects, [&] { LogMiningCounts(summary); });
   return summary;
 }
 

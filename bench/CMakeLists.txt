@@ -5,10 +5,6 @@ gf_add_executable(NAME gf-bench-render SRCS render_bench.cc LINK gf_datasets)
 gf_add_executable(
   NAME gf-bench-sim-convergence SRCS sim_convergence_bench.cc LINK gf_datagen gf_datasets)
 
-# ---- observations / augment ----
-if(TARGET gf_augment)
-endif()
-
 # ---- train ----
 if(TARGET gf_train)
   find_package(Torch REQUIRED)

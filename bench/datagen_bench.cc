@@ -12,6 +12,7 @@
 // by the step size, so no default agrees with one reference run more often than the reference
 // agrees with itself.
 #include "core/cli.h"
+#include "core/manifest.h"
 #include "core/mesh_io.h"
 #include "core/mesh_query.h"
 #include "core/options.h"
@@ -21,7 +22,6 @@
 #include "datagen/datagen.h"
 #include "datagen/geometric_labels.h"
 #include "datagen/grasp_sim.h"
-#include "datasets/manifest.h"
 #include "datasets/object_set.h"
 
 #include <sys/resource.h>

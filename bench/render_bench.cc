@@ -6,9 +6,9 @@
 // Prints per-view figures (rays cast, points kept, ms per view) and fused clouds per second,
 // single-threaded (rendering is independent per cloud, so it scales with cores).
 #include "core/cli.h"
+#include "core/manifest.h"
 #include "core/mesh_io.h"
 #include "core/rng.h"
-#include "datasets/manifest.h"
 #include "datasets/object_set.h"
 #include "datasets/observation_renderer.h"
 

@@ -11,6 +11,7 @@
 // reproduces a finer reference. Without --objects it generates the demo object set.
 #include "core/cli.h"
 #include "core/errors.h"
+#include "core/manifest.h"
 #include "core/mesh_io.h"
 #include "core/mesh_query.h"
 #include "core/transform.h"
@@ -18,7 +19,6 @@
 #include "datagen/convex_decomposition.h"
 #include "datagen/geometric_labels.h"
 #include "datagen/grasp_sim.h"
-#include "datasets/manifest.h"
 #include "datasets/object_set.h"
 
 #include <chrono>

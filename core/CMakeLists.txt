@@ -11,10 +11,12 @@ gf_add_library(
     gripper.cc
     hdf5_utils.cc
     json_utils.cc
+    manifest.cc
     mesh.cc
     mesh_io.cc
     mesh_query.cc
     mesh_repair.cc
+    object_batch.cc
     observation_file.cc
     options.cc
     parallel.cc

@@ -403,6 +403,35 @@ void WriteGraspFile(const std::string& path, const GraspSet& set) {
   WriteH5FileAtomically(path, set, WriteAll);
 }
 
+void WriteGraspFile(const std::string& path, const GraspSet& set, const ExtraDatasets& extras) {
+  for (const ExtraDatasets::Doubles& d : extras.doubles) {
+    size_t count = 1;
+    for (size_t extent : d.shape) count *= extent;
+    if (d.name.empty() || count != d.values.size()) {
+      throw std::invalid_argument(path + ": extra dataset '" + d.name +
+                                  "': " + std::to_string(d.values.size()) +
+                                  " values do not fill its shape");
+    }
+  }
+  for (const auto& [name, value] : extras.strings) {
+    if (name.empty() || value.find('\0') != std::string::npos) {
+      throw std::invalid_argument(path + ": extra string '" + name + "': empty name or NUL byte");
+    }
+  }
+  WriteH5FileAtomically(path, set, [&](const GraspSet& s, H5Writer& w) {
+    WriteAll(s, w);
+    for (const std::string& group : extras.groups) w.Group(group);
+    for (const auto& [name, value] : extras.strings) w.String(name, value);
+    for (const ExtraDatasets::Doubles& d : extras.doubles) {
+      const std::vector<hsize_t> shape(d.shape.begin(), d.shape.end());
+      w.Array(d.name, d.values.data(), shape, H5T_IEEE_F64LE, kFloatChunks);
+    }
+    for (const ExtraDatasets::Integers& d : extras.integers) {
+      w.Array(d.name, d.values, H5T_STD_I64LE, kIntegerChunks);
+    }
+  });
+}
+
 GraspSet ReadGraspFile(const std::string& path) { return ReadH5FileChecked(path, ReadAll); }
 
 }  // namespace gf

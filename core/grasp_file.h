@@ -14,6 +14,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace gf {
@@ -126,6 +127,29 @@ struct GraspSet {
 // Throws std::invalid_argument if set.Check() fails, std::runtime_error naming the file on I/O
 // errors.
 void WriteGraspFile(const std::string& path, const GraspSet& set);
+
+// Datasets a later stage stores in the same file beside a set (refine's scores under
+// graspflow/refine/), so that no stage but core writes HDF5. Names are paths in the file; `groups`
+// lists the new groups to create first, parents before children. Written after the set's own
+// datasets, float64 and int64 little-endian, strings as variable-length UTF-8.
+struct ExtraDatasets {
+  struct Doubles {
+    std::string name;
+    std::vector<size_t> shape;  // row-major; the product of the extents is values.size()
+    std::vector<double> values;
+  };
+  struct Integers {
+    std::string name;
+    std::vector<int64_t> values;  // 1-D
+  };
+  std::vector<std::string> groups;
+  std::vector<std::pair<std::string, std::string>> strings;  // (name, value)
+  std::vector<Doubles> doubles;
+  std::vector<Integers> integers;
+};
+// WriteGraspFile with `extras` in the same file. Throws std::invalid_argument when a shape does not
+// match its values or a name is empty.
+void WriteGraspFile(const std::string& path, const GraspSet& set, const ExtraDatasets& extras);
 
 // Reads a file written by WriteGraspFile or an ACRONYM grasp file. Fields the file lacks (our
 // fields, ACRONYM's motion datasets) come back empty. Throws InputError (core/errors.h) naming

@@ -178,4 +178,21 @@ std::string ResolveGripperPath(const std::string& name_or_path) {
   return is_path ? name_or_path : DefaultGripperDir() + "/" + name_or_path + ".json";
 }
 
+Eigen::Matrix4d GraspFromClosingAxis(const Eigen::Vector3d& center,
+                                     const Eigen::Vector3d& closing_axis,
+                                     double roll,
+                                     double depth) {
+  const Eigen::Vector3d x = closing_axis.normalized();
+  // Any unit vector perpendicular to x, chosen by a fixed rule so the roll alone sets the approach.
+  const Eigen::Vector3d helper =
+      std::abs(x.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d u = (helper - helper.dot(x) * x).normalized();
+  const Eigen::Vector3d z = std::cos(roll) * u + std::sin(roll) * x.cross(u);
+  Eigen::Matrix3d R;
+  R.col(0) = x;
+  R.col(1) = z.cross(x);
+  R.col(2) = z;
+  return MakeTransform(R, center - depth * z);
+}
+
 }  // namespace gf

@@ -72,4 +72,12 @@ std::string DefaultGripperDir();
 // used as is.
 std::string ResolveGripperPath(const std::string& name_or_path);
 
+// The grasp frame whose fingers close along `closing_axis` (object frame, any sign) around
+// `center`, rolled by `roll` about that axis, with `center` at depth `depth` along the approach
+// (+z).
+Eigen::Matrix4d GraspFromClosingAxis(const Eigen::Vector3d& center,
+                                     const Eigen::Vector3d& closing_axis,
+                                     double roll,
+                                     double depth);
+
 }  // namespace gf

@@ -39,4 +39,7 @@ class ProgressBar {
 // "1:02:03", "4:05" or "12.3s".
 std::string FormatDuration(double seconds);
 
+// Wall-clock seconds from `start` to now (steady clock).
+double SecondsSince(std::chrono::steady_clock::time_point start);
+
 }  // namespace gf

@@ -1,5 +1,7 @@
 #include "core/rng.h"
 
+#include "core/transform.h"
+
 #include <cmath>
 #include <stdexcept>
 
@@ -70,12 +72,12 @@ double Rng::Normal() {
     u1 = Uniform();
   } while (u1 <= 0.0);
   const double u2 = Uniform();
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
 }
 
 Eigen::Vector3d Rng::UnitVector() {
   const double z = Uniform(-1.0, 1.0);
-  const double phi = Uniform(0.0, 2.0 * M_PI);
+  const double phi = Uniform(0.0, 2.0 * kPi);
   const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
   return {r * std::cos(phi), r * std::sin(phi), z};
 }
@@ -83,10 +85,10 @@ Eigen::Vector3d Rng::UnitVector() {
 Eigen::Quaterniond Rng::UniformRotation() {
   const double u1 = Uniform(), u2 = Uniform(), u3 = Uniform();
   const double a = std::sqrt(1.0 - u1), b = std::sqrt(u1);
-  return Eigen::Quaterniond(a * std::sin(2.0 * M_PI * u2),
-                            a * std::cos(2.0 * M_PI * u2),
-                            b * std::sin(2.0 * M_PI * u3),
-                            b * std::cos(2.0 * M_PI * u3));
+  return Eigen::Quaterniond(a * std::sin(2.0 * kPi * u2),
+                            a * std::cos(2.0 * kPi * u2),
+                            b * std::sin(2.0 * kPi * u3),
+                            b * std::cos(2.0 * kPi * u3));
 }
 
 }  // namespace gf

@@ -17,6 +17,9 @@
 
 namespace gf {
 
+// π to double precision; the one definition in the project (M_PI is POSIX, not C++17).
+constexpr double kPi = 3.14159265358979323846;
+
 using Pose7 = Eigen::Matrix<double, 7, 1>;
 
 Eigen::Matrix4d MakeTransform(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation);

@@ -20,7 +20,7 @@ gf_add_library(
     grasp_sim.cc
     grasp_sim_trial.cc
     hull_cache.cc
-  PUBLIC_LINK gf_core gf_datasets
+  PUBLIC_LINK gf_core
   PRIVATE_LINK PkgConfig::GF_BULLET ${GF_HACD_LIBRARY} CGAL::CGAL spdlog::spdlog)
 target_include_directories(gf_datagen SYSTEM PRIVATE ${GF_HACD_INCLUDE_DIR})
 

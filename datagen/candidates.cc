@@ -15,8 +15,7 @@ void CandidateOptions::Check() const {
   CheckOption(antipodal_per_object + random_per_object + far_per_object > 0,
               "antipodal",
               "at least one candidate per object in total");
-  CheckOption(
-      cone_angle >= 0.0 && cone_angle < M_PI / 2, "cone_angle", "an angle in [0, pi/2) rad");
+  CheckOption(cone_angle >= 0.0 && cone_angle < kPi / 2, "cone_angle", "an angle in [0, pi/2) rad");
   CheckOption(aligned_roll_fraction >= 0.0 && aligned_roll_fraction <= 1.0,
               "aligned_roll_fraction",
               "a fraction in [0, 1]");
@@ -33,23 +32,6 @@ void CandidateOptions::Register(OptionRegistry* r) {
          "share of antipodal rolls snapped to 90 deg steps");
   r->Add(
       "max_attempts", &max_attempts, "antipodal re-draws when a point is thicker than the opening");
-}
-
-Eigen::Matrix4d GraspFromClosingAxis(const Eigen::Vector3d& center,
-                                     const Eigen::Vector3d& closing_axis,
-                                     double roll,
-                                     double depth) {
-  const Eigen::Vector3d x = closing_axis.normalized();
-  // Any unit vector perpendicular to x, chosen by a fixed rule so the roll alone sets the approach.
-  const Eigen::Vector3d helper =
-      std::abs(x.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
-  const Eigen::Vector3d u = (helper - helper.dot(x) * x).normalized();
-  const Eigen::Vector3d z = std::cos(roll) * u + std::sin(roll) * x.cross(u);
-  Eigen::Matrix3d R;
-  R.col(0) = x;
-  R.col(1) = z.cross(x);
-  R.col(2) = z;
-  return MakeTransform(R, center - depth * z);
 }
 
 CandidateSampler::CandidateSampler(const MeshQuery& object,
@@ -92,7 +74,7 @@ Eigen::Matrix4d CandidateSampler::Antipodal(Rng* rng) const {
     Eigen::Vector3d direction = -sample.normal;
     if (options_.cone_angle > 0.0) {
       const double cos_tilt = 1.0 - rng->Uniform() * (1.0 - std::cos(options_.cone_angle));
-      const double phi = rng->Uniform(0.0, 2.0 * M_PI);
+      const double phi = rng->Uniform(0.0, 2.0 * kPi);
       const Eigen::Vector3d helper =
           std::abs(direction.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
       const Eigen::Vector3d u = direction.cross(helper).normalized();
@@ -109,9 +91,9 @@ Eigen::Matrix4d CandidateSampler::Antipodal(Rng* rng) const {
     const double width = (far_point - sample.point).norm();
     if (width <= gripper_.max_opening) break;
   }
-  double roll = rng->Uniform(0.0, 2.0 * M_PI);
+  double roll = rng->Uniform(0.0, 2.0 * kPi);
   if (rng->Uniform() < options_.aligned_roll_fraction)
-    roll = 0.5 * M_PI * std::floor(roll / (0.5 * M_PI));
+    roll = 0.5 * kPi * std::floor(roll / (0.5 * kPi));
   const double depth = rng->Uniform(depth_min, depth_max);
   return GraspFromClosingAxis(center, axis, roll, depth);
 }

@@ -70,12 +70,4 @@ class CandidateSampler {
   Eigen::Vector3d box_min_, box_max_;  // object bounds grown by the gripper's reach
 };
 
-// The grasp frame whose fingers close along `closing_axis` (object frame, any sign) around
-// `center`, rolled by `roll` about that axis, with `center` at depth `depth` along the approach
-// (+z).
-Eigen::Matrix4d GraspFromClosingAxis(const Eigen::Vector3d& center,
-                                     const Eigen::Vector3d& closing_axis,
-                                     double roll,
-                                     double depth);
-
 }  // namespace gf

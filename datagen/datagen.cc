@@ -1,42 +1,21 @@
 #include "datagen/datagen.h"
 
-#include "core/errors.h"
-#include "core/file_utils.h"
 #include "core/grasp_file.h"
-#include "core/mesh_io.h"
-#include "core/mesh_query.h"
+#include "core/manifest.h"
 #include "core/options.h"
 #include "core/parallel.h"
 #include "core/progress.h"
 #include "datagen/checkpointed_chunks.h"
 #include "datagen/grasp_labeler.h"
-#include "datasets/manifest.h"
 
 #include <spdlog/spdlog.h>
 
 #include <chrono>
-#include <cstdlib>
-#include <filesystem>
-#include <memory>
 
 namespace gf {
-namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kProducer = "gf-datagen 0.1.0";
-
-double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-int ParseCount(const std::string& text, const std::string& what) {
-  char* end = nullptr;
-  const long value = std::strtol(text.c_str(), &end, 10);
-  if (text.empty() || *end != '\0' || value < 0 || value > 1000000) {
-    throw OptionError("option 'shard': " + what + " '" + text + "' is not a count");
-  }
-  return static_cast<int>(value);
-}
 
 GraspSource ToSource(CandidateKind kind) {
   switch (kind) {
@@ -81,57 +60,24 @@ GraspSet LabelChunk(ObjectLabeler* labeler,
   return chunk;
 }
 
-}  // namespace
-
-ShardSpec ShardSpec::Parse(const std::string& text) {
-  ShardSpec shard;
-  if (text.empty()) {
-    const char* id = std::getenv("SLURM_ARRAY_TASK_ID");
-    if (id == nullptr) return shard;
-    const char* count = std::getenv("SLURM_ARRAY_TASK_COUNT");
-    const char* min = std::getenv("SLURM_ARRAY_TASK_MIN");
-    if (count == nullptr)
-      throw OptionError(
-          "option 'shard': SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not");
-    shard.count = ParseCount(count, "SLURM_ARRAY_TASK_COUNT");
-    shard.index =
-        ParseCount(id, "SLURM_ARRAY_TASK_ID") - (min ? ParseCount(min, "SLURM_ARRAY_TASK_MIN") : 0);
-  } else {
-    const size_t slash = text.find('/');
-    if (slash == std::string::npos)
-      throw OptionError("option 'shard': expected K/N, got '" + text + "'");
-    shard.index = ParseCount(text.substr(0, slash), "K");
-    shard.count = ParseCount(text.substr(slash + 1), "N");
-  }
-  if (shard.count < 1 || shard.index < 0 || shard.index >= shard.count) {
-    throw OptionError("option 'shard': expected 0 <= K < N, got " + std::to_string(shard.index) +
-                      "/" + std::to_string(shard.count));
-  }
-  return shard;
-}
-
-std::vector<const ObjectRecord*> SelectObjects(const ObjectManifest& manifest,
-                                               const std::vector<std::string>& object_ids,
-                                               const std::string& split,
-                                               const ShardSpec& shard,
-                                               const std::string& manifest_dir) {
-  for (const std::string& id : object_ids) {
-    if (manifest.Find(id) == nullptr) {
-      throw OptionError("option 'object_ids': '" + id + "' is not in " + manifest_dir +
-                        "/manifest.json");
+// The labels by reason, after the batch line.
+void LogDatagenCounts(const DatagenSummary& summary) {
+  if (summary.candidates == 0) return;
+  spdlog::info(
+      "  {} candidates, {} simulated, {} positive ({:.1f} % of all, {:.1f} % of simulated)",
+      summary.candidates,
+      summary.simulated,
+      summary.positives(),
+      100.0 * summary.positives() / summary.candidates,
+      summary.simulated ? 100.0 * summary.positives() / summary.simulated : 0.0);
+  for (int r = 0; r < kNumGraspReasons; ++r) {
+    if (summary.per_reason[r] > 0) {
+      spdlog::info("  {:>13}: {}", ToString(static_cast<GraspReason>(r)), summary.per_reason[r]);
     }
   }
-  // The shard deal is over the whole sorted manifest, so filters never change which shard owns an
-  // object.
-  std::vector<const ObjectRecord*> selected;
-  for (size_t i = 0; i < manifest.objects.size(); ++i) {
-    const ObjectRecord& r = manifest.objects[i];
-    const bool listed = object_ids.empty() ||
-                        std::find(object_ids.begin(), object_ids.end(), r.id) != object_ids.end();
-    if (listed && (split.empty() || r.split == split) && shard.Owns(i)) selected.push_back(&r);
-  }
-  return selected;
 }
+
+}  // namespace
 
 void DatagenOptions::Check() const {
   CheckOption(!objects_dir.empty(), "objects", "a folder with manifest.json");
@@ -168,14 +114,16 @@ void DatagenOptions::Register(OptionRegistry* r) {
 
 DatagenSummary RunDatagen(const DatagenOptions& options) {
   options.Check();
-  const auto start = std::chrono::steady_clock::now();
-  const ShardSpec shard = ShardSpec::Parse(options.shard);
   const GripperModel gripper = LoadGripper(ResolveGripperPath(options.gripper));
-  const ObjectManifest manifest = ReadManifest(options.objects_dir + "/manifest.json");
-  const std::vector<const ObjectRecord*> mine =
-      SelectObjects(manifest, options.object_ids, options.split, shard, options.objects_dir);
-  CreateDirectories(options.output_dir);
-  WriteFileAtomically(options.output_dir + "/datagen_options.json", OptionsToJson(options));
+  ObjectBatchSpec spec;
+  spec.stage = "datagen";
+  spec.objects_dir = options.objects_dir;
+  spec.object_ids = options.object_ids;
+  spec.split = options.split;
+  spec.shard = ShardSpec::Parse(options.shard);
+  spec.output_dir = options.output_dir;
+  spec.options_json = OptionsToJson(options);
+  const ObjectBatch batch(spec);
   // The copy inside every grasp file leaves out where and how the run was executed (folders, shard,
   // threads), so the same labels give the same bytes wherever and however they were computed.
   DatagenOptions portable = options;
@@ -185,78 +133,54 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
   const std::string options_json = OptionsToJson(portable);
 
   DatagenSummary summary;
-  const std::vector<const ObjectRecord*> todo =
-      ObjectsWithoutOutput(mine, options.output_dir, &summary.objects.already_done);
   const int threads = ResolveThreadCount(options.threads);
   const int64_t per_object = options.candidates.PerObject();
   spdlog::info("datagen: shard {}/{}: {} objects ({} already done), {} candidates each, {} threads",
-               shard.index,
-               shard.count,
-               mine.size(),
-               summary.objects.already_done,
+               spec.shard.index,
+               spec.shard.count,
+               batch.selected().size(),
+               batch.already_done(),
                per_object,
                threads);
-  ProgressBar progress("datagen", todo.size() * static_cast<size_t>(per_object), options.progress);
-  for (const ObjectRecord* record : todo) {
-    const std::string final_path = options.output_dir + "/" + record->id + ".h5";
-    const std::string parts_dir = options.output_dir + "/.parts/" + record->id;
-    try {
-      ObjectLabelerOptions labeler_options;
-      labeler_options.sim = options.sim;
-      labeler_options.decomposition = options.decomposition;
-      labeler_options.max_object_extent = options.max_object_extent;
-      labeler_options.hull_cache_dir = options.output_dir + "/.cache";
-      labeler_options.threads = threads;
-      ObjectLabeler labeler(*record, options.objects_dir, gripper, labeler_options);
-      const CandidateSampler sampler(
-          labeler.query(), gripper, options.candidates, options.seed, record->id);
-      GraspSet header = labeler.Header();
-      header.options_json = options_json;
-      header.seed = options.seed;
-      header.producer = kProducer;
-      double sampling_seconds = 0.0;
-      const GraspSet all = LabelInCheckpointedChunks(
-          final_path,
-          parts_dir,
-          sampler.size(),
-          options.chunk_size,
-          header,
-          [&](int64_t begin, int64_t end) {
-            return LabelChunk(&labeler, sampler, header, begin, end, &sampling_seconds, &progress);
-          },
-          &progress);
-      ++summary.objects.written;
-      summary.candidates += static_cast<int64_t>(all.size());
-      for (size_t i = 0; i < all.size(); ++i) {
-        ++summary.per_reason.at(all.reason[i]);
-        summary.simulated += all.reason[i] != static_cast<uint8_t>(GraspReason::kCollision) &&
-                             all.reason[i] != static_cast<uint8_t>(GraspReason::kEmpty);
-      }
-      summary.prefilter_seconds += sampling_seconds + labeler.prefilter_seconds();
-      summary.sim_seconds += labeler.sim_seconds();
-    } catch (const std::exception& e) {
-      summary.objects.failed.emplace_back(record->id, e.what());
+  ProgressBar progress(
+      "datagen", batch.todo().size() * static_cast<size_t>(per_object), options.progress);
+  const auto label_object = [&](const ObjectRecord& record) {
+    ObjectLabelerOptions labeler_options;
+    labeler_options.sim = options.sim;
+    labeler_options.decomposition = options.decomposition;
+    labeler_options.max_object_extent = options.max_object_extent;
+    labeler_options.hull_cache_dir = options.output_dir + "/.cache";
+    labeler_options.threads = threads;
+    ObjectLabeler labeler(record, options.objects_dir, gripper, labeler_options);
+    const CandidateSampler sampler(
+        labeler.query(), gripper, options.candidates, options.seed, record.id);
+    GraspSet header = labeler.Header();
+    header.options_json = options_json;
+    header.seed = options.seed;
+    header.producer = kProducer;
+    double sampling_seconds = 0.0;
+    const GraspSet all = LabelInCheckpointedChunks(
+        batch.OutputPath(record),
+        options.output_dir + "/.parts/" + record.id,
+        sampler.size(),
+        options.chunk_size,
+        header,
+        [&](int64_t begin, int64_t end) {
+          return LabelChunk(&labeler, sampler, header, begin, end, &sampling_seconds, &progress);
+        },
+        &progress);
+    summary.candidates += static_cast<int64_t>(all.size());
+    for (size_t i = 0; i < all.size(); ++i) {
+      ++summary.per_reason.at(all.reason[i]);
+      summary.simulated += all.reason[i] != static_cast<uint8_t>(GraspReason::kCollision) &&
+                           all.reason[i] != static_cast<uint8_t>(GraspReason::kEmpty);
     }
-  }
-  progress.Finish();
-  summary.seconds = SecondsSince(start);
-
-  LogObjectBatch("datagen", summary.objects, summary.seconds);
-  if (summary.candidates > 0) {
-    spdlog::info(
-        "  {} candidates, {} simulated, {} positive ({:.1f} % of all, {:.1f} % of simulated)",
-        summary.candidates,
-        summary.simulated,
-        summary.positives(),
-        100.0 * summary.positives() / summary.candidates,
-        summary.simulated ? 100.0 * summary.positives() / summary.simulated : 0.0);
-    for (int r = 0; r < kNumGraspReasons; ++r) {
-      if (summary.per_reason[r] > 0) {
-        spdlog::info("  {:>13}: {}", ToString(static_cast<GraspReason>(r)), summary.per_reason[r]);
-      }
-    }
-  }
-  LogObjectFailures(summary.objects);
+    summary.prefilter_seconds += sampling_seconds + labeler.prefilter_seconds();
+    summary.sim_seconds += labeler.sim_seconds();
+  };
+  summary.objects = batch.Run(label_object, &progress);
+  summary.seconds = batch.Seconds();
+  batch.LogSummary(summary.objects, [&] { LogDatagenCounts(summary); });
   return summary;
 }
 

@@ -12,10 +12,11 @@
 #pragma once
 
 #include "core/batch_report.h"
+#include "core/manifest.h"
+#include "core/object_batch.h"
 #include "datagen/candidates.h"
 #include "datagen/convex_decomposition.h"
 #include "datagen/grasp_sim.h"
-#include "datasets/manifest.h"
 
 #include <array>
 #include <cstdint>
@@ -23,23 +24,6 @@
 #include <vector>
 
 namespace gf {
-
-struct ShardSpec {
-  int index = 0;  // 0-based
-  int count = 1;
-  // "K/N" (0 ≤ K < N); "" reads Slurm's array variables, or means 0/1 outside Slurm.
-  static ShardSpec Parse(const std::string& text);
-  bool Owns(size_t item) const { return static_cast<int>(item % count) == index; }
-};
-
-// The objects of `manifest` this shard works on: those in object_ids (all when empty) and in
-// `split` (both when empty). Throws OptionError naming an id that the manifest (read from
-// manifest_dir) lacks.
-std::vector<const ObjectRecord*> SelectObjects(const ObjectManifest& manifest,
-                                               const std::vector<std::string>& object_ids,
-                                               const std::string& split,
-                                               const ShardSpec& shard,
-                                               const std::string& manifest_dir);
 
 struct DatagenOptions {
   std::string objects_dir = "objects";  // holds manifest.json

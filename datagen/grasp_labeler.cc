@@ -9,13 +9,7 @@
 #include <chrono>
 
 namespace gf {
-namespace {
-
-double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-}  // namespace
+namespace {}  // namespace
 
 // One Bullet world per thread (Debian's Bullet has no BT_THREADSAFE), built on first use.
 struct ObjectLabeler::Worker {

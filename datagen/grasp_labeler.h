@@ -8,10 +8,10 @@
 
 #include "core/grasp_file.h"
 #include "core/gripper.h"
+#include "core/manifest.h"
 #include "core/mesh_query.h"
 #include "datagen/convex_decomposition.h"
 #include "datagen/grasp_sim.h"
-#include "datasets/manifest.h"
 
 #include <Eigen/Core>
 

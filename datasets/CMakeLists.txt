@@ -6,7 +6,6 @@ gf_add_library(
   SRCS
     generate_objects.cc
     import_objects.cc
-    manifest.cc
     observation_renderer.cc
     object_writer.cc
     procedural.cc

@@ -1,8 +1,8 @@
 // Shared by the procedural generator and the importer: storing one object and closing a run.
 #pragma once
 
+#include "core/manifest.h"
 #include "core/mesh.h"
-#include "datasets/manifest.h"
 #include "datasets/object_set.h"
 
 #include <functional>

@@ -54,7 +54,7 @@ PixelRect MeshPixels(const CameraIntrinsics& camera,
 void DepthNoiseOptions::Check() const {
   CheckOption(base >= 0.0 && std::isfinite(base), "noise_base", "a length >= 0 in metres");
   CheckOption(quadratic >= 0.0 && std::isfinite(quadratic), "noise_quadratic", "a value >= 0, 1/m");
-  CheckOption(grazing_angle > 0.0 && grazing_angle <= M_PI / 2,
+  CheckOption(grazing_angle > 0.0 && grazing_angle <= kPi / 2,
               "noise_grazing_angle",
               "an angle in (0, pi/2] radians");
   CheckOption(edge_dropout >= 0.0 && edge_dropout <= 1.0, "noise_edge_dropout", "a probability");
@@ -78,7 +78,7 @@ void RenderOptions::Check() const {
               "distance_min",
               "0 < distance_min <= distance_max, m");
   CheckOption(
-      elevation_min >= -M_PI / 2 && elevation_max <= M_PI / 2 && elevation_min <= elevation_max,
+      elevation_min >= -kPi / 2 && elevation_max <= kPi / 2 && elevation_min <= elevation_max,
       "elevation_min",
       "-pi/2 <= elevation_min <= elevation_max <= pi/2");
   CheckOption(azimuth_jitter >= 0, "azimuth_jitter", "an angle >= 0");
@@ -183,7 +183,7 @@ DepthView RenderDepthView(const MeshQuery& mesh,
         if (edge && rng->Bernoulli(noise.edge_dropout)) continue;
         if (px.cos_incidence < cos_grazing) {
           const double angle = std::acos(std::clamp<double>(px.cos_incidence, 0.0, 1.0));
-          const double p = (angle - noise.grazing_angle) / (M_PI / 2 - noise.grazing_angle);
+          const double p = (angle - noise.grazing_angle) / (kPi / 2 - noise.grazing_angle);
           if (rng->Bernoulli(p)) continue;
         }
         depth += rng->Normal(0.0, noise.base + noise.quadratic * depth * depth);
@@ -203,10 +203,10 @@ std::vector<Eigen::Matrix4d> DrawViewPoses(const MeshQuery& mesh,
                                            int cloud_index) {
   Rng rng(seed, ObjectStream(object_id, "views"), static_cast<uint64_t>(cloud_index));
   const Eigen::Vector3d target = mesh.properties().centroid;
-  const double start = rng.Uniform(-M_PI, M_PI);
+  const double start = rng.Uniform(-kPi, kPi);
   std::vector<Eigen::Matrix4d> poses;
   for (int k = 0; k < options.views_per_cloud; ++k) {
-    const double azimuth = start + 2.0 * M_PI * k / options.views_per_cloud +
+    const double azimuth = start + 2.0 * kPi * k / options.views_per_cloud +
                            rng.Uniform(-options.azimuth_jitter, options.azimuth_jitter);
     const double elevation = rng.Uniform(options.elevation_min, options.elevation_max);
     const double distance = rng.Uniform(options.distance_min, options.distance_max);

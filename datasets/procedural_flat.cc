@@ -1,5 +1,6 @@
 // Boxes and the categories that lie flat: hammer, scissors, spatula, fork. Build frame: length
 // along +x from the butt (x = 0) to the working end, width along y, thickness along z.
+#include "core/transform.h"
 #include "datasets/procedural_internal.h"
 #include "datasets/shape_builders.h"
 
@@ -12,8 +13,6 @@
 namespace gf {
 namespace procedural_internal {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846264338328;
 
 using Loop = std::vector<Eigen::Vector2d>;
 

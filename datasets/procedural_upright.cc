@@ -1,5 +1,6 @@
 // Upright categories built around a surface of revolution: mug, bottle, cylinder, pan, bowl.
 // Build frame: the body's axis is the z axis and its base is at z = 0; handles point along +x.
+#include "core/transform.h"
 #include "datasets/procedural_internal.h"
 #include "datasets/shape_builders.h"
 
@@ -10,8 +11,6 @@
 namespace gf {
 namespace procedural_internal {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846264338328;
 
 // Profile of an open container with vertical walls and a flat base: outside up, over the rim,
 // inside down. `bottom` is the base thickness.

@@ -1,27 +1,18 @@
 #include "datasets/render_observations.h"
 
-#include "core/errors.h"
-#include "core/file_utils.h"
 #include "core/mesh_io.h"
+#include "core/object_batch.h"
 #include "core/parallel.h"
 #include "core/progress.h"
-#include "datasets/manifest.h"
 
 #include <spdlog/spdlog.h>
 
-#include <algorithm>
 #include <chrono>
-#include <memory>
-#include <mutex>
 
 namespace gf {
 namespace {
 
 constexpr const char* kProducer = "gf-datasets render 0.1.0";
-
-double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 }  // namespace
 
@@ -46,24 +37,13 @@ void RenderObservationsOptions::Register(OptionRegistry* r) {
 
 RenderObservationsSummary RunRenderObservations(const RenderObservationsOptions& options) {
   options.Check();
-  const auto start = std::chrono::steady_clock::now();
-  const ObjectManifest manifest = ReadManifest(options.objects_dir + "/manifest.json");
-  std::vector<const ObjectRecord*> selected;
-  for (const std::string& id : options.object_ids) {
-    if (manifest.Find(id) == nullptr) {
-      throw OptionError("option 'object_ids': '" + id + "' is not in " + options.objects_dir +
-                        "/manifest.json");
-    }
-  }
-  for (const ObjectRecord& r : manifest.objects) {
-    if (options.object_ids.empty() ||
-        std::find(options.object_ids.begin(), options.object_ids.end(), r.id) !=
-            options.object_ids.end()) {
-      selected.push_back(&r);
-    }
-  }
-  CreateDirectories(options.output_dir);
-  WriteFileAtomically(options.output_dir + "/render_options.json", OptionsToJson(options));
+  ObjectBatchSpec spec;
+  spec.stage = "render";
+  spec.objects_dir = options.objects_dir;
+  spec.object_ids = options.object_ids;
+  spec.output_dir = options.output_dir;
+  spec.options_json = OptionsToJson(options);
+  const ObjectBatch batch(spec);
   // The copy inside each file leaves out where and how the run was executed.
   RenderObservationsOptions portable = options;
   portable.objects_dir = portable.output_dir = "";
@@ -73,62 +53,53 @@ RenderObservationsSummary RunRenderObservations(const RenderObservationsOptions&
   const std::string options_json = OptionsToJson(portable);
 
   RenderObservationsSummary summary;
-  const std::vector<const ObjectRecord*> todo =
-      ObjectsWithoutOutput(selected, options.output_dir, &summary.objects.already_done);
   const int threads = ResolveThreadCount(options.threads);
   spdlog::info("render: {} objects ({} already done), {} clouds x {} views each, {} threads",
-               selected.size(),
-               summary.objects.already_done,
+               batch.selected().size(),
+               batch.already_done(),
                options.clouds_per_object,
                options.render.views_per_cloud,
                threads);
-  ProgressBar progress("render", todo.size() * options.clouds_per_object, options.progress);
+  ProgressBar progress("render", batch.todo().size() * options.clouds_per_object, options.progress);
   std::vector<double> thread_seconds(threads, 0.0);
-  std::vector<int64_t> thread_rays(threads, 0);
-  for (const ObjectRecord* record : todo) {
-    try {
-      const std::string mesh_path = options.objects_dir + "/" + record->mesh;
-      const MeshQuery query(ReadObjectPly(mesh_path));
-      ObservationSet set;
-      set.object_id = record->id;
-      set.part_names = query.mesh().part_names;
-      set.camera = options.render.camera;
-      set.seed = options.seed;
-      set.options_json = options_json;
-      set.producer = kProducer;
-      set.clouds.resize(options.clouds_per_object);
-      std::vector<std::string> errors(options.clouds_per_object);
-      ParallelFor(set.clouds.size(), threads, [&](size_t c, int thread) {
-        const auto t0 = std::chrono::steady_clock::now();
-        try {
-          set.clouds[c] = RenderFusedCloud(
-              query, options.render, options.seed, record->id, static_cast<int>(c));
-        } catch (const std::exception& e) {
-          errors[c] = e.what();
-        }
-        thread_seconds[thread] += SecondsSince(t0);
-        progress.Advance();
-      });
-      for (const std::string& error : errors) {
-        if (!error.empty()) throw std::runtime_error(error);
+  const auto render_object = [&](const ObjectRecord& record) {
+    const MeshQuery query(ReadObjectPly(options.objects_dir + "/" + record.mesh));
+    ObservationSet set;
+    set.object_id = record.id;
+    set.part_names = query.mesh().part_names;
+    set.camera = options.render.camera;
+    set.seed = options.seed;
+    set.options_json = options_json;
+    set.producer = kProducer;
+    set.clouds.resize(options.clouds_per_object);
+    std::vector<std::string> errors(options.clouds_per_object);
+    ParallelFor(set.clouds.size(), threads, [&](size_t c, int thread) {
+      const auto t0 = std::chrono::steady_clock::now();
+      try {
+        set.clouds[c] =
+            RenderFusedCloud(query, options.render, options.seed, record.id, static_cast<int>(c));
+      } catch (const std::exception& e) {
+        errors[c] = e.what();
       }
-      WriteObservationFile(options.output_dir + "/" + record->id + ".h5", set);
-      ++summary.objects.written;
-      summary.views += static_cast<int64_t>(set.size()) * options.render.views_per_cloud;
-    } catch (const std::exception& e) {
-      summary.objects.failed.emplace_back(record->id, e.what());
+      thread_seconds[thread] += SecondsSince(t0);
+      progress.Advance();
+    });
+    for (const std::string& error : errors) {
+      if (!error.empty()) throw std::runtime_error(error);
     }
-  }
-  progress.Finish();
-  summary.seconds = SecondsSince(start);
+    WriteObservationFile(batch.OutputPath(record), set);
+    summary.views += static_cast<int64_t>(set.size()) * options.render.views_per_cloud;
+  };
+  summary.objects = batch.Run(render_object, &progress);
+  summary.seconds = batch.Seconds();
   for (double s : thread_seconds) summary.render_seconds += s;
-  LogObjectBatch("render", summary.objects, summary.seconds);
-  if (summary.views > 0 && summary.render_seconds > 0) {
-    spdlog::info("  {} views, {:.1f} views/s per thread",
-                 summary.views,
-                 summary.views / summary.render_seconds);
-  }
-  LogObjectFailures(summary.objects);
+  batch.LogSummary(summary.objects, [&] {
+    if (summary.views > 0 && summary.render_seconds > 0) {
+      spdlog::info("  {} views, {:.1f} views/s per thread",
+                   summary.views,
+                   summary.views / summary.render_seconds);
+    }
+  });
   return summary;
 }
 

@@ -5,13 +5,14 @@
 #include "core/grasp_file.h"
 #include "core/json_utils.h"
 #include "core/mesh_io.h"
+#include "core/object_batch.h"
 #include "core/observation_file.h"
 #include "core/options.h"
 #include "core/parallel.h"
 #include "core/progress.h"
 #include "core/rng.h"
-#include "datagen/datagen.h"
-#include "datasets/manifest.h"
+#include "core/transform.h"
+#include "datagen/grasp_labeler.h"
 #include "evaluate/grasp_judge.h"
 #include "evaluate/grasp_render.h"
 
@@ -25,10 +26,6 @@
 namespace gf {
 namespace {
 
-double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
 // The scene of `options.scene` with the object at a random pose on the table; written to `path`
 // so that refine (through --scene) and the judge see the same table.
 Scene WriteObjectScene(const EvaluateOptions& options,
@@ -38,7 +35,7 @@ Scene WriteObjectScene(const EvaluateOptions& options,
   Rng rng(options.flow.seed, HashString(object_id + "/table_pose"));
   const double x = rng.Uniform(options.table_x_min, options.table_x_max);
   const double y = rng.Uniform(options.table_y_min, options.table_y_max);
-  const double yaw = rng.Uniform(-M_PI, M_PI);
+  const double yaw = rng.Uniform(-kPi, kPi);
   json["name"] = json.value("name", std::string("scene")) + "/" + object_id;
   json["object"] = {
       {"frame", "T_world_obj"}, {"translation", {x, y, 0.0}}, {"rpy", {0.0, 0.0, yaw}}};
@@ -82,6 +79,87 @@ const std::vector<std::string>& KnownMethods() {
   static const std::vector<std::string> names = {
       "Base", "S", "S+E", "S+E+H", "S-logD", "MH", "GraspNet", "S-standard"};
   return names;
+}
+
+// One method on one object: its grasps from RunRefine (Base: the sampler's, ranked by S; the
+// others: Base's, refined), each judged. Returns the ranked poses; appends the judged rows.
+std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
+                                            const ObjectRecord& record,
+                                            const EvaluateOptions& options,
+                                            const std::string& cloud,
+                                            const std::string& scene_path,
+                                            const std::string& avoid_part,
+                                            GraspJudge* judge,
+                                            std::vector<OutcomeRow>* rows) {
+  const std::string& id = record.id;
+  RefineOptions r = MethodRefineOptions(method, options);
+  r.cloud = cloud;
+  r.category = record.category;
+  r.execution.scene = scene_path;
+  r.out = options.output_dir + "/refined/" + method + "/" + id + ".h5";
+  if (method != "Base") r.grasps = options.output_dir + "/refined/Base/" + id + ".h5";
+  // H needs a part to avoid; on other objects S+E+H is S+E (the paper reports handovers on
+  // hammers and spatulas only).
+  if (avoid_part.empty()) {
+    r.classifiers.erase(std::remove(r.classifiers.begin(), r.classifiers.end(), "H"),
+                        r.classifiers.end());
+  }
+  CreateDirectories(options.output_dir + "/refined/" + method);
+  const RefineSummary refined = RunRefine(r);
+  std::vector<Eigen::Matrix4d> poses;
+  for (const RefinedGrasp& g : refined.ranked) poses.push_back(g.T_obj_grasp);
+  const std::vector<GraspOutcome> outcomes = judge->Judge(poses);
+  for (size_t k = 0; k < outcomes.size(); ++k) {
+    OutcomeRow row;
+    row.object_id = id;
+    row.category = record.category;
+    row.method = method;
+    row.rank = static_cast<int>(k);
+    row.initial_index = refined.ranked[k].initial_index;
+    row.p = refined.ranked[k].p;
+    row.stable = outcomes[k].stable;
+    row.executable = outcomes[k].executable;
+    row.away_from_part = outcomes[k].away_from_part;
+    row.has_part = judge->has_avoid_part();
+    rows->push_back(row);
+  }
+  return poses;
+}
+
+// One object: placed on the table, every method run and judged; its rows are added to the summary
+// only when all methods succeeded, so a failed object leaves no partial rows.
+void EvaluateObject(const ObjectRecord& record,
+                    const EvaluateOptions& options,
+                    const GripperModel& gripper,
+                    ProgressBar* progress,
+                    EvaluateSummary* summary) {
+  const std::string& id = record.id;
+  const std::string cloud = options.observations_dir + "/" + id + ".h5";
+  if (!FileExists(cloud)) throw InputError(cloud + ": no observation file for the object");
+  const std::string scene_path = options.output_dir + "/scenes/" + id + ".json";
+  CreateDirectories(options.output_dir + "/scenes");
+  const Scene scene = WriteObjectScene(options, id, scene_path);
+  const std::string part = options.handover.PartFor(record.category);
+  ObjectLabelerOptions labeler;
+  labeler.sim = options.sim;
+  labeler.threads = options.threads;
+  labeler.hull_cache_dir = options.output_dir + "/.cache";
+  ExecutionOptions execution = options.execution;
+  execution.threads = ResolveThreadCount(options.threads);
+  GraspJudge judge(record, options.objects_dir, gripper, labeler, scene, execution, part);
+
+  std::vector<OutcomeRow> object_rows;
+  std::map<std::string, std::vector<Eigen::Matrix4d>> ranked_poses;
+  for (const std::string& method : summary->methods) {
+    ranked_poses[method] =
+        RefineAndJudge(method, record, options, cloud, scene_path, part, &judge, &object_rows);
+    progress->Advance();
+  }
+  summary->rows.insert(summary->rows.end(), object_rows.begin(), object_rows.end());
+  if (options.render_grasps > 0) {
+    const std::string shown = RenderObject(options, cloud, gripper, ranked_poses, id);
+    if (!shown.empty()) summary->renders.push_back(shown);
+  }
 }
 
 }  // namespace
@@ -179,13 +257,16 @@ void EvaluateOptions::Register(OptionRegistry* r) {
 
 EvaluateSummary RunEvaluate(const EvaluateOptions& options) {
   options.Check();
-  const auto start = std::chrono::steady_clock::now();
   const GripperModel gripper = LoadGripper(ResolveGripperPath("franka_panda"));
-  const ObjectManifest manifest = ReadManifest(options.objects_dir + "/manifest.json");
-  const std::vector<const ObjectRecord*> objects =
-      SelectObjects(manifest, options.object_ids, options.split, ShardSpec{}, options.objects_dir);
-  CreateDirectories(options.output_dir);
-  WriteFileAtomically(options.output_dir + "/evaluate_options.json", OptionsToJson(options));
+  ObjectBatchSpec spec;
+  spec.stage = "evaluate";
+  spec.objects_dir = options.objects_dir;
+  spec.object_ids = options.object_ids;
+  spec.split = options.split;
+  spec.output_dir = options.output_dir;
+  spec.options_json = OptionsToJson(options);
+  spec.resume = false;  // the report needs every object's rows
+  const ObjectBatch batch(spec);
 
   EvaluateSummary summary;
   summary.methods = {"Base"};
@@ -198,79 +279,17 @@ EvaluateSummary RunEvaluate(const EvaluateOptions& options) {
     summary.methods.push_back(m);
   }
   spdlog::info("evaluate: {} objects, {} base grasps each, methods {}",
-               objects.size(),
+               batch.selected().size(),
                options.grasps,
                fmt::join(summary.methods, ", "));
-  ProgressBar progress("evaluate", objects.size() * summary.methods.size(), options.progress);
-  for (const ObjectRecord* record : objects) {
-    const std::string& id = record->id;
-    try {
-      const std::string cloud = options.observations_dir + "/" + id + ".h5";
-      if (!FileExists(cloud)) throw InputError(cloud + ": no observation file for the object");
-      const std::string scene_path = options.output_dir + "/scenes/" + id + ".json";
-      CreateDirectories(options.output_dir + "/scenes");
-      const Scene scene = WriteObjectScene(options, id, scene_path);
-      const std::string part = options.handover.PartFor(record->category);
-      ObjectLabelerOptions labeler;
-      labeler.sim = options.sim;
-      labeler.threads = options.threads;
-      labeler.hull_cache_dir = options.output_dir + "/.cache";
-      ExecutionOptions execution = options.execution;
-      execution.threads = ResolveThreadCount(options.threads);
-      GraspJudge judge(*record, options.objects_dir, gripper, labeler, scene, execution, part);
-
-      std::vector<OutcomeRow> object_rows;
-      std::map<std::string, std::vector<Eigen::Matrix4d>> ranked_poses;
-      const std::string base_path = options.output_dir + "/refined/Base/" + id + ".h5";
-      for (const std::string& method : summary.methods) {
-        RefineOptions r = MethodRefineOptions(method, options);
-        r.cloud = cloud;
-        r.category = record->category;
-        r.execution.scene = scene_path;
-        r.out = options.output_dir + "/refined/" + method + "/" + id + ".h5";
-        if (method != "Base") r.grasps = base_path;
-        // H needs a part to avoid; on other objects S+E+H is S+E (the paper reports handovers on
-        // hammers and spatulas only).
-        if (part.empty()) {
-          r.classifiers.erase(std::remove(r.classifiers.begin(), r.classifiers.end(), "H"),
-                              r.classifiers.end());
-        }
-        CreateDirectories(options.output_dir + "/refined/" + method);
-        const RefineSummary refined = RunRefine(r);
-        std::vector<Eigen::Matrix4d> poses;
-        for (const RefinedGrasp& g : refined.ranked) poses.push_back(g.T_obj_grasp);
-        const std::vector<GraspOutcome> outcomes = judge.Judge(poses);
-        ranked_poses[method] = poses;
-        for (size_t k = 0; k < outcomes.size(); ++k) {
-          OutcomeRow row;
-          row.object_id = id;
-          row.category = record->category;
-          row.method = method;
-          row.rank = static_cast<int>(k);
-          row.initial_index = refined.ranked[k].initial_index;
-          row.p = refined.ranked[k].p;
-          row.stable = outcomes[k].stable;
-          row.executable = outcomes[k].executable;
-          row.away_from_part = outcomes[k].away_from_part;
-          row.has_part = judge.has_avoid_part();
-          object_rows.push_back(row);
-        }
-        progress.Advance();
-      }
-      summary.rows.insert(summary.rows.end(), object_rows.begin(), object_rows.end());
-      ++summary.objects.written;
-      if (options.render_grasps > 0) {
-        const std::string shown = RenderObject(options, cloud, gripper, ranked_poses, id);
-        if (!shown.empty()) summary.renders.push_back(shown);
-      }
-    } catch (const std::exception& e) {
-      summary.objects.failed.emplace_back(id, e.what());
-    }
-  }
-  progress.Finish();
-  summary.seconds = SecondsSince(start);
-  LogObjectBatch("evaluate", summary.objects, summary.seconds);
-  LogObjectFailures(summary.objects);
+  ProgressBar progress("evaluate", batch.todo().size() * summary.methods.size(), options.progress);
+  summary.objects = batch.Run(
+      [&](const ObjectRecord& record) {
+        EvaluateObject(record, options, gripper, &progress, &summary);
+      },
+      &progress);
+  summary.seconds = batch.Seconds();
+  batch.LogSummary(summary.objects);
   return summary;
 }
 

@@ -237,15 +237,12 @@ std::string Targets(const std::vector<MethodStats>& stats) {
   return md.str();
 }
 
-}  // namespace
+// The palette of the line plots, one colour per method (Base grey first).
+constexpr uint32_t kSeriesColors[] = {
+    0x7f7f7f, 0x1f77b4, 0xff7f0e, 0x2ca02c, 0xd62728, 0x9467bd, 0x8c564b, 0xe377c2};
 
-void WriteReport(const ReportInputs& inputs,
-                 const EvaluateSummary& summary,
-                 const std::vector<MethodStats>& stats) {
-  const std::string& dir = inputs.output_dir;
-  CreateDirectories(dir);
-  WriteOutcomesCsv(dir + "/outcomes.csv", summary.rows);
-
+// tables.csv: one line per method, the numbers of the report's tables.
+void WriteTablesCsv(const std::string& path, const std::vector<MethodStats>& stats) {
   std::ostringstream csv;
   csv << "method,objects,grasps,stable_rate,success_rate,execution_failure_rate,"
          "median_relative_improvement,objects_with_ratio,objects_base_zero,handover_grasps,"
@@ -257,9 +254,12 @@ void WriteReport(const ReportInputs& inputs,
         << s.handover_grasps << ',' << s.handover_success_rate << ',' << s.top1_success_rate
         << '\n';
   }
-  WriteFileAtomically(dir + "/tables.csv", csv.str());
+  WriteFileAtomically(path, csv.str());
+}
 
-  // Figures.
+// The paper's figures: relative improvement per object (box plot), success rate (bars) and the
+// share of objects succeeded within the first k grasps (lines).
+void WriteFigures(const std::string& dir, const std::vector<MethodStats>& stats) {
   BoxPlot box;
   box.title = "Relative improvement per object";
   box.y_label = "stable rate / base stable rate";
@@ -289,12 +289,10 @@ void WriteReport(const ReportInputs& inputs,
   first.x_label = "grasps tried in rank order";
   first.y_label = "share of objects succeeded";
   first.y_min = 0.0, first.y_max = 1.0;
-  const uint32_t colors[] = {
-      0x7f7f7f, 0x1f77b4, 0xff7f0e, 0x2ca02c, 0xd62728, 0x9467bd, 0x8c564b, 0xe377c2};
   for (size_t m = 0; m < stats.size(); ++m) {
     PlotSeries series;
     series.name = stats[m].method;
-    series.rgb = colors[m % 8];
+    series.rgb = kSeriesColors[m % 8];
     for (int k = 1; k <= max_rank; ++k) {
       int done = 0;
       for (int f : stats[m].first_success) done += f > 0 && f <= k;
@@ -304,24 +302,35 @@ void WriteReport(const ReportInputs& inputs,
     first.series.push_back(series);
   }
   WriteLinePlotPng(dir + "/first_success.png", first);
+}
 
+// The classifiers' held-out balanced accuracy per epoch (robust, then standard) from their
+// metrics CSVs; false when there was none to draw (no file is written then).
+bool WriteLearningCurves(const std::string& path, const std::vector<std::string>& metrics_csvs) {
   LinePlot curves;
   curves.title = "Held-out balanced accuracy";
   curves.x_label = "epoch";
   curves.y_label = "balanced accuracy";
-  for (size_t i = 0; i < inputs.learning_curves.size(); ++i) {
-    if (inputs.learning_curves[i].empty()) continue;
-    auto columns = ReadCsvColumns(inputs.learning_curves[i]);
+  for (size_t i = 0; i < metrics_csvs.size(); ++i) {
+    if (metrics_csvs[i].empty()) continue;
+    auto columns = ReadCsvColumns(metrics_csvs[i]);
     if (columns["epoch"].empty() || columns["balanced_accuracy"].empty()) continue;
     PlotSeries series;
     series.name = i == 0 ? "robust" : "standard";
-    series.rgb = colors[1 + i];
+    series.rgb = kSeriesColors[1 + i];
     series.x = columns["epoch"];
     series.y = columns["balanced_accuracy"];
     curves.series.push_back(series);
   }
-  if (!curves.series.empty()) WriteLinePlotPng(dir + "/learning_curve.png", curves);
+  if (curves.series.empty()) return false;
+  WriteLinePlotPng(path, curves);
+  return true;
+}
 
+// report.md: what was judged and how, the tables, the paper's targets, the figures and renders.
+std::string ReportMarkdown(const EvaluateSummary& summary,
+                           const std::vector<MethodStats>& stats,
+                           bool with_curves) {
   std::ostringstream md;
   md << "# GraspFlow evaluation\n\n"
      << "Every grasp below was judged by the ground truth, not by a classifier: the datagen Bullet "
@@ -336,7 +345,7 @@ void WriteReport(const ReportInputs& inputs,
      << "## Figures\n\n"
      << "![relative improvement](relative_improvement.png)\n\n![success](success.png)\n\n"
      << "![first success](first_success.png)\n\n";
-  if (!curves.series.empty()) md << "![learning curve](learning_curve.png)\n\n";
+  if (with_curves) md << "![learning curve](learning_curve.png)\n\n";
   if (!summary.renders.empty()) {
     md << "## Grasps on the observed clouds\n\nLeft: Base's top grasps (red); right: the same "
           "object's top grasps after GraspFlow (green), seen along the first camera.\n\n";
@@ -344,7 +353,21 @@ void WriteReport(const ReportInputs& inputs,
       md << "![" << render << "](" << render << ")\n\n";
   }
   md << "Wall time: " << Number(summary.seconds, 1) << " s.\n";
-  WriteFileAtomically(dir + "/report.md", md.str());
+  return md.str();
+}
+
+}  // namespace
+
+void WriteReport(const ReportInputs& inputs,
+                 const EvaluateSummary& summary,
+                 const std::vector<MethodStats>& stats) {
+  const std::string& dir = inputs.output_dir;
+  CreateDirectories(dir);
+  WriteOutcomesCsv(dir + "/outcomes.csv", summary.rows);
+  WriteTablesCsv(dir + "/tables.csv", stats);
+  WriteFigures(dir, stats);
+  const bool with_curves = WriteLearningCurves(dir + "/learning_curve.png", inputs.learning_curves);
+  WriteFileAtomically(dir + "/report.md", ReportMarkdown(summary, stats, with_curves));
 }
 
 }  // namespace gf

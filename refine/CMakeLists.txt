@@ -1,6 +1,6 @@
 find_package(PCL REQUIRED COMPONENTS common io features kdtree search)
 
-set(GF_REFINE_PRIVATE_LINK CGAL::CGAL spdlog::spdlog nlohmann_json::nlohmann_json hdf5::hdf5 ${PCL_LIBRARIES})
+set(GF_REFINE_PRIVATE_LINK CGAL::CGAL spdlog::spdlog nlohmann_json::nlohmann_json ${PCL_LIBRARIES})
 gf_add_library(
   NAME gf_refine
   SRCS
@@ -16,14 +16,15 @@ gf_add_library(
     samplers.cc
     scene.cc
     stability_classifier.cc
-  PUBLIC_LINK gf_core gf_datagen
+  PUBLIC_LINK gf_core
   PRIVATE_LINK ${GF_REFINE_PRIVATE_LINK})
 target_include_directories(gf_refine SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(gf_refine PRIVATE GF_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs"
                                              ${PCL_DEFINITIONS})
-# The S classifier wraps the train stage's evaluator when that stage is part of the build.
+# The S classifier wraps the train stage's evaluator when that stage is part of the build; no refine
+# header includes train, so the link is private.
 if(TARGET gf_train)
-  target_link_libraries(gf_refine PUBLIC gf_train)
+  target_link_libraries(gf_refine PRIVATE gf_train)
   target_compile_definitions(gf_refine PRIVATE GF_HAVE_TRAIN=1)
 endif()
 

@@ -27,9 +27,8 @@ void ExecutionOptions::Check() const {
   CheckOption(unexecutable_offset >= 0.0, "e_unexecutable_offset", "a number >= 0");
   CheckOption(gradient_step > 0.0 && gradient_step < 0.01, "gradient_step", "a step in (0, 0.01)");
   CheckOption(threads >= 0, "threads", "an integer >= 0 (0: all cores)");
-  CheckOption(project_step > 0.0 && project_step <= M_PI / 2,
-              "e_project_step",
-              "an angle in (0, pi/2] rad");
+  CheckOption(
+      project_step > 0.0 && project_step <= kPi / 2, "e_project_step", "an angle in (0, pi/2] rad");
 }
 
 void ExecutionOptions::Register(OptionRegistry* r) {
@@ -172,8 +171,8 @@ std::optional<Vector6d> ExecutionClassifier::ClosestExecutable(const Vector6d& g
       MakeTransform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.0, 0.0, gripper_.tcp_depth));
   const Eigen::Matrix4d T_tcp_grasp = InvertRigid(T_grasp_tcp);
   const Eigen::Matrix4d flip_z =
-      MakeTransform(AxisAngleRotation(Eigen::Vector3d::UnitZ(), M_PI), Eigen::Vector3d::Zero());
-  const int turns = static_cast<int>(std::floor(M_PI / options_.project_step + 1e-9));
+      MakeTransform(AxisAngleRotation(Eigen::Vector3d::UnitZ(), kPi), Eigen::Vector3d::Zero());
+  const int turns = static_cast<int>(std::floor(kPi / options_.project_step + 1e-9));
   for (int k = 0; k <= turns; ++k) {
     for (const double sign : {1.0, -1.0}) {
       if (k == 0 && sign < 0) continue;

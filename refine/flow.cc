@@ -1,6 +1,7 @@
 #include "refine/flow.h"
 
 #include "core/options.h"
+#include "core/progress.h"
 #include "core/rng.h"
 
 #include <algorithm>
@@ -11,10 +12,6 @@
 
 namespace gf {
 namespace {
-
-double Seconds(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 // The noise generator of grasp i at step k.
 Rng StepRng(uint64_t seed, const char* what, size_t grasp, int step) {
@@ -30,7 +27,7 @@ void Finish(const std::vector<const GraspClassifier*>& classifiers,
             FlowResult* result) {
   result->final_scores = ScoreGrasps(classifiers, result->grasps, false);
   ++result->forward_evaluations;
-  result->seconds = Seconds(start);
+  result->seconds = SecondsSince(start);
 }
 
 }  // namespace

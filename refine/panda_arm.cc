@@ -1,5 +1,7 @@
 #include "refine/panda_arm.h"
 
+#include "core/transform.h"
+
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 
@@ -9,7 +11,6 @@
 namespace gf {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kTwoPi = 2.0 * kPi;
 
 Eigen::Matrix3d RotX(double angle) {

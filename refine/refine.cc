@@ -4,12 +4,12 @@
 #include "core/file_utils.h"
 #include "core/grasp_file.h"
 #include "core/gripper.h"
-#include "core/hdf5_utils.h"
 #include "core/mesh_io.h"
+#include "core/object_batch.h"
 #include "core/options.h"
 #include "core/parallel.h"
+#include "core/progress.h"
 #include "core/transform.h"
-#include "datasets/manifest.h"
 #include "refine/cloud_input.h"
 #include "refine/part_segmentation.h"
 #include "refine/refine_output.h"
@@ -20,17 +20,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <memory>
 #include <numeric>
 #include <optional>
 
 namespace gf {
 namespace {
-
-double Seconds(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 // Owns the classifiers named in the options, in the order given.
 struct ClassifierStack {
@@ -107,6 +102,120 @@ std::vector<double> Probabilities(const ScoreBatch& scores, size_t grasp) {
   std::vector<double> p;
   for (const std::vector<double>& logits : scores.logits) p.push_back(Sigmoid(logits[grasp]));
   return p;
+}
+
+// The observed cloud, with part labels from --mesh when the cloud has none: the mesh's own labels,
+// or an SDF segmentation of an unlabelled mesh.
+ObjectCloud LoadLabelledCloud(const RefineOptions& options) {
+  ObjectCloud cloud = LoadObjectCloud(options.cloud, options.cloud_index, options.part_names);
+  if (options.mesh.empty() || cloud.HasLabels()) return cloud;
+  TriangleMesh mesh;
+  try {
+    mesh = ReadObjectPly(options.mesh);  // ours, with part labels
+  } catch (const InputError&) {
+    mesh = LoadMesh(options.mesh);  // any other mesh file (assimp), unlabelled
+  }
+  if (!mesh.HasParts()) {
+    SdfSegmentationOptions sdf;
+    sdf.clusters = options.sdf_clusters;
+    sdf.smoothing = options.sdf_smoothing;
+    const std::string category =
+        options.category.empty() ? CategoryFromObjectId(cloud.object_id) : options.category;
+    sdf.handle_rule = options.sdf_handle != "auto" ? options.sdf_handle
+                      : category == "hammer"       ? "thinnest"
+                                                   : "thickest";
+    ApplySegmentation(SegmentMeshBySdf(mesh, sdf), &mesh);
+    if (!options.quiet) {
+      spdlog::info("{}: SDF segmentation into {} parts", options.mesh, mesh.part_names.size());
+    }
+  }
+  cloud.labels = LabelPointsFromMesh(mesh, cloud.points);
+  cloud.part_names = mesh.part_names;
+  return cloud;
+}
+
+// The grasps the flow starts from: --grasps, or the sampler chain's. Throws InputError when there
+// are none.
+std::vector<Eigen::Matrix4d> InitialGrasps(const RefineOptions& options,
+                                           const ObjectCloud& cloud,
+                                           const GripperModel& gripper) {
+  std::vector<Eigen::Matrix4d> initial;
+  if (!options.grasps.empty()) {
+    initial = ReadInitialGrasps(options.grasps);
+  } else {
+    // A chain such as "gpd,uniform": each sampler supplies what the ones before it did not find.
+    for (const std::string& name : SamplerChain(options.sampler.sampler)) {
+      const int missing = options.sampler.count - static_cast<int>(initial.size());
+      if (missing <= 0) break;
+      SamplerOptions one = options.sampler;
+      one.sampler = name;
+      one.count = missing;
+      const std::vector<Eigen::Matrix4d> found =
+          SampleGrasps(cloud.points, gripper, one, options.flow.seed, cloud.object_id);
+      if (!options.quiet || static_cast<int>(found.size()) < missing) {
+        spdlog::info(
+            "{}: {} sampler: {} of {} grasps", cloud.object_id, name, found.size(), missing);
+      }
+      initial.insert(initial.end(), found.begin(), found.end());
+    }
+  }
+  if (initial.empty()) {
+    throw InputError(cloud.source + ": the " + options.sampler.sampler +
+                     " sampler found no grasp on this cloud (try --sampler " +
+                     options.sampler.sampler + ",uniform or more --sampler_attempts)");
+  }
+  return initial;
+}
+
+// Indices of the best `top` initial grasps by log ∏ pᵢ (0: all), best first; ties keep the lower
+// index first.
+std::vector<int> BestInitialGrasps(const std::vector<double>& log_p0, int top) {
+  std::vector<int> order(log_p0.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return log_p0[a] > log_p0[b]; });
+  if (top > 0 && static_cast<int>(order.size()) > top) order.resize(top);
+  return order;
+}
+
+// Metropolis–Hastings at equal compute: as many forward passes as `steps` flow steps cost, timed
+// on these grasps.
+int MhStepsAtEqualCompute(const ClassifierStack& stack,
+                          const std::vector<Vector6d>& grasps,
+                          int steps) {
+  auto start = std::chrono::steady_clock::now();
+  ScoreGrasps(stack.pointers, grasps, true);
+  const double with_gradients = SecondsSince(start);
+  start = std::chrono::steady_clock::now();
+  ScoreGrasps(stack.pointers, grasps, false);
+  const double forward = std::max(SecondsSince(start), 1e-9);
+  return std::max(1, static_cast<int>(std::lround(steps * with_gradients / forward)));
+}
+
+// The refined grasps with their scores before and after, best first (ties: flow order).
+void RankRefined(const FlowResult& result,
+                 const ScoreBatch& initial_scores,
+                 const std::vector<double>& log_p0,
+                 const std::vector<int>& order,
+                 RefineSummary* summary) {
+  const size_t n = order.size();
+  std::vector<RefinedGrasp> refined;
+  for (size_t k = 0; k < n; ++k) {
+    RefinedGrasp grasp;
+    grasp.T_obj_grasp = GraspPose(result.grasps[k]);
+    grasp.initial_index = order[k];
+    grasp.p = std::exp(Combine(result.final_scores, k).log_p);
+    grasp.initial_p = std::exp(log_p0[order[k]]);
+    grasp.scores = Probabilities(result.final_scores, k);
+    grasp.initial_scores = Probabilities(initial_scores, order[k]);
+    summary->mean_p_before += grasp.initial_p / n;
+    summary->mean_p_after += grasp.p / n;
+    refined.push_back(grasp);
+  }
+  std::vector<size_t> rank(n);
+  std::iota(rank.begin(), rank.end(), 0);
+  std::stable_sort(
+      rank.begin(), rank.end(), [&](size_t a, size_t b) { return refined[a].p > refined[b].p; });
+  for (size_t k : rank) summary->ranked.push_back(refined[k]);
 }
 
 }  // namespace
@@ -190,75 +299,22 @@ RefineSummary RunRefine(const RefineOptions& options_in) {
   options.Check();
   options.sampler.threads = options.threads;
   const GripperModel gripper = LoadGripper(ResolveGripperPath(options.gripper));
-  ObjectCloud cloud = LoadObjectCloud(options.cloud, options.cloud_index, options.part_names);
-  if (!options.mesh.empty() && !cloud.HasLabels()) {
-    TriangleMesh mesh;
-    try {
-      mesh = ReadObjectPly(options.mesh);  // ours, with part labels
-    } catch (const InputError&) {
-      mesh = LoadMesh(options.mesh);  // any other mesh file (assimp), unlabelled
-    }
-    if (!mesh.HasParts()) {
-      SdfSegmentationOptions sdf;
-      sdf.clusters = options.sdf_clusters;
-      sdf.smoothing = options.sdf_smoothing;
-      const std::string category =
-          options.category.empty() ? CategoryFromObjectId(cloud.object_id) : options.category;
-      sdf.handle_rule = options.sdf_handle != "auto" ? options.sdf_handle
-                        : category == "hammer"       ? "thinnest"
-                                                     : "thickest";
-      ApplySegmentation(SegmentMeshBySdf(mesh, sdf), &mesh);
-      if (!options.quiet) {
-        spdlog::info("{}: SDF segmentation into {} parts", options.mesh, mesh.part_names.size());
-      }
-    }
-    cloud.labels = LabelPointsFromMesh(mesh, cloud.points);
-    cloud.part_names = mesh.part_names;
-  }
+  const ObjectCloud cloud = LoadLabelledCloud(options);
   const ClassifierStack stack = BuildClassifiers(options, cloud, gripper);
 
-  // Initial grasps.
   RefineSummary summary;
   summary.classifiers = options.classifiers;
-  auto start = std::chrono::steady_clock::now();
-  std::vector<Eigen::Matrix4d> initial;
-  if (!options.grasps.empty()) {
-    initial = ReadInitialGrasps(options.grasps);
-  } else {
-    // A chain such as "gpd,uniform": each sampler supplies what the ones before it did not find.
-    for (const std::string& name : SamplerChain(options.sampler.sampler)) {
-      const int missing = options.sampler.count - static_cast<int>(initial.size());
-      if (missing <= 0) break;
-      SamplerOptions one = options.sampler;
-      one.sampler = name;
-      one.count = missing;
-      const std::vector<Eigen::Matrix4d> found =
-          SampleGrasps(cloud.points, gripper, one, options.flow.seed, cloud.object_id);
-      if (!options.quiet || static_cast<int>(found.size()) < missing) {
-        spdlog::info(
-            "{}: {} sampler: {} of {} grasps", cloud.object_id, name, found.size(), missing);
-      }
-      initial.insert(initial.end(), found.begin(), found.end());
-    }
-  }
-  if (initial.empty()) {
-    throw InputError(cloud.source + ": the " + options.sampler.sampler +
-                     " sampler found no grasp on this cloud (try --sampler " +
-                     options.sampler.sampler + ",uniform or more --sampler_attempts)");
-  }
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<Eigen::Matrix4d> initial = InitialGrasps(options, cloud, gripper);
   summary.initial = static_cast<int>(initial.size());
   std::vector<Vector6d> g0;
   for (const Eigen::Matrix4d& T : initial) g0.push_back(GraspCoordinates(T));
   const ScoreBatch initial_scores = ScoreGrasps(stack.pointers, g0, false);
-  summary.sample_seconds = Seconds(start);
+  summary.sample_seconds = SecondsSince(start);
 
-  // The best `top` initial grasps (ties: lower index first).
-  std::vector<int> order(g0.size());
-  std::iota(order.begin(), order.end(), 0);
   std::vector<double> log_p0(g0.size());
   for (size_t i = 0; i < g0.size(); ++i) log_p0[i] = Combine(initial_scores, i).log_p;
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return log_p0[a] > log_p0[b]; });
-  if (options.top > 0 && static_cast<int>(order.size()) > options.top) order.resize(options.top);
+  const std::vector<int> order = BestInitialGrasps(log_p0, options.top);
   std::vector<Vector6d> selected;
   for (int i : order) selected.push_back(g0[i]);
   ProjectToExecutable(stack, options, &selected, &summary);
@@ -271,94 +327,66 @@ RefineSummary RunRefine(const RefineOptions& options_in) {
         summary.unexecutable);
   }
 
-  // Metropolis–Hastings at equal compute: as many forward passes as one flow step costs.
   FlowOptions flow = options.flow;
   if (flow.method == "mh" && flow.mh_steps == 0) {
-    start = std::chrono::steady_clock::now();
-    ScoreGrasps(stack.pointers, selected, true);
-    const double with_gradients = Seconds(start);
-    start = std::chrono::steady_clock::now();
-    ScoreGrasps(stack.pointers, selected, false);
-    const double forward = std::max(Seconds(start), 1e-9);
-    flow.mh_steps =
-        std::max(1, static_cast<int>(std::lround(flow.steps * with_gradients / forward)));
+    flow.mh_steps = MhStepsAtEqualCompute(stack, selected, flow.steps);
   }
   summary.mh_steps = flow.method == "mh" ? flow.mh_steps : 0;
   const FlowResult result = RunRefinement(stack.pointers, selected, flow);
   summary.refine_seconds = result.seconds;
-
-  for (size_t k = 0; k < selected.size(); ++k) {
-    RefinedGrasp grasp;
-    grasp.T_obj_grasp = GraspPose(result.grasps[k]);
-    grasp.initial_index = order[k];
-    grasp.p = std::exp(Combine(result.final_scores, k).log_p);
-    grasp.initial_p = std::exp(log_p0[order[k]]);
-    grasp.scores = Probabilities(result.final_scores, k);
-    grasp.initial_scores = Probabilities(initial_scores, order[k]);
-    summary.mean_p_before += grasp.initial_p / selected.size();
-    summary.mean_p_after += grasp.p / selected.size();
-    summary.ranked.push_back(grasp);
-  }
-  std::vector<size_t> rank(summary.ranked.size());
-  std::iota(rank.begin(), rank.end(), 0);
-  std::stable_sort(rank.begin(), rank.end(), [&](size_t a, size_t b) {
-    return summary.ranked[a].p > summary.ranked[b].p;
-  });
-  std::vector<RefinedGrasp> ranked;
-  for (size_t k : rank) ranked.push_back(summary.ranked[k]);
-  summary.ranked = ranked;
+  RankRefined(result, initial_scores, log_p0, order, &summary);
 
   WriteRefinedGrasps(options, summary, cloud.object_id);
   if (options.flow.trajectories) {
     WriteTrajectoryCsv(TrajectoryPath(options.out), result.trajectory, order);
   }
-  if (!options.quiet) PrintRefinedGrasps(summary, options.print_top, stdout);
+  if (!options.quiet) LogRefinedGrasps(summary, options.print_top);
   return summary;
 }
 
 RefineSetSummary RunRefineObjects(const RefineOptions& options) {
   options.Check();
-  const ObjectManifest manifest = ReadManifest(options.objects + "/manifest.json");
+  ObjectBatchSpec spec;
+  spec.stage = "refine";
+  spec.objects_dir = options.objects;
+  spec.split = options.split;
+  spec.output_dir = options.output_dir;
+  spec.resume = false;  // every RunRefine writes its own options beside its output
+  const ObjectBatch batch(spec);
   const bool with_h = std::count(options.classifiers.begin(), options.classifiers.end(), "H") > 0;
-  RefineSetSummary summary;
-  for (const ObjectRecord& record : manifest.objects) {
-    if (!options.split.empty() && record.split != options.split) continue;
-    const std::string cloud = options.observations + "/" + record.id + ".h5";
-    if (!FileExists(cloud)) {
-      summary.skipped.emplace_back(record.id, "no observation file " + cloud);
-      continue;
-    }
+  const auto cloud_path = [&](const ObjectRecord& record) {
+    return options.observations + "/" + record.id + ".h5";
+  };
+  const auto skip = [&](const ObjectRecord& record) -> std::string {
+    if (!FileExists(cloud_path(record))) return "no observation file " + cloud_path(record);
     if (with_h && options.handover.PartFor(record.category).empty()) {
-      summary.skipped.emplace_back(record.id, "no handover part for category " + record.category);
-      continue;
+      return "no handover part for category " + record.category;
     }
-    RefineOptions one = options;
-    one.objects.clear();
-    one.cloud = cloud;
-    one.category = record.category;
-    one.out = options.output_dir + "/" + record.id + ".h5";
-    try {
-      if (!options.quiet) std::printf("== %s (%s)\n", record.id.c_str(), record.category.c_str());
-      summary.refined.emplace_back(record.id, RunRefine(one));
-    } catch (const std::exception& e) {
-      spdlog::error("{}: {}", record.id, e.what());
-      summary.failed.emplace_back(record.id, e.what());
+    return "";
+  };
+  RefineSetSummary summary;
+  const ObjectBatchReport report = batch.Run(
+      [&](const ObjectRecord& record) {
+        RefineOptions one = options;
+        one.objects.clear();
+        one.cloud = cloud_path(record);
+        one.category = record.category;
+        one.out = batch.OutputPath(record);
+        if (!options.quiet) spdlog::info("== {} ({})", record.id, record.category);
+        summary.refined.emplace_back(record.id, RunRefine(one));
+      },
+      nullptr,
+      skip);
+  summary.skipped = report.skipped;
+  summary.failed = report.failed;
+  batch.LogSummary(report, [&] {
+    double before = 0.0, after = 0.0;
+    for (const auto& [id, s] : summary.refined) {
+      before += s.mean_p_before / summary.refined.size();
+      after += s.mean_p_after / summary.refined.size();
     }
-  }
-  double before = 0.0, after = 0.0;
-  for (const auto& [id, s] : summary.refined) {
-    before += s.mean_p_before / summary.refined.size();
-    after += s.mean_p_after / summary.refined.size();
-  }
-  spdlog::info(
-      "refine: {} objects refined ({} skipped, {} failed); mean p over objects {:.3f} -> {:.3f}",
-      summary.refined.size(),
-      summary.skipped.size(),
-      summary.failed.size(),
-      before,
-      after);
-  for (const auto& [id, why] : summary.skipped) spdlog::info("  skipped {}: {}", id, why);
-  for (const auto& [id, why] : summary.failed) spdlog::error("  failed {}: {}", id, why);
+    spdlog::info("  mean p over objects {:.3f} -> {:.3f}", before, after);
+  });
   return summary;
 }
 

@@ -2,14 +2,12 @@
 
 #include "core/file_utils.h"
 #include "core/grasp_file.h"
-#include "core/hdf5_utils.h"
 #include "core/options.h"
 #include "core/transform.h"
 
-#include <hdf5.h>
+#include <spdlog/spdlog.h>
 
 #include <sstream>
-#include <stdexcept>
 
 namespace gf {
 namespace {
@@ -20,46 +18,6 @@ std::string WithoutExtension(const std::string& path) {
   return dot == std::string::npos || (slash != std::string::npos && dot < slash)
              ? path
              : path.substr(0, dot);
-}
-
-void WriteDataset(hid_t group,
-                  const std::string& name,
-                  hid_t mem_type,
-                  hid_t file_type,
-                  const std::vector<hsize_t>& shape,
-                  const void* data,
-                  const std::string& file) {
-  const H5Handle space(H5Screate_simple(static_cast<int>(shape.size()), shape.data(), nullptr),
-                       H5Sclose);
-  const H5Handle dataset(
-      H5Dcreate2(
-          group, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-      H5Dclose);
-  if (!dataset.valid()) throw std::runtime_error(file + ": cannot create graspflow/refine/" + name);
-  bool empty = false;
-  for (hsize_t extent : shape) empty |= extent == 0;
-  if (!empty && H5Dwrite(dataset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0) {
-    throw std::runtime_error(file + ": cannot write graspflow/refine/" + name);
-  }
-}
-
-void WriteStringDataset(hid_t group,
-                        const std::string& name,
-                        const std::string& value,
-                        const std::string& file) {
-  const H5Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
-  H5Tset_size(type.get(), H5T_VARIABLE);
-  H5Tset_cset(type.get(), H5T_CSET_UTF8);
-  const H5Handle space(H5Screate(H5S_SCALAR), H5Sclose);
-  const H5Handle dataset(
-      H5Dcreate2(
-          group, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-      H5Dclose);
-  const char* text = value.c_str();
-  if (!dataset.valid() ||
-      H5Dwrite(dataset.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, &text) < 0) {
-    throw std::runtime_error(file + ": cannot write graspflow/refine/" + name);
-  }
 }
 
 std::string Join(const std::vector<std::string>& names) {
@@ -98,53 +56,27 @@ void WriteRefinedGrasps(const RefineOptions& options,
   set.seed = options.flow.seed;
   set.producer = "gf-refine 0.1.0";
 
-  AtomicFile file(options.out);
-  WriteGraspFile(file.temp_path(), set);
-  {
-    const H5Handle h5(H5Fopen(file.temp_path().c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
-    if (!h5.valid()) throw std::runtime_error(options.out + ": cannot reopen to add the scores");
-    const hid_t root = h5.get();
-    H5Handle graspflow(H5Gopen2(root, "graspflow", H5P_DEFAULT), H5Gclose);
-    if (!graspflow.valid()) {
-      graspflow =
-          H5Handle(H5Gcreate2(root, "graspflow", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-    }
-    const H5Handle group(
-        H5Gcreate2(graspflow.get(), "refine", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-    if (!group.valid()) throw std::runtime_error(options.out + ": cannot create graspflow/refine");
-    std::vector<double> scores, initial_scores, p, initial_p;
-    std::vector<int64_t> initial_index;
-    for (const RefinedGrasp& grasp : summary.ranked) {
-      scores.insert(scores.end(), grasp.scores.begin(), grasp.scores.end());
-      initial_scores.insert(
-          initial_scores.end(), grasp.initial_scores.begin(), grasp.initial_scores.end());
-      p.push_back(grasp.p);
-      initial_p.push_back(grasp.initial_p);
-      initial_index.push_back(grasp.initial_index);
-    }
-    const hid_t g = group.get();
-    WriteStringDataset(g, "classifiers", Join(summary.classifiers), options.out);
-    WriteDataset(
-        g, "scores", H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, {n, c}, scores.data(), options.out);
-    WriteDataset(g,
-                 "initial_scores",
-                 H5T_NATIVE_DOUBLE,
-                 H5T_IEEE_F64LE,
-                 {n, c},
-                 initial_scores.data(),
-                 options.out);
-    WriteDataset(g, "p", H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, {n}, p.data(), options.out);
-    WriteDataset(
-        g, "initial_p", H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, {n}, initial_p.data(), options.out);
-    WriteDataset(g,
-                 "initial_index",
-                 H5T_NATIVE_INT64,
-                 H5T_STD_I64LE,
-                 {n},
-                 initial_index.data(),
-                 options.out);
+  // The scores go beside the grasps, in the same file (docs/formats.md, graspflow/refine/).
+  ExtraDatasets scores;
+  scores.groups = {"graspflow/refine"};
+  const std::string g = "graspflow/refine/";
+  scores.strings = {{g + "classifiers", Join(summary.classifiers)}};
+  std::vector<double> p, initial_p, per_classifier, initial_per_classifier;
+  std::vector<int64_t> initial_index;
+  for (const RefinedGrasp& grasp : summary.ranked) {
+    per_classifier.insert(per_classifier.end(), grasp.scores.begin(), grasp.scores.end());
+    initial_per_classifier.insert(
+        initial_per_classifier.end(), grasp.initial_scores.begin(), grasp.initial_scores.end());
+    p.push_back(grasp.p);
+    initial_p.push_back(grasp.initial_p);
+    initial_index.push_back(grasp.initial_index);
   }
-  file.Commit();
+  scores.doubles = {{g + "scores", {n, c}, per_classifier},
+                    {g + "initial_scores", {n, c}, initial_per_classifier},
+                    {g + "p", {n}, p},
+                    {g + "initial_p", {n}, initial_p}};
+  scores.integers = {{g + "initial_index", initial_index}};
+  WriteGraspFile(options.out, set, scores);
 
   std::ostringstream csv;
   csv.precision(10);
@@ -186,24 +118,22 @@ void WriteTrajectoryCsv(const std::string& path,
   WriteFileAtomically(path, csv.str());
 }
 
-void PrintRefinedGrasps(const RefineSummary& summary, int count, std::FILE* out) {
-  std::fprintf(out,
-               "%d initial grasps, %zu refined in %.3f s; mean p %.3f -> %.3f\n",
+void LogRefinedGrasps(const RefineSummary& summary, int count) {
+  spdlog::info("{} initial grasps, {} refined in {:.3f} s; mean p {:.3f} -> {:.3f}",
                summary.initial,
                summary.ranked.size(),
                summary.refine_seconds,
                summary.mean_p_before,
                summary.mean_p_after);
-  std::fprintf(out, "%4s %6s %7s", "rank", "init", "p");
-  for (const std::string& name : summary.classifiers)
-    std::fprintf(out, " %7s", ("p_" + name).c_str());
-  std::fprintf(out, " %7s %9s %9s %9s\n", "p_init", "tx", "ty", "tz");
+  std::string header = fmt::format("{:>4} {:>6} {:>7}", "rank", "init", "p");
+  for (const std::string& name : summary.classifiers) header += fmt::format(" {:>7}", "p_" + name);
+  spdlog::info("{} {:>7} {:>9} {:>9} {:>9}", header, "p_init", "tx", "ty", "tz");
   for (int r = 0; r < count && r < static_cast<int>(summary.ranked.size()); ++r) {
     const RefinedGrasp& g = summary.ranked[r];
-    std::fprintf(out, "%4d %6d %7.4f", r, g.initial_index, g.p);
-    for (double s : g.scores) std::fprintf(out, " %7.4f", s);
-    std::fprintf(out,
-                 " %7.4f %9.4f %9.4f %9.4f\n",
+    std::string line = fmt::format("{:4d} {:6d} {:7.4f}", r, g.initial_index, g.p);
+    for (double s : g.scores) line += fmt::format(" {:7.4f}", s);
+    spdlog::info("{} {:7.4f} {:9.4f} {:9.4f} {:9.4f}",
+                 line,
                  g.initial_p,
                  g.T_obj_grasp(0, 3),
                  g.T_obj_grasp(1, 3),

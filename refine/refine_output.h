@@ -13,7 +13,6 @@
 #include "refine/classifier.h"
 #include "refine/refine.h"
 
-#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -30,6 +29,7 @@ void WriteRefinedGrasps(const RefineOptions& options,
 void WriteTrajectoryCsv(const std::string& path,
                         const std::vector<std::vector<Vector6d>>& trajectory,
                         const std::vector<int>& initial_index);
-void PrintRefinedGrasps(const RefineSummary& summary, int count, std::FILE* out);
+// The summary line and the best `count` grasps as a table, through the logger.
+void LogRefinedGrasps(const RefineSummary& summary, int count);
 
 }  // namespace gf

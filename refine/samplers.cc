@@ -1,10 +1,10 @@
 #include "refine/samplers.h"
 
+#include "core/gripper.h"
 #include "core/options.h"
 #include "core/parallel.h"
 #include "core/rng.h"
 #include "core/transform.h"
-#include "datagen/candidates.h"
 
 #include <Eigen/Eigenvalues>
 #include <pcl/features/normal_3d.h>
@@ -18,8 +18,6 @@
 
 namespace gf {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 struct CloudView {
   const std::vector<Eigen::Vector3f>& points;

@@ -13,12 +13,13 @@ gf_add_library(
     network_options.cc
     point_sampling.cc
     pointnet2.cc
+    rigid_augmentation.cc
     stability_evaluator.cc
     tile_kernels.cc
     train_report.cc
     trainer.cc
     training_data.cc
-  PUBLIC_LINK gf_core gf_datasets gf_augment
+  PUBLIC_LINK gf_core
   PRIVATE_LINK ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
 # Torch's headers warn about their own code; include them as system headers.
 target_include_directories(gf_train SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})

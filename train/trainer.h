@@ -16,10 +16,10 @@
 // sample), so a resumed run repeats the uninterrupted one (within floating-point tolerance).
 #pragma once
 
-#include "augment/rigid_augmentation.h"
 #include "core/options.h"
 #include "train/metrics.h"
 #include "train/network_options.h"
+#include "train/rigid_augmentation.h"
 #include "train/training_data.h"
 
 #include <cstdint>

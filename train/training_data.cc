@@ -3,10 +3,10 @@
 #include "core/errors.h"
 #include "core/file_utils.h"
 #include "core/grasp_file.h"
+#include "core/manifest.h"
 #include "core/observation_file.h"
 #include "core/parallel.h"
 #include "core/rng.h"
-#include "datasets/manifest.h"
 
 #include <algorithm>
 #include <map>

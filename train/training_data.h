@@ -12,8 +12,8 @@
 // collisions, empty closings and far negatives.
 #pragma once
 
-#include "augment/rigid_augmentation.h"
 #include "core/options.h"
+#include "train/rigid_augmentation.h"
 
 #include <Eigen/Core>
 

@@ -2,5 +2,4 @@ gf_add_test(
   NAME gf_augment_tests
   SRCS
     mining_test.cc
-    rigid_augmentation_test.cc
-  LINK gf_augment gf_datasets)
+  LINK gf_augment gf_datagen gf_datasets)

@@ -2,6 +2,7 @@
 
 #include "core/parallel.h"
 #include "core/rng.h"
+#include "core/transform.h"
 
 #include "common/test_meshes.h"
 #include <gtest/gtest.h>
@@ -59,8 +60,7 @@ TEST(MeshQuery, BoxOverlapCoversCrossingContainmentAndSeparation) {
   EXPECT_TRUE(query.Overlaps(Box({0, 0, 0}, {1, 1, 1})));               // holds the object
   EXPECT_FALSE(query.Overlaps(Box({0.08, 0, 0}, {0.02, 0.02, 0.02})));  // beside it
   // Rotated 45° about z, a box near the corner: its AABB overlaps, the box itself does not.
-  const Eigen::Matrix3d R =
-      Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(kPi / 4, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   EXPECT_FALSE(query.Overlaps(Box({0.075, 0.075, 0}, {0.02, 0.02, 0.02}, R)));
   EXPECT_TRUE(query.Overlaps(Box({0.06, 0.06, 0}, {0.04, 0.04, 0.02}, R)));
 }

@@ -30,12 +30,12 @@ TEST(Transform, RpyRoundTripAndConvention) {
   Rng rng(2);
   for (int i = 0; i < 1000; ++i) {
     const Eigen::Vector3d rpy(
-        rng.Uniform(-M_PI, M_PI), rng.Uniform(-1.5, 1.5), rng.Uniform(-M_PI, M_PI));
+        rng.Uniform(-kPi, kPi), rng.Uniform(-1.5, 1.5), rng.Uniform(-kPi, kPi));
     const Eigen::Matrix3d R = RpyToRotation(rpy);
     EXPECT_LT((RotationToRpy(R) - rpy).cwiseAbs().maxCoeff(), 1e-9);
   }
   // R = Rz(yaw) Ry(pitch) Rx(roll): yaw alone turns x into y.
-  const Eigen::Vector3d x_turned = RpyToRotation({0, 0, M_PI / 2}) * Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d x_turned = RpyToRotation({0, 0, kPi / 2}) * Eigen::Vector3d::UnitX();
   EXPECT_LT((x_turned - Eigen::Vector3d::UnitY()).norm(), 1e-12);
   // Fixed axes: roll is applied first, about the original x.
   const Eigen::Matrix3d R = RpyToRotation({0.3, 0.2, 0.1});
@@ -46,7 +46,7 @@ TEST(Transform, RpyRoundTripAndConvention) {
 }
 
 TEST(Transform, RpyAtGimbalLockStillReproducesRotation) {
-  const Eigen::Matrix3d R = RpyToRotation({0.4, M_PI / 2, -0.3});
+  const Eigen::Matrix3d R = RpyToRotation({0.4, kPi / 2, -0.3});
   EXPECT_LT((RpyToRotation(RotationToRpy(R)) - R).cwiseAbs().maxCoeff(), 1e-9);
 }
 
@@ -94,8 +94,8 @@ TEST(Transform, RotationAngleBetween) {
 }
 
 TEST(Transform, TransformPoints) {
-  const Eigen::Matrix4d T = MakeTransform(AxisAngleRotation(Eigen::Vector3d::UnitZ(), M_PI / 2),
-                                          Eigen::Vector3d(1, 0, 0));
+  const Eigen::Matrix4d T =
+      MakeTransform(AxisAngleRotation(Eigen::Vector3d::UnitZ(), kPi / 2), Eigen::Vector3d(1, 0, 0));
   Eigen::Matrix3Xd p(3, 1);
   p << 1, 0, 0;
   EXPECT_LT((TransformPoints(T, p).col(0) - Eigen::Vector3d(1, 1, 0)).norm(), 1e-12);

@@ -162,25 +162,5 @@ TEST(RunDatagen, KilledAndResumedEqualsUninterrupted) {
   }
 }
 
-TEST(ShardSpec, ParsesAndRejects) {
-  const ShardSpec s = ShardSpec::Parse("2/5");
-  EXPECT_EQ(s.index, 2);
-  EXPECT_EQ(s.count, 5);
-  EXPECT_TRUE(s.Owns(7));
-  EXPECT_FALSE(s.Owns(8));
-  EXPECT_THROW(ShardSpec::Parse("5/5"), OptionError);
-  EXPECT_THROW(ShardSpec::Parse("1-4"), OptionError);
-  setenv("SLURM_ARRAY_TASK_ID", "4", 1);
-  setenv("SLURM_ARRAY_TASK_COUNT", "4", 1);
-  setenv("SLURM_ARRAY_TASK_MIN", "1", 1);
-  const ShardSpec slurm = ShardSpec::Parse("");
-  EXPECT_EQ(slurm.index, 3);
-  EXPECT_EQ(slurm.count, 4);
-  unsetenv("SLURM_ARRAY_TASK_ID");
-  unsetenv("SLURM_ARRAY_TASK_COUNT");
-  unsetenv("SLURM_ARRAY_TASK_MIN");
-  EXPECT_EQ(ShardSpec::Parse("").count, 1);
-}
-
 }  // namespace
 }  // namespace gf

@@ -2,6 +2,7 @@
 
 #include "core/gripper.h"
 #include "core/mesh.h"
+#include "core/transform.h"
 #include "datagen/convex_decomposition.h"
 #include "datasets/procedural.h"
 
@@ -14,8 +15,6 @@
 
 namespace gf {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 TriangleMesh Box(const Eigen::Vector3d& size) { return testing::MakeBox(size); }
 

@@ -3,7 +3,6 @@ gf_add_test(
   SRCS
     generate_objects_test.cc
     import_objects_test.cc
-    manifest_test.cc
     observation_renderer_test.cc
     procedural_test.cc
     render_observations_test.cc

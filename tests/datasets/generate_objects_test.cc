@@ -1,6 +1,6 @@
 #include "core/file_utils.h"
+#include "core/manifest.h"
 #include "core/mesh_io.h"
-#include "datasets/manifest.h"
 #include "datasets/object_set.h"
 #include "datasets/procedural.h"
 

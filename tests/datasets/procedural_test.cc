@@ -1,5 +1,7 @@
 #include "datasets/procedural.h"
 
+#include "core/transform.h"
+
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -13,7 +15,6 @@
 namespace gf {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kSeedsPerCategory = 20;
 
 // Volume ratio of an n-segment revolved (or round-tube) solid to the smooth one; exact for

@@ -1,5 +1,7 @@
 #include "datasets/shape_builders.h"
 
+#include "core/transform.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,8 +9,6 @@
 
 namespace gf {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // Volume ratio of a solid revolved with n inscribed segments to the smooth solid: each ring is a
 // regular n-gon of area (n/2) r^2 sin(2 pi / n) instead of pi r^2, and between rings the facets are

@@ -4,4 +4,4 @@ gf_add_test(
     evaluate_test.cc
     grasp_judge_test.cc
     report_test.cc
-  LINK gf_evaluate gf_train gf_datasets)
+  LINK gf_evaluate gf_datagen gf_train gf_datasets)

@@ -2,6 +2,7 @@
 
 #include "core/errors.h"
 #include "core/mesh_io.h"
+#include "core/transform.h"
 #include "datagen/test_objects.h"
 
 #include <gtest/gtest.h>
@@ -50,7 +51,7 @@ TEST(GraspJudge, JudgesStabilityExecutionAndTheAvoidedPart) {
   Eigen::Matrix4d across_handle = on_handle;
   across_handle.topLeftCorner<3, 3>() =
       on_handle.topLeftCorner<3, 3>() *
-      Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).matrix();
+      Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitZ()).matrix();
   const std::vector<GraspOutcome> outcomes = judge.Judge({on_head, across_handle});
   ASSERT_EQ(outcomes.size(), 2u);
   EXPECT_TRUE(outcomes[0].stable);
@@ -74,7 +75,7 @@ TEST(GraspJudge, JudgesStabilityExecutionAndTheAvoidedPart) {
   // A grasp from below enters the table.
   Eigen::Matrix4d from_below = on_head;
   from_below.topLeftCorner<3, 3>() =
-      on_head.topLeftCorner<3, 3>() * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).matrix();
+      on_head.topLeftCorner<3, 3>() * Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).matrix();
   from_below.topRightCorner<3, 1>() =
       Eigen::Vector3d(0.1, 0, 0.025) - panda.tcp_depth * from_below.block<3, 1>(0, 2);
   EXPECT_FALSE(judge.Judge({from_below})[0].executable);

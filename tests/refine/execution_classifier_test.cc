@@ -2,6 +2,7 @@
 
 #include "core/gripper.h"
 #include "core/rng.h"
+#include "core/transform.h"
 #include "refine/flow.h"
 
 #include <Eigen/Geometry>
@@ -12,8 +13,6 @@
 
 namespace gf {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 Scene TestScene() {
   Scene scene = LoadScene(ResolveScenePath("panda_table"));

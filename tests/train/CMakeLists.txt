@@ -6,6 +6,7 @@ gf_add_test(
     metrics_test.cc
     network_test.cc
     point_sampling_test.cc
+    rigid_augmentation_test.cc
     trainer_test.cc
     training_data_test.cc
   LINK gf_train ${TORCH_LIBRARIES})

@@ -4,9 +4,9 @@
 #include "core/errors.h"
 #include "core/file_utils.h"
 #include "core/grasp_file.h"
+#include "core/manifest.h"
 #include "core/observation_file.h"
 #include "core/rng.h"
-#include "datasets/manifest.h"
 
 #include "synthetic_data.h"
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-#include "augment/rigid_augmentation.h"
+#include "train/rigid_augmentation.h"
 
 #include "core/gripper.h"
 #include "core/rng.h"

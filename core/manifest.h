@@ -55,12 +55,4 @@ bool IsValidObjectId(const std::string& id);
 // id), so the result does not depend on the order objects were added.
 void AssignSplits(double test_fraction, uint64_t seed, ObjectManifest* manifest);
 
-// The objects whose output <output_dir>/<id>.h5 does not exist yet; those that have one (finished
-// by an earlier run, written atomically) are counted in *already_done. How every per-object stage
-// resumes.
-std::vector<const ObjectRecord*> ObjectsWithoutOutput(
-    const std::vector<const ObjectRecord*>& objects,
-    const std::string& output_dir,
-    int* already_done);
-
 }  // namespace gf

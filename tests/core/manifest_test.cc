@@ -1,4 +1,4 @@
-#include "datasets/manifest.h"
+#include "core/manifest.h"
 
 #include "core/json_utils.h"
 

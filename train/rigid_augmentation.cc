@@ -1,6 +1,7 @@
-#include "augment/rigid_augmentation.h"
+#include "train/rigid_augmentation.h"
 
 #include "core/rng.h"
+#include "core/transform.h"
 
 #include <Eigen/Geometry>
 
@@ -26,7 +27,7 @@ Eigen::Matrix4d DrawRigidAugmentation(const RigidAugmentationOptions& options, R
   if (options.full_rotation) {
     T_aug.topLeftCorner<3, 3>() = rng.UniformRotation().toRotationMatrix();
   } else {
-    const double yaw = rng.Uniform(-M_PI, M_PI);
+    const double yaw = rng.Uniform(-kPi, kPi);
     T_aug.topLeftCorner<3, 3>() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).matrix();
   }
   for (int i = 0; i < 3; ++i) {

@@ -1,4 +1,4 @@
-#include "datasets/manifest.h"
+#include "core/manifest.h"
 
 #include "core/file_utils.h"
 #include "core/json_utils.h"
@@ -160,21 +160,6 @@ void AssignSplits(double test_fraction, uint64_t seed, ObjectManifest* manifest)
       c.test += to_test;
     }
   }
-}
-
-std::vector<const ObjectRecord*> ObjectsWithoutOutput(
-    const std::vector<const ObjectRecord*>& objects,
-    const std::string& output_dir,
-    int* already_done) {
-  std::vector<const ObjectRecord*> todo;
-  for (const ObjectRecord* r : objects) {
-    if (FileExists(output_dir + "/" + r->id + ".h5")) {
-      ++*already_done;
-    } else {
-      todo.push_back(r);
-    }
-  }
-  return todo;
 }
 
 }  // namespace gf
