@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <vector>
 
 namespace gf::grasp_sim_internal {
@@ -121,139 +122,52 @@ struct OverlapCounter : btCollisionWorld::ContactResultCallback {
   }
 };
 
-}  // namespace
-
-GraspTrialResult SimulatorImpl::Run(const Eigen::Isometry3d& T_obj_grasp) const {
-  const double dt = options.time_step;
-  const double margin = options.collision_margin;
-  GraspTrialResult result;
-
-  // World frame = the grasp frame at the start, so coordinates stay small (Bullet is float).
+// One trial under way: its world, the result it fills in, and the measurements and the stepping
+// that all phases share. Measurements are all in metres in the hand frame.
+struct Trial {
+  const SimulatorImpl& sim;
+  const double dt;  // s
   TrialWorld w;
-  w.world->getSolverInfo().m_numIterations = options.solver_iterations;
-  // Bullet's default constrains friction only along the current sliding direction of each contact
-  // point, so a held object creeps sideways: with it a box slipped 3 cm and turned 40° in the shake
-  // that it now survives with < 1 mm and < 1°.
-  w.world->getSolverInfo().m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS;
-  w.object = w.AddBody(object.root,
-                       object_mass,
-                       object_inertia,
-                       T_obj_grasp.inverse() * T_obj_body,
-                       object_friction,
-                       kObjectGroup,
-                       kGripperGroup,
-                       false);
+  GraspTrialResult result;
+  // The fingers' mimic gear, emulated: both motors push with finger_force, shifted by a critically
+  // damped spring on the fingers' asymmetry. With both motors saturated against the object the
+  // squeeze forces cancel and would leave the object and both fingers free to drift sideways
+  // together.
+  double centring_k = 0.0;
+  double centring_c = 0.0;
+  double previous_asymmetry = 0.0;  // m, at the last step
 
-  // Nothing reaches into the pads' swept volume: the closing can find nothing (the commonest
-  // failure of random grasps), so skip it.
-  {
-    btCollisionObject probe;
-    probe.setCollisionShape(closing_volume.get());
-    Eigen::Isometry3d T_world_volume = Eigen::Isometry3d::Identity();
-    T_world_volume.linear() = gripper.closing_volume.rotation;
-    T_world_volume.translation() = gripper.closing_volume.center;
-    probe.setWorldTransform(ToBt(T_world_volume));
-    OverlapCounter overlap;
-    w.world->contactPairTest(&probe, w.object.get(), overlap);
-    if (overlap.count == 0) {
-      result.reason = kLostWhileClosing;
-      result.final_width = gripper.min_opening;
-      return result;
-    }
+  explicit Trial(const SimulatorImpl& simulator) : sim(simulator), dt(simulator.options.time_step) {
+    // 10 Hz for the chain the spring moves (two fingers and the object), slower if the step is so
+    // long that the explicit spring would be unstable.
+    const double chain_mass = 2.0 * sim.finger_mass + sim.object_mass;
+    const double omega = std::min(2.0 * kPi * 10.0, 0.3 / dt);
+    centring_k = chain_mass * omega * omega;
+    centring_c = 2.0 * chain_mass * omega;
   }
 
-  // Fast-forward through free space: with the object at rest and no gravity, geared fingers just
-  // slide at the closing speed until something is near. Sweep every finger box from open to closed,
-  // and start both fingers (equally, as the gear would) kApproachGap short of the first hit. For a
-  // 4 cm object this skips ~45 of ~50 closing steps; with no hit at all, nothing is between the
-  // fingers.
-  double free_travel = travel;
-  for (int f = 0; f < 2; ++f) {
-    for (size_t c = 0; c < finger[f].children.size(); ++c) {
-      Eigen::Isometry3d T_world_finger = Eigen::Isometry3d::Identity();
-      T_world_finger.translation() = finger_origin_open[f];
-      const btTransform from = ToBt(T_world_finger) * finger[f].poses[c];
-      btTransform to = from;
-      to.setOrigin(from.getOrigin() + ToBtLength(travel * closing_direction[f]));
-      btCollisionWorld::ClosestConvexResultCallback sweep(from.getOrigin(), to.getOrigin());
-      sweep.m_collisionFilterGroup = kGripperGroup;
-      sweep.m_collisionFilterMask = kObjectGroup;
-      w.world->convexSweepTest(finger[f].children[c].get(), from, to, sweep);
-      if (sweep.hasHit()) free_travel = std::min(free_travel, sweep.m_closestHitFraction * travel);
-    }
+  // T_world_hand.
+  Eigen::Isometry3d HandPose() const { return FromBt(w.hand->getWorldTransform()); }
+  // T_hand_obj.
+  Eigen::Isometry3d ObjectInHand() const {
+    return Eigen::Isometry3d(HandPose().inverse() * FromBt(w.object->getWorldTransform()));
   }
-  if (free_travel >= travel) {
-    result.reason = kLostWhileClosing;
-    result.final_width = gripper.min_opening;
-    return result;
-  }
-  const double skipped = std::max(0.0, free_travel - kApproachGap - 2.0 * margin);
-
-  w.hand = w.AddBody(palm.root,
-                     0.0,
-                     Eigen::Vector3d::Zero(),
-                     Eigen::Isometry3d::Identity(),
-                     gripper.pad_friction,
-                     kGripperGroup,
-                     kObjectGroup,
-                     true);
-  for (int f = 0; f < 2; ++f) {
-    Eigen::Isometry3d T_world_finger = Eigen::Isometry3d::Identity();
-    T_world_finger.translation() = finger_origin_open[f] + skipped * closing_direction[f];
-    w.fingers[f] = w.AddBody(finger[f].root,
-                             finger_mass,
-                             Eigen::Vector3d::Constant(finger_inertia),
-                             T_world_finger,
-                             gripper.pad_friction,
-                             kGripperGroup,
-                             kObjectGroup,
-                             false);
-    w.fingers[f]->setSpinningFriction(btScalar(options.pad_spinning_friction * kScale));
-    // Bullet adds the torsional friction row only to contacts with a positive rolling friction, so
-    // without this the spinning coefficient would be ignored; 1e-9 resists rolling by nothing
-    // measurable.
-    if (options.pad_spinning_friction > 0.0) w.fingers[f]->setRollingFriction(btScalar(1e-9));
-    // Friction anchors hold a sticking contact at its first position instead of letting it creep.
-    w.fingers[f]->setCollisionFlags(w.fingers[f]->getCollisionFlags() |
-                                    btCollisionObject::CF_HAS_FRICTION_ANCHOR);
-    // Starting at the motor's speed skips a start-up transient that would look like a stall.
-    w.fingers[f]->setLinearVelocity(ToBtLength(closing_speed * closing_direction[f]));
-    // The rail's x axis is the closing direction; the same rotation on both sides means no twist.
-    Eigen::Isometry3d T_axis = Eigen::Isometry3d::Identity();
-    if (f == 0)
-      T_axis.linear() = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    Eigen::Isometry3d T_hand_rail = T_axis;
-    T_hand_rail.translation() = finger_origin_open[f];
-    w.rails[f] = std::make_unique<btSliderConstraint>(
-        *w.hand, *w.fingers[f], ToBt(T_hand_rail), ToBt(T_axis), true);
-    btSliderConstraint& rail = *w.rails[f];
-    rail.setLowerLinLimit(0);
-    rail.setUpperLinLimit(btScalar(travel * kScale));
-    rail.setLowerAngLimit(0);
-    rail.setUpperAngLimit(0);
-    rail.setPoweredLinMotor(true);
-    rail.setTargetLinMotorVelocity(btScalar(closing_speed * kScale));
-    rail.setMaxLinMotorForce(btScalar(gripper.finger_force * kScale));
-    for (int axis = 0; axis < 6; ++axis) rail.setParam(BT_CONSTRAINT_STOP_ERP, kRailErp, axis);
-    w.world->addConstraint(&rail, true);
-  }
-
-  // Measurements, all in metres in the hand frame.
-  auto hand_pose = [&]() { return FromBt(w.hand->getWorldTransform()); };
-  auto object_in_hand = [&]() {
-    return Eigen::Isometry3d(hand_pose().inverse() * FromBt(w.object->getWorldTransform()));
-  };
-  auto closed_by = [&](int f) {  // finger travel from fully open
+  double ClosedBy(int f) const {  // finger travel from fully open
     const Eigen::Vector3d p =
-        hand_pose().inverse() * FromBtLength(w.fingers[f]->getWorldTransform().getOrigin());
-    return (p - finger_origin_open[f]).dot(closing_direction[f]);
-  };
-  auto width = [&]() { return gripper.max_opening - closed_by(0) - closed_by(1); };
+        HandPose().inverse() * FromBtLength(w.fingers[f]->getWorldTransform().getOrigin());
+    return (p - sim.finger_origin_open[f]).dot(sim.closing_direction[f]);
+  }
+  double Width() const { return sim.gripper.max_opening - ClosedBy(0) - ClosedBy(1); }
+  int StepsOf(double seconds) const {
+    return std::max(1, static_cast<int>(std::lround(seconds / dt)));
+  }
+
   // A contact is on a pad when it lies on the pad's inner face (within the margins) and inside the
   // face's outline grown by kPadFaceTolerance.
-  const double contact_distance = std::max(margin, 5e-4);
-  const Eigen::Vector3d pad_tolerance(margin + 1e-3, kPadFaceTolerance, kPadFaceTolerance);
-  auto count_contacts = [&]() {
+  ContactState CountContacts() const {
+    const double margin = sim.options.collision_margin;
+    const double contact_distance = std::max(margin, 5e-4);
+    const Eigen::Vector3d pad_tolerance(margin + 1e-3, kPadFaceTolerance, kPadFaceTolerance);
     ContactState state;
     for (int m = 0; m < w.dispatcher->getNumManifolds(); ++m) {
       const btPersistentManifold* manifold = w.dispatcher->getManifoldByIndexInternal(m);
@@ -262,7 +176,7 @@ GraspTrialResult SimulatorImpl::Run(const Eigen::Isometry3d& T_obj_grasp) const 
       const btCollisionObject* other = object_is_1 ? manifold->getBody0() : manifold->getBody1();
       const int f = other == w.fingers[0].get() ? 0 : other == w.fingers[1].get() ? 1 : -1;
       if (f < 0) continue;
-      const OrientedBox& pad = pad_in_finger[f];
+      const OrientedBox& pad = sim.pad_in_finger[f];
       for (int p = 0; p < manifold->getNumContacts(); ++p) {
         const btManifoldPoint& point = manifold->getContactPoint(p);
         if (point.getDistance() > contact_distance * kScale) continue;
@@ -275,66 +189,183 @@ GraspTrialResult SimulatorImpl::Run(const Eigen::Isometry3d& T_obj_grasp) const 
       }
     }
     return state;
-  };
+  }
 
-  // The fingers' mimic gear, emulated: both motors push with finger_force, shifted by a critically
-  // damped spring on the fingers' asymmetry. With both motors saturated against the object the
-  // squeeze forces cancel and would leave the object and both fingers free to drift sideways
-  // together. 10 Hz for the chain it moves (two fingers and the object), slower if the step is so
-  // long that the explicit spring would be unstable.
-  const double chain_mass = 2.0 * finger_mass + object_mass;
-  const double omega = std::min(2.0 * kPi * 10.0, 0.3 / dt);
-  const double centring_k = chain_mass * omega * omega;
-  const double centring_c = 2.0 * chain_mass * omega;
-  double previous_asymmetry = 0.0;
-  auto drive = [&]() {
-    const double asymmetry = 0.5 * (closed_by(0) - closed_by(1));
+  // The gear spring's shift of the two motor forces for the coming step.
+  void Drive() {
+    const double asymmetry = 0.5 * (ClosedBy(0) - ClosedBy(1));
     const double shift =
         centring_k * asymmetry + centring_c * (asymmetry - previous_asymmetry) / dt;
     previous_asymmetry = asymmetry;
-    const double force = gripper.finger_force;
+    const double force = sim.gripper.finger_force;
     w.rails[0]->setMaxLinMotorForce(btScalar(std::clamp(force - shift, 0.0, 2.0 * force) * kScale));
     w.rails[1]->setMaxLinMotorForce(btScalar(std::clamp(force + shift, 0.0, 2.0 * force) * kScale));
-  };
-  auto step = [&](const Eigen::Isometry3d& T_world_hand_next) {
-    drive();
+  }
+  void Step(const Eigen::Isometry3d& T_world_hand_next) {
+    Drive();
     // A kinematic body takes its velocity from the pose change over the step.
     w.hand->setWorldTransform(ToBt(T_world_hand_next));
     w.world->stepSimulation(btScalar(dt), 0, btScalar(dt));
     ++result.steps;
-  };
-  auto finish = [&](uint8_t reason, const ContactState& contacts) {
+  }
+
+  // The result of a trial that ends before the gripper is built: nothing to close on.
+  GraspTrialResult Missed() {
+    result.reason = kLostWhileClosing;
+    result.final_width = sim.gripper.min_opening;
+    return result;
+  }
+  GraspTrialResult Finish(uint8_t reason, const ContactState& contacts) {
     result.reason = reason;
     result.held = reason == kHeld;
-    result.final_width = width();
+    result.final_width = Width();
     result.contact_count = contacts.pad_points[0] + contacts.pad_points[1];
     return result;
-  };
+  }
+};
 
-  // Closing: the motors push until the opening stops shrinking, or the fingers close on nothing.
-  const Eigen::Isometry3d start_in_hand = object_in_hand();
+// World set-up: the solver settings and the object, at rest where the grasp frame sees it. World
+// frame = the grasp frame at the start, so coordinates stay small (Bullet is float).
+void AddObject(Trial* trial, const Eigen::Isometry3d& T_obj_grasp) {
+  const SimulatorImpl& sim = trial->sim;
+  TrialWorld& w = trial->w;
+  w.world->getSolverInfo().m_numIterations = sim.options.solver_iterations;
+  // Bullet's default constrains friction only along the current sliding direction of each contact
+  // point, so a held object creeps sideways: with it a box slipped 3 cm and turned 40° in the shake
+  // that it now survives with < 1 mm and < 1°.
+  w.world->getSolverInfo().m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS;
+  w.object = w.AddBody(sim.object.root,
+                       sim.object_mass,
+                       sim.object_inertia,
+                       T_obj_grasp.inverse() * sim.T_obj_body,
+                       sim.object_friction,
+                       kObjectGroup,
+                       kGripperGroup,
+                       false);
+}
+
+// Whether anything reaches into the pads' swept volume. When nothing does, the closing can find
+// nothing (the commonest failure of random grasps), so it is skipped.
+bool ObjectInClosingVolume(const Trial& trial) {
+  const SimulatorImpl& sim = trial.sim;
+  btCollisionObject probe;
+  probe.setCollisionShape(sim.closing_volume.get());
+  Eigen::Isometry3d T_world_volume = Eigen::Isometry3d::Identity();
+  T_world_volume.linear() = sim.gripper.closing_volume.rotation;
+  T_world_volume.translation() = sim.gripper.closing_volume.center;
+  probe.setWorldTransform(ToBt(T_world_volume));
+  OverlapCounter overlap;
+  trial.w.world->contactPairTest(&probe, trial.w.object.get(), overlap);
+  return overlap.count > 0;
+}
+
+// Fast-forward through free space: with the object at rest and no gravity, geared fingers just
+// slide at the closing speed until something is near. Sweep every finger box from open to closed,
+// and start both fingers (equally, as the gear would) kApproachGap short of the first hit. For a
+// 4 cm object this skips ~45 of ~50 closing steps; with no hit at all, nothing is between the
+// fingers. Returns the skipped travel per finger (m), or nothing when there is no hit.
+std::optional<double> FastForward(const Trial& trial) {
+  const SimulatorImpl& sim = trial.sim;
+  const double travel = sim.travel;
+  double free_travel = travel;
+  for (int f = 0; f < 2; ++f) {
+    for (size_t c = 0; c < sim.finger[f].children.size(); ++c) {
+      Eigen::Isometry3d T_world_finger = Eigen::Isometry3d::Identity();
+      T_world_finger.translation() = sim.finger_origin_open[f];
+      const btTransform from = ToBt(T_world_finger) * sim.finger[f].poses[c];
+      btTransform to = from;
+      to.setOrigin(from.getOrigin() + ToBtLength(travel * sim.closing_direction[f]));
+      btCollisionWorld::ClosestConvexResultCallback sweep(from.getOrigin(), to.getOrigin());
+      sweep.m_collisionFilterGroup = kGripperGroup;
+      sweep.m_collisionFilterMask = kObjectGroup;
+      trial.w.world->convexSweepTest(sim.finger[f].children[c].get(), from, to, sweep);
+      if (sweep.hasHit()) free_travel = std::min(free_travel, sweep.m_closestHitFraction * travel);
+    }
+  }
+  if (free_travel >= travel) return std::nullopt;
+  return std::max(0.0, free_travel - kApproachGap - 2.0 * sim.options.collision_margin);
+}
+
+// Gripper set-up: the kinematic hand at the world origin and the two fingers on their motorised
+// rails, `skipped` (m) closed already and moving at the motor's speed.
+void AddGripper(Trial* trial, double skipped) {
+  const SimulatorImpl& sim = trial->sim;
+  TrialWorld& w = trial->w;
+  w.hand = w.AddBody(sim.palm.root,
+                     0.0,
+                     Eigen::Vector3d::Zero(),
+                     Eigen::Isometry3d::Identity(),
+                     sim.gripper.pad_friction,
+                     kGripperGroup,
+                     kObjectGroup,
+                     true);
+  for (int f = 0; f < 2; ++f) {
+    Eigen::Isometry3d T_world_finger = Eigen::Isometry3d::Identity();
+    T_world_finger.translation() = sim.finger_origin_open[f] + skipped * sim.closing_direction[f];
+    w.fingers[f] = w.AddBody(sim.finger[f].root,
+                             sim.finger_mass,
+                             Eigen::Vector3d::Constant(sim.finger_inertia),
+                             T_world_finger,
+                             sim.gripper.pad_friction,
+                             kGripperGroup,
+                             kObjectGroup,
+                             false);
+    w.fingers[f]->setSpinningFriction(btScalar(sim.options.pad_spinning_friction * kScale));
+    // Bullet adds the torsional friction row only to contacts with a positive rolling friction, so
+    // without this the spinning coefficient would be ignored; 1e-9 resists rolling by nothing
+    // measurable.
+    if (sim.options.pad_spinning_friction > 0.0) w.fingers[f]->setRollingFriction(btScalar(1e-9));
+    // Friction anchors hold a sticking contact at its first position instead of letting it creep.
+    w.fingers[f]->setCollisionFlags(w.fingers[f]->getCollisionFlags() |
+                                    btCollisionObject::CF_HAS_FRICTION_ANCHOR);
+    // Starting at the motor's speed skips a start-up transient that would look like a stall.
+    w.fingers[f]->setLinearVelocity(ToBtLength(sim.closing_speed * sim.closing_direction[f]));
+    // The rail's x axis is the closing direction; the same rotation on both sides means no twist.
+    Eigen::Isometry3d T_axis = Eigen::Isometry3d::Identity();
+    if (f == 0)
+      T_axis.linear() = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    Eigen::Isometry3d T_hand_rail = T_axis;
+    T_hand_rail.translation() = sim.finger_origin_open[f];
+    w.rails[f] = std::make_unique<btSliderConstraint>(
+        *w.hand, *w.fingers[f], ToBt(T_hand_rail), ToBt(T_axis), true);
+    btSliderConstraint& rail = *w.rails[f];
+    rail.setLowerLinLimit(0);
+    rail.setUpperLinLimit(btScalar(sim.travel * kScale));
+    rail.setLowerAngLimit(0);
+    rail.setUpperAngLimit(0);
+    rail.setPoweredLinMotor(true);
+    rail.setTargetLinMotorVelocity(btScalar(sim.closing_speed * kScale));
+    rail.setMaxLinMotorForce(btScalar(sim.gripper.finger_force * kScale));
+    for (int axis = 0; axis < 6; ++axis) rail.setParam(BT_CONSTRAINT_STOP_ERP, kRailErp, axis);
+    w.world->addConstraint(&rail, true);
+  }
+}
+
+// Closing: the motors push until the opening stops shrinking, or the fingers close on nothing.
+// Returns whether the object was lost (fingers nearly closed, or the object pushed away by more
+// than lost_distance from T_hand_obj_start).
+bool Close(Trial* trial, const Eigen::Isometry3d& T_hand_obj_start) {
+  const SimulatorImpl& sim = trial->sim;
+  const GraspSimOptions& options = sim.options;
+  const double dt = trial->dt;
   const double close_time =
-      options.close_time > 0.0 ? options.close_time : 1.2 * travel / closing_speed;
+      options.close_time > 0.0 ? options.close_time : 1.2 * sim.travel / sim.closing_speed;
   const int max_close_steps = std::max(1, static_cast<int>(std::ceil(close_time / dt)));
   // Stalled: the opening shrank by less than 2 × stall_speed over the last stall_time. The
   // opening's rate, not each finger's (a centring pair may still slide sideways together), and over
   // a window, because a squeezed contact jitters by a few 0.1 mm from step to step.
-  auto steps_of = [&](double seconds) {
-    return std::max(1, static_cast<int>(std::lround(seconds / dt)));
-  };
-  const int stall_steps = steps_of(options.stall_time);
-  const double stall_window = 2.0 * options.stall_speed_fraction * closing_speed * dt * stall_steps;
-  const double nearly_closed = gripper.min_opening + std::max(options.min_width, 1e-4);
-  std::vector<double> widths = {width()};
-  bool lost = false;
+  const int stall_steps = trial->StepsOf(options.stall_time);
+  const double stall_window =
+      2.0 * options.stall_speed_fraction * sim.closing_speed * dt * stall_steps;
+  const double nearly_closed = sim.gripper.min_opening + std::max(options.min_width, 1e-4);
+  std::vector<double> widths = {trial->Width()};
   for (int i = 0; i < max_close_steps; ++i) {
-    step(Eigen::Isometry3d::Identity());
-    widths.push_back(width());
+    trial->Step(Eigen::Isometry3d::Identity());
+    widths.push_back(trial->Width());
     if (widths.back() <= nearly_closed ||
-        (object_in_hand().translation() - start_in_hand.translation()).norm() >
+        (trial->ObjectInHand().translation() - T_hand_obj_start.translation()).norm() >
             options.lost_distance) {
-      lost = true;
-      break;
+      return true;
     }
     const size_t n = widths.size();
     if (n > static_cast<size_t>(stall_steps) &&
@@ -342,18 +373,35 @@ GraspTrialResult SimulatorImpl::Run(const Eigen::Isometry3d& T_obj_grasp) const 
       break;
     }
   }
-  const int settle_steps = options.settle_time > 0.0 ? steps_of(options.settle_time) : 0;
-  for (int i = 0; i < settle_steps && !lost; ++i) step(Eigen::Isometry3d::Identity());
-  ContactState contacts = count_contacts();
-  const Eigen::Isometry3d closed_in_hand = object_in_hand();
-  RelativeMotion(start_in_hand, closed_in_hand, &result.closing_linear, &result.closing_angular);
-  if (lost || !contacts.both() || width() < options.min_width) {
-    return finish(kLostWhileClosing, contacts);
-  }
+  return false;
+}
 
-  // Shaking: forward/back along the approach and ± about the pitch axis through the TCP (together,
-  // or one after the other, per shake_rotation_delay), on a path fixed in the world.
-  const Eigen::Vector3d tcp(0.0, 0.0, gripper.tcp_depth);
+// Squeezing after the stall: settle_time more steps with the motors still pushing, before the hand
+// moves.
+void Settle(Trial* trial) {
+  const double settle_time = trial->sim.options.settle_time;
+  const int settle_steps = settle_time > 0.0 ? trial->StepsOf(settle_time) : 0;
+  for (int i = 0; i < settle_steps; ++i) trial->Step(Eigen::Isometry3d::Identity());
+}
+
+// What the shaking leaves for the verdict.
+struct ShakeOutcome {
+  bool lost = false;
+  int without_both = 0;   // steps since both pads touched, at the end
+  ContactState contacts;  // at the end
+};
+
+// Shaking: forward/back along the approach and ± about the pitch axis through the TCP (together,
+// or one after the other, per shake_rotation_delay), on a path fixed in the world. Lost when no pad
+// touches for lost_contact_time, the opening drops below min_width or the object moves by more than
+// lost_distance from T_hand_obj_closed. `contacts_closed` are the contacts at the end of closing.
+ShakeOutcome Shake(Trial* trial,
+                   const Eigen::Isometry3d& T_hand_obj_closed,
+                   const ContactState& contacts_closed) {
+  const SimulatorImpl& sim = trial->sim;
+  const GraspSimOptions& options = sim.options;
+  const double dt = trial->dt;
+  const Eigen::Vector3d tcp(0.0, 0.0, sim.gripper.tcp_depth);
   const int translate_steps = static_cast<int>(std::ceil(options.shake_period / dt));
   const int rotate_steps = static_cast<int>(std::ceil(options.shake_rotation_period / dt));
   const int rotate_delay = static_cast<int>(std::lround(options.shake_rotation_delay / dt));
@@ -368,25 +416,57 @@ GraspTrialResult SimulatorImpl::Run(const Eigen::Isometry3d& T_obj_grasp) const 
     return T_world_hand;
   };
   const int shake_steps = std::max(translate_steps, rotate_delay + rotate_steps);
-  const int lost_contact_steps = steps_of(options.lost_contact_time);
-  const int held_contact_steps = steps_of(options.held_contact_time);
+  const int lost_contact_steps = trial->StepsOf(options.lost_contact_time);
+  ShakeOutcome outcome;
+  outcome.contacts = contacts_closed;
   int without_contact = 0;  // steps since any pad touched
-  int without_both = 0;     // steps since both pads touched
   for (int i = 1; i <= shake_steps; ++i) {
-    step(shake_pose(i));
-    contacts = count_contacts();
-    without_contact = contacts.any() ? 0 : without_contact + 1;
-    without_both = contacts.both() ? 0 : without_both + 1;
-    if (without_contact >= lost_contact_steps || width() < options.min_width ||
-        (object_in_hand().translation() - closed_in_hand.translation()).norm() >
+    trial->Step(shake_pose(i));
+    outcome.contacts = trial->CountContacts();
+    without_contact = outcome.contacts.any() ? 0 : without_contact + 1;
+    outcome.without_both = outcome.contacts.both() ? 0 : outcome.without_both + 1;
+    if (without_contact >= lost_contact_steps || trial->Width() < options.min_width ||
+        (trial->ObjectInHand().translation() - T_hand_obj_closed.translation()).norm() >
             options.lost_distance) {
-      lost = true;
+      outcome.lost = true;
       break;
     }
   }
-  RelativeMotion(closed_in_hand, object_in_hand(), &result.shaking_linear, &result.shaking_angular);
-  const bool held = !lost && width() >= options.min_width && without_both < held_contact_steps;
-  return finish(held ? kHeld : kLostWhileShaking, contacts);
+  return outcome;
+}
+
+}  // namespace
+
+GraspTrialResult SimulatorImpl::Run(const Eigen::Isometry3d& T_obj_grasp) const {
+  Trial trial(*this);
+  GraspTrialResult& result = trial.result;
+  // Set up the world, stop early when there is nothing to close on, add the gripper fast-forwarded.
+  AddObject(&trial, T_obj_grasp);
+  if (!ObjectInClosingVolume(trial)) return trial.Missed();
+  const std::optional<double> skipped = FastForward(trial);
+  if (!skipped) return trial.Missed();
+  AddGripper(&trial, *skipped);
+
+  // Close, let the squeeze settle, and measure what the closing did to the object.
+  const Eigen::Isometry3d T_hand_obj_start = trial.ObjectInHand();
+  const bool lost = Close(&trial, T_hand_obj_start);
+  if (!lost) Settle(&trial);
+  const ContactState contacts = trial.CountContacts();
+  const Eigen::Isometry3d T_hand_obj_closed = trial.ObjectInHand();
+  RelativeMotion(
+      T_hand_obj_start, T_hand_obj_closed, &result.closing_linear, &result.closing_angular);
+  if (lost || !contacts.both() || trial.Width() < options.min_width) {
+    return trial.Finish(kLostWhileClosing, contacts);
+  }
+
+  // Shake, and measure what the shaking did. Held: not lost, the opening still above min_width, and
+  // both pads touched the object during the last held_contact_time.
+  const ShakeOutcome shaken = Shake(&trial, T_hand_obj_closed, contacts);
+  RelativeMotion(
+      T_hand_obj_closed, trial.ObjectInHand(), &result.shaking_linear, &result.shaking_angular);
+  const bool held = !shaken.lost && trial.Width() >= options.min_width &&
+                    shaken.without_both < trial.StepsOf(options.held_contact_time);
+  return trial.Finish(held ? kHeld : kLostWhileShaking, shaken.contacts);
 }
 
 }  // namespace gf::grasp_sim_internal
