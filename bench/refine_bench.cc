@@ -5,6 +5,7 @@
 #include "core/cli.h"
 #include "core/gripper.h"
 #include "core/options.h"
+#include "core/progress.h"
 #include "refine/cloud_input.h"
 #include "refine/execution_classifier.h"
 #include "refine/flow.h"
@@ -46,49 +47,40 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-int Run(const BenchOptions& options) {
-  CheckOption(!options.cloud.empty(), "cloud", "an observation file");
-  const GripperModel gripper = LoadGripper(ResolveGripperPath("franka_panda"));
-  const ObjectCloud cloud = LoadObjectCloud(options.cloud, 0);
+// The classifiers benchmarked: S (smoothed and autograd) when a model is given, E on the default
+// table scene, and H when the cloud has part labels.
+struct BenchClassifiers {
   std::unique_ptr<GraspClassifier> s, s_autograd, e, h;
+};
+
+BenchClassifiers BuildClassifiers(const BenchOptions& options,
+                                  const ObjectCloud& cloud,
+                                  const GripperModel& gripper) {
+  BenchClassifiers c;
   if (!options.model.empty()) {
-    s = std::make_unique<StabilityClassifier>(options.model, gripper.name, cloud.points);
+    c.s = std::make_unique<StabilityClassifier>(options.model, gripper.name, cloud.points);
     StabilityOptions autograd;
     autograd.gradient = "autograd";
-    s_autograd =
+    c.s_autograd =
         std::make_unique<StabilityClassifier>(options.model, gripper.name, cloud.points, autograd);
   }
   Scene scene = LoadScene(ResolveScenePath("panda_table"));
   PlaceOnTable(cloud.points, &scene);
   ExecutionOptions execution;
   execution.threads = options.threads;
-  e = std::make_unique<ExecutionClassifier>(scene, gripper, execution);
+  c.e = std::make_unique<ExecutionClassifier>(scene, gripper, execution);
   HandoverOptions handover;
   std::string part = handover.PartFor(CategoryFromObjectId(cloud.object_id));
   if (part.empty() && !cloud.part_names.empty()) part = cloud.part_names.back();
   if (cloud.HasLabels() && !part.empty()) {
-    h = std::make_unique<HandoverClassifier>(
+    c.h = std::make_unique<HandoverClassifier>(
         cloud.points, cloud.labels, cloud.part_names, part, gripper.tcp_depth, handover);
   }
-  SamplerOptions sampler;
-  sampler.sampler = options.sampler;
-  sampler.count = 200;
-  sampler.threads = options.threads;
-  auto start = std::chrono::steady_clock::now();
-  const std::vector<Eigen::Matrix4d> sampled =
-      SampleGrasps(cloud.points, gripper, sampler, 0, cloud.object_id);
-  const double sample_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::vector<Vector6d> grasps;
-  for (const Eigen::Matrix4d& T : sampled) grasps.push_back(GraspCoordinates(T));
-  std::printf("cloud %s: %zu points; %s sampler: %zu grasps in %.3f s\n",
-              options.cloud.c_str(),
-              cloud.points.size(),
-              options.sampler.c_str(),
-              grasps.size(),
-              sample_seconds);
+  return c;
+}
 
-  // Gradient scales (calibration of the step sizes) over the sampled grasps.
+// Gradient scales over the sampled grasps: what the default step sizes move a grasp by.
+void PrintGradientScales(const BenchClassifiers& c, const std::vector<Vector6d>& grasps) {
   const FlowOptions defaults;
   std::printf("\n%-10s %14s %14s %14s %14s %12s\n",
               "cls",
@@ -98,16 +90,14 @@ int Run(const BenchOptions& options) {
               "eta_r*med(rad)",
               "us/grasp(+g)");
   const std::vector<std::pair<std::string, const GraspClassifier*>> rows = {
-      {"S", s.get()}, {"S(autograd)", s_autograd.get()}, {"E", e.get()}, {"H", h.get()}};
-  for (const auto& [label, c] : rows) {
-    if (c == nullptr) continue;
+      {"S", c.s.get()}, {"S(autograd)", c.s_autograd.get()}, {"E", c.e.get()}, {"H", c.h.get()}};
+  for (const auto& [label, classifier] : rows) {
+    if (classifier == nullptr) continue;
     std::vector<double> logits;
     std::vector<Vector6d> gradients;
-    start = std::chrono::steady_clock::now();
-    c->Evaluate(grasps, &logits, &gradients);
-    const double us =
-        1e6 * std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() /
-        std::max<size_t>(grasps.size(), 1);
+    const auto start = std::chrono::steady_clock::now();
+    classifier->Evaluate(grasps, &logits, &gradients);
+    const double us = 1e6 * SecondsSince(start) / std::max<size_t>(grasps.size(), 1);
     std::vector<double> nt, nr;
     for (const Vector6d& g : gradients) {
       nt.push_back(g.head<3>().norm());
@@ -121,19 +111,23 @@ int Run(const BenchOptions& options) {
                 defaults.eta_rotation * Median(nr),
                 us);
   }
+}
 
-  // Speed rows.
+// Grasp-steps per second of each classifier set on the first --batch grasps.
+void PrintSpeedRows(const BenchOptions& options,
+                    const BenchClassifiers& c,
+                    const std::vector<Vector6d>& grasps) {
   std::vector<std::pair<std::string, std::vector<const GraspClassifier*>>> sets;
-  if (s) {
-    sets.push_back({"S", {s.get()}});
-    sets.push_back({"S(autograd)", {s_autograd.get()}});
-    sets.push_back({"S,E", {s.get(), e.get()}});
-    if (h) sets.push_back({"S,E,H", {s.get(), e.get(), h.get()}});
+  if (c.s) {
+    sets.push_back({"S", {c.s.get()}});
+    sets.push_back({"S(autograd)", {c.s_autograd.get()}});
+    sets.push_back({"S,E", {c.s.get(), c.e.get()}});
+    if (c.h) sets.push_back({"S,E,H", {c.s.get(), c.e.get(), c.h.get()}});
   }
-  sets.push_back({"E", {e.get()}});
-  if (h) sets.push_back({"E,H", {e.get(), h.get()}});
-  std::vector<Vector6d> batch(grasps.begin(),
-                              grasps.begin() + std::min<size_t>(options.batch, grasps.size()));
+  sets.push_back({"E", {c.e.get()}});
+  if (c.h) sets.push_back({"E,H", {c.e.get(), c.h.get()}});
+  const std::vector<Vector6d> batch(
+      grasps.begin(), grasps.begin() + std::min<size_t>(options.batch, grasps.size()));
   std::printf("\n%-11s %8s %6s %10s %16s\n", "set", "grasps", "steps", "seconds", "grasp-steps/s");
   for (const auto& [name, classifiers] : sets) {
     FlowOptions flow;
@@ -146,12 +140,14 @@ int Run(const BenchOptions& options) {
                 result.seconds,
                 batch.size() * flow.steps / result.seconds);
   }
+}
 
-  // The paper's real-robot setting: 200 sampled, top 10 refined, 50 steps.
+// The paper's real-robot setting through RunRefine: 200 sampled, top 10 refined, 50 steps.
+void PrintPaperSetting(const BenchOptions& options, bool with_s) {
   RefineOptions refine;
   refine.cloud = options.cloud;
   refine.model = options.model;
-  refine.classifiers = s ? std::vector<std::string>{"S", "E"} : std::vector<std::string>{"E"};
+  refine.classifiers = with_s ? std::vector<std::string>{"S", "E"} : std::vector<std::string>{"E"};
   refine.sampler.sampler = options.sampler;
   refine.sampler.count = 200;
   refine.top = 10;
@@ -159,10 +155,9 @@ int Run(const BenchOptions& options) {
   refine.threads = options.threads;
   refine.quiet = true;
   refine.out = "/tmp/gf_bench_refine.h5";
-  start = std::chrono::steady_clock::now();
+  const auto start = std::chrono::steady_clock::now();
   const RefineSummary summary = RunRefine(refine);
-  const double total =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double total = SecondsSince(start);
   std::string joined;
   for (const std::string& c : refine.classifiers) joined += (joined.empty() ? "" : ",") + c;
   std::printf(
@@ -176,6 +171,32 @@ int Run(const BenchOptions& options) {
       summary.refine_seconds,
       summary.mean_p_before,
       summary.mean_p_after);
+}
+
+int Run(const BenchOptions& options) {
+  CheckOption(!options.cloud.empty(), "cloud", "an observation file");
+  const GripperModel gripper = LoadGripper(ResolveGripperPath("franka_panda"));
+  const ObjectCloud cloud = LoadObjectCloud(options.cloud, 0);
+  const BenchClassifiers classifiers = BuildClassifiers(options, cloud, gripper);
+  SamplerOptions sampler;
+  sampler.sampler = options.sampler;
+  sampler.count = 200;
+  sampler.threads = options.threads;
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<Eigen::Matrix4d> sampled =
+      SampleGrasps(cloud.points, gripper, sampler, 0, cloud.object_id);
+  const double sample_seconds = SecondsSince(start);
+  std::vector<Vector6d> grasps;
+  for (const Eigen::Matrix4d& T : sampled) grasps.push_back(GraspCoordinates(T));
+  std::printf("cloud %s: %zu points; %s sampler: %zu grasps in %.3f s\n",
+              options.cloud.c_str(),
+              cloud.points.size(),
+              options.sampler.c_str(),
+              grasps.size(),
+              sample_seconds);
+  PrintGradientScales(classifiers, grasps);
+  PrintSpeedRows(options, classifiers, grasps);
+  PrintPaperSetting(options, classifiers.s != nullptr);
   return 0;
 }
 

@@ -146,7 +146,7 @@ void GraspSimOptions::Check() const {
   CheckOption(shake_distance >= 0.0 && shake_distance < 1.0,
               "sim_shake_distance",
               "a distance in [0, 1) m");
-  CheckOption(shake_angle >= 0.0 && shake_angle <= grasp_sim_internal::kPi,
+  CheckOption(shake_angle >= 0.0 && shake_angle <= kPi,
               "sim_shake_angle",
               "an angle in [0, pi]");
   CheckOption(

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "core/gripper.h"
+#include "core/transform.h"
 #include "datagen/grasp_sim.h"
 
 #include <Eigen/Geometry>
@@ -13,8 +14,6 @@
 #include <vector>
 
 namespace gf::grasp_sim_internal {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // Bullet works in centimetres (Bullet length units per metre). The float build's GJK treats two
 // support points within sqrt(1e-4) = 1 unit of each other as equal (VORONOI_DEFAULT_EQUAL_VERTEX_
