@@ -86,7 +86,7 @@ torch::Tensor SymmetricRotationLoss(const torch::Tensor& rotation6, const torch:
 
 // Held-out probabilities with batch-norm folded, in micro-batches.
 std::vector<double> PredictHeldout(GraspEvaluatorNet& net,
-                                   SampleBatch& heldout,
+                                   const SampleBatch& heldout,
                                    int micro_batch,
                                    int threads,
                                    const torch::Device& device) {
@@ -181,6 +181,283 @@ void PrintEpoch(const EpochMetrics& m, int epochs) {
   std::fflush(stdout);
 }
 
+// The run's fixed settings that every epoch uses.
+struct RunSettings {
+  const TrainingData& data;
+  const TrainOptions& options;
+  SampleOptions sample_options;  // of the training draws (jitter, augmentation)
+  int threads;
+  torch::Device device;
+  bool with_pose;  // a pose loss term is on: the pose head is evaluated
+};
+
+// What every epoch's files need besides the model and optimizer: where model.pt goes, the
+// configuration embedded in it, the key a resumed run must match, and the gripper.
+struct RunOutputs {
+  std::string model_path, options_json, resume_key;
+  const GripperModel& gripper;
+};
+
+// The fixed held-out set evaluated after every epoch: its samples (no jitter, no augmentation),
+// labels and which of them are hard negatives.
+struct HeldoutSet {
+  SampleBatch samples;
+  std::vector<int> labels;
+  std::vector<uint8_t> hard;
+};
+
+// Sums over an epoch's training passes (losses weighted by each pass's samples).
+struct EpochSums {
+  double bce = 0, rot = 0, trans = 0, correct = 0;
+  int64_t samples = 0;
+};
+
+// The data checks: the train objects need positives and negatives, every object a cloud. Returns
+// the summary with the object and label counts.
+TrainSummary CheckTrainingData(const TrainingData& data, const std::string& eval_role) {
+  TrainSummary summary;
+  summary.train_objects = data.ObjectCount("train");
+  summary.heldout_objects = data.ObjectCount(eval_role);
+  summary.train_positives = data.Count("train", 1);
+  summary.train_negatives = data.Count("train", 0);
+  if (summary.train_positives == 0 || summary.train_negatives == 0) {
+    throw InputError(
+        "training data: expected positives and negatives among the train objects, got " +
+        std::to_string(summary.train_positives) + " and " +
+        std::to_string(summary.train_negatives));
+  }
+  for (const TrainingObject& o : data.objects) {
+    if (o.clouds.empty()) throw InputError(o.id + ": expected at least one observed cloud");
+  }
+  return summary;
+}
+
+// --resume: loads the last checkpoint of the output folder (when there is one) into `net` and
+// `optimizer` and returns its history (empty: a fresh start). A checkpoint written with options
+// that change results is refused.
+std::vector<EpochMetrics> ResumeFromCheckpoint(const TrainOptions& options,
+                                               const std::string& resume_key,
+                                               GraspEvaluatorNet& net,
+                                               torch::optim::Adam& optimizer,
+                                               TrainSummary* summary) {
+  if (!options.resume) return {};
+  const int last = LastCheckpoint(options.output_dir);
+  if (last <= 0) return {};
+  const std::string path = CheckpointPath(options.output_dir, last);
+  const CheckpointInfo info = ReadCheckpoint(path, net, optimizer);
+  if (info.resume_key != resume_key) {
+    throw OptionError("--resume: " + path +
+                      " was written with different options; use a new --output or the same "
+                      "options (only folders, threads, device and epochs may change)");
+  }
+  std::vector<EpochMetrics> history = HistoryFromJson(info.history_json, path);
+  summary->resumed_from_epoch = info.epoch;
+  std::printf("resuming after epoch %d from %s\n", info.epoch, path.c_str());
+  return history;
+}
+
+// Sample options of the training draws: the network's cloud size, the gripper's control points,
+// jitter and augmentation.
+SampleOptions TrainingSampleOptions(const TrainOptions& options, const GripperModel& gripper) {
+  SampleOptions sample_options;
+  sample_options.cloud_points = options.network.cloud_points;
+  sample_options.jitter = options.jitter;
+  sample_options.augmentation = options.augmentation;
+  sample_options.control_points = gripper.control_points;
+  return sample_options;
+}
+
+// The held-out plan and its samples, built once (keyed by the seed only, so every epoch and a
+// resumed run see the same set); prints the data summary.
+HeldoutSet PrepareHeldout(const RunSettings& run,
+                          const std::string& eval_role,
+                          TrainSummary* summary) {
+  const TrainingData& data = run.data;
+  const TrainOptions& options = run.options;
+  SampleOptions heldout_options = run.sample_options;
+  heldout_options.jitter = 0.0;
+  heldout_options.augmentation.enabled = false;
+  const std::vector<SampleRef> heldout_plan =
+      PlanEvaluation(data, eval_role, options.eval_grasps, options.seed);
+  HeldoutSet heldout;
+  BuildSamples(data,
+               heldout_plan.data(),
+               static_cast<int>(heldout_plan.size()),
+               heldout_options,
+               options.seed,
+               kHeldoutStream,
+               0,
+               run.threads,
+               &heldout.samples);
+  heldout.labels.assign(heldout.samples.label.begin(), heldout.samples.label.end());
+  for (const SampleRef& r : heldout_plan)
+    heldout.hard.push_back(data.objects[r.object].hard[r.grasp]);
+  summary->heldout_grasps = static_cast<int64_t>(heldout_plan.size());
+  std::printf(
+      "train: %d objects, %lld positives, %lld negatives; held-out (%s): %d objects, %zu grasps\n",
+      summary->train_objects,
+      static_cast<long long>(summary->train_positives),
+      static_cast<long long>(summary->train_negatives),
+      eval_role.c_str(),
+      summary->heldout_objects,
+      heldout_plan.size());
+  return heldout;
+}
+
+// Micro-batch boundaries; a lone last sample joins the previous pass (batch-norm needs 2).
+std::vector<size_t> MicroBatchCuts(size_t batch_count, int micro_batch) {
+  std::vector<size_t> cuts;
+  for (size_t c = 0; c < batch_count; c += micro_batch) cuts.push_back(c);
+  if (batch_count - cuts.back() == 1) cuts.pop_back();
+  cuts.push_back(batch_count);
+  return cuts;
+}
+
+// Forward and backward of the `count` samples of the plan from `first`: the loss is scaled by the
+// pass's share of its batch of `batch_count`, so that the passes' gradients add up to the batch's.
+void TrainMicroBatch(const RunSettings& run,
+                     GraspEvaluatorNet& net,
+                     const std::vector<SampleRef>& plan,
+                     int epoch,
+                     size_t first,
+                     size_t count,
+                     size_t batch_count,
+                     EpochSums* sums) {
+  const TrainOptions& options = run.options;
+  SampleBatch samples;
+  BuildSamples(run.data,
+               plan.data() + first,
+               static_cast<int>(count),
+               run.sample_options,
+               options.seed,
+               kTrainStream + static_cast<uint64_t>(epoch),
+               first,
+               run.threads,
+               &samples);
+  BatchTensors t = ToTensors(samples, options.network, run.threads, run.device);
+  const NetworkOutput out = net->Forward(t.xyz, t.features, t.grouping, run.with_pose);
+  const torch::Tensor bce = torch::binary_cross_entropy_with_logits(out.logit, t.label);
+  torch::Tensor loss = options.bce_weight * bce;
+  torch::Tensor rot, trans;
+  if (run.with_pose) {
+    rot = SymmetricRotationLoss(out.rotation6, t.rotation).mean();
+    trans = (out.translation - t.translation).pow(2).sum(1).mean();
+    loss = loss + options.rotation_weight * rot + options.translation_weight * trans;
+  }
+  (loss * (double(count) / double(batch_count))).backward();
+  sums->bce += bce.item<double>() * count;
+  if (run.with_pose) {
+    sums->rot += rot.item<double>() * count;
+    sums->trans += trans.item<double>() * count;
+  }
+  sums->correct += ((out.logit.detach() >= 0).to(torch::kFloat32) == t.label).sum().item<double>();
+  sums->samples += static_cast<int64_t>(count);
+}
+
+// The training part of an epoch: one optimizer step per batch of the plan (micro-batches whose
+// gradients add up), then the epoch's mean losses, train accuracy and speed into `m`.
+void TrainOnPlan(const RunSettings& run,
+                 GraspEvaluatorNet& net,
+                 torch::optim::Adam& optimizer,
+                 const std::vector<SampleRef>& plan,
+                 int epoch,
+                 EpochMetrics* m) {
+  const TrainOptions& options = run.options;
+  net->train();
+  const auto epoch_start = std::chrono::steady_clock::now();
+  ProgressBar bar(
+      "epoch " + std::to_string(m->epoch) + "/" + std::to_string(options.epochs) + " samples",
+      plan.size(),
+      options.progress);
+  EpochSums sums;
+  const size_t total = plan.size();
+  for (size_t begin = 0; begin < total; begin += options.batch_size) {
+    const size_t batch_count = std::min<size_t>(options.batch_size, total - begin);
+    if (batch_count < 2) break;  // batch-norm needs two samples
+    optimizer.zero_grad();
+    const std::vector<size_t> cuts = MicroBatchCuts(batch_count, options.micro_batch);
+    for (size_t k = 0; k + 1 < cuts.size(); ++k) {
+      const size_t count = cuts[k + 1] - cuts[k];
+      TrainMicroBatch(run, net, plan, epoch, begin + cuts[k], count, batch_count, &sums);
+      bar.Advance(count);
+    }
+    optimizer.step();
+  }
+  bar.Finish();
+  m->samples = sums.samples;
+  m->seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
+  m->samples_per_second = m->seconds > 0 ? m->samples / m->seconds : 0.0;
+  const double n = std::max<double>(1.0, m->samples);
+  m->bce = sums.bce / n;
+  m->rotation = sums.rot / n;
+  m->translation = sums.trans / n;
+  m->loss = options.bce_weight * m->bce + options.rotation_weight * m->rotation +
+            options.translation_weight * m->translation;
+  m->train_accuracy = sums.correct / n;
+}
+
+// Held-out metrics with batch-norm folded, and the TNR among the held-out hard negatives.
+void EvaluateHeldout(const RunSettings& run,
+                     GraspEvaluatorNet& net,
+                     const HeldoutSet& heldout,
+                     EpochMetrics* m) {
+  const int eval_micro = std::max(2, run.options.micro_batch);
+  const std::vector<double> scores =
+      PredictHeldout(net, heldout.samples, eval_micro, run.threads, run.device);
+  m->heldout = ComputeBinaryMetrics(scores, heldout.labels);
+  int64_t hard = 0, hard_rejected = 0;
+  for (size_t i = 0; i < scores.size(); ++i) {
+    if (!heldout.hard[i]) continue;
+    ++hard;
+    hard_rejected += scores[i] < 0.5;
+  }
+  m->heldout_hard_tnr = hard ? double(hard_rejected) / hard : 0.0;
+}
+
+// One epoch (0-based `epoch`): its learning rate lr·lr_decay^epoch, training on its plan, the
+// batch-norm recalibration on the same plan and the held-out metrics.
+EpochMetrics RunEpoch(const RunSettings& run,
+                      GraspEvaluatorNet& net,
+                      torch::optim::Adam& optimizer,
+                      const HeldoutSet& heldout,
+                      int epoch) {
+  const TrainOptions& options = run.options;
+  EpochMetrics m;
+  m.epoch = epoch + 1;
+  m.lr = options.lr * std::pow(options.lr_decay, epoch);
+  for (auto& group : optimizer.param_groups())
+    static_cast<torch::optim::AdamOptions&>(group.options()).lr(m.lr);
+  const std::vector<SampleRef> plan =
+      PlanEpoch(run.data, options.hard_negative_share, options.epoch_samples, options.seed, epoch);
+  TrainOnPlan(run, net, optimizer, plan, epoch, &m);
+  RecalibrateBatchNorm(
+      net, run.data, plan, run.sample_options, options, epoch, run.threads, run.device);
+  EvaluateHeldout(run, net, heldout, &m);
+  return m;
+}
+
+// The checkpoint of the epoch just finished (model, Adam state, history, resume key), and the
+// rewritten model.pt, metrics.csv and curve.png.
+void WriteEpochFiles(const TrainOptions& options,
+                     const RunOutputs& outputs,
+                     GraspEvaluatorNet& net,
+                     torch::optim::Adam& optimizer,
+                     const std::vector<EpochMetrics>& history) {
+  CheckpointInfo info;
+  info.epoch = history.back().epoch;
+  info.history_json = HistoryToJson(history);
+  info.resume_key = outputs.resume_key;
+  WriteCheckpoint(CheckpointPath(options.output_dir, info.epoch), net, optimizer, info);
+  WriteModelFile(outputs.model_path,
+                 net,
+                 outputs.options_json,
+                 outputs.gripper.name,
+                 outputs.gripper.control_points);
+  WriteMetricsCsv(options.output_dir + "/metrics.csv", history);
+  WriteLearningCurve(options.output_dir + "/curve.png", history);
+}
+
 }  // namespace
 
 void TrainOptions::Check() const {
@@ -257,182 +534,32 @@ TrainSummary Train(const TrainingData& data,
   }
   const torch::Device device(options.device == "cuda" ? torch::kCUDA : torch::kCPU);
   const std::string eval_role = options.data.eval_split;
-
-  TrainSummary summary;
-  summary.train_objects = data.ObjectCount("train");
-  summary.heldout_objects = data.ObjectCount(eval_role);
-  summary.train_positives = data.Count("train", 1);
-  summary.train_negatives = data.Count("train", 0);
-  if (summary.train_positives == 0 || summary.train_negatives == 0) {
-    throw InputError(
-        "training data: expected positives and negatives among the train objects, got " +
-        std::to_string(summary.train_positives) + " and " +
-        std::to_string(summary.train_negatives));
-  }
-  for (const TrainingObject& o : data.objects) {
-    if (o.clouds.empty()) throw InputError(o.id + ": expected at least one observed cloud");
-  }
+  TrainSummary summary = CheckTrainingData(data, eval_role);
 
   CreateDirectories(options.output_dir + "/checkpoints");
-  const std::string options_json = OptionsToJson(options);
-  WriteFileAtomically(options.output_dir + "/train_options.json", options_json);
+  const RunOutputs outputs{
+      options.output_dir + "/model.pt", OptionsToJson(options), ResumeKey(options), gripper};
+  WriteFileAtomically(options.output_dir + "/train_options.json", outputs.options_json);
 
   torch::manual_seed(options.seed);
   GraspEvaluatorNet net(options.network);
   net->to(device);
   torch::optim::Adam optimizer(
       net->parameters(), torch::optim::AdamOptions(options.lr).weight_decay(options.weight_decay));
-  const std::string resume_key = ResumeKey(options);
-
-  std::vector<EpochMetrics> history;
-  if (options.resume) {
-    const int last = LastCheckpoint(options.output_dir);
-    if (last > 0) {
-      const std::string path = CheckpointPath(options.output_dir, last);
-      const CheckpointInfo info = ReadCheckpoint(path, net, optimizer);
-      if (info.resume_key != resume_key) {
-        throw OptionError("--resume: " + path +
-                          " was written with different options; use a new --output or the same "
-                          "options (only folders, threads, device and epochs may change)");
-      }
-      history = HistoryFromJson(info.history_json, path);
-      summary.resumed_from_epoch = info.epoch;
-      std::printf("resuming after epoch %d from %s\n", info.epoch, path.c_str());
-    }
-  }
-
-  SampleOptions sample_options;
-  sample_options.cloud_points = options.network.cloud_points;
-  sample_options.jitter = options.jitter;
-  sample_options.augmentation = options.augmentation;
-  sample_options.control_points = gripper.control_points;
-  SampleOptions heldout_options = sample_options;
-  heldout_options.jitter = 0.0;
-  heldout_options.augmentation.enabled = false;
-
-  const std::vector<SampleRef> heldout_plan =
-      PlanEvaluation(data, eval_role, options.eval_grasps, options.seed);
-  SampleBatch heldout;
-  BuildSamples(data,
-               heldout_plan.data(),
-               static_cast<int>(heldout_plan.size()),
-               heldout_options,
-               options.seed,
-               kHeldoutStream,
-               0,
-               threads,
-               &heldout);
-  std::vector<int> heldout_labels(heldout.label.begin(), heldout.label.end());
-  std::vector<uint8_t> heldout_hard;
-  for (const SampleRef& r : heldout_plan)
-    heldout_hard.push_back(data.objects[r.object].hard[r.grasp]);
-  summary.heldout_grasps = static_cast<int64_t>(heldout_plan.size());
-  std::printf(
-      "train: %d objects, %lld positives, %lld negatives; held-out (%s): %d objects, %zu grasps\n",
-      summary.train_objects,
-      static_cast<long long>(summary.train_positives),
-      static_cast<long long>(summary.train_negatives),
-      eval_role.c_str(),
-      summary.heldout_objects,
-      heldout_plan.size());
+  std::vector<EpochMetrics> history =
+      ResumeFromCheckpoint(options, outputs.resume_key, net, optimizer, &summary);
 
   const bool with_pose = options.rotation_weight > 0 || options.translation_weight > 0;
-  const std::string model_path = options.output_dir + "/model.pt";
+  const RunSettings run{
+      data, options, TrainingSampleOptions(options, gripper), threads, device, with_pose};
+  const HeldoutSet heldout = PrepareHeldout(run, eval_role, &summary);
   for (int epoch = static_cast<int>(history.size()); epoch < options.epochs; ++epoch) {
-    EpochMetrics m;
-    m.epoch = epoch + 1;
-    m.lr = options.lr * std::pow(options.lr_decay, epoch);
-    for (auto& group : optimizer.param_groups())
-      static_cast<torch::optim::AdamOptions&>(group.options()).lr(m.lr);
-    const std::vector<SampleRef> plan =
-        PlanEpoch(data, options.hard_negative_share, options.epoch_samples, options.seed, epoch);
-    net->train();
-    const auto epoch_start = std::chrono::steady_clock::now();
-    ProgressBar bar(
-        "epoch " + std::to_string(m.epoch) + "/" + std::to_string(options.epochs) + " samples",
-        plan.size(),
-        options.progress);
-    double sum_bce = 0, sum_rot = 0, sum_trans = 0, correct = 0;
-    const size_t total = plan.size();
-    for (size_t begin = 0; begin < total; begin += options.batch_size) {
-      const size_t batch_count = std::min<size_t>(options.batch_size, total - begin);
-      if (batch_count < 2) break;  // batch-norm needs two samples
-      optimizer.zero_grad();
-      // Micro-batch boundaries; a lone last sample joins the previous pass (batch-norm needs 2).
-      std::vector<size_t> cuts;
-      for (size_t c = 0; c < batch_count; c += options.micro_batch) cuts.push_back(c);
-      if (batch_count - cuts.back() == 1) cuts.pop_back();
-      cuts.push_back(batch_count);
-      for (size_t k = 0; k + 1 < cuts.size(); ++k) {
-        const size_t mb = cuts[k], count = cuts[k + 1] - cuts[k];
-        SampleBatch samples;
-        BuildSamples(data,
-                     plan.data() + begin + mb,
-                     static_cast<int>(count),
-                     sample_options,
-                     options.seed,
-                     kTrainStream + static_cast<uint64_t>(epoch),
-                     begin + mb,
-                     threads,
-                     &samples);
-        BatchTensors t = ToTensors(samples, options.network, threads, device);
-        const NetworkOutput out = net->Forward(t.xyz, t.features, t.grouping, with_pose);
-        const torch::Tensor bce = torch::binary_cross_entropy_with_logits(out.logit, t.label);
-        torch::Tensor loss = options.bce_weight * bce;
-        torch::Tensor rot, trans;
-        if (with_pose) {
-          rot = SymmetricRotationLoss(out.rotation6, t.rotation).mean();
-          trans = (out.translation - t.translation).pow(2).sum(1).mean();
-          loss = loss + options.rotation_weight * rot + options.translation_weight * trans;
-        }
-        (loss * (double(count) / double(batch_count))).backward();
-        sum_bce += bce.item<double>() * count;
-        if (with_pose) {
-          sum_rot += rot.item<double>() * count;
-          sum_trans += trans.item<double>() * count;
-        }
-        correct += ((out.logit.detach() >= 0).to(torch::kFloat32) == t.label).sum().item<double>();
-        m.samples += static_cast<int64_t>(count);
-        bar.Advance(count);
-      }
-      optimizer.step();
-    }
-    bar.Finish();
-    m.seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
-    m.samples_per_second = m.seconds > 0 ? m.samples / m.seconds : 0.0;
-    const double n = std::max<double>(1.0, m.samples);
-    m.bce = sum_bce / n;
-    m.rotation = sum_rot / n;
-    m.translation = sum_trans / n;
-    m.loss = options.bce_weight * m.bce + options.rotation_weight * m.rotation +
-             options.translation_weight * m.translation;
-    m.train_accuracy = correct / n;
-    RecalibrateBatchNorm(net, data, plan, sample_options, options, epoch, threads, device);
-    const int eval_micro = std::max(2, options.micro_batch);
-    const std::vector<double> scores = PredictHeldout(net, heldout, eval_micro, threads, device);
-    m.heldout = ComputeBinaryMetrics(scores, heldout_labels);
-    int64_t hard = 0, hard_rejected = 0;
-    for (size_t i = 0; i < scores.size(); ++i) {
-      if (!heldout_hard[i]) continue;
-      ++hard;
-      hard_rejected += scores[i] < 0.5;
-    }
-    m.heldout_hard_tnr = hard ? double(hard_rejected) / hard : 0.0;
-    history.push_back(m);
-    PrintEpoch(m, options.epochs);
-
-    CheckpointInfo info;
-    info.epoch = m.epoch;
-    info.history_json = HistoryToJson(history);
-    info.resume_key = resume_key;
-    WriteCheckpoint(CheckpointPath(options.output_dir, m.epoch), net, optimizer, info);
-    WriteModelFile(model_path, net, options_json, gripper.name, gripper.control_points);
-    WriteMetricsCsv(options.output_dir + "/metrics.csv", history);
-    WriteLearningCurve(options.output_dir + "/curve.png", history);
+    history.push_back(RunEpoch(run, net, optimizer, heldout, epoch));
+    PrintEpoch(history.back(), options.epochs);
+    WriteEpochFiles(options, outputs, net, optimizer, history);
   }
   summary.history = history;
-  summary.model_path = model_path;
+  summary.model_path = outputs.model_path;
   summary.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
   return summary;
