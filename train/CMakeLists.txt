@@ -20,7 +20,7 @@ gf_add_library(
     trainer.cc
     training_data.cc
   PUBLIC_LINK gf_core
-  PRIVATE_LINK ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
+  PRIVATE_LINK ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json spdlog::spdlog)
 # Torch's headers warn about their own code; include them as system headers.
 target_include_directories(gf_train SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 

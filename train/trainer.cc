@@ -9,6 +9,7 @@
 #include "train/model_file.h"
 #include "train/pointnet2.h"
 
+#include <spdlog/spdlog.h>
 #include <torch/torch.h>
 
 #include <chrono>
@@ -158,11 +159,13 @@ void RecalibrateBatchNorm(GraspEvaluatorNet& net,
   for (auto* bn : norms) bn->options.momentum(0.1);
 }
 
-void PrintEpoch(const EpochMetrics& m, int epochs) {
-  std::printf(
-      "epoch %d/%d  lr %.2e  loss %.4f (bce %.4f rot %.4f trans %.2e)  train acc %.3f  |  "
-      "held-out bal.acc %.3f  TPR %.3f  TNR %.3f (hard %.3f)  AUC %.3f  (%lld grasps)  %.0f "
-      "samples/s\n",
+void LogEpoch(const EpochMetrics& m, int epochs) {
+  spdlog::info(
+      "epoch {}/{}  lr {:.2e}  loss {:.4f} (bce {:.4f} rot {:.4f} trans {:.2e})  train acc {:.3f}  "
+      "|  "
+      "held-out bal.acc {:.3f}  TPR {:.3f}  TNR {:.3f} (hard {:.3f})  AUC {:.3f}  ({} grasps)  "
+      "{:.0f} "
+      "samples/s",
       m.epoch,
       epochs,
       m.lr,
@@ -178,7 +181,6 @@ void PrintEpoch(const EpochMetrics& m, int epochs) {
       m.heldout.roc_auc,
       static_cast<long long>(m.heldout.count),
       m.samples_per_second);
-  std::fflush(stdout);
 }
 
 // The run's fixed settings that every epoch uses.
@@ -252,7 +254,7 @@ std::vector<EpochMetrics> ResumeFromCheckpoint(const TrainOptions& options,
   }
   std::vector<EpochMetrics> history = HistoryFromJson(info.history_json, path);
   summary->resumed_from_epoch = info.epoch;
-  std::printf("resuming after epoch %d from %s\n", info.epoch, path.c_str());
+  spdlog::info("resuming after epoch {} from {}", info.epoch, path);
   return history;
 }
 
@@ -293,12 +295,12 @@ HeldoutSet PrepareHeldout(const RunSettings& run,
   for (const SampleRef& r : heldout_plan)
     heldout.hard.push_back(data.objects[r.object].hard[r.grasp]);
   summary->heldout_grasps = static_cast<int64_t>(heldout_plan.size());
-  std::printf(
-      "train: %d objects, %lld positives, %lld negatives; held-out (%s): %d objects, %zu grasps\n",
+  spdlog::info(
+      "train: {} objects, {} positives, {} negatives; held-out ({}): {} objects, {} grasps",
       summary->train_objects,
       static_cast<long long>(summary->train_positives),
       static_cast<long long>(summary->train_negatives),
-      eval_role.c_str(),
+      eval_role,
       summary->heldout_objects,
       heldout_plan.size());
   return heldout;
@@ -555,7 +557,7 @@ TrainSummary Train(const TrainingData& data,
   const HeldoutSet heldout = PrepareHeldout(run, eval_role, &summary);
   for (int epoch = static_cast<int>(history.size()); epoch < options.epochs; ++epoch) {
     history.push_back(RunEpoch(run, net, optimizer, heldout, epoch));
-    PrintEpoch(history.back(), options.epochs);
+    LogEpoch(history.back(), options.epochs);
     WriteEpochFiles(options, outputs, net, optimizer, history);
   }
   summary.history = history;
@@ -570,18 +572,19 @@ TrainSummary RunTrain(const TrainOptions& options) {
   const GripperModel gripper = LoadGripper(ResolveGripperPath(options.gripper));
   std::vector<std::string> skipped;
   const TrainingData data = LoadTrainingData(options.data, &skipped);
-  for (const std::string& s : skipped) std::fprintf(stderr, "skipped %s\n", s.c_str());
+  for (const std::string& s : skipped) spdlog::warn("skipped {}", s);
   TrainSummary summary = Train(data, options, gripper);
   summary.skipped_objects = skipped;
   WriteTrainSummary(options.output_dir + "/train_summary.json", summary, options.data.eval_split);
   if (!summary.history.empty()) {
     const EpochMetrics& last = summary.history.back();
-    std::printf(
-        "gf-train: %s after %d epochs: held-out (%s, %lld grasps of %d objects) balanced accuracy "
-        "%.3f, TPR %.3f, TNR %.3f (hard negatives %.3f), ROC-AUC %.3f; %.0f samples/s; %.1f s\n",
-        summary.model_path.c_str(),
+    spdlog::info(
+        "gf-train: {} after {} epochs: held-out ({}, {} grasps of {} objects) balanced accuracy "
+        "{:.3f}, TPR {:.3f}, TNR {:.3f} (hard negatives {:.3f}), ROC-AUC {:.3f}; {:.0f} samples/s; "
+        "{:.1f} s",
+        summary.model_path,
         last.epoch,
-        options.data.eval_split.c_str(),
+        options.data.eval_split,
         static_cast<long long>(summary.heldout_grasps),
         summary.heldout_objects,
         last.heldout.balanced_accuracy,
