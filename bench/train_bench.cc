@@ -8,6 +8,7 @@
 #include "core/parallel.h"
 #include "core/rng.h"
 #include "core/transform.h"
+#include "train/compute_threads.h"
 #include "train/fused_ops.h"
 #include "train/model_file.h"
 #include "train/pointnet2.h"
@@ -227,8 +228,7 @@ void BenchSize(const std::string& name,
 }
 
 int RunBench(const BenchOptions& bench) {
-  const int threads = ResolveThreadCount(bench.threads);
-  torch::set_num_threads(threads);
+  const int threads = SetComputeThreads(bench.threads);
   KeepFreedMemoryInProcess();  // as Train and StabilityEvaluator::Load do
   const GripperModel gripper = LoadGripper(ResolveGripperPath("franka_panda"));
   const double gemm = MeasureGemm(bench.gemm_size, bench.seconds);

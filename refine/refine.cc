@@ -14,6 +14,7 @@
 #include "refine/part_segmentation.h"
 #include "refine/refine_output.h"
 #include "refine/stability_classifier.h"
+#include "train/compute_threads.h"
 
 #include <spdlog/spdlog.h>
 
@@ -43,6 +44,7 @@ ClassifierStack BuildClassifiers(const RefineOptions& options,
   ClassifierStack stack;
   for (const std::string& name : options.classifiers) {
     if (name == "S") {
+      SetComputeThreads(options.threads);  // the network's libtorch and BLAS pools
       stack.Add(std::make_unique<StabilityClassifier>(
           options.model, gripper.name, cloud.points, options.stability));
     } else if (name == "E") {

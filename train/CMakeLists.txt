@@ -4,6 +4,7 @@ find_package(Torch REQUIRED)
 gf_add_library(
   NAME gf_train
   SRCS
+    compute_threads.cc
     fused_ops.cc
     grouped_mlp_folded.cc
     grouped_mlp_level.cc

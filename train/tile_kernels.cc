@@ -7,14 +7,6 @@ namespace gf {
 
 namespace {
 
-// GCC vector extensions: 16 floats (one AVX-512 register, two AVX2 ones, four SSE ones).
-typedef float V16 __attribute__((vector_size(64), aligned(4), may_alias));
-
-// Unaligned loads and stores (macros: a function returning a vector type would change the ABI
-// outside the AVX-512 clone).
-#define GF_LOAD16(p) (*reinterpret_cast<const V16*>(p))
-#define GF_STORE16(p, v) (*reinterpret_cast<V16*>(p) = (v))
-
 // The operands of one SmallGemm call (see train/tile_kernels.h).
 struct GemmOperands {
   const float* a;
@@ -26,20 +18,26 @@ struct GemmOperands {
   bool accumulate;
 };
 
-// Rows [i0, i0 + R) × columns [j0, j0 + 16·W) of C, all of k.
-template <int R, int W>
+// Rows [i0, i0 + R) × columns [j0, j0 + L·W) of C, all of k, with L-float vectors. R·W
+// accumulators, W loaded rows of B and a broadcast must fit the register file of the target the
+// caller is compiled for (32 registers with AVX-512, 16 with AVX2): spilled accumulators make the
+// kernel 20–40× slower.
+template <int L, int R, int W>
 __attribute__((always_inline)) inline void Block(int64_t i0,
                                                  int64_t j0,
                                                  int64_t k,
                                                  const GemmOperands& o) {
-  V16 acc[R][W];
+  // Declared here: a vector type passed as a template argument would lose its alignment of 4.
+  typedef float V __attribute__((vector_size(4 * L), aligned(4), may_alias));
+  V acc[R][W];
   for (int r = 0; r < R; ++r)
     for (int w = 0; w < W; ++w)
-      acc[r][w] = o.accumulate ? GF_LOAD16(o.c + (i0 + r) * o.ldc + j0 + 16 * w) : V16{};
+      acc[r][w] = o.accumulate ? *reinterpret_cast<const V*>(o.c + (i0 + r) * o.ldc + j0 + L * w)
+                               : V{};
   const float* ai = o.a + i0 * o.a_row;
   for (int64_t kk = 0; kk < k; ++kk) {
-    V16 bv[W];
-    for (int w = 0; w < W; ++w) bv[w] = GF_LOAD16(o.b + kk * o.ldb + j0 + 16 * w);
+    V bv[W];
+    for (int w = 0; w < W; ++w) bv[w] = *reinterpret_cast<const V*>(o.b + kk * o.ldb + j0 + L * w);
     const float* ak = ai + kk * o.a_col;
     for (int r = 0; r < R; ++r) {
       const float x = ak[r * o.a_row];
@@ -47,27 +45,54 @@ __attribute__((always_inline)) inline void Block(int64_t i0,
     }
   }
   for (int r = 0; r < R; ++r)
-    for (int w = 0; w < W; ++w) GF_STORE16(o.c + (i0 + r) * o.ldc + j0 + 16 * w, acc[r][w]);
+    for (int w = 0; w < W; ++w)
+      *reinterpret_cast<V*>(o.c + (i0 + r) * o.ldc + j0 + L * w) = acc[r][w];
 }
 
-// All rows of the 16·W columns from j0, in blocks of R rows.
-template <int W>
+// All rows of the L·W columns from j0, in blocks of R rows.
+template <int L, int R, int W>
 __attribute__((always_inline)) inline void Columns(int64_t m,
                                                    int64_t j0,
                                                    int64_t k,
                                                    const GemmOperands& o) {
-  constexpr int R = W == 2 ? 6 : 8;
   int64_t i = 0;
-  for (; i + R <= m; i += R) Block<R, W>(i, j0, k, o);
-  for (; i < m; ++i) Block<1, W>(i, j0, k, o);
+  for (; i + R <= m; i += R) Block<L, R, W>(i, j0, k, o);
+  for (; i < m; ++i) Block<L, 1, W>(i, j0, k, o);
 }
 
-// The first n columns (a multiple of 16).
-__attribute__((target_clones("avx512f", "avx2", "default"))) void GemmVector(
-    int64_t m, int64_t n, int64_t k, const GemmOperands& o) {
+// The first n columns (a multiple of 16), one version per instruction set: the blocking depends
+// on the vector width and the register count, so these are written out rather than cloned.
+__attribute__((target("avx512f"))) void GemmVectorAvx512(int64_t m,
+                                                         int64_t n,
+                                                         int64_t k,
+                                                         const GemmOperands& o) {
   int64_t j = 0;
-  for (; j + 32 <= n; j += 32) Columns<2>(m, j, k, o);
-  for (; j + 16 <= n; j += 16) Columns<1>(m, j, k, o);
+  for (; j + 32 <= n; j += 32) Columns<16, 6, 2>(m, j, k, o);
+  for (; j + 16 <= n; j += 16) Columns<16, 8, 1>(m, j, k, o);
+}
+
+__attribute__((target("avx2"))) void GemmVectorAvx2(int64_t m,
+                                                    int64_t n,
+                                                    int64_t k,
+                                                    const GemmOperands& o) {
+  for (int64_t j = 0; j + 16 <= n; j += 16) Columns<8, 6, 2>(m, j, k, o);
+}
+
+void GemmVectorBaseline(int64_t m, int64_t n, int64_t k, const GemmOperands& o) {
+  for (int64_t j = 0; j + 16 <= n; j += 16) Columns<8, 3, 2>(m, j, k, o);
+}
+
+void GemmVector(int64_t m, int64_t n, int64_t k, const GemmOperands& o) {
+  // Every version computes each element with the same operations in the same order, so the
+  // choice changes the speed only, never the bits.
+  static const bool avx512 = __builtin_cpu_supports("avx512f");
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx512)
+    GemmVectorAvx512(m, n, k, o);
+  else if (avx2)
+    GemmVectorAvx2(m, n, k, o);
+  else
+    GemmVectorBaseline(m, n, k, o);
 }
 
 }  // namespace
@@ -173,32 +198,36 @@ GF_CLONES void AddColumnSums(const float* __restrict x, int64_t rows, int64_t c,
   for (int64_t j = 0; j < c; ++j) acc[j] += sv[j];
 }
 
-// Running max (Greater) or min of 16 channels over the rows, with the first row reaching it,
+namespace {
+
+// Running max (Greater) or min of L channels over the rows, with the first row reaching it,
 // held in registers.
-template <bool Greater>
-__attribute__((always_inline)) inline void Extreme16(
+template <int L, bool Greater>
+__attribute__((always_inline)) inline void ExtremeLanes(
     const float* x, int64_t group, int64_t c, float* best, int32_t* which) {
-  typedef int32_t V16i __attribute__((vector_size(64), aligned(4), may_alias));
-  V16 b = GF_LOAD16(x);
-  V16i w = V16i{};
+  typedef float V __attribute__((vector_size(4 * L), aligned(4), may_alias));
+  typedef int32_t Vi __attribute__((vector_size(4 * L), aligned(4), may_alias));
+  V b = *reinterpret_cast<const V*>(x);
+  Vi w = Vi{};
   for (int64_t k = 1; k < group; ++k) {
-    const V16 v = GF_LOAD16(x + k * c);
-    const V16i take = Greater ? (v > b) : (v < b);
+    const V v = *reinterpret_cast<const V*>(x + k * c);
+    const Vi take = Greater ? (v > b) : (v < b);
     b = take ? v : b;
-    w = take ? V16i{} + static_cast<int32_t>(k) : w;
+    w = take ? Vi{} + static_cast<int32_t>(k) : w;
   }
-  GF_STORE16(best, b);
-  *reinterpret_cast<V16i*>(which) = w;
+  *reinterpret_cast<V*>(best) = b;
+  *reinterpret_cast<Vi*>(which) = w;
 }
 
-template <bool Greater>
+template <int L, bool Greater>
 __attribute__((always_inline)) inline void Extreme(const float* __restrict x,
                                                    int64_t group,
                                                    int64_t c,
                                                    float* __restrict best,
                                                    int32_t* __restrict which) {
   int64_t j0 = 0;
-  for (; j0 + 16 <= c; j0 += 16) Extreme16<Greater>(x + j0, group, c, best + j0, which + j0);
+  for (; j0 + L <= c; j0 += L)
+    ExtremeLanes<L, Greater>(x + j0, group, c, best + j0, which + j0);
   for (int64_t j = j0; j < c; ++j) {
     best[j] = x[j];
     which[j] = 0;
@@ -214,12 +243,40 @@ __attribute__((always_inline)) inline void Extreme(const float* __restrict x,
   }
 }
 
-GF_CLONES void GroupArgMax(const float* x, int64_t group, int64_t c, float* best, int32_t* which) {
-  Extreme<true>(x, group, c, best, which);
+// As GemmVector: the lane count follows the instruction set (a 16-lane compare on AVX2 is
+// scalarised); a max or min is exact, so every version gives the same result.
+template <bool Greater>
+__attribute__((target("avx512f"))) void ExtremeAvx512(
+    const float* x, int64_t group, int64_t c, float* best, int32_t* which) {
+  Extreme<16, Greater>(x, group, c, best, which);
 }
 
-GF_CLONES void GroupArgMin(const float* x, int64_t group, int64_t c, float* best, int32_t* which) {
-  Extreme<false>(x, group, c, best, which);
+template <bool Greater>
+__attribute__((target("avx2"))) void ExtremeAvx2(
+    const float* x, int64_t group, int64_t c, float* best, int32_t* which) {
+  Extreme<8, Greater>(x, group, c, best, which);
+}
+
+template <bool Greater>
+void ExtremeDispatch(const float* x, int64_t group, int64_t c, float* best, int32_t* which) {
+  static const bool avx512 = __builtin_cpu_supports("avx512f");
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx512)
+    ExtremeAvx512<Greater>(x, group, c, best, which);
+  else if (avx2)
+    ExtremeAvx2<Greater>(x, group, c, best, which);
+  else
+    Extreme<4, Greater>(x, group, c, best, which);
+}
+
+}  // namespace
+
+void GroupArgMax(const float* x, int64_t group, int64_t c, float* best, int32_t* which) {
+  ExtremeDispatch<true>(x, group, c, best, which);
+}
+
+void GroupArgMin(const float* x, int64_t group, int64_t c, float* best, int32_t* which) {
+  ExtremeDispatch<false>(x, group, c, best, which);
 }
 
 void GroupExtremes(const float* x,

@@ -7,7 +7,9 @@
 //
 // Every output element is one sum in a fixed order (multiply, then add: no fused multiply-add),
 // vectorised across channels only, so results do not depend on the tiling, the vector width or
-// the machine; the AVX-512 / AVX2 / baseline versions are chosen at run time (target_clones).
+// the machine; the AVX-512 / AVX2 / baseline versions are chosen at run time (the GEMM and the
+// max/min pools pick their vector width and register blocking per instruction set, the
+// elementwise passes are target_clones).
 #pragma once
 
 #include <cstdint>

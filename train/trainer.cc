@@ -5,6 +5,7 @@
 #include "core/gripper.h"
 #include "core/parallel.h"
 #include "core/progress.h"
+#include "train/compute_threads.h"
 #include "train/fused_ops.h"
 #include "train/model_file.h"
 #include "train/pointnet2.h"
@@ -529,8 +530,7 @@ TrainSummary Train(const TrainingData& data,
   options.Check();
   KeepFreedMemoryInProcess();
   const auto start_time = std::chrono::steady_clock::now();
-  const int threads = ResolveThreadCount(options.threads);
-  torch::set_num_threads(threads);
+  const int threads = SetComputeThreads(options.threads);
   if (options.device == "cuda" && !torch::cuda::is_available()) {
     throw OptionError("option 'device': cuda requested but this libtorch has no usable CUDA");
   }

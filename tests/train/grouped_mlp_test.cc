@@ -34,6 +34,59 @@ TEST(SmallGemm, MatchesMatmulForPlainAndTransposedOperands) {
   }
 }
 
+// Every output element is the in-order sum of products (multiply, then add), whatever the
+// machine's vector width and the kernel's blocking of rows and columns: equal bits, not close.
+TEST(SmallGemm, EqualsTheInOrderSumBitForBitForEveryBlockingRemainder) {
+  torch::manual_seed(3);
+  for (const int64_t m : {1, 5, 6, 7, 13, 48})
+    for (const int64_t n : {3, 8, 16, 24, 32, 40, 48, 80})
+      for (const bool accumulate : {false, true}) {
+        const int64_t k = 9;
+        const torch::Tensor a = torch::randn({m, k}), b = torch::randn({k, n}),
+                            c0 = torch::randn({m, n});
+        torch::Tensor c = c0.clone();
+        SmallGemm(m, n, k, a.data_ptr<float>(), k, 1, b.data_ptr<float>(), n,
+                  c.data_ptr<float>(), n, accumulate);
+        const float* pa = a.data_ptr<float>();
+        const float* pb = b.data_ptr<float>();
+        int64_t differing = 0;
+        for (int64_t i = 0; i < m; ++i)
+          for (int64_t j = 0; j < n; ++j) {
+            float s = accumulate ? c0.data_ptr<float>()[i * n + j] : 0.0f;
+            for (int64_t kk = 0; kk < k; ++kk) s = s + pa[i * k + kk] * pb[kk * n + j];
+            differing += s != c.data_ptr<float>()[i * n + j];
+          }
+        EXPECT_EQ(differing, 0) << "m " << m << " n " << n << " accumulate " << accumulate;
+      }
+}
+
+TEST(GroupExtremes, FindTheFirstRowReachingTheMaximumAndMinimumOfEveryChannel) {
+  torch::manual_seed(4);
+  for (const int64_t c : {3, 4, 8, 12, 16, 24, 40}) {
+    const int64_t group = 11;
+    // Few distinct values, so ties occur and the first row must win.
+    const torch::Tensor x = torch::randint(0, 4, {group, c}).to(torch::kFloat32).contiguous();
+    const float* px = x.data_ptr<float>();
+    std::vector<float> hi(c), lo(c), max_only(c);
+    std::vector<int32_t> arg_hi(c), arg_lo(c), arg_max_only(c);
+    GroupExtremes(px, group, c, hi.data(), arg_hi.data(), lo.data(), arg_lo.data());
+    GroupArgMax(px, group, c, max_only.data(), arg_max_only.data());
+    for (int64_t j = 0; j < c; ++j) {
+      int32_t first_hi = 0, first_lo = 0;
+      for (int32_t r = 1; r < group; ++r) {
+        if (px[r * c + j] > px[first_hi * c + j]) first_hi = r;
+        if (px[r * c + j] < px[first_lo * c + j]) first_lo = r;
+      }
+      EXPECT_EQ(arg_hi[j], first_hi) << "c " << c << " channel " << j;
+      EXPECT_EQ(arg_lo[j], first_lo) << "c " << c << " channel " << j;
+      EXPECT_EQ(arg_max_only[j], first_hi) << "c " << c << " channel " << j;
+      EXPECT_EQ(hi[j], px[first_hi * c + j]);
+      EXPECT_EQ(lo[j], px[first_lo * c + j]);
+      EXPECT_EQ(max_only[j], hi[j]);
+    }
+  }
+}
+
 struct LevelCase {
   std::vector<int64_t> widths;
   int64_t clouds, points, groups_per_cloud, group;
