@@ -76,10 +76,12 @@ $(RUNS)/models/standard/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done
 	  $(DEMO_TRAIN_FLAGS)
 	touch $@
 
-# Refinement and the comparisons on the held-out objects (gf-evaluate calls gf-refine's RunRefine).
-# gpd,uniform: the GPD-style sampler finds no grasp on some thin-walled clouds (bowls). 10 grasps per
-# object keep the demo within 10 minutes (the smoothed S gradient costs 13 forward passes a step).
-DEMO_EVAL_FLAGS ?= --grasps 10 --steps 30 --sampler gpd,uniform
+# Both evaluation protocols on the held-out objects (gf-evaluate calls gf-refine's RunRefine): sim
+# (10 base grasps per object refined by every method) and robot (2 placements per object in resting
+# poses, the top 5 of 200 samples by S refined). Sized to keep the demo within 10 minutes (the
+# smoothed S gradient costs 13 forward passes a step).
+DEMO_EVAL_FLAGS ?= --grasps 10 --steps 30 --samplers gpd+uniform --placements 2 --robot_top 5 \
+  --robot_steps 30
 $(RUNS)/report/report.md: $(RUNS)/models/robust/.done $(RUNS)/models/standard/.done
 	$(BIN)/gf-evaluate --objects $(RUNS)/objects --observations $(RUNS)/observations \
 	  --model $(RUNS)/models/robust --standard_model $(RUNS)/models/standard \
@@ -100,7 +102,7 @@ demo: report
 # Run with -j2: the two classifiers then train side by side, one thread each.
 STUDY_VARS = RUNS=runs/study DEMO_PER_CATEGORY=8 DEMO_ANTIPODAL=3000 DEMO_RANDOM=600 \
   DEMO_MINE_PARENTS=200 DEMO_TRAIN_FLAGS="--threads 1 --epochs 8 --epoch_samples 24000" \
-  DEMO_EVAL_FLAGS="--grasps 40 --steps 30 --sampler gpd,uniform"
+  DEMO_EVAL_FLAGS="--grasps 20 --steps 30 --samplers gpd+uniform,antipodal --placements 2"
 study:
 	$(MAKE) demo $(STUDY_VARS)
 

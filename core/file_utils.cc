@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <atomic>
 #include <cctype>
 #include <filesystem>
@@ -83,6 +84,19 @@ std::string LowerExtension(const std::string& path) {
     return static_cast<char>(std::tolower(c));
   });
   return ext;
+}
+
+std::string ResolveConfigFile(const std::string& folder,
+                              const std::string& name_or_path,
+                              const std::string& extension) {
+  const bool is_path = name_or_path.size() > extension.size() &&
+                       name_or_path.compare(name_or_path.size() - extension.size(),
+                                            extension.size(),
+                                            extension) == 0;
+  if (is_path) return name_or_path;
+  const char* env = std::getenv("GRASPFLOW_CONFIG_DIR");
+  const std::string dir = env != nullptr && *env != '\0' ? env : GF_CONFIG_DIR;
+  return dir + "/" + folder + "/" + name_or_path + extension;
 }
 
 }  // namespace gf

@@ -40,4 +40,12 @@ bool FileExists(const std::string& path);
 // Lower-case extension without the dot ("obj" for "a/b.OBJ"); "" when there is none.
 std::string LowerExtension(const std::string& path);
 
+// A shipped config by name: ("grippers", "franka_panda", ".json") →
+// <config dir>/grippers/franka_panda.json, where the config dir is $GRASPFLOW_CONFIG_DIR if set,
+// else the source tree's configs/ (compiled in). A name that already ends in `extension` is a path
+// and is returned as is.
+std::string ResolveConfigFile(const std::string& folder,
+                              const std::string& name_or_path,
+                              const std::string& extension);
+
 }  // namespace gf

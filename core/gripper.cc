@@ -1,5 +1,6 @@
 #include "core/gripper.h"
 
+#include "core/file_utils.h"
 #include "core/json_utils.h"
 #include "core/transform.h"
 
@@ -167,15 +168,8 @@ GripperModel LoadGripper(const std::string& path) {
   return g;
 }
 
-std::string DefaultGripperDir() {
-  const char* env = std::getenv("GRASPFLOW_CONFIG_DIR");
-  return std::string(env != nullptr && *env != '\0' ? env : GF_CONFIG_DIR) + "/grippers";
-}
-
 std::string ResolveGripperPath(const std::string& name_or_path) {
-  const bool is_path =
-      name_or_path.size() > 5 && name_or_path.compare(name_or_path.size() - 5, 5, ".json") == 0;
-  return is_path ? name_or_path : DefaultGripperDir() + "/" + name_or_path + ".json";
+  return ResolveConfigFile("grippers", name_or_path, ".json");
 }
 
 Eigen::Matrix4d GraspFromClosingAxis(const Eigen::Vector3d& center,

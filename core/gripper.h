@@ -65,11 +65,8 @@ struct GripperModel {
 // Loads and checks a gripper file; throws InputError naming the file and field.
 GripperModel LoadGripper(const std::string& path);
 
-// The folder of shipped gripper configs: $GRASPFLOW_CONFIG_DIR/grippers if set, else the source
-// tree's configs/grippers (compiled in).
-std::string DefaultGripperDir();
-// Resolves "franka_panda" to <DefaultGripperDir()>/franka_panda.json; a path ending in .json is
-// used as is.
+// Resolves "franka_panda" to the shipped configs/grippers/franka_panda.json (core/file_utils.h,
+// ResolveConfigFile); a path ending in .json is used as is.
 std::string ResolveGripperPath(const std::string& name_or_path);
 
 // The grasp frame whose fingers close along `closing_axis` (object frame, any sign) around

@@ -3,6 +3,7 @@
 #include "core/transform.h"
 
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 namespace gf {
@@ -24,6 +25,20 @@ uint64_t HashString(std::string_view text) {
   for (const char c : text) {
     hash ^= static_cast<unsigned char>(c);
     hash *= 0x100000001b3ull;
+  }
+  return hash;
+}
+
+uint64_t HashPose(const Eigen::Matrix4d& pose) {
+  uint64_t hash = 0xcbf29ce484222325ull;
+  for (int i = 0; i < 16; ++i) {
+    uint64_t bits;
+    const double value = pose.data()[i];
+    std::memcpy(&bits, &value, sizeof(bits));
+    for (int byte = 0; byte < 8; ++byte) {
+      hash ^= (bits >> (8 * byte)) & 0xffu;
+      hash *= 0x100000001b3ull;
+    }
   }
   return hash;
 }

@@ -26,23 +26,6 @@
 namespace gf {
 namespace {
 
-// The scene of `options.scene` with the object at a random pose on the table; written to `path`
-// so that refine (through --scene) and the judge see the same table.
-Scene WriteObjectScene(const EvaluateOptions& options,
-                       const std::string& object_id,
-                       const std::string& path) {
-  nlohmann::json json = ReadJsonFile(ResolveScenePath(options.execution.scene));
-  Rng rng(options.flow.seed, HashString(object_id + "/table_pose"));
-  const double x = rng.Uniform(options.table_x_min, options.table_x_max);
-  const double y = rng.Uniform(options.table_y_min, options.table_y_max);
-  const double yaw = rng.Uniform(-kPi, kPi);
-  json["name"] = json.value("name", std::string("scene")) + "/" + object_id;
-  json["object"] = {
-      {"frame", "T_world_obj"}, {"translation", {x, y, 0.0}}, {"rpy", {0.0, 0.0, yaw}}};
-  WriteJsonFile(path, json);
-  return LoadScene(path);
-}
-
 // renders/<id>.png: Base's top grasps beside those of the most complete GraspFlow method run.
 std::string RenderObject(const EvaluateOptions& options,
                          const std::string& cloud_path,
@@ -81,53 +64,94 @@ const std::vector<std::string>& KnownMethods() {
   return names;
 }
 
-// One method on one object: its grasps from RunRefine (Base: the sampler's, ranked by S; the
-// others: Base's, refined), each judged. Returns the ranked poses; appends the judged rows.
+// One refinement setting of an object: a protocol, a base sampler and a placement.
+struct Setting {
+  std::string protocol;
+  std::string sampler;  // a chain joined by '+'
+  Placement placement;
+  int base_count = 0;  // grasps the sampler draws
+  int top = 0;         // Base keeps the best `top` by S (0: all)
+  EvaluateOptions options;  // with the protocol's step count
+};
+
+std::string SettingFolder(const EvaluateOptions& options, const Setting& setting) {
+  std::string sampler = setting.sampler;
+  std::replace(sampler.begin(), sampler.end(), '+', '_');
+  return options.output_dir + "/refined/" + setting.protocol + "/" + sampler + "/p" +
+         std::to_string(setting.placement.index);
+}
+
+// One method in one setting: its grasps from RunRefine (Base: the sampler's, ranked by S; the
+// others: Base's, refined), each judged. Returns the ranked poses; appends the judged rows, whose
+// initial_index is always the sampler's index of the base grasp (Base's file holds Base's ranked
+// grasps, so a method's index into it goes through `base_indices`, Base's rows' indices in rank
+// order, which the Base call fills).
 std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
                                             const ObjectRecord& record,
-                                            const EvaluateOptions& options,
-                                            const std::string& cloud,
-                                            const std::string& scene_path,
+                                            const Setting& setting,
                                             const std::string& avoid_part,
                                             GraspJudge* judge,
+                                            std::vector<int>* base_indices,
                                             std::vector<OutcomeRow>* rows) {
   const std::string& id = record.id;
-  RefineOptions r = MethodRefineOptions(method, options);
-  r.cloud = cloud;
+  const std::string folder = SettingFolder(setting.options, setting);
+  RefineOptions r = MethodRefineOptions(method, setting.options);
+  r.cloud = setting.placement.cloud_path;
   r.category = record.category;
-  r.execution.scene = scene_path;
-  r.out = options.output_dir + "/refined/" + method + "/" + id + ".h5";
-  if (method != "Base") r.grasps = options.output_dir + "/refined/Base/" + id + ".h5";
+  r.execution.scene = setting.placement.scene_path;
+  r.sampler.sampler = setting.sampler;
+  std::replace(r.sampler.sampler.begin(), r.sampler.sampler.end(), '+', ',');
+  r.sampler.count = setting.base_count;
+  r.out = folder + "/" + method + "/" + id + ".h5";
+  if (method == "Base") {
+    r.top = setting.top;
+  } else {
+    r.grasps = folder + "/Base/" + id + ".h5";
+  }
   // H needs a part to avoid; on other objects S+E+H is S+E (the paper reports handovers on
   // hammers and spatulas only).
   if (avoid_part.empty()) {
     r.classifiers.erase(std::remove(r.classifiers.begin(), r.classifiers.end(), "H"),
                         r.classifiers.end());
   }
-  CreateDirectories(options.output_dir + "/refined/" + method);
+  CreateDirectories(folder + "/" + method);
   const RefineSummary refined = RunRefine(r);
   std::vector<Eigen::Matrix4d> poses;
   for (const RefinedGrasp& g : refined.ranked) poses.push_back(g.T_obj_grasp);
+  if (method == "Base") {
+    base_indices->clear();
+    for (const RefinedGrasp& g : refined.ranked) base_indices->push_back(g.initial_index);
+  }
   const std::vector<GraspOutcome> outcomes = judge->Judge(poses);
   for (size_t k = 0; k < outcomes.size(); ++k) {
+    const GraspOutcome& o = outcomes[k];
     OutcomeRow row;
+    row.protocol = setting.protocol;
+    row.sampler = setting.sampler;
+    row.placement = setting.placement.index;
     row.object_id = id;
     row.category = record.category;
     row.method = method;
     row.rank = static_cast<int>(k);
-    row.initial_index = refined.ranked[k].initial_index;
+    row.initial_index = method == "Base" ? refined.ranked[k].initial_index
+                                         : base_indices->at(refined.ranked[k].initial_index);
     row.p = refined.ranked[k].p;
-    row.stable = outcomes[k].stable;
-    row.executable = outcomes[k].executable;
-    row.away_from_part = outcomes[k].away_from_part;
+    row.stable = o.stable;
+    row.hold_fraction = o.hold_fraction;
+    row.stable_second = o.stable_second;
+    row.executable = o.executable;
+    row.verdict = JudgeVerdictName(o.verdict);
+    row.manipulability = o.manipulability;
+    row.e_executable = o.e_executable;
+    row.away_from_part = o.away_from_part;
     row.has_part = judge->has_avoid_part();
     rows->push_back(row);
   }
   return poses;
 }
 
-// One object: placed on the table, every method run and judged; its rows are added to the summary
-// only when all methods succeeded, so a failed object leaves no partial rows.
+// One object: every setting of both protocols run and judged; its rows are added to the summary
+// only when all of them succeeded, so a failed object leaves no partial rows.
 void EvaluateObject(const ObjectRecord& record,
                     const EvaluateOptions& options,
                     const GripperModel& gripper,
@@ -136,9 +160,6 @@ void EvaluateObject(const ObjectRecord& record,
   const std::string& id = record.id;
   const std::string cloud = options.observations_dir + "/" + id + ".h5";
   if (!FileExists(cloud)) throw InputError(cloud + ": no observation file for the object");
-  const std::string scene_path = options.output_dir + "/scenes/" + id + ".json";
-  CreateDirectories(options.output_dir + "/scenes");
-  const Scene scene = WriteObjectScene(options, id, scene_path);
   const std::string part = options.handover.PartFor(record.category);
   ObjectLabelerOptions labeler;
   labeler.sim = options.sim;
@@ -146,19 +167,61 @@ void EvaluateObject(const ObjectRecord& record,
   labeler.hull_cache_dir = options.output_dir + "/.cache";
   ExecutionOptions execution = options.execution;
   execution.threads = ResolveThreadCount(options.threads);
-  GraspJudge judge(record, options.objects_dir, gripper, labeler, scene, execution, part);
+  GraspJudgeOptions judge_options = options.judge;
+  judge_options.seed = options.flow.seed;
+  GraspJudge judge(record, options.objects_dir, gripper, labeler, execution, judge_options, part);
+  const auto has = [&](const char* protocol) {
+    return std::find(options.protocols.begin(), options.protocols.end(), protocol) !=
+           options.protocols.end();
+  };
 
   std::vector<OutcomeRow> object_rows;
-  std::map<std::string, std::vector<Eigen::Matrix4d>> ranked_poses;
-  for (const std::string& method : summary->methods) {
-    ranked_poses[method] =
-        RefineAndJudge(method, record, options, cloud, scene_path, part, &judge, &object_rows);
-    progress->Advance();
+  std::map<std::string, std::vector<Eigen::Matrix4d>> shown;  // the first sim setting's grasps
+  if (has("sim")) {
+    PlacementOptions upright = options.placement;
+    upright.resting_poses = false;  // the object in its own frame, the dataset's cloud
+    Setting setting;
+    setting.protocol = "sim";
+    setting.placement = MakePlacement(upright, options.execution.scene, record, judge.mesh(), cloud,
+                                      "sim", 0, options.flow.seed, options.output_dir);
+    setting.base_count = options.grasps;
+    setting.options = options;
+    judge.Place(setting.placement.scene);
+    for (const std::string& sampler : options.samplers) {
+      setting.sampler = sampler;
+      std::vector<int> base_indices;
+      for (const std::string& method : summary->methods) {
+        std::vector<Eigen::Matrix4d> poses =
+            RefineAndJudge(method, record, setting, part, &judge, &base_indices, &object_rows);
+        if (sampler == options.samplers.front()) shown[method] = std::move(poses);
+        progress->Advance();
+      }
+    }
+  }
+  if (has("robot")) {
+    Setting setting;
+    setting.protocol = "robot";
+    setting.sampler = options.robot_sampler;
+    setting.base_count = options.robot_samples;
+    setting.top = options.robot_top;
+    setting.options = options;
+    setting.options.flow.steps = options.robot_steps;
+    for (int k = 0; k < options.placements; ++k) {
+      setting.placement = MakePlacement(options.placement, options.execution.scene, record,
+                                        judge.mesh(), cloud, "robot", k, options.flow.seed,
+                                        options.output_dir);
+      judge.Place(setting.placement.scene);
+      std::vector<int> base_indices;
+      for (const std::string& method : summary->robot_methods) {
+        RefineAndJudge(method, record, setting, part, &judge, &base_indices, &object_rows);
+        progress->Advance();
+      }
+    }
   }
   summary->rows.insert(summary->rows.end(), object_rows.begin(), object_rows.end());
-  if (options.render_grasps > 0) {
-    const std::string shown = RenderObject(options, cloud, gripper, ranked_poses, id);
-    if (!shown.empty()) summary->renders.push_back(shown);
+  if (options.render_grasps > 0 && !shown.empty()) {
+    const std::string drawn = RenderObject(options, cloud, gripper, shown, id);
+    if (!drawn.empty()) summary->renders.push_back(drawn);
   }
 }
 
@@ -210,18 +273,42 @@ void EvaluateOptions::Check() const {
   CheckOption(!output_dir.empty(), "output", "an output folder");
   CheckOption(
       split.empty() || split == "train" || split == "test", "split", "\"\", \"train\" or \"test\"");
-  for (const std::string& m : methods) {
-    CheckOption(
-        std::find(KnownMethods().begin(), KnownMethods().end(), m) != KnownMethods().end(),
-        "methods",
-        "names among Base, S, S+E, S+E+H, S-logD, MH, GraspNet, S-standard; got '" + m + "'");
+  CheckOption(!protocols.empty(), "protocol", "sim, robot or both");
+  for (const std::string& p : protocols) {
+    CheckOption(p == "sim" || p == "robot", "protocol", "names among sim, robot; got '" + p + "'");
   }
+  const auto check_methods = [](const std::vector<std::string>& names, const char* field) {
+    for (const std::string& m : names) {
+      CheckOption(
+          std::find(KnownMethods().begin(), KnownMethods().end(), m) != KnownMethods().end(),
+          field,
+          "names among Base, S, S+E, S+E+H, S-logD, MH, GraspNet, S-standard; got '" + m + "'");
+    }
+  };
+  check_methods(methods, "methods");
+  check_methods(robot_methods, "robot_methods");
+  CheckOption(!samplers.empty(), "samplers", "at least one base sampler (e.g. gpd+uniform)");
+  for (const std::string& chain : samplers) {
+    CheckOption(!chain.empty() && chain.find(',') == std::string::npos,
+                "samplers",
+                "sampler chains joined by '+' (gpd+uniform), separated by ','; got '" + chain + "'");
+  }
+  CheckOption(!robot_sampler.empty(), "robot_sampler", "a sampler chain (e.g. gpd+uniform)");
+  CheckOption(sampler.sampler == SamplerOptions{}.sampler,
+              "sampler",
+              "not used by gf-evaluate: choose the base samplers with --samplers (sim) and "
+              "--robot_sampler (robot)");
   CheckOption(grasps >= 1, "grasps", "at least 1 base grasp per object");
+  CheckOption(placements >= 1, "placements", "at least 1 placement per object");
+  CheckOption(robot_samples >= 1, "robot_samples", "at least 1 sample per placement");
+  CheckOption(robot_top >= 1 && robot_top <= robot_samples,
+              "robot_top",
+              "1 to robot_samples grasps kept by S");
+  CheckOption(robot_steps >= 1, "robot_steps", "at least 1 flow step");
   CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
   CheckOption(render_grasps >= 0, "render_grasps", "a count >= 0 (0: no renders)");
-  CheckOption(table_x_min <= table_x_max && table_y_min <= table_y_max,
-              "table_x_min",
-              "min <= max for the object's table position");
+  placement.Check();
+  judge.Check();
   sim.Check();
   flow.Check();
   sampler.Check();
@@ -238,15 +325,21 @@ void EvaluateOptions::Register(OptionRegistry* r) {
   r->Add("output", &output_dir, "report folder");
   r->Add("split", &split, "objects evaluated: test, train or '' (all)");
   r->Add("object_ids", &object_ids, "only these objects (empty: the whole split)");
-  r->Add("methods", &methods, "methods compared with Base: S,S+E,S+E+H,S-logD,MH,GraspNet,...");
-  r->Add("grasps", &grasps, "base grasps per object (every one is refined)");
+  r->Add("protocol", &protocols, "protocols run: sim (Fig. 3), robot (Fig. 4, Table I) or both");
+  r->Add("samplers", &samplers, "sim: base samplers, chains joined by '+' (gpd+uniform,antipodal)");
+  r->Add("methods", &methods, "sim: methods compared with Base: S,S+E,S+E+H,S-logD,MH,GraspNet,...");
+  r->Add("grasps", &grasps, "sim: base grasps per object and sampler (every one is refined)");
+  r->Add("placements", &placements, "robot: table placements per object");
+  r->Add("robot_sampler", &robot_sampler, "robot: the base sampler chain");
+  r->Add("robot_samples", &robot_samples, "robot: grasps sampled per placement");
+  r->Add("robot_top", &robot_top, "robot: the best K by S are Base and are refined");
+  r->Add("robot_steps", &robot_steps, "robot: flow steps (the paper: 50)");
+  r->Add("robot_methods", &robot_methods, "robot: methods compared with Base");
   r->Add("threads", &threads, "worker threads (0: all cores)");
   r->Add("render_grasps", &render_grasps, "top grasps drawn per method in renders/<id>.png");
   r->Add("progress", &progress, "show a progress bar");
-  r->Add("table_x_min", &table_x_min, "object position on the table, world x range, m");
-  r->Add("table_x_max", &table_x_max, "object position on the table, world x range, m");
-  r->Add("table_y_min", &table_y_min, "object position on the table, world y range, m");
-  r->Add("table_y_max", &table_y_max, "object position on the table, world y range, m");
+  placement.Register(r);
+  judge.Register(r);
   sim.Register(r);
   flow.Register(r);
   sampler.Register(r);
@@ -268,21 +361,49 @@ EvaluateSummary RunEvaluate(const EvaluateOptions& options) {
   spec.resume = false;  // the report needs every object's rows
   const ObjectBatch batch(spec);
 
-  EvaluateSummary summary;
-  summary.methods = {"Base"};
-  for (const std::string& m : options.methods) {
-    if (m == "Base") continue;
-    if (m == "S-standard" && options.standard_model.empty()) {
-      spdlog::warn("evaluate: no --standard_model; S-standard is skipped");
-      continue;
+  const auto with_base = [&](const std::vector<std::string>& methods) {
+    std::vector<std::string> run = {"Base"};
+    for (const std::string& m : methods) {
+      if (m == "Base") continue;
+      if (m == "S-standard" && options.standard_model.empty()) {
+        spdlog::warn("evaluate: no --standard_model; S-standard is skipped");
+        continue;
+      }
+      run.push_back(m);
     }
-    summary.methods.push_back(m);
+    return run;
+  };
+  const auto has = [&](const char* protocol) {
+    return std::find(options.protocols.begin(), options.protocols.end(), protocol) !=
+           options.protocols.end();
+  };
+  EvaluateSummary summary;
+  size_t steps_per_object = 0;
+  if (has("sim")) {
+    summary.methods = with_base(options.methods);
+    steps_per_object += options.samplers.size() * summary.methods.size();
+    spdlog::info("evaluate: sim protocol, {} base grasps per object from each of {}; methods {}",
+                 options.grasps,
+                 fmt::join(options.samplers, ", "),
+                 fmt::join(summary.methods, ", "));
   }
-  spdlog::info("evaluate: {} objects, {} base grasps each, methods {}",
+  if (has("robot")) {
+    summary.robot_methods = with_base(options.robot_methods);
+    steps_per_object += options.placements * summary.robot_methods.size();
+    spdlog::info("evaluate: robot protocol, {} placements per object, top {} of {} samples ({}), "
+                 "{} steps; methods {}",
+                 options.placements,
+                 options.robot_top,
+                 options.robot_samples,
+                 options.robot_sampler,
+                 options.robot_steps,
+                 fmt::join(summary.robot_methods, ", "));
+  }
+  spdlog::info("evaluate: {} objects; stable by a vote of {} trials{}",
                batch.selected().size(),
-               options.grasps,
-               fmt::join(summary.methods, ", "));
-  ProgressBar progress("evaluate", batch.todo().size() * summary.methods.size(), options.progress);
+               options.judge.votes,
+               options.judge.self_agreement ? ", each grasp voted on twice" : "");
+  ProgressBar progress("evaluate", batch.todo().size() * steps_per_object, options.progress);
   summary.objects = batch.Run(
       [&](const ObjectRecord& record) {
         EvaluateObject(record, options, gripper, &progress, &summary);

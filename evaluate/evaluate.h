@@ -1,22 +1,26 @@
-// RunEvaluate (gf-evaluate): the paper's comparisons, in this project's simulator, on held-out
-// objects.
+// RunEvaluate (gf-evaluate): the paper's two protocols, in this project's simulator, on held-out
+// objects (docs/evaluate.md).
 //
-// Per object of the chosen split: its first rendered cloud is the observation; the object is put
-// on the table at a random pose in front of the robot (keyed by seed and object id, saved as
-// <output>/scenes/<id>.json); the base sampler draws `grasps` initial grasps (<output>/refined/
-// Base/<id>.h5). Every method then refines those same grasps with gf-refine's RunRefine
-// (<output>/refined/<method>/<id>.h5), and every set, Base included, is judged by the ground truth
-// (evaluate/grasp_judge.h): the datagen trial, the exact IK search and the mesh's part labels.
-// The results go to <output>/outcomes.csv (one line per judged grasp) and the tables and figures
-// of evaluate/report.h.
+// - sim (the paper's Fig. 3): the object on the table in its own frame at a random position and
+//   yaw; its first rendered cloud is the observation. Each base sampler of `samplers` draws
+//   `grasps` grasps (Base, ranked by S), and every method of `methods` refines those same grasps.
+// - robot (Fig. 4 and Table I): `placements` placements per object at random table poses in stable
+//   resting poses (evaluate/placements.h), each with the cloud its cameras see; per placement the
+//   sampler draws `robot_samples`, the best `robot_top` by S are Base, and `robot_methods` refine
+//   them with `robot_steps` steps. Success is stable and executable; grasps are tried in rank
+//   order until the first success.
+// Every grasp is judged by the ground truth (evaluate/grasp_judge.h: a vote of Bullet trials, the
+// KDL/FCL execution judge and the mesh's part labels), written to <output>/outcomes.csv, and the
+// report (evaluate/report.h) is computed from those rows only.
 //
-// Methods are named (docs/evaluate.md): Base (no refinement, ranked by S), S, S+E, S+E+H
-// (GraspFlow, KL), S-logD, MH and GraspNet (baselines at equal compute: the flow's steps), and
-// S-standard (GraspFlow S with the standard classifier instead of the robust one).
+// Files: <output>/scenes/<id>_<protocol>_p<k>.json, <output>/observations/<id>_robot_p<k>.h5,
+// <output>/refined/<protocol>/<sampler>/p<k>/<method>/<id>.h5.
 #pragma once
 
 #include "core/batch_report.h"
 #include "datagen/grasp_labeler.h"
+#include "evaluate/grasp_judge.h"
+#include "evaluate/placements.h"
 #include "refine/refine.h"
 
 #include <cstdint>
@@ -36,20 +40,28 @@ struct EvaluateOptions {
   std::string output_dir = "report";
   std::string split = "test";           // objects evaluated ("" : all)
   std::vector<std::string> object_ids;  // only these (empty: the whole split)
+  std::vector<std::string> protocols = {"sim", "robot"};
+  // sim: base samplers, each a chain joined by '+' ("gpd+uniform": uniform fills what gpd misses).
+  std::vector<std::string> samplers = {"gpd+uniform", "antipodal"};
   std::vector<std::string> methods = {
       "S", "S+E", "S+E+H", "S-logD", "MH", "GraspNet", "S-standard"};
-  int grasps = 50;        // base grasps per object (all refined)
+  int grasps = 50;  // sim: base grasps per object and sampler (all refined)
+  // robot: the paper's real-robot setting.
+  int placements = 3;
+  std::string robot_sampler = "gpd+uniform";
+  int robot_samples = 200;
+  int robot_top = 10;
+  int robot_steps = 50;
+  std::vector<std::string> robot_methods = {"S", "S+E", "S+E+H"};
   int threads = 0;        // 0: all cores
   int render_grasps = 5;  // top grasps drawn per panel in renders/<id>.png (0: no renders)
   bool progress = true;
-  // Object pose on the table, in the scene's world frame: x and y uniform in these ranges, yaw
-  // uniform in [-pi, pi).
-  double table_x_min = 0.45, table_x_max = 0.6;
-  double table_y_min = -0.2, table_y_max = 0.2;
-  GraspSimOptions sim;  // the trial that judges stability (datagen's defaults)
-  // Step sizes and steps of every method; flow.seed (--seed) also keys the object poses.
+  PlacementOptions placement;  // the table area; resting poses (robot protocol)
+  GraspJudgeOptions judge;     // the vote and the execution judge
+  GraspSimOptions sim;         // the trial that judges stability (datagen's defaults)
+  // Step sizes and steps of every method; flow.seed (--seed) also keys placements and jitters.
   FlowOptions flow;
-  SamplerOptions sampler;      // the base sampler (count is `grasps`)
+  SamplerOptions sampler;      // the samplers' settings (count: grasps / robot_samples)
   StabilityOptions stability;  // how S's gradient is taken
   ExecutionOptions execution;  // execution.scene (--scene): the robot and the table
   HandoverOptions handover;
@@ -59,6 +71,9 @@ struct EvaluateOptions {
 
 // One judged grasp.
 struct OutcomeRow {
+  std::string protocol;  // sim | robot
+  std::string sampler;   // the base sampler chain
+  int placement = 0;
   std::string object_id;
   std::string category;
   std::string method;
@@ -66,16 +81,22 @@ struct OutcomeRow {
   int initial_index = 0;  // the base grasp it came from
   double p = 0.0;         // the method's own score ∏ pᵢ
   bool stable = false;
+  double hold_fraction = 0.0;
+  bool stable_second = false;  // the judge's second, independent vote
   bool executable = false;
+  std::string verdict;  // the execution judge's (JudgeVerdictName)
+  double manipulability = 0.0;
+  bool e_executable = false;  // what E's own search says
   bool away_from_part = true;
   bool has_part = false;  // the object has a part to avoid (handover objects)
 };
 
 struct EvaluateSummary {
   std::vector<OutcomeRow> rows;
-  std::vector<std::string> methods;  // Base first, in the order run
-  std::vector<std::string> renders;  // renders/<id>.png written, relative to the output folder
-  ObjectBatchReport objects;         // written: objects evaluated
+  std::vector<std::string> methods;        // sim: Base first, in the order run
+  std::vector<std::string> robot_methods;  // robot: Base first
+  std::vector<std::string> renders;        // renders/<id>.png written, relative to the output folder
+  ObjectBatchReport objects;               // written: objects evaluated
   double seconds = 0.0;
 };
 

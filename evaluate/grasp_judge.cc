@@ -2,26 +2,59 @@
 
 #include "core/errors.h"
 #include "core/mesh_query.h"
+#include "core/options.h"
 #include "core/parallel.h"
+#include "core/rng.h"
+#include "core/transform.h"
 #include "datagen/geometric_labels.h"
 
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <stdexcept>
+
 namespace gf {
+
+void GraspJudgeOptions::Check() const {
+  CheckOption(votes >= 1, "votes", "at least 1 trial per grasp");
+  CheckOption(jitter_translation >= 0, "vote_jitter_m", "a distance >= 0");
+  CheckOption(jitter_rotation_deg >= 0, "vote_jitter_deg", "an angle >= 0");
+  execution.Check();
+}
+
+void GraspJudgeOptions::Register(OptionRegistry* r) {
+  r->Add("votes", &votes, "judge: Bullet trials per grasp; stable when at least half hold");
+  r->Add("vote_jitter_m", &jitter_translation, "judge: each trial's grasp moved this far, m");
+  r->Add("vote_jitter_deg", &jitter_rotation_deg, "judge: and turned this much about the TCP, deg");
+  r->Add("self_agreement", &self_agreement, "judge: a second independent vote of every grasp");
+  execution.Register(r);
+}
+
+Eigen::Matrix4d JitterGrasp(const Eigen::Matrix4d& T_obj_grasp,
+                            double translation,
+                            double rotation_rad,
+                            double tcp_depth,
+                            Rng* rng) {
+  const Eigen::Vector3d shift = translation * rng->UnitVector();
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(rotation_rad, rng->UnitVector()).toRotationMatrix();
+  const Eigen::Matrix3d R = T_obj_grasp.topLeftCorner<3, 3>();
+  const Eigen::Vector3d t = T_obj_grasp.topRightCorner<3, 1>();
+  const Eigen::Vector3d tcp = t + tcp_depth * R.col(2);
+  // Turned about the TCP (object-frame axis), then shifted.
+  return MakeTransform(turn * R, turn * (t - tcp) + tcp + shift);
+}
 
 GraspJudge::GraspJudge(const ObjectRecord& record,
                        const std::string& objects_dir,
                        const GripperModel& gripper,
                        const ObjectLabelerOptions& labeler,
-                       const Scene& scene,
-                       const ExecutionOptions& execution,
+                       const ExecutionOptions& e_options,
+                       const GraspJudgeOptions& options,
                        const std::string& avoid_part)
-    : gripper_(gripper) {
+    : gripper_(gripper), options_(options), e_options_(e_options), object_id_(record.id) {
+  options.Check();
   labeler_ = std::make_unique<ObjectLabeler>(record, objects_dir, gripper, labeler);
   const TriangleMesh& mesh = labeler_->query().mesh();
-  std::vector<Eigen::Vector3f> vertices;
-  for (const Eigen::Vector3d& v : mesh.vertices) vertices.push_back(v.cast<float>());
-  Scene placed = scene;
-  PlaceOnTable(vertices, &placed);
-  execution_ = std::make_unique<ExecutionClassifier>(placed, gripper, execution);
   if (!avoid_part.empty()) {
     const int part = mesh.PartIndex(avoid_part);
     if (part < 0) {
@@ -37,18 +70,67 @@ GraspJudge::GraspJudge(const ObjectRecord& record,
   }
 }
 
+const TriangleMesh& GraspJudge::mesh() const { return labeler_->query().mesh(); }
+
+void GraspJudge::Place(const Scene& scene) {
+  placed_ = scene;
+  std::vector<Eigen::Vector3f> vertices;
+  for (const Eigen::Vector3d& v : mesh().vertices) vertices.push_back(v.cast<float>());
+  PlaceOnTable(vertices, &placed_);
+  execution_judge_ = std::make_unique<ExecutionJudge>(placed_, mesh(), options_.execution);
+  const Eigen::Vector3d above =
+      placed_.T_world_obj.topRightCorner<3, 1>() + Eigen::Vector3d(0.0, 0.0, 0.15);
+  if (!execution_judge_->Reaches(above)) {
+    throw InputError(object_id_ + ": scene '" + scene.name +
+                     "': the robot cannot reach the object's place on the table (" +
+                     std::to_string(above.x()) + ", " + std::to_string(above.y()) + ") m");
+  }
+  execution_classifier_ = std::make_unique<ExecutionClassifier>(placed_, gripper_, e_options_);
+}
+
 GraspJudge::~GraspJudge() = default;
 
+std::vector<double> GraspJudge::Vote(const std::vector<Eigen::Matrix4d>& T_obj_grasp, int vote) {
+  const int k = options_.votes;
+  std::vector<Eigen::Matrix4d> jittered(T_obj_grasp.size() * k);
+  for (size_t i = 0; i < T_obj_grasp.size(); ++i) {
+    Rng rng(options_.seed, HashPose(T_obj_grasp[i]), static_cast<uint64_t>(vote));
+    for (int j = 0; j < k; ++j) {
+      jittered[i * k + j] = JitterGrasp(T_obj_grasp[i],
+                                        options_.jitter_translation,
+                                        options_.jitter_rotation_deg * kPi / 180.0,
+                                        gripper_.tcp_depth,
+                                        &rng);
+    }
+  }
+  const GraspSet trials = labeler_->Label(jittered, nullptr);
+  std::vector<double> hold(T_obj_grasp.size(), 0.0);
+  for (size_t i = 0; i < T_obj_grasp.size(); ++i) {
+    int held = 0;
+    for (int j = 0; j < k; ++j) held += trials.object_in_gripper[i * k + j] == 1;
+    hold[i] = static_cast<double>(held) / k;
+  }
+  return hold;
+}
+
 std::vector<GraspOutcome> GraspJudge::Judge(const std::vector<Eigen::Matrix4d>& T_obj_grasp) {
-  const GraspSet trials = labeler_->Label(T_obj_grasp, nullptr);
+  if (!execution_judge_) throw std::logic_error("GraspJudge::Judge before Place");
+  // Stable when at least ⌈k/2⌉ of k hold.
+  const double needed = std::ceil(options_.votes / 2.0) / options_.votes - 1e-9;
+  const std::vector<double> first = Vote(T_obj_grasp, 1);
+  const std::vector<double> second = options_.self_agreement ? Vote(T_obj_grasp, 2) : first;
   std::vector<GraspOutcome> outcomes(T_obj_grasp.size());
   ParallelFor(T_obj_grasp.size(), labeler_->threads(), [&](size_t i, int) {
     GraspOutcome& o = outcomes[i];
-    o.stable = trials.object_in_gripper[i] == 1;
-    o.reason = trials.reason[i];
-    const ExecutionDetail detail = execution_->Explain(GraspCoordinates(T_obj_grasp[i]));
-    o.executable = detail.executable;
-    o.manipulability = detail.reachable ? detail.manipulability : 0.0;
+    o.hold_fraction = first[i];
+    o.stable = first[i] >= needed;
+    o.hold_fraction_second = second[i];
+    o.stable_second = second[i] >= needed;
+    const ExecutionJudgement judged = execution_judge_->Judge(T_obj_grasp[i]);
+    o.executable = judged.executable;
+    o.verdict = judged.verdict;
+    o.manipulability = judged.manipulability;
+    o.e_executable = execution_classifier_->Explain(GraspCoordinates(T_obj_grasp[i])).executable;
     const OrientedBox closing = TransformBox(gripper_.closing_volume, T_obj_grasp[i]);
     for (const Eigen::Matrix3d& t : part_triangles_) {
       if (BoxIntersectsTriangle(closing, t.col(0), t.col(1), t.col(2))) {

@@ -1,10 +1,14 @@
 // GraspJudge: the ground truth of a grasp on one object, for evaluation — never a classifier.
 //
-// - stable: the datagen trial (datagen/grasp_labeler.h) holds the object through the shake;
-// - executable: the Panda reaches the grasp and the pre-grasp with an exact, FK-checked IK solution
-//   within joint limits, neither pose enters the table, and the manipulability of both is at least
-//   the threshold (refine/execution_classifier.h, its Explain(), which is the classifier's exact
-//   search, not its smooth score) — the analogue of the paper's robot errors;
+// - stable, by a vote: the datagen trial (datagen/grasp_labeler.h) is run at `votes` small jitters
+//   of the grasp (each moved `jitter_translation` m in a random direction and turned
+//   `jitter_rotation_deg` about a random axis through the TCP); stable when at least ⌈votes/2⌉ hold.
+//   One trial reproduces only ~95 % of its own labels under a 0.1 mm move, a vote of five ~99 %.
+//   With `self_agreement`, a second, independent vote (other jitters) is taken too, so the report
+//   can say how often the judge agrees with itself;
+// - executable: evaluate/execution_judge.h (KDL IK and FCL collisions along the approach), which
+//   shares no code with the execution classifier E. E's own verdict (its exact search with its
+//   manipulability threshold) is recorded beside it only to count where the two disagree;
 // - away_from_part: the gripper's closing volume touches no face of the part a person takes (the
 //   mesh's own part labels, e.g. a hammer's handle); true when the object has no such part.
 // A handover succeeds when all three hold.
@@ -12,6 +16,7 @@
 
 #include "core/gripper.h"
 #include "datagen/grasp_labeler.h"
+#include "evaluate/execution_judge.h"
 #include "refine/execution_classifier.h"
 #include "refine/scene.h"
 
@@ -23,11 +28,29 @@
 
 namespace gf {
 
+class OptionRegistry;
+class Rng;
+
+struct GraspJudgeOptions {
+  int votes = 5;                      // Bullet trials per grasp and vote
+  double jitter_translation = 0.0005;  // m
+  double jitter_rotation_deg = 0.5;
+  bool self_agreement = true;  // a second, independent vote of every grasp
+  uint64_t seed = 0;           // keys the jitters (with the pose)
+  ExecutionJudgeOptions execution;
+  void Check() const;
+  void Register(OptionRegistry* registry);
+};
+
 struct GraspOutcome {
-  bool stable = false;
-  uint8_t reason = 0;  // GraspReason of the trial
-  bool executable = false;
-  double manipulability = 0.0;  // of the better arm configuration (0 when unreachable)
+  bool stable = false;          // the vote
+  double hold_fraction = 0.0;   // of the vote's trials
+  bool stable_second = false;   // the second vote (== stable without self_agreement)
+  double hold_fraction_second = 0.0;
+  bool executable = false;      // the execution judge
+  JudgeVerdict verdict = JudgeVerdict::kNoIk;
+  double manipulability = 0.0;  // at the grasp, the judge's arm configuration (0: no IK)
+  bool e_executable = false;    // E's verdict, for the disagreement count only
   bool away_from_part = true;
   bool Success() const { return stable && executable; }
   bool HandoverSuccess() const { return stable && executable && away_from_part; }
@@ -35,27 +58,49 @@ struct GraspOutcome {
 
 class GraspJudge {
  public:
-  // `scene` holds the object's pose on the table; with scene.place_on_table the judge rests the
-  // mesh's lowest point on the table (refine rests the observed cloud's: a few mm apart).
-  // `avoid_part` is the part name a person takes
-  // ("" : none). Throws InputError for an unusable mesh (as ObjectLabeler).
+  // `avoid_part` is the part name a person takes ("" : none). Throws InputError for an unusable
+  // mesh (as ObjectLabeler).
   GraspJudge(const ObjectRecord& record,
              const std::string& objects_dir,
              const GripperModel& gripper,
              const ObjectLabelerOptions& labeler,
-             const Scene& scene,
-             const ExecutionOptions& execution,
+             const ExecutionOptions& e_options,
+             const GraspJudgeOptions& options,
              const std::string& avoid_part);
   ~GraspJudge();
 
+  // Puts the object on the table of `scene` (with scene.place_on_table, the mesh's lowest point on
+  // the table; refine rests the observed cloud's: a few mm apart) for the judgements that follow.
+  // Throws InputError for an unreadable robot file or when the robot cannot reach the object.
+  void Place(const Scene& scene);
+
+  // Requires Place().
   std::vector<GraspOutcome> Judge(const std::vector<Eigen::Matrix4d>& T_obj_grasp);
   bool has_avoid_part() const { return !part_triangles_.empty(); }
+  const Scene& placed_scene() const { return placed_; }
+  const TriangleMesh& mesh() const;
 
  private:
+  // The hold fraction of every pose under `votes` jittered trials of vote `vote`.
+  std::vector<double> Vote(const std::vector<Eigen::Matrix4d>& T_obj_grasp, int vote);
+
   GripperModel gripper_;
+  GraspJudgeOptions options_;
+  ExecutionOptions e_options_;
+  std::string object_id_;
+  Scene placed_;
   std::unique_ptr<ObjectLabeler> labeler_;
-  std::unique_ptr<ExecutionClassifier> execution_;
+  std::unique_ptr<ExecutionJudge> execution_judge_;
+  std::unique_ptr<ExecutionClassifier> execution_classifier_;
   std::vector<Eigen::Matrix3d> part_triangles_;  // columns: the corners, object frame
 };
+
+// The grasp moved by `translation` m along a random direction and turned by `rotation_rad` about a
+// random axis through the point `tcp_depth` along its approach (the fingers' centre).
+Eigen::Matrix4d JitterGrasp(const Eigen::Matrix4d& T_obj_grasp,
+                            double translation,
+                            double rotation_rad,
+                            double tcp_depth,
+                            Rng* rng);
 
 }  // namespace gf

@@ -10,23 +10,26 @@ int main(int argc, char** argv) {
   gf::EvaluateOptions options;
   return gf::RunCommandLine(
       "gf-evaluate",
-      "Refines the same base grasps of every held-out object with each method, judges every grasp\n"
-      "by the simulator, the exact IK and the mesh's part labels, and writes <output>/report.md\n"
-      "with tables and figures.",
+      "Runs the paper's two protocols on the held-out objects: sim (every method refines the same\n"
+      "base grasps of each sampler; Fig. 3) and robot (objects at random table poses in resting\n"
+      "poses, the top grasps by S refined; Fig. 4, Table I). Every grasp is judged by a vote of\n"
+      "Bullet trials, a KDL/FCL execution judge and the mesh's part labels; writes\n"
+      "<output>/outcomes.csv and <output>/report.md with tables, 95 % intervals and figures.",
       argc,
       argv,
       1,
       [&](gf::OptionRegistry* r) { options.Register(r); },
       [&] {
         const gf::EvaluateSummary summary = gf::RunEvaluate(options);
-        const std::vector<gf::MethodStats> stats = gf::ComputeMethodStats(summary);
         gf::ReportInputs inputs;
+        inputs.votes = options.judge.votes;
+        inputs.self_agreement = options.judge.self_agreement;
         inputs.output_dir = options.output_dir;
         inputs.learning_curves = {options.model + "/metrics.csv",
                                   options.standard_model.empty()
                                       ? std::string()
                                       : options.standard_model + "/metrics.csv"};
-        gf::WriteReport(inputs, summary, stats);
+        gf::WriteReport(inputs, summary);
         spdlog::info("evaluate: report in {}/report.md ({} objects failed)",
                      options.output_dir,
                      summary.objects.failed.size());

@@ -2,6 +2,7 @@
 
 #include "core/file_utils.h"
 #include "core/png_plot.h"
+#include "evaluate/report_stats.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +10,6 @@
 #include <fstream>
 #include <limits>
 #include <map>
-#include <set>
 #include <sstream>
 
 namespace gf {
@@ -31,11 +31,43 @@ std::string Number(double value, int decimals = 2) {
   return buffer;
 }
 
+// "46.4 % [42.1–50.8] (186/400)": the rate, its 95 % interval and the counts behind it.
+std::string RateText(const Rate& r) {
+  if (r.n == 0) return "–";
+  char buffer[96];
+  std::snprintf(buffer,
+                sizeof(buffer),
+                "%.1f %% [%.1f–%.1f] (%d/%d)",
+                100.0 * r.value(),
+                100.0 * r.low(),
+                100.0 * r.high(),
+                r.k,
+                r.n);
+  return buffer;
+}
+
 const MethodStats* Find(const std::vector<MethodStats>& stats, const std::string& method) {
   for (const MethodStats& s : stats) {
     if (s.method == method) return &s;
   }
   return nullptr;
+}
+
+// The paper's real-robot numbers (Fig. 4, Table I; 60 trials on 20 household objects).
+struct PaperRobot {
+  const char* success;
+  const char* execution_errors;
+};
+PaperRobot PaperRobotNumbers(const std::string& method) {
+  if (method == "Base") return {"42.8 %", "–"};
+  if (method == "S") return {"68.2 %", "7.35 %"};
+  if (method == "S+E") return {"82 %", "1.3 %"};
+  return {"–", "–"};
+}
+
+std::string FileSafe(std::string name) {
+  std::replace(name.begin(), name.end(), '+', '_');
+  return name;
 }
 
 // Reads a train metrics.csv (header line, then numbers) into columns by header name.
@@ -50,189 +82,146 @@ std::map<std::string, std::vector<double>> ReadCsvColumns(const std::string& pat
   while (std::getline(in, line)) {
     std::stringstream row(line);
     std::string cell;
-    for (size_t i = 0; i < names.size() && std::getline(row, cell, ','); ++i) {
+    for (size_t i = 0; i < names.size() && std::getline(row, cell, ',');) {
       char* end = nullptr;
       const double v = std::strtod(cell.c_str(), &end);
-      columns[names[i]].push_back(end != cell.c_str() ? v : kNaN);
+      columns[names[i++]].push_back(end != cell.c_str() ? v : kNaN);
     }
   }
   return columns;
 }
 
-}  // namespace
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return kNaN;
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
-
-std::vector<MethodStats> ComputeMethodStats(const EvaluateSummary& summary) {
-  // rows by (method, object), in rank order.
-  std::map<std::string, std::map<std::string, std::vector<const OutcomeRow*>>> by_method;
-  for (const OutcomeRow& row : summary.rows) by_method[row.method][row.object_id].push_back(&row);
-  for (auto& [method, objects] : by_method) {
-    for (auto& [id, rows] : objects) {
-      std::sort(rows.begin(), rows.end(), [](const OutcomeRow* a, const OutcomeRow* b) {
-        return a->rank < b->rank;
-      });
-    }
-  }
-  const auto stable_rate = [](const std::vector<const OutcomeRow*>& rows) {
-    int stable = 0;
-    for (const OutcomeRow* r : rows) stable += r->stable;
-    return rows.empty() ? 0.0 : static_cast<double>(stable) / rows.size();
-  };
-  std::vector<MethodStats> stats;
-  for (const std::string& method : summary.methods) {
-    MethodStats s;
-    s.method = method;
-    int stable = 0, success = 0, failures = 0, handover_ok = 0, top1 = 0;
-    for (const auto& [id, rows] : by_method[method]) {
-      ++s.objects;
-      int first = 0;
-      for (const OutcomeRow* r : rows) {
-        ++s.grasps;
-        stable += r->stable;
-        success += r->stable && r->executable;
-        failures += !r->executable;
-        if (r->has_part) {
-          ++s.handover_grasps;
-          handover_ok += r->stable && r->executable && r->away_from_part;
-        }
-        if (first == 0 && r->stable && r->executable) first = r->rank + 1;
-      }
-      s.first_success.push_back(first);
-      top1 += first == 1;
-      const auto base = by_method["Base"].find(id);
-      if (base != by_method["Base"].end()) {
-        const double base_rate = stable_rate(base->second);
-        if (base_rate > 0) {
-          s.relative_improvement.push_back(stable_rate(rows) / base_rate);
-        } else {
-          ++s.objects_base_zero;
-        }
-      }
-    }
-    if (s.grasps > 0) {
-      s.stable_rate = static_cast<double>(stable) / s.grasps;
-      s.success_rate = static_cast<double>(success) / s.grasps;
-      s.execution_failure_rate = static_cast<double>(failures) / s.grasps;
-    }
-    s.handover_success_rate =
-        s.handover_grasps > 0 ? static_cast<double>(handover_ok) / s.handover_grasps : kNaN;
-    s.top1_success_rate = s.objects > 0 ? static_cast<double>(top1) / s.objects : kNaN;
-    s.median_relative_improvement = Median(s.relative_improvement);
-    stats.push_back(s);
-  }
-  return stats;
-}
-
-void WriteOutcomesCsv(const std::string& path, const std::vector<OutcomeRow>& rows) {
-  std::ostringstream out;
-  out << "object,category,method,rank,initial_index,p,stable,executable,away_from_part,"
-         "has_part\n";
-  for (const OutcomeRow& r : rows) {
-    out << r.object_id << ',' << r.category << ',' << r.method << ',' << r.rank << ','
-        << r.initial_index << ',' << r.p << ',' << r.stable << ',' << r.executable << ','
-        << r.away_from_part << ',' << r.has_part << '\n';
-  }
-  WriteFileAtomically(path, out.str());
-}
-
-namespace {
-
-std::string Tables(const EvaluateSummary& summary, const std::vector<MethodStats>& stats) {
+std::string JudgeSection(const ReportInputs& inputs, const JudgeStats& j) {
   std::ostringstream md;
-  md << "| method | objects | grasps | stable | median relative improvement (objects) | "
-        "execution failures | stable + executable | handover success | top-1 success | "
-        "mean grasps to first success |\n|---|---|---|---|---|---|---|---|---|---|\n";
-  for (const MethodStats& s : stats) {
-    double first_sum = 0;
-    int first_count = 0;
-    for (int f : s.first_success) {
-      if (f > 0) first_sum += f, ++first_count;
-    }
-    md << "| " << s.method << " | " << s.objects << " | " << s.grasps << " | "
-       << Percent(s.stable_rate) << " | " << Number(s.median_relative_improvement) << " ("
-       << s.relative_improvement.size() << ") | " << Percent(s.execution_failure_rate) << " | "
-       << Percent(s.success_rate) << " | " << Percent(s.handover_success_rate) << " | "
-       << Percent(s.top1_success_rate) << " | "
-       << (first_count ? Number(first_sum / first_count, 1) : std::string("–")) << " ("
-       << s.objects - first_count << " never) |\n";
+  md << "## The judge\n\n"
+     << "- **Stable** is a vote of " << inputs.votes
+     << " Bullet trials at small jitters of the grasp (0.5 mm, 0.5° about the TCP by default); "
+        "stable when at least half hold. ";
+  if (inputs.self_agreement) {
+    md << "Two independent votes of the same grasps agree on **" << RateText(j.votes_agree)
+       << "**.";
+  } else {
+    md << "(No second vote was taken: --self_agreement false.)";
   }
-  if (!summary.objects.failed.empty()) {
-    md << "\nObjects that failed:\n";
-    for (const auto& [id, reason] : summary.objects.failed)
-      md << "- " << id << ": " << reason << "\n";
+  md << " The trials of a vote were unanimous for " << RateText(j.unanimous) << ".\n"
+     << "- **Executable** is the execution judge's (KDL IK from several seeds within the joint "
+        "limits, FCL collisions of every link and the open hand with the table and the object's "
+        "mesh at the grasp, along the straight approach and at the pre-grasp 10 cm back; no code "
+        "shared with E): "
+     << RateText(j.judge_executable) << " of all judged grasps. Verdicts:";
+  for (const auto& [verdict, count] : j.verdicts) md << " " << verdict << " " << count << ";";
+  md << " median manipulability of the executable grasps " << Number(j.median_manipulability, 3)
+     << " (reported, not a criterion).\n"
+     << "- **E against the judge** (" << j.grasps << " grasps): both executable "
+     << j.both_executable << ", neither " << j.neither << ", E yes but the judge no **" << j.only_e
+     << "**, the judge yes but E no **" << j.only_judge << "**.\n\n";
+  return md.str();
+}
+
+std::string SimTable(const std::vector<MethodStats>& stats) {
+  std::ostringstream md;
+  md << "| method | objects | grasps | stable [95 % CI] (k/n) | median relative improvement "
+        "(settings) | stable + executable [95 % CI] | execution failures |\n"
+        "|---|---|---|---|---|---|---|\n";
+  for (const MethodStats& s : stats) {
+    md << "| " << s.method << " | " << s.objects << " | " << s.stable.n << " | "
+       << RateText(s.stable) << " | " << Number(s.median_relative_improvement) << " ("
+       << s.relative_improvement.size() << "; " << s.settings_base_zero << " with no stable Base"
+       << ") | " << RateText(s.success) << " | " << Percent(s.execution_failure.value()) << " |\n";
   }
   return md.str();
 }
 
-// The paper's comparisons as target checks: what, measured, target, met.
-std::string Targets(const std::vector<MethodStats>& stats) {
+std::string RobotTable(const std::vector<MethodStats>& stats) {
   std::ostringstream md;
-  md << "| comparison | measured | target | met |\n|---|---|---|---|\n";
+  md << "| method | placements | grasps | success: stable + executable [95 % CI] (k/n) | paper | "
+        "execution failures [95 % CI] | paper | stable | top-ranked grasp succeeds | mean "
+        "grasps to first success (never) | handover success (hammers, spatulas) |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const MethodStats& s : stats) {
+    const PaperRobot paper = PaperRobotNumbers(s.method);
+    int never = 0;
+    for (int f : s.first_success) never += f == 0;
+    md << "| " << s.method << " | " << s.settings << " | " << s.success.n << " | "
+       << RateText(s.success) << " | " << paper.success << " | "
+       << RateText(s.execution_failure) << " | " << paper.execution_errors << " | "
+       << Percent(s.stable.value()) << " | " << RateText(s.top1) << " | "
+       << Number(s.mean_first_success, 1) << " (" << never << ") | " << RateText(s.handover)
+       << " |\n";
+  }
+  return md.str();
+}
+
+// The paper's comparisons as checks: what, measured, the paper's number or direction, met.
+std::string Comparisons(const std::vector<MethodStats>& sim, const std::vector<MethodStats>& robot) {
+  std::ostringstream md;
+  md << "| comparison | measured | paper | met |\n|---|---|---|---|\n";
   const auto row = [&](const std::string& what,
                        const std::string& measured,
-                       const std::string& target,
+                       const std::string& paper,
                        bool known,
                        bool met) {
-    md << "| " << what << " | " << measured << " | " << target << " | "
+    md << "| " << what << " | " << measured << " | " << paper << " | "
        << (known ? (met ? "yes" : "**no**") : "–") << " |\n";
   };
-  const MethodStats* s = Find(stats, "S");
-  const MethodStats* se = Find(stats, "S+E");
-  const MethodStats* seh = Find(stats, "S+E+H");
-  const MethodStats* mh = Find(stats, "MH");
-  const MethodStats* standard = Find(stats, "S-standard");
+  const MethodStats* s = Find(sim, "S");
+  const MethodStats* mh = Find(sim, "MH");
+  const MethodStats* standard = Find(sim, "S-standard");
   if (s) {
-    row("GraspFlow S: median relative improvement",
+    row("sim, " + s->sampler + ": GraspFlow S, median relative improvement",
         Number(s->median_relative_improvement),
-        ">= 1.5",
+        ">= 1.5 (Fig. 3, as read by this project)",
         std::isfinite(s->median_relative_improvement),
         s->median_relative_improvement >= 1.5);
   }
   if (s && standard) {
-    row("robust beats standard (stable rate, S)",
-        Percent(s->stable_rate) + " vs " + Percent(standard->stable_rate),
+    row("sim: robust beats standard (stable rate, S)",
+        Percent(s->stable.value()) + " vs " + Percent(standard->stable.value()),
         "robust > standard",
         true,
-        s->stable_rate > standard->stable_rate);
+        s->stable.value() > standard->stable.value());
   }
   if (s && mh) {
-    row("GraspFlow beats MH at equal compute (stable rate)",
-        Percent(s->stable_rate) + " vs " + Percent(mh->stable_rate),
+    row("sim: GraspFlow beats MH at equal compute (stable rate)",
+        Percent(s->stable.value()) + " vs " + Percent(mh->stable.value()),
         "S > MH",
         true,
-        s->stable_rate > mh->stable_rate);
+        s->stable.value() > mh->stable.value());
   }
-  if (s && se) {
-    const double ratio = se->execution_failure_rate > 0
-                             ? s->execution_failure_rate / se->execution_failure_rate
-                             : std::numeric_limits<double>::infinity();
-    row("S+E cuts execution failures (S / S+E)",
-        Percent(s->execution_failure_rate) + " / " + Percent(se->execution_failure_rate),
-        ">= 3x fewer",
-        s->grasps > 0,
-        ratio >= 3.0);
+  const MethodStats* base = Find(robot, "Base");
+  const MethodStats* rs = Find(robot, "S");
+  const MethodStats* rse = Find(robot, "S+E");
+  const MethodStats* rseh = Find(robot, "S+E+H");
+  if (base && rs && rse) {
+    row("robot: success Base → S → S+E",
+        Percent(base->success.value()) + " → " + Percent(rs->success.value()) + " → " +
+            Percent(rse->success.value()),
+        "42.8 % → 68.2 % → 82 %",
+        base->success.n > 0,
+        rs->success.value() > base->success.value() && rse->success.value() > rs->success.value());
   }
-  if (se && seh) {
-    const double gain = seh->handover_success_rate - se->handover_success_rate;
-    row("S+E+H adds handover success (hammers, spatulas)",
-        Percent(seh->handover_success_rate) + " vs " + Percent(se->handover_success_rate),
-        ">= +20 points",
+  if (rs && rse) {
+    row("robot: execution failures S → S+E",
+        Percent(rs->execution_failure.value()) + " → " + Percent(rse->execution_failure.value()),
+        "7.35 % → 1.3 %",
+        rs->execution_failure.n > 0,
+        rse->execution_failure.value() * 3.0 <= rs->execution_failure.value());
+  }
+  if (rse && rseh) {
+    const double gain = rseh->handover.value() - rse->handover.value();
+    row("robot: S+E+H adds handover success (hammers, spatulas)",
+        Percent(rseh->handover.value()) + " vs " + Percent(rse->handover.value()),
+        "up to +33 %",
         std::isfinite(gain),
-        gain >= 0.20);
+        gain >= 0.2);
   }
-  const MethodStats* best = seh ? seh : (se ? se : s);
+  const MethodStats* best = rseh ? rseh : (rse ? rse : rs);
   if (best) {
-    row("top-ranked grasp succeeds (" + best->method + ")",
-        Percent(best->top1_success_rate),
-        ">= 90 %",
-        std::isfinite(best->top1_success_rate),
-        best->top1_success_rate >= 0.9);
+    row("robot: the first grasp succeeds (" + best->method + ")",
+        RateText(best->top1),
+        "94 %",
+        best->top1.n > 0,
+        best->top1.value() >= 0.9);
   }
   return md.str();
 }
@@ -241,42 +230,45 @@ std::string Targets(const std::vector<MethodStats>& stats) {
 constexpr uint32_t kSeriesColors[] = {
     0x7f7f7f, 0x1f77b4, 0xff7f0e, 0x2ca02c, 0xd62728, 0x9467bd, 0x8c564b, 0xe377c2};
 
-// tables.csv: one line per method, the numbers of the report's tables.
-void WriteTablesCsv(const std::string& path, const std::vector<MethodStats>& stats) {
+void WriteTablesCsv(const std::string& path, const std::vector<MethodStats>& all) {
   std::ostringstream csv;
-  csv << "method,objects,grasps,stable_rate,success_rate,execution_failure_rate,"
-         "median_relative_improvement,objects_with_ratio,objects_base_zero,handover_grasps,"
-         "handover_success_rate,top1_success_rate\n";
-  for (const MethodStats& s : stats) {
-    csv << s.method << ',' << s.objects << ',' << s.grasps << ',' << s.stable_rate << ','
-        << s.success_rate << ',' << s.execution_failure_rate << ',' << s.median_relative_improvement
-        << ',' << s.relative_improvement.size() << ',' << s.objects_base_zero << ','
-        << s.handover_grasps << ',' << s.handover_success_rate << ',' << s.top1_success_rate
+  csv << "protocol,sampler,method,objects,settings,grasps,stable,stable_low,stable_high,success_k,"
+         "success_rate,success_low,success_high,execution_failure_rate,"
+         "median_relative_improvement,settings_with_ratio,settings_base_zero,handover_k,"
+         "handover_n,handover_rate,top1_k,top1_n,mean_first_success\n";
+  for (const MethodStats& s : all) {
+    csv << s.protocol << ',' << s.sampler << ',' << s.method << ',' << s.objects << ','
+        << s.settings << ',' << s.stable.n << ',' << s.stable.value() << ',' << s.stable.low()
+        << ',' << s.stable.high() << ',' << s.success.k << ',' << s.success.value() << ','
+        << s.success.low() << ',' << s.success.high() << ',' << s.execution_failure.value() << ','
+        << s.median_relative_improvement << ',' << s.relative_improvement.size() << ','
+        << s.settings_base_zero << ',' << s.handover.k << ',' << s.handover.n << ','
+        << s.handover.value() << ',' << s.top1.k << ',' << s.top1.n << ',' << s.mean_first_success
         << '\n';
   }
   WriteFileAtomically(path, csv.str());
 }
 
-// The paper's figures: relative improvement per object (box plot), success rate (bars) and the
-// share of objects succeeded within the first k grasps (lines).
-void WriteFigures(const std::string& dir, const std::vector<MethodStats>& stats) {
+std::string RelativeImprovementFigure(const std::string& dir, const std::vector<MethodStats>& stats) {
   BoxPlot box;
-  box.title = "Relative improvement per object";
+  box.title = "Relative improvement per object, " + stats.front().sampler;
   box.y_label = "stable rate / base stable rate";
   for (const MethodStats& s : stats) {
     if (s.method != "Base") box.groups.push_back({s.method, s.relative_improvement});
   }
   box.reference_line = 1.0;
-  WritePng(dir + "/relative_improvement.png", RenderBoxPlot(box));
+  const std::string name = "relative_improvement_" + FileSafe(stats.front().sampler) + ".png";
+  WritePng(dir + "/" + name, RenderBoxPlot(box));
+  return name;
+}
 
+void RobotFigures(const std::string& dir, const std::vector<MethodStats>& stats) {
   BarChart bars;
-  bars.title = "Success rate (stable and executable)";
+  bars.title = "Robot protocol: success (stable and executable)";
   bars.y_label = "share of grasps";
-  for (const char* m : {"Base", "S", "S+E", "S+E+H"}) {
-    if (const MethodStats* s = Find(stats, m)) {
-      bars.categories.push_back(m);
-      bars.values.push_back(s->success_rate);
-    }
+  for (const MethodStats& s : stats) {
+    bars.categories.push_back(s.method);
+    bars.values.push_back(s.success.n ? s.success.value() : 0.0);
   }
   WritePng(dir + "/success.png", RenderBarChart(bars));
 
@@ -287,7 +279,7 @@ void WriteFigures(const std::string& dir, const std::vector<MethodStats>& stats)
   LinePlot first;
   first.title = "Grasps until the first success";
   first.x_label = "grasps tried in rank order";
-  first.y_label = "share of objects succeeded";
+  first.y_label = "share of placements succeeded";
   first.y_min = 0.0, first.y_max = 1.0;
   for (size_t m = 0; m < stats.size(); ++m) {
     PlotSeries series;
@@ -297,7 +289,7 @@ void WriteFigures(const std::string& dir, const std::vector<MethodStats>& stats)
       int done = 0;
       for (int f : stats[m].first_success) done += f > 0 && f <= k;
       series.x.push_back(k);
-      series.y.push_back(stats[m].objects ? static_cast<double>(done) / stats[m].objects : 0.0);
+      series.y.push_back(stats[m].settings ? static_cast<double>(done) / stats[m].settings : 0.0);
     }
     first.series.push_back(series);
   }
@@ -327,25 +319,63 @@ bool WriteLearningCurves(const std::string& path, const std::vector<std::string>
   return true;
 }
 
-// report.md: what was judged and how, the tables, the paper's targets, the figures and renders.
-std::string ReportMarkdown(const EvaluateSummary& summary,
-                           const std::vector<MethodStats>& stats,
-                           bool with_curves) {
+}  // namespace
+
+void WriteReportFromOutcomes(const ReportInputs& inputs, const EvaluateSummary& summary) {
+  const std::string& dir = inputs.output_dir;
+  const std::vector<OutcomeRow> rows = ReadOutcomesCsv(dir + "/outcomes.csv");
+  std::vector<MethodStats> all, first_sim, robot;
+  std::ostringstream sim_md, robot_md;
+  for (const auto& [protocol, sampler] : ProtocolSamplers(rows)) {
+    const bool is_sim = protocol == "sim";
+    const std::vector<MethodStats> stats =
+        ComputeMethodStats(rows, protocol, sampler, is_sim ? summary.methods : summary.robot_methods);
+    all.insert(all.end(), stats.begin(), stats.end());
+    if (is_sim) {
+      if (first_sim.empty()) first_sim = stats;
+      const std::string figure = RelativeImprovementFigure(dir, stats);
+      sim_md << "### Base sampler " << sampler << "\n\n"
+             << SimTable(stats) << "\n![relative improvement, " << sampler << "](" << figure
+             << ")\n\n";
+    } else {
+      robot = stats;
+      RobotFigures(dir, stats);
+      robot_md << "Base sampler " << sampler << ".\n\n"
+               << RobotTable(stats)
+               << "\nThe paper's numbers are its real Panda's (60 trials on 20 household "
+                  "objects); ours are this simulator's, judged as above.\n\n"
+               << "![success](success.png)\n\n![first success](first_success.png)\n\n";
+    }
+  }
+  WriteTablesCsv(dir + "/tables.csv", all);
+  const bool with_curves = WriteLearningCurves(dir + "/learning_curve.png", inputs.learning_curves);
+
   std::ostringstream md;
   md << "# GraspFlow evaluation\n\n"
-     << "Every grasp below was judged by the ground truth, not by a classifier: the datagen Bullet "
-        "trial (stable), the exact Panda IK search with the table and the manipulability threshold "
-        "(executable) and the mesh's part labels (handover: the closing volume off the handle). "
-        "All methods refine the same base grasps per object. `outcomes.csv` has every judged "
-        "grasp, `tables.csv` the numbers below.\n\n"
-     << "## Methods\n\n"
-     << Tables(summary, stats) << "\n"
-     << "## The paper's comparisons\n\n"
-     << Targets(stats) << "\n"
-     << "## Figures\n\n"
-     << "![relative improvement](relative_improvement.png)\n\n![success](success.png)\n\n"
-     << "![first success](first_success.png)\n\n";
+     << "Every grasp below was judged by the ground truth, never by a classifier; every number is "
+        "computed from `outcomes.csv` (one line per judged grasp); `tables.csv` has the tables' "
+        "numbers. Rates carry their 95 % Wilson interval and the counts behind them.\n\n"
+     << JudgeSection(inputs, ComputeJudgeStats(rows));
+  if (!sim_md.str().empty()) {
+    md << "## Protocol sim (the paper's Fig. 3)\n\nEach object on the table in its own frame; "
+          "every method refines the same base grasps; the relative improvement is a method's "
+          "stable rate over Base's on the same object.\n\n"
+       << sim_md.str();
+  }
+  if (!robot_md.str().empty()) {
+    md << "## Protocol robot (the paper's Fig. 4 and Table I)\n\nEach object placed at random "
+          "table poses in its stable resting poses, seen by the cameras in that pose; per "
+          "placement the best grasps by S of the sampler's are Base, and each method refines "
+          "them. Success = stable and executable; grasps are tried in rank order.\n\n"
+       << robot_md.str();
+  }
+  md << "## The paper's comparisons\n\n" << Comparisons(first_sim, robot) << "\n";
   if (with_curves) md << "![learning curve](learning_curve.png)\n\n";
+  if (!summary.objects.failed.empty()) {
+    md << "## Objects that failed\n\n";
+    for (const auto& [id, reason] : summary.objects.failed) md << "- " << id << ": " << reason << "\n";
+    md << "\n";
+  }
   if (!summary.renders.empty()) {
     md << "## Grasps on the observed clouds\n\nLeft: Base's top grasps (red); right: the same "
           "object's top grasps after GraspFlow (green), seen along the first camera.\n\n";
@@ -353,21 +383,13 @@ std::string ReportMarkdown(const EvaluateSummary& summary,
       md << "![" << render << "](" << render << ")\n\n";
   }
   md << "Wall time: " << Number(summary.seconds, 1) << " s.\n";
-  return md.str();
+  WriteFileAtomically(dir + "/report.md", md.str());
 }
 
-}  // namespace
-
-void WriteReport(const ReportInputs& inputs,
-                 const EvaluateSummary& summary,
-                 const std::vector<MethodStats>& stats) {
-  const std::string& dir = inputs.output_dir;
-  CreateDirectories(dir);
-  WriteOutcomesCsv(dir + "/outcomes.csv", summary.rows);
-  WriteTablesCsv(dir + "/tables.csv", stats);
-  WriteFigures(dir, stats);
-  const bool with_curves = WriteLearningCurves(dir + "/learning_curve.png", inputs.learning_curves);
-  WriteFileAtomically(dir + "/report.md", ReportMarkdown(summary, stats, with_curves));
+void WriteReport(const ReportInputs& inputs, const EvaluateSummary& summary) {
+  CreateDirectories(inputs.output_dir);
+  WriteOutcomesCsv(inputs.output_dir + "/outcomes.csv", summary.rows);
+  WriteReportFromOutcomes(inputs, summary);
 }
 
 }  // namespace gf

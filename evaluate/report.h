@@ -1,15 +1,10 @@
-// The evaluation's numbers, tables and figures, from the judged grasps of RunEvaluate.
+// The evaluation's report: <output>/report.md with the tables of both protocols beside the paper's
+// numbers, tables.csv, and the figures — relative_improvement_<sampler>.png (box plots per method,
+// Fig. 3), success.png (robot protocol success with 95 % intervals, Fig. 4), first_success.png
+// (grasps until the first success, Fig. 4E) and learning_curve.png.
 //
-// Per method (over the evaluated objects):
-// - stable rate and success rate (stable and executable) over all its grasps;
-// - relative improvement per object: its stable rate over Base's on the same object (the paper's
-//   Fig. 3); objects where Base has no stable grasp are left out of the ratio and counted apart;
-// - execution failures: grasps the robot cannot execute (no IK, manipulability under threshold at
-//   grasp or pre-grasp, or the table in the way; Fig. 4C);
-// - handover success on objects with a part to avoid: stable, executable and off the part (Table
-// I);
-// - grasps until the first success, trying the method's grasps in rank order (Fig. 4E), and the
-//   share of objects whose top-ranked grasp succeeds.
+// Every number is computed from <output>/outcomes.csv, read back after it is written
+// (evaluate/report_stats.h), so the report and the file cannot disagree.
 #pragma once
 
 #include "evaluate/evaluate.h"
@@ -19,39 +14,18 @@
 
 namespace gf {
 
-struct MethodStats {
-  std::string method;
-  int objects = 0;
-  int grasps = 0;
-  double stable_rate = 0.0;
-  double success_rate = 0.0;
-  double execution_failure_rate = 0.0;
-  std::vector<double> relative_improvement;  // per object where Base has a stable grasp
-  int objects_base_zero = 0;                 // objects where Base has none
-  double median_relative_improvement = 0.0;  // NaN when no object qualifies
-  int handover_grasps = 0;
-  double handover_success_rate = 0.0;  // NaN without handover objects
-  std::vector<int> first_success;      // per object: 1-based rank of the first success, 0: none
-  double top1_success_rate = 0.0;
-};
-
-std::vector<MethodStats> ComputeMethodStats(const EvaluateSummary& summary);
-
-double Median(std::vector<double> values);  // NaN for an empty list
-
-// <output>/outcomes.csv: one line per judged grasp.
-void WriteOutcomesCsv(const std::string& path, const std::vector<OutcomeRow>& rows);
-
 struct ReportInputs {
   std::string output_dir;
   std::vector<std::string> learning_curves;  // train metrics.csv files to plot ("" entries skipped)
+  int votes = 5;                             // the judge's trials per vote, for the text
+  bool self_agreement = true;
 };
 
-// Writes <output>/report.md (the tables and the paper's targets), tables.csv and the figures:
-// relative_improvement.png (box plot per method), success.png (Base / S / S+E bars),
-// first_success.png (histogram), learning_curve.png.
-void WriteReport(const ReportInputs& inputs,
-                 const EvaluateSummary& summary,
-                 const std::vector<MethodStats>& stats);
+// Writes outcomes.csv from the summary's rows, then the report from that file.
+void WriteReport(const ReportInputs& inputs, const EvaluateSummary& summary);
+
+// The report of an outcomes.csv alone (gf-evaluate --report_only): `methods` and `robot_methods`
+// in the summary give the column order; failed objects are listed from the summary.
+void WriteReportFromOutcomes(const ReportInputs& inputs, const EvaluateSummary& summary);
 
 }  // namespace gf

@@ -19,8 +19,7 @@ gf_add_library(
   PUBLIC_LINK gf_core
   PRIVATE_LINK ${GF_REFINE_PRIVATE_LINK})
 target_include_directories(gf_refine SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-target_compile_definitions(gf_refine PRIVATE GF_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs"
-                                             ${PCL_DEFINITIONS})
+target_compile_definitions(gf_refine PRIVATE ${PCL_DEFINITIONS})
 # The S classifier wraps the train stage's evaluator when that stage is part of the build; no refine
 # header includes train, so the link is private.
 if(TARGET gf_train)

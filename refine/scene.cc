@@ -1,16 +1,13 @@
 #include "refine/scene.h"
 
 #include "core/errors.h"
+#include "core/file_utils.h"
 #include "core/json_utils.h"
 #include "core/transform.h"
 
 #include <cmath>
 #include <cstdlib>
 #include <limits>
-
-#ifndef GF_CONFIG_DIR
-#define GF_CONFIG_DIR "configs"
-#endif
 
 namespace gf {
 namespace {
@@ -45,12 +42,7 @@ Scene LoadScene(const std::string& path) {
 }
 
 std::string ResolveScenePath(const std::string& name_or_path) {
-  const bool is_path =
-      name_or_path.size() > 5 && name_or_path.compare(name_or_path.size() - 5, 5, ".json") == 0;
-  if (is_path) return name_or_path;
-  const char* env = std::getenv("GRASPFLOW_CONFIG_DIR");
-  const std::string dir = env != nullptr && *env != '\0' ? env : GF_CONFIG_DIR;
-  return dir + "/scenes/" + name_or_path + ".json";
+  return ResolveConfigFile("scenes", name_or_path, ".json");
 }
 
 void PlaceOnTable(const std::vector<Eigen::Vector3f>& points_obj, Scene* scene) {

@@ -18,6 +18,8 @@ PACKAGES=(
   # train/refine: libtorch (CPU); its matrix products run on the reference BLAS without
   # libopenblas0-pthread (10-25x slower)
   libtorch-dev libopenblas0-pthread
+  # evaluate: the execution judge's robot model (URDF), IK and collisions
+  liburdfdom-dev liborocos-kdl-dev libfcl-dev
   # plots (learning curves, report figures)
   libpng-dev
   # tests: GoogleTest, and assimp's sample and broken meshes for the importer tests

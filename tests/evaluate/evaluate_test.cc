@@ -5,7 +5,6 @@
 #include "core/gripper.h"
 #include "datasets/object_set.h"
 #include "datasets/render_observations.h"
-#include "evaluate/report.h"
 #include "train/synthetic_data.h"
 #include "train/trainer.h"
 
@@ -14,6 +13,7 @@
 
 #include <filesystem>
 #include <map>
+#include <tuple>
 #include <set>
 
 namespace gf {
@@ -62,43 +62,56 @@ EvaluateOptions SmallEvaluation(const std::string& out) {
   options.output_dir = Fixture() + "/" + out;
   options.split = "";  // both objects
   options.methods = {"S", "S+E", "S+E+H", "MH", "GraspNet"};
+  options.samplers = {"gpd+uniform"};
   options.grasps = 4;
   options.flow.steps = 3;
+  options.placements = 1;
+  options.robot_samples = 6;
+  options.robot_top = 3;
+  options.robot_steps = 3;
+  options.robot_methods = {"S", "S+E"};
   options.threads = 2;
   options.progress = false;
   return options;
 }
 
-TEST(RunEvaluate, EveryMethodRefinesTheSameBaseGraspsAndIsJudged) {
+TEST(RunEvaluate, BothProtocolsRefineTheSameBaseGraspsAndJudgeEveryOne) {
   const EvaluateOptions options = SmallEvaluation("report");
   const EvaluateSummary summary = RunEvaluate(options);
   ASSERT_TRUE(summary.objects.failed.empty()) << summary.objects.failed[0].second;
   EXPECT_EQ(summary.methods,
             (std::vector<std::string>{"Base", "S", "S+E", "S+E+H", "MH", "GraspNet"}));
-  std::map<std::pair<std::string, std::string>, std::set<int>> initial;
+  EXPECT_EQ(summary.robot_methods, (std::vector<std::string>{"Base", "S", "S+E"}));
+  std::map<std::tuple<std::string, std::string, std::string>, std::set<int>> initial;
   for (const OutcomeRow& row : summary.rows) {
-    initial[{row.method, row.object_id}].insert(row.initial_index);
+    initial[{row.protocol, row.method, row.object_id}].insert(row.initial_index);
     EXPECT_EQ(row.has_part, row.category == "hammer") << row.object_id;
+    EXPECT_TRUE(row.hold_fraction >= 0.0 && row.hold_fraction <= 1.0);
+    EXPECT_EQ(row.executable, row.verdict == "executable") << row.verdict;
   }
-  ASSERT_EQ(initial.size(), 12u);  // 6 methods × 2 objects
+  ASSERT_EQ(initial.size(), 18u);  // (6 sim + 3 robot methods) × 2 objects
   for (const auto& [key, indices] : initial) {
-    const std::set<int>& base = initial.at({"Base", key.second});
-    EXPECT_EQ(indices, base) << key.first << " " << key.second;  // a permutation of Base's grasps
+    const auto& [protocol, method, id] = key;
+    // A permutation of Base's grasps in the same setting.
+    EXPECT_EQ(indices, initial.at({protocol, "Base", id})) << protocol << " " << method << " " << id;
+    if (protocol == "robot") EXPECT_EQ(indices.size(), 3u) << method;  // the top 3 of 6 samples
   }
   for (const char* id : {"box_000", "hammer_000"}) {
-    EXPECT_TRUE(FileExists(options.output_dir + "/scenes/" + id + ".json"));
-    EXPECT_TRUE(FileExists(options.output_dir + "/refined/S+E/" + id + ".h5"));
-    EXPECT_TRUE(FileExists(options.output_dir + "/renders/" + id + ".png"));
+    const std::string out = options.output_dir;
+    EXPECT_TRUE(FileExists(out + "/scenes/" + id + "_sim_p0.json"));
+    EXPECT_TRUE(FileExists(out + "/scenes/" + id + "_robot_p0.json"));
+    EXPECT_TRUE(FileExists(out + "/observations/" + id + "_robot_p0.h5"));  // seen in its resting pose
+    EXPECT_TRUE(FileExists(out + "/refined/sim/gpd_uniform/p0/S+E/" + id + ".h5"));
+    EXPECT_TRUE(FileExists(out + "/refined/robot/gpd_uniform/p0/S+E/" + id + ".h5"));
+    EXPECT_TRUE(FileExists(out + "/renders/" + id + ".png"));
   }
-  const std::vector<MethodStats> stats = ComputeMethodStats(summary);
-  ASSERT_EQ(stats.size(), 6u);
-  for (const MethodStats& s : stats) EXPECT_EQ(s.objects, 2) << s.method;
 
   // The same options give the same judged grasps.
   const EvaluateSummary again = RunEvaluate(SmallEvaluation("report_again"));
   ASSERT_EQ(again.rows.size(), summary.rows.size());
   for (size_t i = 0; i < summary.rows.size(); ++i) {
     EXPECT_EQ(again.rows[i].stable, summary.rows[i].stable) << i;
+    EXPECT_EQ(again.rows[i].hold_fraction, summary.rows[i].hold_fraction) << i;
     EXPECT_EQ(again.rows[i].executable, summary.rows[i].executable) << i;
     EXPECT_EQ(again.rows[i].p, summary.rows[i].p) << i;
   }
@@ -109,6 +122,7 @@ TEST(RunEvaluate, ReportsAnObjectWithoutObservations) {
   options.observations_dir = Fixture() + "/no_such_folder";
   options.object_ids = {"box_000"};
   options.methods = {"S"};
+  options.protocols = {"sim"};
   const EvaluateSummary summary = RunEvaluate(options);
   ASSERT_EQ(summary.objects.failed.size(), 1u);
   EXPECT_NE(summary.objects.failed[0].second.find("box_000.h5"), std::string::npos);
@@ -119,6 +133,12 @@ TEST(EvaluateOptions, RejectsUnknownMethods) {
   options.methods = {"S", "Magic"};
   EXPECT_THROW(options.Check(), OptionError);
   EXPECT_THROW(MethodRefineOptions("Magic", options), OptionError);
+  options.methods = {"S"};
+  options.protocols = {"sim", "lab"};
+  EXPECT_THROW(options.Check(), OptionError);
+  options.protocols = {"robot"};
+  options.robot_top = options.robot_samples + 1;
+  EXPECT_THROW(options.Check(), OptionError);
   // Equal compute: 13 forward passes per smoothed-gradient flow step, 2.7 with autograd (the
   // paper's 135 MH iterations against 50 flow steps).
   EXPECT_EQ(MethodRefineOptions("MH", options).flow.mh_steps, 650);

@@ -2,6 +2,7 @@
 
 #include "core/errors.h"
 #include "core/mesh_io.h"
+#include "core/rng.h"
 #include "core/transform.h"
 #include "datagen/test_objects.h"
 
@@ -42,8 +43,9 @@ TEST(GraspJudge, JudgesStabilityExecutionAndTheAvoidedPart) {
   const GripperModel panda = testing::Panda();
   ObjectLabelerOptions labeler;
   labeler.threads = 2;
-  GraspJudge judge(record, dir, panda, labeler, TableScene(0.5), ExecutionOptions{}, "handle");
+  GraspJudge judge(record, dir, panda, labeler, ExecutionOptions{}, GraspJudgeOptions{}, "handle");
   EXPECT_TRUE(judge.has_avoid_part());
+  judge.Place(TableScene(0.5));
 
   const Eigen::Matrix4d on_head = testing::TopDownGrasp(panda, {0.1, 0, 0.025});
   const Eigen::Matrix4d on_handle = testing::TopDownGrasp(panda, {-0.08, 0, 0.015});
@@ -55,7 +57,10 @@ TEST(GraspJudge, JudgesStabilityExecutionAndTheAvoidedPart) {
   const std::vector<GraspOutcome> outcomes = judge.Judge({on_head, across_handle});
   ASSERT_EQ(outcomes.size(), 2u);
   EXPECT_TRUE(outcomes[0].stable);
-  EXPECT_TRUE(outcomes[0].executable) << outcomes[0].manipulability;
+  EXPECT_EQ(outcomes[0].hold_fraction, 1.0);  // all 5 jittered trials hold
+  EXPECT_TRUE(outcomes[0].stable_second);
+  EXPECT_TRUE(outcomes[0].executable) << JudgeVerdictName(outcomes[0].verdict);
+  EXPECT_TRUE(outcomes[0].e_executable);  // E agrees here
   EXPECT_GE(outcomes[0].manipulability, 0.04);
   EXPECT_TRUE(outcomes[0].away_from_part);
   EXPECT_TRUE(outcomes[0].HandoverSuccess());
@@ -63,14 +68,16 @@ TEST(GraspJudge, JudgesStabilityExecutionAndTheAvoidedPart) {
   EXPECT_FALSE(outcomes[1].away_from_part);
   EXPECT_FALSE(outcomes[1].HandoverSuccess());
 
-  // The same object 2 m away from the robot: out of reach.
-  GraspJudge far(record, dir, panda, labeler, TableScene(2.0), ExecutionOptions{}, "");
+  // The same object 2 m away from the robot: out of reach, said when it is placed.
+  GraspJudge far(record, dir, panda, labeler, ExecutionOptions{}, GraspJudgeOptions{}, "");
   EXPECT_FALSE(far.has_avoid_part());
-  const GraspOutcome unreachable = far.Judge({on_head})[0];
-  EXPECT_TRUE(unreachable.stable);
-  EXPECT_FALSE(unreachable.executable);
-  EXPECT_TRUE(unreachable.away_from_part);  // nothing to avoid
-  EXPECT_FALSE(unreachable.Success());
+  try {
+    far.Place(TableScene(2.0));
+    FAIL() << "placed out of reach";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("twopart: scene"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cannot reach"), std::string::npos) << e.what();
+  }
 
   // A grasp from below enters the table.
   Eigen::Matrix4d from_below = on_head;
@@ -78,7 +85,46 @@ TEST(GraspJudge, JudgesStabilityExecutionAndTheAvoidedPart) {
       on_head.topLeftCorner<3, 3>() * Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).matrix();
   from_below.topRightCorner<3, 1>() =
       Eigen::Vector3d(0.1, 0, 0.025) - panda.tcp_depth * from_below.block<3, 1>(0, 2);
-  EXPECT_FALSE(judge.Judge({from_below})[0].executable);
+  const GraspOutcome below = judge.Judge({from_below})[0];
+  EXPECT_FALSE(below.executable);
+  EXPECT_FALSE(below.e_executable);
+}
+
+TEST(GraspJudge, VotesOverJitteredTrials) {
+  const std::string dir = ::testing::TempDir() + "/grasp_judge_test_vote";
+  fs::remove_all(dir);
+  const ObjectRecord record = WriteTwoPartObject(dir);
+  const GripperModel panda = testing::Panda();
+  ObjectLabelerOptions labeler;
+  labeler.threads = 2;
+  GraspJudge judge(record, dir, panda, labeler, ExecutionOptions{}, GraspJudgeOptions{}, "");
+  judge.Place(TableScene(0.5));
+  // Fingers 2.5 cm beside the head (it spans y -0.02..0.02): no trial holds it...
+  const Eigen::Matrix4d off = testing::TopDownGrasp(panda, {0.1, 0.045, 0.025});
+  // ... and one on the head: all hold.
+  const Eigen::Matrix4d on = testing::TopDownGrasp(panda, {0.1, 0.0, 0.025});
+  const std::vector<GraspOutcome> outcomes = judge.Judge({off, on});
+  EXPECT_EQ(outcomes[0].hold_fraction, 0.0);
+  EXPECT_FALSE(outcomes[0].stable);
+  EXPECT_EQ(outcomes[1].hold_fraction, 1.0);
+  // The same grasps, judged again, in the other order: the same votes.
+  const std::vector<GraspOutcome> again = judge.Judge({on, off});
+  EXPECT_EQ(again[0].hold_fraction, outcomes[1].hold_fraction);
+  EXPECT_EQ(again[1].hold_fraction, outcomes[0].hold_fraction);
+}
+
+TEST(JitterGrasp, MovesAndTurnsByTheGivenAmountsAboutTheTcp) {
+  const GripperModel panda = testing::Panda();
+  const Eigen::Matrix4d grasp = testing::TopDownGrasp(panda, {0.1, 0.0, 0.025});
+  Rng rng(7);
+  for (int i = 0; i < 20; ++i) {
+    const Eigen::Matrix4d j = JitterGrasp(grasp, 0.0005, 0.5 * kPi / 180, panda.tcp_depth, &rng);
+    const Eigen::Vector3d tcp = grasp.topRightCorner<3, 1>() + panda.tcp_depth * grasp.block<3, 1>(0, 2);
+    const Eigen::Vector3d moved = j.topRightCorner<3, 1>() + panda.tcp_depth * j.block<3, 1>(0, 2);
+    EXPECT_NEAR((moved - tcp).norm(), 0.0005, 1e-12);
+    const Eigen::AngleAxisd turn(Eigen::Matrix3d(j.topLeftCorner<3, 3>() * grasp.topLeftCorner<3, 3>().transpose()));
+    EXPECT_NEAR(turn.angle(), 0.5 * kPi / 180, 1e-9);
+  }
 }
 
 TEST(GraspJudge, RejectsAnUnknownPart) {
@@ -89,8 +135,8 @@ TEST(GraspJudge, RejectsAnUnknownPart) {
                           dir,
                           testing::Panda(),
                           ObjectLabelerOptions{},
-                          TableScene(0.5),
                           ExecutionOptions{},
+                          GraspJudgeOptions{},
                           "blade"),
                InputError);
 }

@@ -1,0 +1,223 @@
+#include "evaluate/report_stats.h"
+
+#include "core/errors.h"
+#include "core/file_utils.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+
+namespace gf {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kZ95 = 1.959963984540054;
+
+// Wilson score interval: centre and half width.
+std::pair<double, double> Wilson(int k, int n) {
+  if (n == 0) return {kNaN, kNaN};
+  const double p = static_cast<double>(k) / n;
+  const double z2 = kZ95 * kZ95;
+  const double denominator = 1.0 + z2 / n;
+  const double centre = (p + z2 / (2.0 * n)) / denominator;
+  const double half = kZ95 / denominator * std::sqrt(p * (1.0 - p) / n + z2 / (4.0 * n * n));
+  return {centre, half};
+}
+
+const char* kHeader =
+    "protocol,sampler,placement,object,category,method,rank,initial_index,p,stable,hold_fraction,"
+    "stable_second,executable,verdict,manipulability,e_executable,away_from_part,has_part";
+
+}  // namespace
+
+double Rate::value() const { return n > 0 ? static_cast<double>(k) / n : kNaN; }
+double Rate::low() const {
+  const auto [c, h] = Wilson(k, n);
+  return std::max(0.0, c - h);
+}
+double Rate::high() const {
+  const auto [c, h] = Wilson(k, n);
+  return std::min(1.0, c + h);
+}
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return kNaN;
+  std::sort(values.begin(), values.end());
+  const size_t n = values.size();
+  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+std::vector<std::pair<std::string, std::string>> ProtocolSamplers(const std::vector<OutcomeRow>& rows) {
+  std::vector<std::pair<std::string, std::string>> pairs;
+  for (const OutcomeRow& r : rows) {
+    const std::pair<std::string, std::string> key(r.protocol, r.sampler);
+    if (std::find(pairs.begin(), pairs.end(), key) == pairs.end()) pairs.push_back(key);
+  }
+  return pairs;
+}
+
+std::vector<MethodStats> ComputeMethodStats(const std::vector<OutcomeRow>& rows,
+                                            const std::string& protocol,
+                                            const std::string& sampler,
+                                            const std::vector<std::string>& methods) {
+  // rows by method and setting (object, placement), in rank order.
+  using SettingKey = std::pair<std::string, int>;
+  std::map<std::string, std::map<SettingKey, std::vector<const OutcomeRow*>>> by_method;
+  for (const OutcomeRow& row : rows) {
+    if (row.protocol != protocol || row.sampler != sampler) continue;
+    by_method[row.method][{row.object_id, row.placement}].push_back(&row);
+  }
+  for (auto& [method, settings] : by_method) {
+    for (auto& [key, list] : settings) {
+      std::sort(list.begin(), list.end(), [](const OutcomeRow* a, const OutcomeRow* b) {
+        return a->rank < b->rank;
+      });
+    }
+  }
+  const auto stable_rate = [](const std::vector<const OutcomeRow*>& list) {
+    int stable = 0;
+    for (const OutcomeRow* r : list) stable += r->stable;
+    return list.empty() ? 0.0 : static_cast<double>(stable) / list.size();
+  };
+  std::vector<MethodStats> stats;
+  for (const std::string& method : methods) {
+    MethodStats s;
+    s.protocol = protocol;
+    s.sampler = sampler;
+    s.method = method;
+    std::set<std::string> objects;
+    double first_sum = 0.0;
+    int first_count = 0;
+    for (const auto& [key, list] : by_method[method]) {
+      objects.insert(key.first);
+      ++s.settings;
+      int first = 0;
+      for (const OutcomeRow* r : list) {
+        const bool success = r->stable && r->executable;
+        ++s.stable.n, s.stable.k += r->stable;
+        ++s.success.n, s.success.k += success;
+        ++s.execution_failure.n, s.execution_failure.k += !r->executable;
+        if (r->has_part) ++s.handover.n, s.handover.k += success && r->away_from_part;
+        if (first == 0 && success) first = r->rank + 1;
+      }
+      s.first_success.push_back(first);
+      ++s.top1.n, s.top1.k += first == 1;
+      if (first > 0) first_sum += first, ++first_count;
+      const auto base = by_method["Base"].find(key);
+      if (base != by_method["Base"].end()) {
+        const double base_rate = stable_rate(base->second);
+        if (base_rate > 0) {
+          s.relative_improvement.push_back(stable_rate(list) / base_rate);
+        } else {
+          ++s.settings_base_zero;
+        }
+      }
+    }
+    s.objects = static_cast<int>(objects.size());
+    s.median_relative_improvement = Median(s.relative_improvement);
+    s.mean_first_success = first_count > 0 ? first_sum / first_count : kNaN;
+    stats.push_back(s);
+  }
+  return stats;
+}
+
+JudgeStats ComputeJudgeStats(const std::vector<OutcomeRow>& rows) {
+  JudgeStats j;
+  std::vector<double> manipulability;
+  for (const OutcomeRow& r : rows) {
+    ++j.grasps;
+    ++j.votes_agree.n, j.votes_agree.k += r.stable == r.stable_second;
+    ++j.unanimous.n, j.unanimous.k += r.hold_fraction == 0.0 || r.hold_fraction == 1.0;
+    ++j.judge_executable.n, j.judge_executable.k += r.executable;
+    if (r.executable && r.e_executable) ++j.both_executable;
+    if (!r.executable && r.e_executable) ++j.only_e;
+    if (r.executable && !r.e_executable) ++j.only_judge;
+    if (!r.executable && !r.e_executable) ++j.neither;
+    ++j.verdicts[r.verdict];
+    if (r.executable) manipulability.push_back(r.manipulability);
+  }
+  j.median_manipulability = Median(manipulability);
+  return j;
+}
+
+void WriteOutcomesCsv(const std::string& path, const std::vector<OutcomeRow>& rows) {
+  std::ostringstream out;
+  out.precision(17);
+  out << kHeader << '\n';
+  for (const OutcomeRow& r : rows) {
+    out << r.protocol << ',' << r.sampler << ',' << r.placement << ',' << r.object_id << ','
+        << r.category << ',' << r.method << ',' << r.rank << ',' << r.initial_index << ',' << r.p
+        << ',' << r.stable << ',' << r.hold_fraction << ',' << r.stable_second << ','
+        << r.executable << ',' << r.verdict << ',' << r.manipulability << ',' << r.e_executable
+        << ',' << r.away_from_part << ',' << r.has_part << '\n';
+  }
+  WriteFileAtomically(path, out.str());
+}
+
+std::vector<OutcomeRow> ReadOutcomesCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot read the outcomes file");
+  std::string line;
+  if (!std::getline(in, line) || line != kHeader) {
+    throw InputError(path + ": line 1: expected the header '" + std::string(kHeader) + "'");
+  }
+  std::vector<OutcomeRow> rows;
+  for (int number = 2; std::getline(in, line); ++number) {
+    if (line.empty()) continue;
+    std::vector<std::string> cells;
+    std::stringstream stream(line);
+    for (std::string cell; std::getline(stream, cell, ',');) cells.push_back(cell);
+    const std::string where = path + ": line " + std::to_string(number);
+    if (cells.size() != 18) throw InputError(where + ": expected 18 columns, got " + std::to_string(cells.size()));
+    const auto integer = [&](int c) {
+      try {
+        size_t used = 0;
+        const int v = std::stoi(cells[c], &used);
+        if (used == cells[c].size()) return v;
+      } catch (const std::exception&) {
+      }
+      throw InputError(where + ": column " + std::to_string(c + 1) + ": an integer expected");
+    };
+    const auto real = [&](int c) {
+      try {
+        size_t used = 0;
+        const double v = std::stod(cells[c], &used);
+        if (used == cells[c].size()) return v;
+      } catch (const std::exception&) {
+      }
+      throw InputError(where + ": column " + std::to_string(c + 1) + ": a number expected");
+    };
+    const auto flag = [&](int c) {
+      if (cells[c] != "0" && cells[c] != "1") {
+        throw InputError(where + ": column " + std::to_string(c + 1) + ": 0 or 1 expected");
+      }
+      return cells[c] == "1";
+    };
+    OutcomeRow r;
+    r.protocol = cells[0];
+    r.sampler = cells[1];
+    r.placement = integer(2);
+    r.object_id = cells[3];
+    r.category = cells[4];
+    r.method = cells[5];
+    r.rank = integer(6);
+    r.initial_index = integer(7);
+    r.p = real(8);
+    r.stable = flag(9);
+    r.hold_fraction = real(10);
+    r.stable_second = flag(11);
+    r.executable = flag(12);
+    r.verdict = cells[13];
+    r.manipulability = real(14);
+    r.e_executable = flag(15);
+    r.away_from_part = flag(16);
+    r.has_part = flag(17);
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+}  // namespace gf

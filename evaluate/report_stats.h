@@ -1,0 +1,73 @@
+// The evaluation's numbers, computed from judged grasps only (the rows of outcomes.csv).
+//
+// A setting is one object in one placement. Per protocol, base sampler and method:
+// - counts and rates with Wilson 95 % intervals: stable, success (stable and executable),
+//   execution failures (the judge's robot errors, Fig. 4C), handover success on objects with a
+//   part to avoid (stable, executable and off the part; Table I);
+// - relative improvement per setting: its stable rate over Base's in the same setting (Fig. 3);
+//   settings where Base has no stable grasp are left out of the ratio and counted apart;
+// - grasps until the first success, trying the method's grasps in rank order (Fig. 4E), and the
+//   share of settings whose top-ranked grasp succeeds.
+// And of the judge: how often its two votes agree, and how often E and the execution judge differ.
+#pragma once
+
+#include "evaluate/evaluate.h"
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace gf {
+
+// k of n, with the Wilson score interval at 95 %.
+struct Rate {
+  int k = 0;
+  int n = 0;
+  double value() const;  // NaN when n == 0
+  double low() const;
+  double high() const;
+};
+
+struct MethodStats {
+  std::string protocol;
+  std::string sampler;
+  std::string method;
+  int objects = 0;
+  int settings = 0;
+  Rate stable, success, execution_failure, handover, top1;
+  std::vector<double> relative_improvement;  // per setting where Base has a stable grasp
+  int settings_base_zero = 0;                // settings where Base has none
+  double median_relative_improvement = 0.0;  // NaN when no setting qualifies
+  std::vector<int> first_success;            // per setting: 1-based rank of the first success, 0: none
+  double mean_first_success = 0.0;           // over settings with a success (NaN: none)
+};
+
+// Stats of `methods` (Base first) over the rows of one protocol and sampler.
+std::vector<MethodStats> ComputeMethodStats(const std::vector<OutcomeRow>& rows,
+                                            const std::string& protocol,
+                                            const std::string& sampler,
+                                            const std::vector<std::string>& methods);
+
+struct JudgeStats {
+  int grasps = 0;
+  Rate votes_agree;    // the two votes agree (when self_agreement was on)
+  Rate unanimous;      // the first vote's trials all agree
+  Rate judge_executable;
+  int both_executable = 0, only_e = 0, only_judge = 0, neither = 0;
+  std::map<std::string, int> verdicts;  // the execution judge's verdict counts
+  double median_manipulability = 0.0;   // of judge-executable grasps (NaN: none)
+};
+
+JudgeStats ComputeJudgeStats(const std::vector<OutcomeRow>& rows);
+
+double Median(std::vector<double> values);  // NaN for an empty list
+
+// The (protocol, sampler) pairs of the rows, in first-seen order.
+std::vector<std::pair<std::string, std::string>> ProtocolSamplers(const std::vector<OutcomeRow>& rows);
+
+// <output>/outcomes.csv: one line per judged grasp; ReadOutcomesCsv reads it back (throws
+// InputError naming the file, line and column for a malformed file).
+void WriteOutcomesCsv(const std::string& path, const std::vector<OutcomeRow>& rows);
+std::vector<OutcomeRow> ReadOutcomesCsv(const std::string& path);
+
+}  // namespace gf

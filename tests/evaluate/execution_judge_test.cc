@@ -1,0 +1,73 @@
+#include "evaluate/execution_judge.h"
+
+#include "core/transform.h"
+#include "datagen/test_objects.h"
+
+#include <gtest/gtest.h>
+
+namespace gf {
+namespace {
+
+// A box `size` resting on the table at (x, 0) in front of the robot (the object frame's origin at
+// the box's bottom centre).
+struct TableSetup {
+  Scene scene;
+  TriangleMesh mesh;
+};
+TableSetup BoxOnTable(const Eigen::Vector3d& size, double x) {
+  TableSetup s;
+  s.scene = LoadScene(ResolveScenePath("panda_table"));
+  s.scene.T_world_obj = Eigen::Matrix4d::Identity();
+  s.scene.T_world_obj(0, 3) = x;
+  s.mesh = testing::MakeBox(size, {0, 0, size.z() / 2});
+  return s;
+}
+
+TEST(ExecutionJudge, ExecutesATopDownGraspInFrontOfTheRobot) {
+  const TableSetup s = BoxOnTable({0.04, 0.04, 0.1}, 0.5);
+  const ExecutionJudge judge(s.scene, s.mesh, ExecutionJudgeOptions{});
+  const Eigen::Matrix4d grasp = testing::TopDownGrasp(testing::Panda(), {0, 0, 0.085});
+  const ExecutionJudgement j = judge.Judge(grasp);
+  EXPECT_TRUE(j.executable) << JudgeVerdictName(j.verdict);
+  EXPECT_EQ(j.verdict, JudgeVerdict::kExecutable);
+  EXPECT_GT(j.manipulability, 0.01);
+  // The same grasp gets the same verdict again (seeds keyed by the pose).
+  EXPECT_EQ(judge.Judge(grasp).manipulability, j.manipulability);
+  EXPECT_TRUE(judge.Reaches({0.5, 0, 0.15}));
+}
+
+TEST(ExecutionJudge, FindsTheReasonAGraspFails) {
+  const TableSetup s = BoxOnTable({0.06, 0.04, 0.1}, 0.5);
+  const ExecutionJudge judge(s.scene, s.mesh, ExecutionJudgeOptions{});
+  const GripperModel panda = testing::Panda();
+  // 2 m away: beyond the arm.
+  TableSetup far = BoxOnTable({0.04, 0.04, 0.1}, 2.0);
+  const ExecutionJudge far_judge(far.scene, far.mesh, ExecutionJudgeOptions{});
+  EXPECT_EQ(far_judge.Judge(testing::TopDownGrasp(panda, {0, 0, 0.085})).verdict, JudgeVerdict::kNoIk);
+  EXPECT_FALSE(far_judge.Reaches({2.0, 0, 0.15}));
+
+  // From below the table: no arm shape reaches up from under it.
+  Eigen::Matrix4d from_below = testing::TopDownGrasp(panda, {0, 0, 0.02});
+  from_below.topLeftCorner<3, 3>() =
+      from_below.topLeftCorner<3, 3>() * Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).matrix();
+  from_below.topRightCorner<3, 1>() =
+      Eigen::Vector3d(0, 0, 0.02) - panda.tcp_depth * from_below.block<3, 1>(0, 2);
+  const ExecutionJudgement below = judge.Judge(from_below);
+  EXPECT_FALSE(below.executable);
+
+  // Top-down on a 1 cm slab with the pads' centre 5 mm up: the fingertips (8.8 mm below the pads'
+  // centre) are 3.8 mm into the table, deeper than the 2 mm tolerance; at 1 cm up they clear it.
+  const TableSetup slab = BoxOnTable({0.04, 0.04, 0.01}, 0.5);
+  const ExecutionJudge slab_judge(slab.scene, slab.mesh, ExecutionJudgeOptions{});
+  const ExecutionJudgement low = slab_judge.Judge(testing::TopDownGrasp(panda, {0, 0, 0.005}));
+  EXPECT_EQ(low.verdict, JudgeVerdict::kGraspCollision) << JudgeVerdictName(low.verdict);
+  EXPECT_TRUE(slab_judge.Judge(testing::TopDownGrasp(panda, {0, 0, 0.01})).executable);
+
+  // Top-down at half height of a 10 cm box: the open hand comes down through the box's top.
+  const ExecutionJudgement through = judge.Judge(testing::TopDownGrasp(panda, {0, 0, 0.04}));
+  EXPECT_FALSE(through.executable);
+  EXPECT_EQ(through.verdict, JudgeVerdict::kApproachCollision) << JudgeVerdictName(through.verdict);
+}
+
+}  // namespace
+}  // namespace gf

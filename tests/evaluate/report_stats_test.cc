@@ -1,0 +1,146 @@
+#include "evaluate/report_stats.h"
+
+#include "core/errors.h"
+#include "core/file_utils.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+namespace gf {
+namespace {
+
+// rows for one (method, object): `outcomes` is a string of per-rank codes: 's' stable only,
+// 'x' stable and executable, 'h' stable, executable and on the avoided part, '-' neither.
+void Add(std::vector<OutcomeRow>* rows,
+         const std::string& method,
+         const std::string& object,
+         const std::string& outcomes,
+         bool has_part = false,
+         const std::string& protocol = "sim",
+         int placement = 0) {
+  for (size_t k = 0; k < outcomes.size(); ++k) {
+    OutcomeRow row;
+    row.protocol = protocol;
+    row.sampler = "gpd+uniform";
+    row.placement = placement;
+    row.method = method;
+    row.object_id = object;
+    row.category = "hammer";
+    row.rank = static_cast<int>(k);
+    const char c = outcomes[k];
+    row.stable = c != '-';
+    row.stable_second = row.stable;
+    row.hold_fraction = row.stable ? 1.0 : 0.0;
+    row.executable = c == 'x' || c == 'h';
+    row.e_executable = row.executable;
+    row.verdict = row.executable ? "executable" : "no_ik";
+    row.away_from_part = c != 'h';
+    row.has_part = has_part;
+    rows->push_back(row);
+  }
+}
+
+TEST(Rate, WilsonIntervalMatchesTheClosedForm) {
+  const Rate half{5, 10};
+  EXPECT_DOUBLE_EQ(half.value(), 0.5);
+  EXPECT_NEAR(half.low(), 0.2366, 1e-4);
+  EXPECT_NEAR(half.high(), 0.7634, 1e-4);
+  const Rate none{0, 20};
+  EXPECT_DOUBLE_EQ(none.low(), 0.0);
+  EXPECT_NEAR(none.high(), 0.1611, 1e-4);  // 0 of 20 still allows up to 16 %
+  EXPECT_TRUE(std::isnan(Rate{}.value()));
+}
+
+TEST(ComputeMethodStats, RatiosFirstSuccessAndHandover) {
+  std::vector<OutcomeRow> rows;
+  Add(&rows, "Base", "a", "x---");  // 1/4 stable
+  Add(&rows, "Base", "b", "--s-");  // 1/4 stable, never executable
+  Add(&rows, "Base", "c", "----");  // none: left out of the ratios
+  Add(&rows, "S", "a", "-xxx");     // 3/4 → ratio 3, first success at rank 2
+  Add(&rows, "S", "b", "ss--");     // 2/4 → ratio 2, never succeeds
+  Add(&rows, "S", "c", "xhh-", true);
+  Add(&rows, "S", "a", "xxxx", false, "robot");  // another protocol: not counted
+  const std::vector<MethodStats> stats = ComputeMethodStats(rows, "sim", "gpd+uniform", {"Base", "S"});
+  ASSERT_EQ(stats.size(), 2u);
+  const MethodStats& s = stats[1];
+  EXPECT_EQ(s.method, "S");
+  EXPECT_EQ(s.objects, 3);
+  EXPECT_EQ(s.settings, 3);
+  EXPECT_EQ(s.stable.n, 12);
+  EXPECT_EQ(s.stable.k, 8);
+  EXPECT_EQ(s.success.k, 6);
+  EXPECT_EQ(s.execution_failure.k, 6);
+  EXPECT_EQ(s.relative_improvement, (std::vector<double>{3.0, 2.0}));
+  EXPECT_EQ(s.settings_base_zero, 1);
+  EXPECT_DOUBLE_EQ(s.median_relative_improvement, 2.5);
+  EXPECT_EQ(s.first_success, (std::vector<int>{2, 0, 1}));
+  EXPECT_EQ(s.top1.k, 1);
+  EXPECT_EQ(s.top1.n, 3);
+  EXPECT_DOUBLE_EQ(s.mean_first_success, 1.5);
+  EXPECT_EQ(s.handover.n, 4);
+  EXPECT_EQ(s.handover.k, 1);  // only rank 0 of c is off the part
+  EXPECT_TRUE(std::isnan(stats[0].handover.value()));
+  EXPECT_DOUBLE_EQ(stats[0].median_relative_improvement, 1.0);
+}
+
+TEST(ComputeMethodStats, APlacementIsASetting) {
+  std::vector<OutcomeRow> rows;
+  Add(&rows, "Base", "a", "-x", false, "robot", 0);
+  Add(&rows, "Base", "a", "--", false, "robot", 1);
+  const MethodStats s = ComputeMethodStats(rows, "robot", "gpd+uniform", {"Base"})[0];
+  EXPECT_EQ(s.objects, 1);
+  EXPECT_EQ(s.settings, 2);
+  EXPECT_EQ(s.first_success, (std::vector<int>{2, 0}));
+}
+
+TEST(ComputeJudgeStats, CountsAgreementAndDisagreementWithE) {
+  std::vector<OutcomeRow> rows;
+  Add(&rows, "Base", "a", "xx-s");
+  rows[1].stable_second = false;  // the votes disagree once
+  rows[2].e_executable = true;    // E says yes, the judge no
+  rows[3].hold_fraction = 0.6;
+  const JudgeStats j = ComputeJudgeStats(rows);
+  EXPECT_EQ(j.grasps, 4);
+  EXPECT_EQ(j.votes_agree.k, 3);
+  EXPECT_EQ(j.unanimous.k, 3);
+  EXPECT_EQ(j.both_executable, 2);
+  EXPECT_EQ(j.only_e, 1);
+  EXPECT_EQ(j.only_judge, 0);
+  EXPECT_EQ(j.neither, 1);
+  EXPECT_EQ(j.verdicts.at("no_ik"), 2);
+}
+
+TEST(OutcomesCsv, RoundTripsAndNamesTheBadCell) {
+  std::vector<OutcomeRow> rows;
+  Add(&rows, "S+E", "a", "xh-", true, "robot", 2);
+  rows[0].p = 0.123456789;
+  rows[0].manipulability = 0.0712;
+  const std::string dir = ::testing::TempDir() + "/outcomes_csv_test";
+  std::filesystem::remove_all(dir);
+  WriteOutcomesCsv(dir + "/outcomes.csv", rows);
+  const std::vector<OutcomeRow> back = ReadOutcomesCsv(dir + "/outcomes.csv");
+  ASSERT_EQ(back.size(), 3u);
+  EXPECT_EQ(back[0].protocol, "robot");
+  EXPECT_EQ(back[0].placement, 2);
+  EXPECT_EQ(back[0].method, "S+E");
+  EXPECT_EQ(back[0].p, 0.123456789);
+  EXPECT_EQ(back[0].manipulability, 0.0712);
+  EXPECT_TRUE(back[1].executable);
+  EXPECT_FALSE(back[1].away_from_part);
+  EXPECT_FALSE(back[2].stable);
+
+  std::string text = ReadFileToString(dir + "/outcomes.csv");
+  text.replace(text.find(",S+E,0,"), 7, ",S+E,zero,");
+  WriteFileAtomically(dir + "/bad.csv", text);
+  try {
+    ReadOutcomesCsv(dir + "/bad.csv");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.csv: line 2: column 7"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace gf
