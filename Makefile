@@ -76,22 +76,27 @@ $(RUNS)/models/standard/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done
 	  $(DEMO_TRAIN_FLAGS)
 	touch $@
 
-# Both evaluation protocols on the held-out objects (gf-evaluate calls gf-refine's RunRefine): sim
-# (10 base grasps per object refined by every method) and robot (2 placements per object in resting
-# poses, the top 5 of 200 samples by S refined). Sized to keep the demo within 10 minutes (the
-# smoothed S gradient costs 13 forward passes a step).
-DEMO_EVAL_FLAGS ?= --grasps 10 --steps 30 --samplers gpd+uniform --placements 2 --robot_top 5 \
-  --robot_steps 30
-$(RUNS)/report/report.md: $(RUNS)/models/robust/.done $(RUNS)/models/standard/.done
+# Both evaluation protocols on the held-out objects (gf-evaluate calls gf-refine's RunRefine), small:
+# sim (5 base grasps per object refined by S, S+E, MH and GraspNet) and robot (1 placement per object
+# in a resting pose, the top 5 of 100 samples by S refined by S, S+E, S+E+H), 20 steps. Sized to keep
+# the demo within 10 minutes on 2 cores (the smoothed S gradient costs 13 forward passes a step; the
+# sampler about 5 s per 100 grasps); the demo leaves out the standard model and S-standard, which
+# `make study` runs (DEMO_STANDARD=1).
+DEMO_EVAL_FLAGS ?= --grasps 5 --steps 20 --samplers gpd+uniform --methods S,S+E,MH,GraspNet \
+  --placements 1 --robot_samples 100 --robot_top 5 --robot_steps 20
+DEMO_STANDARD ?= 0
+EVAL_MODELS = $(RUNS)/models/robust/.done $(if $(filter 1,$(DEMO_STANDARD)),$(RUNS)/models/standard/.done)
+EVAL_STANDARD = $(if $(filter 1,$(DEMO_STANDARD)),--standard_model $(RUNS)/models/standard)
+$(RUNS)/report/report.md: $(EVAL_MODELS)
 	$(BIN)/gf-evaluate --objects $(RUNS)/objects --observations $(RUNS)/observations \
-	  --model $(RUNS)/models/robust --standard_model $(RUNS)/models/standard \
+	  --model $(RUNS)/models/robust $(EVAL_STANDARD) \
 	  --output $(RUNS)/report --seed 0 $(DEMO_EVAL_FLAGS)
 
 objects: build $(RUNS)/objects/manifest.json
 grasps: objects $(RUNS)/grasps/.done
 observations: objects $(RUNS)/observations/.done
 mined: grasps $(RUNS)/mined/.done
-models: observations mined $(RUNS)/models/robust/.done $(RUNS)/models/standard/.done
+models: observations mined $(EVAL_MODELS)
 report: models $(RUNS)/report/report.md
 
 demo: report
@@ -100,9 +105,9 @@ demo: report
 
 # A larger run for the paper's comparisons on held-out objects (see README, "make study").
 # Run with -j2: the two classifiers then train side by side, one thread each.
-STUDY_VARS = RUNS=runs/study DEMO_PER_CATEGORY=8 DEMO_ANTIPODAL=3000 DEMO_RANDOM=600 \
+STUDY_VARS = RUNS=runs/study DEMO_STANDARD=1 DEMO_PER_CATEGORY=8 DEMO_ANTIPODAL=3000 DEMO_RANDOM=600 \
   DEMO_MINE_PARENTS=200 DEMO_TRAIN_FLAGS="--threads 1 --epochs 8 --epoch_samples 24000" \
-  DEMO_EVAL_FLAGS="--grasps 20 --steps 30 --samplers gpd+uniform,antipodal --placements 2"
+  DEMO_EVAL_FLAGS="--grasps 6 --steps 30 --samplers gpd+uniform,antipodal --placements 2 --robot_top 5"
 study:
 	$(MAKE) demo $(STUDY_VARS)
 

@@ -3,9 +3,9 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdlib>
 #include <atomic>
 #include <cctype>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -89,10 +89,10 @@ std::string LowerExtension(const std::string& path) {
 std::string ResolveConfigFile(const std::string& folder,
                               const std::string& name_or_path,
                               const std::string& extension) {
-  const bool is_path = name_or_path.size() > extension.size() &&
-                       name_or_path.compare(name_or_path.size() - extension.size(),
-                                            extension.size(),
-                                            extension) == 0;
+  const bool is_path =
+      name_or_path.size() > extension.size() &&
+      name_or_path.compare(name_or_path.size() - extension.size(), extension.size(), extension) ==
+          0;
   if (is_path) return name_or_path;
   const char* env = std::getenv("GRASPFLOW_CONFIG_DIR");
   const std::string dir = env != nullptr && *env != '\0' ? env : GF_CONFIG_DIR;

@@ -19,8 +19,8 @@ namespace gf {
 
 // 64-bit FNV-1a of a string: turns an object id into a stream key.
 uint64_t HashString(std::string_view text);
-// FNV-1a of a pose's 16 doubles (their bits): keys the draws made for one grasp, so a grasp gets the
-// same draws wherever it appears in a list.
+// FNV-1a of a pose's 16 doubles (their bits): keys the draws made for one grasp, so a grasp gets
+// the same draws wherever it appears in a list.
 uint64_t HashPose(const Eigen::Matrix4d& pose);
 
 class Rng {

@@ -69,8 +69,8 @@ struct Setting {
   std::string protocol;
   std::string sampler;  // a chain joined by '+'
   Placement placement;
-  int base_count = 0;  // grasps the sampler draws
-  int top = 0;         // Base keeps the best `top` by S (0: all)
+  int base_count = 0;       // grasps the sampler draws
+  int top = 0;              // Base keeps the best `top` by S (0: all)
   EvaluateOptions options;  // with the protocol's step count
 };
 
@@ -141,6 +141,7 @@ std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
     row.stable_second = o.stable_second;
     row.executable = o.executable;
     row.verdict = JudgeVerdictName(o.verdict);
+    row.contact = o.contact;
     row.manipulability = o.manipulability;
     row.e_executable = o.e_executable;
     row.away_from_part = o.away_from_part;
@@ -182,8 +183,15 @@ void EvaluateObject(const ObjectRecord& record,
     upright.resting_poses = false;  // the object in its own frame, the dataset's cloud
     Setting setting;
     setting.protocol = "sim";
-    setting.placement = MakePlacement(upright, options.execution.scene, record, judge.mesh(), cloud,
-                                      "sim", 0, options.flow.seed, options.output_dir);
+    setting.placement = MakePlacement(upright,
+                                      options.execution.scene,
+                                      record,
+                                      judge.mesh(),
+                                      cloud,
+                                      "sim",
+                                      0,
+                                      options.flow.seed,
+                                      options.output_dir);
     setting.base_count = options.grasps;
     setting.options = options;
     judge.Place(setting.placement.scene);
@@ -207,8 +215,14 @@ void EvaluateObject(const ObjectRecord& record,
     setting.options = options;
     setting.options.flow.steps = options.robot_steps;
     for (int k = 0; k < options.placements; ++k) {
-      setting.placement = MakePlacement(options.placement, options.execution.scene, record,
-                                        judge.mesh(), cloud, "robot", k, options.flow.seed,
+      setting.placement = MakePlacement(options.placement,
+                                        options.execution.scene,
+                                        record,
+                                        judge.mesh(),
+                                        cloud,
+                                        "robot",
+                                        k,
+                                        options.flow.seed,
                                         options.output_dir);
       judge.Place(setting.placement.scene);
       std::vector<int> base_indices;
@@ -289,9 +303,10 @@ void EvaluateOptions::Check() const {
   check_methods(robot_methods, "robot_methods");
   CheckOption(!samplers.empty(), "samplers", "at least one base sampler (e.g. gpd+uniform)");
   for (const std::string& chain : samplers) {
-    CheckOption(!chain.empty() && chain.find(',') == std::string::npos,
-                "samplers",
-                "sampler chains joined by '+' (gpd+uniform), separated by ','; got '" + chain + "'");
+    CheckOption(
+        !chain.empty() && chain.find(',') == std::string::npos,
+        "samplers",
+        "sampler chains joined by '+' (gpd+uniform), separated by ','; got '" + chain + "'");
   }
   CheckOption(!robot_sampler.empty(), "robot_sampler", "a sampler chain (e.g. gpd+uniform)");
   CheckOption(sampler.sampler == SamplerOptions{}.sampler,
@@ -327,7 +342,8 @@ void EvaluateOptions::Register(OptionRegistry* r) {
   r->Add("object_ids", &object_ids, "only these objects (empty: the whole split)");
   r->Add("protocol", &protocols, "protocols run: sim (Fig. 3), robot (Fig. 4, Table I) or both");
   r->Add("samplers", &samplers, "sim: base samplers, chains joined by '+' (gpd+uniform,antipodal)");
-  r->Add("methods", &methods, "sim: methods compared with Base: S,S+E,S+E+H,S-logD,MH,GraspNet,...");
+  r->Add(
+      "methods", &methods, "sim: methods compared with Base: S,S+E,S+E+H,S-logD,MH,GraspNet,...");
   r->Add("grasps", &grasps, "sim: base grasps per object and sampler (every one is refined)");
   r->Add("placements", &placements, "robot: table placements per object");
   r->Add("robot_sampler", &robot_sampler, "robot: the base sampler chain");
@@ -390,14 +406,15 @@ EvaluateSummary RunEvaluate(const EvaluateOptions& options) {
   if (has("robot")) {
     summary.robot_methods = with_base(options.robot_methods);
     steps_per_object += options.placements * summary.robot_methods.size();
-    spdlog::info("evaluate: robot protocol, {} placements per object, top {} of {} samples ({}), "
-                 "{} steps; methods {}",
-                 options.placements,
-                 options.robot_top,
-                 options.robot_samples,
-                 options.robot_sampler,
-                 options.robot_steps,
-                 fmt::join(summary.robot_methods, ", "));
+    spdlog::info(
+        "evaluate: robot protocol, {} placements per object, top {} of {} samples ({}), "
+        "{} steps; methods {}",
+        options.placements,
+        options.robot_top,
+        options.robot_samples,
+        options.robot_sampler,
+        options.robot_steps,
+        fmt::join(summary.robot_methods, ", "));
   }
   spdlog::info("evaluate: {} objects; stable by a vote of {} trials{}",
                batch.selected().size(),

@@ -85,6 +85,8 @@ struct OutcomeRow {
   bool stable_second = false;  // the judge's second, independent vote
   bool executable = false;
   std::string verdict;  // the execution judge's (JudgeVerdictName)
+  std::string
+      contact;  // its first contact for a collision verdict ("panda_hand/finger_left vs table")
   double manipulability = 0.0;
   bool e_executable = false;  // what E's own search says
   bool away_from_part = true;
@@ -95,8 +97,8 @@ struct EvaluateSummary {
   std::vector<OutcomeRow> rows;
   std::vector<std::string> methods;        // sim: Base first, in the order run
   std::vector<std::string> robot_methods;  // robot: Base first
-  std::vector<std::string> renders;        // renders/<id>.png written, relative to the output folder
-  ObjectBatchReport objects;               // written: objects evaluated
+  std::vector<std::string> renders;  // renders/<id>.png written, relative to the output folder
+  ObjectBatchReport objects;         // written: objects evaluated
   double seconds = 0.0;
 };
 

@@ -7,6 +7,7 @@
 #include "core/transform.h"
 #include "evaluate/urdf_arm.h"
 
+#include <Eigen/Geometry>
 #include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/shape/halfspace.h>
 #include <fcl/math/bv/OBBRSS.h>
@@ -14,8 +15,6 @@
 #include <kdl/chainiksolverpos_lma.hpp>
 #include <kdl/frames.hpp>
 #include <kdl/jntarray.hpp>
-
-#include <Eigen/Geometry>
 
 #include <cmath>
 
@@ -88,11 +87,14 @@ void ExecutionJudgeOptions::Register(OptionRegistry* r) {
   r->Add("judge_base_link", &base_link, "judge: the URDF's base link");
   r->Add("judge_tip_link", &tip_link, "judge: the URDF link of the grasp frame");
   r->Add("judge_pregrasp_distance", &pregrasp_distance, "judge: pre-grasp distance back, m");
-  r->Add("judge_approach_poses", &approach_poses, "judge: poses checked between pre-grasp and grasp");
+  r->Add(
+      "judge_approach_poses", &approach_poses, "judge: poses checked between pre-grasp and grasp");
   r->Add("judge_ik_seeds", &ik_seeds, "judge: IK starts per grasp");
   r->Add("judge_position_tolerance", &position_tolerance, "judge: IK position tolerance, m");
   r->Add("judge_rotation_tolerance", &rotation_tolerance, "judge: IK rotation tolerance, rad");
-  r->Add("judge_max_joint_step", &max_joint_step, "judge: largest joint move between approach poses, rad");
+  r->Add("judge_max_joint_step",
+         &max_joint_step,
+         "judge: largest joint move between approach poses, rad");
   r->Add("judge_table_tolerance", &table_tolerance, "judge: table contact allowed this deep, m");
 }
 
@@ -106,10 +108,13 @@ struct ExecutionJudge::Impl {
   std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> object;
 
   // Solves T_base_tip from `seed`; nullopt unless FK confirms it within the limits.
-  bool Solve(const Eigen::Isometry3d& T_base_tip, const Eigen::VectorXd& seed, Eigen::VectorXd* q) const;
+  bool Solve(const Eigen::Isometry3d& T_base_tip,
+             const Eigen::VectorXd& seed,
+             Eigen::VectorXd* q) const;
   // Collisions of the configuration: arm links with table and object, the hand with the table and,
   // when `hand_vs_object`, with the object.
-  bool Collides(const Eigen::VectorXd& q, bool hand_vs_object) const;
+  // Returns the first contact found as "<link>/<shape> vs table|object", "" when there is none.
+  std::string Contact(const Eigen::VectorXd& q, bool hand_vs_object) const;
 };
 
 bool ExecutionJudge::Impl::Solve(const Eigen::Isometry3d& T_base_tip,
@@ -127,8 +132,10 @@ bool ExecutionJudge::Impl::Solve(const Eigen::Isometry3d& T_base_tip,
   Eigen::VectorXd solution = out.data;
   // A revolute joint's angle is known modulo 2π: bring it into its limits when a turn does.
   for (int j = 0; j < solution.size(); ++j) {
-    while (solution(j) > arm->upper()(j) && solution(j) - 2 * kPi >= arm->lower()(j)) solution(j) -= 2 * kPi;
-    while (solution(j) < arm->lower()(j) && solution(j) + 2 * kPi <= arm->upper()(j)) solution(j) += 2 * kPi;
+    while (solution(j) > arm->upper()(j) && solution(j) - 2 * kPi >= arm->lower()(j))
+      solution(j) -= 2 * kPi;
+    while (solution(j) < arm->lower()(j) && solution(j) + 2 * kPi <= arm->upper()(j))
+      solution(j) += 2 * kPi;
   }
   if (!solution.allFinite() || !arm->WithinLimits(solution)) return false;
   const Eigen::Isometry3d reached = arm->TipPose(solution);
@@ -142,7 +149,7 @@ bool ExecutionJudge::Impl::Solve(const Eigen::Isometry3d& T_base_tip,
   return true;
 }
 
-bool ExecutionJudge::Impl::Collides(const Eigen::VectorXd& q, bool hand_vs_object) const {
+std::string ExecutionJudge::Impl::Contact(const Eigen::VectorXd& q, bool hand_vs_object) const {
   const std::vector<Eigen::Isometry3d> T_base_segment = arm->SegmentPoses(q);
   const fcl::Transform3d identity = fcl::Transform3d::Identity();
   const fcl::Transform3d T_obj = ToFcl(T_world_obj);
@@ -155,16 +162,16 @@ bool ExecutionJudge::Impl::Collides(const Eigen::VectorXd& q, bool hand_vs_objec
     if (shape.segment >= 0) {
       fcl::CollisionResultd result;
       if (fcl::collide(shape.geometry.get(), T_shape, table.get(), identity, request, result) > 0) {
-        return true;
+        return shape.link + "/" + shape.name + " vs table";
       }
     }
     if (shape.hand && !hand_vs_object) continue;
     fcl::CollisionResultd result;
     if (fcl::collide(shape.geometry.get(), T_shape, object.get(), T_obj, request, result) > 0) {
-      return true;
+      return shape.link + "/" + shape.name + " vs object";
     }
   }
-  return false;
+  return "";
 }
 
 ExecutionJudge::ExecutionJudge(const Scene& scene,
@@ -175,7 +182,8 @@ ExecutionJudge::ExecutionJudge(const Scene& scene,
   Impl& m = *impl_;
   m.options = options;
   m.scene = scene;
-  m.arm = std::make_unique<UrdfArm>(ResolveRobotPath(options.robot), options.base_link, options.tip_link);
+  m.arm = std::make_unique<UrdfArm>(
+      ResolveRobotPath(options.robot), options.base_link, options.tip_link);
   m.T_world_base.matrix() = scene.T_world_base;
   m.T_world_obj.matrix() = scene.T_world_obj;
   // FCL's half-space is the side n·x <= d: the volume under the table top.
@@ -201,9 +209,8 @@ ExecutionJudgement ExecutionJudge::Judge(const Eigen::Matrix4d& T_obj_grasp) con
   const Eigen::Isometry3d T_base_grasp = T_base_world * m.T_world_obj * T_obj_g;
   const Eigen::Vector3d approach = T_base_grasp.linear().col(2);
 
-  std::vector<Eigen::VectorXd> seeds =
-      FixedSeeds(std::atan2(T_base_grasp.translation().y(), T_base_grasp.translation().x()),
-                 m.arm->joints());
+  std::vector<Eigen::VectorXd> seeds = FixedSeeds(
+      std::atan2(T_base_grasp.translation().y(), T_base_grasp.translation().x()), m.arm->joints());
   Rng rng(HashPose(T_obj_grasp), HashString("judge/ik_seeds"));
   while (static_cast<int>(seeds.size()) < m.options.ik_seeds) {
     Eigen::VectorXd q(m.arm->joints());
@@ -214,11 +221,12 @@ ExecutionJudgement ExecutionJudge::Judge(const Eigen::Matrix4d& T_obj_grasp) con
 
   ExecutionJudgement best;
   // The attempt that got furthest is reported (the better-conditioned one among equals).
-  const auto note = [&](JudgeVerdict verdict, double manipulability) {
+  const auto note = [&](JudgeVerdict verdict, double manipulability, const std::string& contact) {
     if (verdict > best.verdict ||
         (verdict == best.verdict && manipulability > best.manipulability)) {
       best.verdict = verdict;
       best.manipulability = manipulability;
+      best.contact = contact;
     }
   };
   const int steps = m.options.approach_poses + 1;
@@ -226,8 +234,9 @@ ExecutionJudgement ExecutionJudge::Judge(const Eigen::Matrix4d& T_obj_grasp) con
     Eigen::VectorXd q;
     if (!m.Solve(T_base_grasp, seed, &q)) continue;
     const double manipulability = m.arm->Manipulability(q);
-    if (m.Collides(q, false)) {
-      note(JudgeVerdict::kGraspCollision, manipulability);
+    std::string contact = m.Contact(q, false);
+    if (!contact.empty()) {
+      note(JudgeVerdict::kGraspCollision, manipulability, contact);
       continue;
     }
     // Back along the approach to the pre-grasp, each pose solved from the previous one.
@@ -239,7 +248,7 @@ ExecutionJudgement ExecutionJudge::Judge(const Eigen::Matrix4d& T_obj_grasp) con
       if (!m.Solve(T_base_pose, q, &next) ||
           (next - q).cwiseAbs().maxCoeff() > m.options.max_joint_step) {
         failure = JudgeVerdict::kNoApproach;
-      } else if (m.Collides(next, true)) {
+      } else if (!(contact = m.Contact(next, true)).empty()) {
         failure = JudgeVerdict::kApproachCollision;
       }
       q = next;
@@ -250,7 +259,7 @@ ExecutionJudgement ExecutionJudge::Judge(const Eigen::Matrix4d& T_obj_grasp) con
       best.manipulability = manipulability;
       return best;
     }
-    note(failure, manipulability);
+    note(failure, manipulability, contact);
   }
   return best;
 }
@@ -261,8 +270,9 @@ bool ExecutionJudge::Reaches(const Eigen::Vector3d& p_world) const {
   for (int turn = 0; turn < 8; ++turn) {
     Eigen::Isometry3d T_world_tip = Eigen::Isometry3d::Identity();
     // Pointing down: the approach axis z along −z of the world.
-    T_world_tip.linear() = Eigen::AngleAxisd(kPi * turn / 4, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
-                           Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    T_world_tip.linear() =
+        Eigen::AngleAxisd(kPi * turn / 4, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+        Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix();
     T_world_tip.translation() = p_world;
     const Eigen::Isometry3d T_base_tip = T_base_world * T_world_tip;
     for (const Eigen::VectorXd& seed :

@@ -35,10 +35,10 @@ class UrdfArm;
 struct ExecutionJudgeOptions {
   std::string robot = "panda_judge";  // configs/robots/<name>.urdf, or a path ending in .urdf
   std::string base_link = "panda_link0";
-  std::string tip_link = "grasp";  // the grasp frame (fingers close along x, approach z)
-  double pregrasp_distance = 0.10;  // m back along the approach
-  int approach_poses = 4;           // between the pre-grasp and the grasp
-  int ik_seeds = 16;                // IK starts per grasp (6 fixed arm shapes, then random ones)
+  std::string tip_link = "grasp";    // the grasp frame (fingers close along x, approach z)
+  double pregrasp_distance = 0.10;   // m back along the approach
+  int approach_poses = 4;            // between the pre-grasp and the grasp
+  int ik_seeds = 16;                 // IK starts per grasp (6 fixed arm shapes, then random ones)
   double position_tolerance = 1e-4;  // m, FK of a solution vs the target
   double rotation_tolerance = 1e-3;  // rad
   double max_joint_step = 0.35;      // rad between consecutive approach poses
@@ -51,9 +51,9 @@ struct ExecutionJudgeOptions {
 // that of the attempt (IK seed) that got furthest.
 enum class JudgeVerdict : uint8_t {
   kExecutable = 0,
-  kNoIk = 1,              // no seed reaches the grasp within the joint limits
-  kGraspCollision = 2,    // at the grasp, an arm link hits the table or object, or the hand the table
-  kNoApproach = 3,        // no straight approach back to the pre-grasp within the joint limits
+  kNoIk = 1,            // no seed reaches the grasp within the joint limits
+  kGraspCollision = 2,  // at the grasp, an arm link hits the table or object, or the hand the table
+  kNoApproach = 3,      // no straight approach back to the pre-grasp within the joint limits
   kApproachCollision = 4  // on the approach or at the pre-grasp, the arm or hand hits something
 };
 const char* JudgeVerdictName(JudgeVerdict verdict);
@@ -62,13 +62,16 @@ struct ExecutionJudgement {
   bool executable = false;
   JudgeVerdict verdict = JudgeVerdict::kNoIk;
   double manipulability = 0.0;  // √det(JJᵀ) at the grasp, of the attempt reported (0: no IK)
+  std::string contact;          // a collision verdict's first contact: "<link>/<shape> vs table"
 };
 
 class ExecutionJudge {
  public:
   // `scene.T_world_obj` holds the object's resting pose; `mesh_obj` is its mesh in the object
   // frame. Throws InputError for an unreadable robot file.
-  ExecutionJudge(const Scene& scene, const TriangleMesh& mesh_obj, const ExecutionJudgeOptions& options);
+  ExecutionJudge(const Scene& scene,
+                 const TriangleMesh& mesh_obj,
+                 const ExecutionJudgeOptions& options);
   ~ExecutionJudge();
 
   // Thread-safe; the IK seeds are keyed by the pose, so a grasp gets the same verdict wherever

@@ -36,7 +36,8 @@ Eigen::Matrix4d JitterGrasp(const Eigen::Matrix4d& T_obj_grasp,
                             double tcp_depth,
                             Rng* rng) {
   const Eigen::Vector3d shift = translation * rng->UnitVector();
-  const Eigen::Matrix3d turn = Eigen::AngleAxisd(rotation_rad, rng->UnitVector()).toRotationMatrix();
+  const Eigen::Matrix3d turn =
+      Eigen::AngleAxisd(rotation_rad, rng->UnitVector()).toRotationMatrix();
   const Eigen::Matrix3d R = T_obj_grasp.topLeftCorner<3, 3>();
   const Eigen::Vector3d t = T_obj_grasp.topRightCorner<3, 1>();
   const Eigen::Vector3d tcp = t + tcp_depth * R.col(2);
@@ -129,6 +130,7 @@ std::vector<GraspOutcome> GraspJudge::Judge(const std::vector<Eigen::Matrix4d>& 
     const ExecutionJudgement judged = execution_judge_->Judge(T_obj_grasp[i]);
     o.executable = judged.executable;
     o.verdict = judged.verdict;
+    o.contact = judged.contact;
     o.manipulability = judged.manipulability;
     o.e_executable = execution_classifier_->Explain(GraspCoordinates(T_obj_grasp[i])).executable;
     const OrientedBox closing = TransformBox(gripper_.closing_volume, T_obj_grasp[i]);

@@ -2,10 +2,10 @@
 //
 // - stable, by a vote: the datagen trial (datagen/grasp_labeler.h) is run at `votes` small jitters
 //   of the grasp (each moved `jitter_translation` m in a random direction and turned
-//   `jitter_rotation_deg` about a random axis through the TCP); stable when at least ⌈votes/2⌉ hold.
-//   One trial reproduces only ~95 % of its own labels under a 0.1 mm move, a vote of five ~99 %.
-//   With `self_agreement`, a second, independent vote (other jitters) is taken too, so the report
-//   can say how often the judge agrees with itself;
+//   `jitter_rotation_deg` about a random axis through the TCP); stable when at least ⌈votes/2⌉
+//   hold. One trial reproduces only ~95 % of its own labels under a 0.1 mm move, a vote of five ~99
+//   %. With `self_agreement`, a second, independent vote (other jitters) is taken too, so the
+//   report can say how often the judge agrees with itself;
 // - executable: evaluate/execution_judge.h (KDL IK and FCL collisions along the approach), which
 //   shares no code with the execution classifier E. E's own verdict (its exact search with its
 //   manipulability threshold) is recorded beside it only to count where the two disagree;
@@ -32,7 +32,7 @@ class OptionRegistry;
 class Rng;
 
 struct GraspJudgeOptions {
-  int votes = 5;                      // Bullet trials per grasp and vote
+  int votes = 5;                       // Bullet trials per grasp and vote
   double jitter_translation = 0.0005;  // m
   double jitter_rotation_deg = 0.5;
   bool self_agreement = true;  // a second, independent vote of every grasp
@@ -43,12 +43,13 @@ struct GraspJudgeOptions {
 };
 
 struct GraspOutcome {
-  bool stable = false;          // the vote
-  double hold_fraction = 0.0;   // of the vote's trials
-  bool stable_second = false;   // the second vote (== stable without self_agreement)
+  bool stable = false;         // the vote
+  double hold_fraction = 0.0;  // of the vote's trials
+  bool stable_second = false;  // the second vote (== stable without self_agreement)
   double hold_fraction_second = 0.0;
-  bool executable = false;      // the execution judge
+  bool executable = false;  // the execution judge
   JudgeVerdict verdict = JudgeVerdict::kNoIk;
+  std::string contact;          // the first contact of a collision verdict
   double manipulability = 0.0;  // at the grasp, the judge's arm configuration (0: no IK)
   bool e_executable = false;    // E's verdict, for the disagreement count only
   bool away_from_part = true;

@@ -13,7 +13,9 @@
 namespace gf {
 
 void PlacementOptions::Check() const {
-  CheckOption(x_min <= x_max && y_min <= y_max, "table_x_min", "min <= max for the object's table position");
+  CheckOption(x_min <= x_max && y_min <= y_max,
+              "table_x_min",
+              "min <= max for the object's table position");
 }
 
 void PlacementOptions::Register(OptionRegistry* r) {
@@ -116,11 +118,10 @@ Placement MakePlacement(const PlacementOptions& options,
   const Eigen::Vector3d rpy = RotationToRpy(R_world_obj);
   json["name"] = json.value("name", std::string("scene")) + "/" + record.id + "/" + protocol +
                  "/p" + std::to_string(index);
-  json["object"] = {{"frame", "T_world_obj"},
-                    {"translation", {x, y, 0.0}},
-                    {"rpy", {rpy.x(), rpy.y(), rpy.z()}}};
-  placement.scene_path = output_dir + "/scenes/" + record.id + "_" + protocol + "_p" +
-                         std::to_string(index) + ".json";
+  json["object"] = {
+      {"frame", "T_world_obj"}, {"translation", {x, y, 0.0}}, {"rpy", {rpy.x(), rpy.y(), rpy.z()}}};
+  placement.scene_path =
+      output_dir + "/scenes/" + record.id + "_" + protocol + "_p" + std::to_string(index) + ".json";
   CreateDirectories(output_dir + "/scenes");
   WriteJsonFile(placement.scene_path, json);
   placement.scene = LoadScene(placement.scene_path);

@@ -32,11 +32,11 @@ struct PlacementOptions {
 
 struct Placement {
   int index = 0;
-  Scene scene;              // T_world_obj: the turn and the position (refine and the judge lower it)
-  int resting_pose = -1;    // among the object's stable poses, most probable first (-1: none)
+  Scene scene;            // T_world_obj: the turn and the position (refine and the judge lower it)
+  int resting_pose = -1;  // among the object's stable poses, most probable first (-1: none)
   double resting_probability = 1.0;
-  std::string scene_path;   // the scene written
-  std::string cloud_path;   // the cloud refine reads
+  std::string scene_path;  // the scene written
+  std::string cloud_path;  // the cloud refine reads
 };
 
 // Draws placement `index`, writes its scene and, in a resting pose, renders its cloud. `base_scene`

@@ -143,17 +143,17 @@ std::string RobotTable(const std::vector<MethodStats>& stats) {
     int never = 0;
     for (int f : s.first_success) never += f == 0;
     md << "| " << s.method << " | " << s.settings << " | " << s.success.n << " | "
-       << RateText(s.success) << " | " << paper.success << " | "
-       << RateText(s.execution_failure) << " | " << paper.execution_errors << " | "
-       << Percent(s.stable.value()) << " | " << RateText(s.top1) << " | "
-       << Number(s.mean_first_success, 1) << " (" << never << ") | " << RateText(s.handover)
-       << " |\n";
+       << RateText(s.success) << " | " << paper.success << " | " << RateText(s.execution_failure)
+       << " | " << paper.execution_errors << " | " << Percent(s.stable.value()) << " | "
+       << RateText(s.top1) << " | " << Number(s.mean_first_success, 1) << " (" << never << ") | "
+       << RateText(s.handover) << " |\n";
   }
   return md.str();
 }
 
 // The paper's comparisons as checks: what, measured, the paper's number or direction, met.
-std::string Comparisons(const std::vector<MethodStats>& sim, const std::vector<MethodStats>& robot) {
+std::string Comparisons(const std::vector<MethodStats>& sim,
+                        const std::vector<MethodStats>& robot) {
   std::ostringstream md;
   md << "| comparison | measured | paper | met |\n|---|---|---|---|\n";
   const auto row = [&](const std::string& what,
@@ -249,7 +249,8 @@ void WriteTablesCsv(const std::string& path, const std::vector<MethodStats>& all
   WriteFileAtomically(path, csv.str());
 }
 
-std::string RelativeImprovementFigure(const std::string& dir, const std::vector<MethodStats>& stats) {
+std::string RelativeImprovementFigure(const std::string& dir,
+                                      const std::vector<MethodStats>& stats) {
   BoxPlot box;
   box.title = "Relative improvement per object, " + stats.front().sampler;
   box.y_label = "stable rate / base stable rate";
@@ -328,8 +329,8 @@ void WriteReportFromOutcomes(const ReportInputs& inputs, const EvaluateSummary& 
   std::ostringstream sim_md, robot_md;
   for (const auto& [protocol, sampler] : ProtocolSamplers(rows)) {
     const bool is_sim = protocol == "sim";
-    const std::vector<MethodStats> stats =
-        ComputeMethodStats(rows, protocol, sampler, is_sim ? summary.methods : summary.robot_methods);
+    const std::vector<MethodStats> stats = ComputeMethodStats(
+        rows, protocol, sampler, is_sim ? summary.methods : summary.robot_methods);
     all.insert(all.end(), stats.begin(), stats.end());
     if (is_sim) {
       if (first_sim.empty()) first_sim = stats;
@@ -373,7 +374,8 @@ void WriteReportFromOutcomes(const ReportInputs& inputs, const EvaluateSummary& 
   if (with_curves) md << "![learning curve](learning_curve.png)\n\n";
   if (!summary.objects.failed.empty()) {
     md << "## Objects that failed\n\n";
-    for (const auto& [id, reason] : summary.objects.failed) md << "- " << id << ": " << reason << "\n";
+    for (const auto& [id, reason] : summary.objects.failed)
+      md << "- " << id << ": " << reason << "\n";
     md << "\n";
   }
   if (!summary.renders.empty()) {

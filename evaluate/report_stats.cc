@@ -29,7 +29,13 @@ std::pair<double, double> Wilson(int k, int n) {
 
 const char* kHeader =
     "protocol,sampler,placement,object,category,method,rank,initial_index,p,stable,hold_fraction,"
-    "stable_second,executable,verdict,manipulability,e_executable,away_from_part,has_part";
+    "stable_second,executable,verdict,contact,manipulability,e_executable,away_from_part,has_part";
+
+// A free-text cell: its commas would split it.
+std::string CsvCell(std::string text) {
+  std::replace(text.begin(), text.end(), ',', ';');
+  return text;
+}
 
 }  // namespace
 
@@ -50,7 +56,8 @@ double Median(std::vector<double> values) {
   return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
-std::vector<std::pair<std::string, std::string>> ProtocolSamplers(const std::vector<OutcomeRow>& rows) {
+std::vector<std::pair<std::string, std::string>> ProtocolSamplers(
+    const std::vector<OutcomeRow>& rows) {
   std::vector<std::pair<std::string, std::string>> pairs;
   for (const OutcomeRow& r : rows) {
     const std::pair<std::string, std::string> key(r.protocol, r.sampler);
@@ -151,8 +158,8 @@ void WriteOutcomesCsv(const std::string& path, const std::vector<OutcomeRow>& ro
     out << r.protocol << ',' << r.sampler << ',' << r.placement << ',' << r.object_id << ','
         << r.category << ',' << r.method << ',' << r.rank << ',' << r.initial_index << ',' << r.p
         << ',' << r.stable << ',' << r.hold_fraction << ',' << r.stable_second << ','
-        << r.executable << ',' << r.verdict << ',' << r.manipulability << ',' << r.e_executable
-        << ',' << r.away_from_part << ',' << r.has_part << '\n';
+        << r.executable << ',' << r.verdict << ',' << CsvCell(r.contact) << ',' << r.manipulability
+        << ',' << r.e_executable << ',' << r.away_from_part << ',' << r.has_part << '\n';
   }
   WriteFileAtomically(path, out.str());
 }
@@ -171,24 +178,25 @@ std::vector<OutcomeRow> ReadOutcomesCsv(const std::string& path) {
     std::stringstream stream(line);
     for (std::string cell; std::getline(stream, cell, ',');) cells.push_back(cell);
     const std::string where = path + ": line " + std::to_string(number);
-    if (cells.size() != 18) throw InputError(where + ": expected 18 columns, got " + std::to_string(cells.size()));
-    const auto integer = [&](int c) {
+    if (cells.size() != 19)
+      throw InputError(where + ": expected 19 columns, got " + std::to_string(cells.size()));
+    // Column c parsed whole by `parse` (std::stoi or std::stod), else an error naming the cell.
+    const auto number_at = [&](int c, auto parse, const char* expected) {
       try {
         size_t used = 0;
-        const int v = std::stoi(cells[c], &used);
+        const auto v = parse(cells[c], &used);
         if (used == cells[c].size()) return v;
       } catch (const std::exception&) {
       }
-      throw InputError(where + ": column " + std::to_string(c + 1) + ": an integer expected");
+      throw InputError(where + ": column " + std::to_string(c + 1) + ": " + expected + " expected");
+    };
+    const auto integer = [&](int c) {
+      return number_at(
+          c, [](const std::string& t, size_t* used) { return std::stoi(t, used); }, "an integer");
     };
     const auto real = [&](int c) {
-      try {
-        size_t used = 0;
-        const double v = std::stod(cells[c], &used);
-        if (used == cells[c].size()) return v;
-      } catch (const std::exception&) {
-      }
-      throw InputError(where + ": column " + std::to_string(c + 1) + ": a number expected");
+      return number_at(
+          c, [](const std::string& t, size_t* used) { return std::stod(t, used); }, "a number");
     };
     const auto flag = [&](int c) {
       if (cells[c] != "0" && cells[c] != "1") {
@@ -211,10 +219,11 @@ std::vector<OutcomeRow> ReadOutcomesCsv(const std::string& path) {
     r.stable_second = flag(11);
     r.executable = flag(12);
     r.verdict = cells[13];
-    r.manipulability = real(14);
-    r.e_executable = flag(15);
-    r.away_from_part = flag(16);
-    r.has_part = flag(17);
+    r.contact = cells[14];
+    r.manipulability = real(15);
+    r.e_executable = flag(16);
+    r.away_from_part = flag(17);
+    r.has_part = flag(18);
     rows.push_back(r);
   }
   return rows;

@@ -38,8 +38,8 @@ struct MethodStats {
   std::vector<double> relative_improvement;  // per setting where Base has a stable grasp
   int settings_base_zero = 0;                // settings where Base has none
   double median_relative_improvement = 0.0;  // NaN when no setting qualifies
-  std::vector<int> first_success;            // per setting: 1-based rank of the first success, 0: none
-  double mean_first_success = 0.0;           // over settings with a success (NaN: none)
+  std::vector<int> first_success;   // per setting: 1-based rank of the first success, 0: none
+  double mean_first_success = 0.0;  // over settings with a success (NaN: none)
 };
 
 // Stats of `methods` (Base first) over the rows of one protocol and sampler.
@@ -50,8 +50,8 @@ std::vector<MethodStats> ComputeMethodStats(const std::vector<OutcomeRow>& rows,
 
 struct JudgeStats {
   int grasps = 0;
-  Rate votes_agree;    // the two votes agree (when self_agreement was on)
-  Rate unanimous;      // the first vote's trials all agree
+  Rate votes_agree;  // the two votes agree (when self_agreement was on)
+  Rate unanimous;    // the first vote's trials all agree
   Rate judge_executable;
   int both_executable = 0, only_e = 0, only_judge = 0, neither = 0;
   std::map<std::string, int> verdicts;  // the execution judge's verdict counts
@@ -63,7 +63,8 @@ JudgeStats ComputeJudgeStats(const std::vector<OutcomeRow>& rows);
 double Median(std::vector<double> values);  // NaN for an empty list
 
 // The (protocol, sampler) pairs of the rows, in first-seen order.
-std::vector<std::pair<std::string, std::string>> ProtocolSamplers(const std::vector<OutcomeRow>& rows);
+std::vector<std::pair<std::string, std::string>> ProtocolSamplers(
+    const std::vector<OutcomeRow>& rows);
 
 // <output>/outcomes.csv: one line per judged grasp; ReadOutcomesCsv reads it back (throws
 // InputError naming the file, line and column for a malformed file).

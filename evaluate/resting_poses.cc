@@ -1,8 +1,7 @@
 #include "evaluate/resting_poses.h"
 
-#include <LinearMath/btConvexHullComputer.h>
-
 #include <Eigen/Geometry>
+#include <LinearMath/btConvexHullComputer.h>
 
 #include <algorithm>
 #include <cmath>
@@ -13,15 +12,16 @@ namespace gf {
 namespace {
 
 struct HullFace {
-  Eigen::Vector3d normal;              // outward, unit
-  double offset = 0.0;                 // normal · x on the face
+  Eigen::Vector3d normal;                // outward, unit
+  double offset = 0.0;                   // normal · x on the face
   std::vector<Eigen::Vector3d> corners;  // in order around the face
 };
 
 std::vector<HullFace> HullFaces(const TriangleMesh& mesh) {
   std::vector<double> coords;
   coords.reserve(3 * mesh.vertices.size());
-  for (const Eigen::Vector3d& v : mesh.vertices) coords.insert(coords.end(), v.data(), v.data() + 3);
+  for (const Eigen::Vector3d& v : mesh.vertices)
+    coords.insert(coords.end(), v.data(), v.data() + 3);
   btConvexHullComputer computer;
   computer.compute(coords.data(), 3 * sizeof(double), static_cast<int>(mesh.vertices.size()), 0, 0);
   std::vector<HullFace> faces;
@@ -103,12 +103,13 @@ std::vector<RestingPose> StableRestingPoses(const TriangleMesh& mesh, double min
   double total = 0.0;
   for (size_t f = 0; f < faces.size(); ++f) {
     const double share = static_cast<double>(hits[f]) / kDirections;
-    const Eigen::Vector3d foot = com - (faces[f].normal.dot(com) - faces[f].offset) * faces[f].normal;
+    const Eigen::Vector3d foot =
+        com - (faces[f].normal.dot(com) - faces[f].offset) * faces[f].normal;
     if (share < min_probability || !InsideFace(faces[f], foot, 1e-4)) continue;
     RestingPose pose;
     pose.normal_obj = faces[f].normal;
-    pose.R_rest_obj =
-        Eigen::Quaterniond::FromTwoVectors(faces[f].normal, -Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    pose.R_rest_obj = Eigen::Quaterniond::FromTwoVectors(faces[f].normal, -Eigen::Vector3d::UnitZ())
+                          .toRotationMatrix();
     pose.probability = share;
     total += share;
     poses.push_back(pose);

@@ -3,6 +3,7 @@
 #include "core/errors.h"
 #include "core/file_utils.h"
 
+#include <Eigen/LU>
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/geometry/shape/sphere.h>
@@ -11,8 +12,6 @@
 #include <kdl/jacobian.hpp>
 #include <kdl/jntarray.hpp>
 #include <urdf_parser/urdf_parser.h>
-
-#include <Eigen/LU>
 
 #include <algorithm>
 
@@ -66,9 +65,7 @@ std::shared_ptr<fcl::CollisionGeometry<double>> ToFcl(const urdf::Geometry& geom
 
 }  // namespace
 
-UrdfArm::UrdfArm(const std::string& path,
-                 const std::string& base_link,
-                 const std::string& tip_link)
+UrdfArm::UrdfArm(const std::string& path, const std::string& base_link, const std::string& tip_link)
     : path_(path), chain_(std::make_unique<KDL::Chain>()) {
   if (!FileExists(path)) throw InputError(path + ": no such robot file (a URDF)");
   const urdf::ModelInterfaceSharedPtr model = urdf::parseURDFFile(path);
@@ -82,7 +79,8 @@ UrdfArm::UrdfArm(const std::string& path,
   std::vector<urdf::LinkConstSharedPtr> links;
   for (urdf::LinkConstSharedPtr link = tip; link != base; link = link->getParent()) {
     if (!link->getParent()) {
-      throw InputError(path + ": link '" + tip_link + "' does not descend from '" + base_link + "'");
+      throw InputError(path + ": link '" + tip_link + "' does not descend from '" + base_link +
+                       "'");
     }
     links.push_back(link);
   }

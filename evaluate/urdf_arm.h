@@ -3,9 +3,9 @@
 //
 // The chain runs from `base_link` to `tip_link` (for configs/robots/panda_judge.urdf: panda_link0
 // to the grasp frame). Every <collision> of the base link and of the links on the chain becomes an
-// FCL shape (box, cylinder or sphere; meshes are refused) fixed in its link's frame. Links after the
-// last movable joint are the hand: the judge checks them against the object on the approach only,
-// the arm links everywhere.
+// FCL shape (box, cylinder or sphere; meshes are refused) fixed in its link's frame. Links after
+// the last movable joint are the hand: the judge checks them against the object on the approach
+// only, the arm links everywhere.
 #pragma once
 
 #include <Eigen/Core>

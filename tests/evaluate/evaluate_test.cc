@@ -13,8 +13,8 @@
 
 #include <filesystem>
 #include <map>
-#include <tuple>
 #include <set>
+#include <tuple>
 
 namespace gf {
 namespace {
@@ -93,14 +93,18 @@ TEST(RunEvaluate, BothProtocolsRefineTheSameBaseGraspsAndJudgeEveryOne) {
   for (const auto& [key, indices] : initial) {
     const auto& [protocol, method, id] = key;
     // A permutation of Base's grasps in the same setting.
-    EXPECT_EQ(indices, initial.at({protocol, "Base", id})) << protocol << " " << method << " " << id;
-    if (protocol == "robot") EXPECT_EQ(indices.size(), 3u) << method;  // the top 3 of 6 samples
+    EXPECT_EQ(indices, initial.at({protocol, "Base", id}))
+        << protocol << " " << method << " " << id;
+    if (protocol == "robot") {
+      EXPECT_EQ(indices.size(), 3u) << method;  // the top 3 of 6 samples
+    }
   }
   for (const char* id : {"box_000", "hammer_000"}) {
     const std::string out = options.output_dir;
     EXPECT_TRUE(FileExists(out + "/scenes/" + id + "_sim_p0.json"));
     EXPECT_TRUE(FileExists(out + "/scenes/" + id + "_robot_p0.json"));
-    EXPECT_TRUE(FileExists(out + "/observations/" + id + "_robot_p0.h5"));  // seen in its resting pose
+    EXPECT_TRUE(
+        FileExists(out + "/observations/" + id + "_robot_p0.h5"));  // seen in its resting pose
     EXPECT_TRUE(FileExists(out + "/refined/sim/gpd_uniform/p0/S+E/" + id + ".h5"));
     EXPECT_TRUE(FileExists(out + "/refined/robot/gpd_uniform/p0/S+E/" + id + ".h5"));
     EXPECT_TRUE(FileExists(out + "/renders/" + id + ".png"));

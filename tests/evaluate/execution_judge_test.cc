@@ -43,7 +43,8 @@ TEST(ExecutionJudge, FindsTheReasonAGraspFails) {
   // 2 m away: beyond the arm.
   TableSetup far = BoxOnTable({0.04, 0.04, 0.1}, 2.0);
   const ExecutionJudge far_judge(far.scene, far.mesh, ExecutionJudgeOptions{});
-  EXPECT_EQ(far_judge.Judge(testing::TopDownGrasp(panda, {0, 0, 0.085})).verdict, JudgeVerdict::kNoIk);
+  EXPECT_EQ(far_judge.Judge(testing::TopDownGrasp(panda, {0, 0, 0.085})).verdict,
+            JudgeVerdict::kNoIk);
   EXPECT_FALSE(far_judge.Reaches({2.0, 0, 0.15}));
 
   // From below the table: no arm shape reaches up from under it.

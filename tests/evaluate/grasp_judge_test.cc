@@ -119,10 +119,12 @@ TEST(JitterGrasp, MovesAndTurnsByTheGivenAmountsAboutTheTcp) {
   Rng rng(7);
   for (int i = 0; i < 20; ++i) {
     const Eigen::Matrix4d j = JitterGrasp(grasp, 0.0005, 0.5 * kPi / 180, panda.tcp_depth, &rng);
-    const Eigen::Vector3d tcp = grasp.topRightCorner<3, 1>() + panda.tcp_depth * grasp.block<3, 1>(0, 2);
+    const Eigen::Vector3d tcp =
+        grasp.topRightCorner<3, 1>() + panda.tcp_depth * grasp.block<3, 1>(0, 2);
     const Eigen::Vector3d moved = j.topRightCorner<3, 1>() + panda.tcp_depth * j.block<3, 1>(0, 2);
     EXPECT_NEAR((moved - tcp).norm(), 0.0005, 1e-12);
-    const Eigen::AngleAxisd turn(Eigen::Matrix3d(j.topLeftCorner<3, 3>() * grasp.topLeftCorner<3, 3>().transpose()));
+    const Eigen::AngleAxisd turn(
+        Eigen::Matrix3d(j.topLeftCorner<3, 3>() * grasp.topLeftCorner<3, 3>().transpose()));
     EXPECT_NEAR(turn.angle(), 0.5 * kPi / 180, 1e-9);
   }
 }

@@ -62,7 +62,8 @@ TEST(ComputeMethodStats, RatiosFirstSuccessAndHandover) {
   Add(&rows, "S", "b", "ss--");     // 2/4 → ratio 2, never succeeds
   Add(&rows, "S", "c", "xhh-", true);
   Add(&rows, "S", "a", "xxxx", false, "robot");  // another protocol: not counted
-  const std::vector<MethodStats> stats = ComputeMethodStats(rows, "sim", "gpd+uniform", {"Base", "S"});
+  const std::vector<MethodStats> stats =
+      ComputeMethodStats(rows, "sim", "gpd+uniform", {"Base", "S"});
   ASSERT_EQ(stats.size(), 2u);
   const MethodStats& s = stats[1];
   EXPECT_EQ(s.method, "S");
@@ -138,7 +139,8 @@ TEST(OutcomesCsv, RoundTripsAndNamesTheBadCell) {
     ReadOutcomesCsv(dir + "/bad.csv");
     FAIL() << "no error";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("bad.csv: line 2: column 7"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bad.csv: line 2: column 7"), std::string::npos)
+        << e.what();
   }
 }
 

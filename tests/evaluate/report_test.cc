@@ -57,7 +57,8 @@ TEST(WriteReport, BothProtocolsWithIntervalsAndThePapersNumbers) {
   }
   const std::string report = ReadFileToString(dir + "/report.md");
   // sim: S holds 3 of 4 (Wilson 30.1–95.4 %), ratio 3 over Base.
-  EXPECT_NE(report.find("| S | 1 | 4 | 75.0 % [30.1–95.4] (3/4) | 3.00"), std::string::npos) << report;
+  EXPECT_NE(report.find("| S | 1 | 4 | 75.0 % [30.1–95.4] (3/4) | 3.00"), std::string::npos)
+      << report;
   // robot: the paper's success beside ours; S+E's first grasp succeeds.
   EXPECT_NE(report.find("| S+E | 1 | 4 | 100.0 % [51.0–100.0] (4/4) | 82 % |"), std::string::npos)
       << report;
