@@ -8,6 +8,7 @@
 
 int main(int argc, char** argv) {
   gf::EvaluateOptions options;
+  bool report_only = false;
   return gf::RunCommandLine(
       "gf-evaluate",
       "Runs the paper's two protocols on the held-out objects: sim (every method refines the same\n"
@@ -18,9 +19,13 @@ int main(int argc, char** argv) {
       argc,
       argv,
       1,
-      [&](gf::OptionRegistry* r) { options.Register(r); },
+      [&](gf::OptionRegistry* r) {
+        options.Register(r);
+        r->Add("report_only",
+               &report_only,
+               "only rewrite <output>/report.md and its tables and figures from outcomes.csv");
+      },
       [&] {
-        const gf::EvaluateSummary summary = gf::RunEvaluate(options);
         gf::ReportInputs inputs;
         inputs.votes = options.judge.votes;
         inputs.self_agreement = options.judge.self_agreement;
@@ -29,6 +34,13 @@ int main(int argc, char** argv) {
                                   options.standard_model.empty()
                                       ? std::string()
                                       : options.standard_model + "/metrics.csv"};
+        if (report_only) {
+          gf::WriteReportFromOutcomes(inputs, gf::SummaryFromOutcomes(options.output_dir));
+          spdlog::info("evaluate: report in {}/report.md, from its outcomes.csv",
+                       options.output_dir);
+          return 0;
+        }
+        const gf::EvaluateSummary summary = gf::RunEvaluate(options);
         gf::WriteReport(inputs, summary);
         spdlog::info("evaluate: report in {}/report.md ({} objects failed)",
                      options.output_dir,

@@ -193,12 +193,14 @@ std::string Comparisons(const std::vector<MethodStats>& sim,
   const MethodStats* rse = Find(robot, "S+E");
   const MethodStats* rseh = Find(robot, "S+E+H");
   if (base && rs && rse) {
-    row("robot: success Base → S → S+E",
+    // Met when S+E's success is above Base's beyond both 95 % intervals (the paper's gain is 39
+    // points; ours must at least be more than noise).
+    row("robot: success Base → S → S+E (met: S+E above Base beyond both 95 % intervals)",
         Percent(base->success.value()) + " → " + Percent(rs->success.value()) + " → " +
             Percent(rse->success.value()),
         "42.8 % → 68.2 % → 82 %",
-        base->success.n > 0,
-        rs->success.value() > base->success.value() && rse->success.value() > rs->success.value());
+        base->success.n > 0 && rse->success.n > 0,
+        rse->success.low() > base->success.high());
   }
   if (rs && rse) {
     row("robot: execution failures S → S+E",
@@ -386,6 +388,23 @@ void WriteReportFromOutcomes(const ReportInputs& inputs, const EvaluateSummary& 
   }
   md << "Wall time: " << Number(summary.seconds, 1) << " s.\n";
   WriteFileAtomically(dir + "/report.md", md.str());
+}
+
+EvaluateSummary SummaryFromOutcomes(const std::string& output_dir) {
+  EvaluateSummary summary;
+  summary.rows = ReadOutcomesCsv(output_dir + "/outcomes.csv");
+  for (const OutcomeRow& r : summary.rows) {
+    std::vector<std::string>& methods =
+        r.protocol == "sim" ? summary.methods : summary.robot_methods;
+    if (std::find(methods.begin(), methods.end(), r.method) == methods.end()) {
+      methods.push_back(r.method);
+    }
+  }
+  for (std::vector<std::string>* methods : {&summary.methods, &summary.robot_methods}) {
+    const auto base = std::find(methods->begin(), methods->end(), "Base");
+    if (base != methods->end()) std::rotate(methods->begin(), base, base + 1);
+  }
+  return summary;
 }
 
 void WriteReport(const ReportInputs& inputs, const EvaluateSummary& summary) {

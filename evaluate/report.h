@@ -24,8 +24,13 @@ struct ReportInputs {
 // Writes outcomes.csv from the summary's rows, then the report from that file.
 void WriteReport(const ReportInputs& inputs, const EvaluateSummary& summary);
 
-// The report of an outcomes.csv alone (gf-evaluate --report_only): `methods` and `robot_methods`
-// in the summary give the column order; failed objects are listed from the summary.
+// The report of <output>/outcomes.csv alone: `methods` and `robot_methods` in the summary give the
+// row order; failed objects are listed from the summary.
 void WriteReportFromOutcomes(const ReportInputs& inputs, const EvaluateSummary& summary);
+
+// gf-evaluate --report_only: the summary an existing <output>/outcomes.csv implies (its methods in
+// first-seen order per protocol, Base first; no failed objects, no renders), for
+// WriteReportFromOutcomes. Throws InputError for a missing or malformed file.
+EvaluateSummary SummaryFromOutcomes(const std::string& output_dir);
 
 }  // namespace gf

@@ -1,6 +1,7 @@
 #include "evaluate/report.h"
 
 #include "core/file_utils.h"
+#include "evaluate/report_stats.h"
 
 #include <gtest/gtest.h>
 
@@ -41,6 +42,16 @@ TEST(WriteReport, BothProtocolsWithIntervalsAndThePapersNumbers) {
   Add(&summary, "robot", "Base", "-s-x");
   Add(&summary, "robot", "S", "-xx-");
   Add(&summary, "robot", "S+E", "xxxx");
+  // The method order of a summary read back from the file: Base first, then as first seen.
+  const std::string order_dir = ::testing::TempDir() + "/report_order_test";
+  std::filesystem::remove_all(order_dir);
+  EvaluateSummary reversed;
+  reversed.rows = {summary.rows.back(), summary.rows.front()};
+  reversed.rows.insert(reversed.rows.begin(), summary.rows[12]);  // robot Base, after S+E
+  std::swap(reversed.rows[0], reversed.rows[1]);
+  WriteOutcomesCsv(order_dir + "/outcomes.csv", reversed.rows);
+  EXPECT_EQ(SummaryFromOutcomes(order_dir).robot_methods,
+            (std::vector<std::string>{"Base", "S+E"}));
   summary.objects.failed = {{"bowl_003", "observations/bowl_003.h5: no observation file"}};
   const std::string dir = ::testing::TempDir() + "/report_test";
   std::filesystem::remove_all(dir);
@@ -84,7 +95,10 @@ TEST(WriteReport, NumbersComeFromTheOutcomesFile) {
   const size_t last = csv.rfind("\nsim,");
   csv = csv.substr(0, last + 1);  // drop the second grasp
   WriteFileAtomically(dir + "/outcomes.csv", csv);
-  WriteReportFromOutcomes(inputs, summary);
+  const EvaluateSummary from_file = SummaryFromOutcomes(dir);  // gf-evaluate --report_only
+  EXPECT_EQ(from_file.methods, std::vector<std::string>{"Base"});
+  EXPECT_TRUE(from_file.robot_methods.empty());
+  WriteReportFromOutcomes(inputs, from_file);
   const std::string report = ReadFileToString(dir + "/report.md");
   EXPECT_NE(report.find("| Base | 1 | 1 | 100.0 %"), std::string::npos) << report;
 }
