@@ -257,6 +257,7 @@ ExecutionJudgement ExecutionJudge::Judge(const Eigen::Matrix4d& T_obj_grasp) con
       best.executable = true;
       best.verdict = JudgeVerdict::kExecutable;
       best.manipulability = manipulability;
+      best.contact.clear();  // an earlier attempt's
       return best;
     }
     note(failure, manipulability, contact);

@@ -1,9 +1,9 @@
 #include "train/compute_threads.h"
 
+#include "core/parallel.h"
+
 #include <dlfcn.h>
 #include <torch/torch.h>
-
-#include "core/parallel.h"
 
 namespace gf {
 

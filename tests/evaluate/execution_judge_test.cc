@@ -30,6 +30,7 @@ TEST(ExecutionJudge, ExecutesATopDownGraspInFrontOfTheRobot) {
   const ExecutionJudgement j = judge.Judge(grasp);
   EXPECT_TRUE(j.executable) << JudgeVerdictName(j.verdict);
   EXPECT_EQ(j.verdict, JudgeVerdict::kExecutable);
+  EXPECT_EQ(j.contact, "");
   EXPECT_GT(j.manipulability, 0.01);
   // The same grasp gets the same verdict again (seeds keyed by the pose).
   EXPECT_EQ(judge.Judge(grasp).manipulability, j.manipulability);
@@ -62,6 +63,8 @@ TEST(ExecutionJudge, FindsTheReasonAGraspFails) {
   const ExecutionJudge slab_judge(slab.scene, slab.mesh, ExecutionJudgeOptions{});
   const ExecutionJudgement low = slab_judge.Judge(testing::TopDownGrasp(panda, {0, 0, 0.005}));
   EXPECT_EQ(low.verdict, JudgeVerdict::kGraspCollision) << JudgeVerdictName(low.verdict);
+  EXPECT_NE(low.contact.find("panda_hand/finger_"), std::string::npos) << low.contact;
+  EXPECT_NE(low.contact.find("vs table"), std::string::npos) << low.contact;
   EXPECT_TRUE(slab_judge.Judge(testing::TopDownGrasp(panda, {0, 0, 0.01})).executable);
 
   // Top-down at half height of a 10 cm box: the open hand comes down through the box's top.
