@@ -107,7 +107,7 @@ demo: report
 # Run with -j2: the two classifiers then train side by side, one thread each.
 STUDY_VARS = RUNS=runs/study DEMO_STANDARD=1 DEMO_PER_CATEGORY=8 DEMO_ANTIPODAL=3000 DEMO_RANDOM=600 \
   DEMO_MINE_PARENTS=200 DEMO_TRAIN_FLAGS="--threads 1 --epochs 8 --epoch_samples 24000" \
-  DEMO_EVAL_FLAGS="--grasps 6 --steps 30 --samplers gpd+uniform,antipodal+uniform --placements 2 --robot_top 5"
+  DEMO_EVAL_FLAGS="--grasps 6 --steps 30 --samplers gpd+uniform,antipodal+uniform --placements 2 --robot_top 10"
 study:
 	$(MAKE) demo $(STUDY_VARS)
 
