@@ -13,6 +13,7 @@ gf_add_library(
     part_segmentation.cc
     refine.cc
     refine_output.cc
+    sampler_scene.cc
     samplers.cc
     scene.cc
     stability_classifier.cc

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 namespace gf {
@@ -32,12 +33,134 @@ void CheckPose(const Eigen::Matrix4d& T, const std::string& where) {
   }
 }
 
+// Header lines of a PCD (up to DATA) or PLY (up to end_header) file, and the header's byte size.
+// False when the file ends, or holds a NUL byte, before the header does.
+bool ReadHeader(const std::string& bytes,
+                const std::string& last_keyword,
+                std::vector<std::vector<std::string>>* lines,
+                size_t* header_bytes) {
+  size_t begin = 0;
+  while (begin < bytes.size() && begin < (1u << 20)) {
+    const size_t end = bytes.find('\n', begin);
+    if (end == std::string::npos) return false;
+    const std::string line = bytes.substr(begin, end - begin);
+    if (line.find('\0') != std::string::npos) return false;
+    begin = end + 1;
+    std::istringstream words(line);
+    std::vector<std::string> tokens;
+    for (std::string word; words >> word;) tokens.push_back(word);
+    if (tokens.empty() || tokens[0][0] == '#') continue;
+    lines->push_back(tokens);
+    if (tokens[0] == last_keyword) {
+      *header_bytes = begin;
+      return true;
+    }
+  }
+  return false;
+}
+
+int64_t ParseCount(const std::string& text) {
+  char* end = nullptr;
+  const long long value = std::strtoll(text.c_str(), &end, 10);
+  return end == text.c_str() || *end != '\0' || value < 0 ? -1 : value;
+}
+
+// PCL's readers crash on some malformed files (random bytes end in a segmentation fault), so the
+// header and the data size are checked first. Throws InputError naming the file and what was
+// expected.
+void CheckPcdHeader(const std::string& path, const std::string& bytes) {
+  std::vector<std::vector<std::string>> lines;
+  size_t header_bytes = 0;
+  if (!ReadHeader(bytes, "DATA", &lines, &header_bytes)) {
+    throw InputError(path + ": not a PCD file (expected a text header ending in a DATA line)");
+  }
+  std::map<std::string, std::vector<std::string>> fields;
+  for (const auto& tokens : lines) {
+    fields[tokens[0]] = std::vector<std::string>(tokens.begin() + 1, tokens.end());
+  }
+  for (const char* key : {"FIELDS", "SIZE", "TYPE", "WIDTH", "HEIGHT", "POINTS", "DATA"}) {
+    if (!fields.count(key) || fields[key].empty()) {
+      throw InputError(path + ": PCD header: field '" + key + "' is missing");
+    }
+  }
+  const size_t n_fields = fields["FIELDS"].size();
+  std::vector<std::string> counts =
+      fields.count("COUNT") ? fields["COUNT"] : std::vector<std::string>(n_fields, "1");
+  if (fields["SIZE"].size() != n_fields || fields["TYPE"].size() != n_fields ||
+      counts.size() != n_fields) {
+    throw InputError(path + ": PCD header: expected one SIZE, TYPE and COUNT per field of FIELDS");
+  }
+  int64_t point_bytes = 0;
+  for (size_t f = 0; f < n_fields; ++f) {
+    const int64_t size = ParseCount(fields["SIZE"][f]), count = ParseCount(counts[f]);
+    const std::string& type = fields["TYPE"][f];
+    if ((size != 1 && size != 2 && size != 4 && size != 8) || count < 1 || count > 1 << 20 ||
+        (type != "F" && type != "I" && type != "U")) {
+      throw InputError(path + ": PCD header: field '" + fields["FIELDS"][f] +
+                       "': expected SIZE 1/2/4/8, TYPE F/I/U and COUNT >= 1");
+    }
+    point_bytes += size * count;
+  }
+  const int64_t width = ParseCount(fields["WIDTH"][0]), height = ParseCount(fields["HEIGHT"][0]);
+  const int64_t points = ParseCount(fields["POINTS"][0]);
+  if (width < 0 || height < 0 || points < 0 || points != width * height) {
+    throw InputError(path + ": PCD header: expected POINTS = WIDTH x HEIGHT (non-negative)");
+  }
+  const std::string& data = fields["DATA"][0];
+  const int64_t available = static_cast<int64_t>(bytes.size() - header_bytes);
+  if (data == "binary") {
+    if (available < points * point_bytes) {
+      throw InputError(path + ": PCD data: expected " + std::to_string(points * point_bytes) +
+                       " bytes of binary points, the file has " + std::to_string(available));
+    }
+  } else if (data == "binary_compressed") {
+    if (available < 8) throw InputError(path + ": PCD data: the compressed block is missing");
+  } else if (data != "ascii") {
+    throw InputError(path + ": PCD header: DATA '" + data +
+                     "': expected ascii, binary or binary_compressed");
+  }
+}
+
+void CheckPlyHeader(const std::string& path, const std::string& bytes) {
+  std::vector<std::vector<std::string>> lines;
+  size_t header_bytes = 0;
+  if (bytes.compare(0, 3, "ply") != 0 || !ReadHeader(bytes, "end_header", &lines, &header_bytes)) {
+    throw InputError(path + ": not a PLY file (expected 'ply' and a header ending in end_header)");
+  }
+  bool format = false, vertex = false;
+  for (const auto& tokens : lines) {
+    format |= tokens[0] == "format" && tokens.size() >= 2 &&
+              (tokens[1] == "ascii" || tokens[1] == "binary_little_endian" ||
+               tokens[1] == "binary_big_endian");
+    if (tokens[0] == "element" && tokens.size() == 3 && tokens[1] == "vertex") {
+      if (ParseCount(tokens[2]) < 0) {
+        throw InputError(path + ": PLY header: element vertex: expected a count, got '" +
+                         tokens[2] + "'");
+      }
+      vertex = true;
+    }
+  }
+  if (!format) {
+    throw InputError(path +
+                     ": PLY header: expected 'format ascii|binary_little_endian|"
+                     "binary_big_endian 1.0'");
+  }
+  if (!vertex) throw InputError(path + ": PLY header: expected an 'element vertex <count>'");
+}
+
 ObjectCloud LoadPclCloud(const std::string& path,
                          const std::string& extension,
                          const std::vector<std::string>& part_names) {
+  const std::string bytes = ReadFileToString(path);
+  extension == "pcd" ? CheckPcdHeader(path, bytes) : CheckPlyHeader(path, bytes);
   pcl::PCLPointCloud2 blob;
-  const int status =
-      extension == "pcd" ? pcl::io::loadPCDFile(path, blob) : pcl::io::loadPLYFile(path, blob);
+  int status = -1;
+  try {
+    status =
+        extension == "pcd" ? pcl::io::loadPCDFile(path, blob) : pcl::io::loadPLYFile(path, blob);
+  } catch (const std::exception& e) {
+    throw InputError(path + ": cannot read the " + extension + " point cloud: " + e.what());
+  }
   if (status < 0) throw InputError(path + ": cannot read the " + extension + " point cloud");
   bool has_x = false, has_label = false;
   for (const pcl::PCLPointField& field : blob.fields) {
@@ -171,6 +294,23 @@ std::vector<Eigen::Matrix4d> ReadJsonGrasps(const std::string& path) {
 
 }  // namespace
 
+void RemoveNonFinitePoints(ObjectCloud* cloud) {
+  size_t kept = 0;
+  for (size_t i = 0; i < cloud->points.size(); ++i) {
+    if (!cloud->points[i].allFinite()) continue;
+    cloud->points[kept] = cloud->points[i];
+    if (!cloud->labels.empty()) cloud->labels[kept] = cloud->labels[i];
+    ++kept;
+  }
+  cloud->removed_non_finite += static_cast<int64_t>(cloud->points.size() - kept);
+  cloud->points.resize(kept);
+  if (!cloud->labels.empty()) cloud->labels.resize(kept);
+  if (kept == 0 && cloud->removed_non_finite > 0) {
+    throw InputError(cloud->source + ": all " + std::to_string(cloud->removed_non_finite) +
+                     " points are NaN or inf (invalid depth pixels); no point is left");
+  }
+}
+
 bool ObjectCloud::HasLabels() const {
   for (int32_t label : labels) {
     if (label >= 0) return true;
@@ -208,8 +348,10 @@ ObjectCloud LoadObjectCloud(const std::string& path,
     cloud.points = set.clouds[cloud_index].points_obj;
     cloud.labels = set.clouds[cloud_index].part_labels;
     cloud.part_names = set.part_names;
+    cloud.T_obj_camera = set.clouds[cloud_index].T_obj_camera;
   } else if (extension == "pcd" || extension == "ply") {
     cloud = LoadPclCloud(path, extension, part_names);
+    RemoveNonFinitePoints(&cloud);
   } else {
     throw InputError(path + ": unknown cloud format '" + extension +
                      "' (expected .h5 observations, .pcd or .ply)");

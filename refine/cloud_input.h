@@ -23,16 +23,25 @@ struct ObjectCloud {
   std::vector<Eigen::Vector3f> points;
   std::vector<int32_t> labels;  // one per point (-1: unlabelled), or empty
   std::vector<std::string> part_names;
+  // The cameras that saw the cloud (an observation file's views, or a scan's camera), in the
+  // object frame; empty when unknown (a PCD/PLY object cloud).
+  std::vector<Eigen::Matrix4d> T_obj_camera;
+  int64_t removed_non_finite = 0;  // NaN / inf points dropped on reading (invalid depth pixels)
   bool HasLabels() const;
 };
 
 // Reads cloud `cloud_index` of an observation file, or a .pcd / .ply file. `part_names` names the
-// label values of a PCD/PLY cloud (ignored for observation files, which carry their names).
-// Throws InputError naming the file: unreadable, unknown extension, index out of range, empty,
-// or holding non-finite points.
+// label values of a PCD/PLY cloud (ignored for observation files, which carry their names). A
+// PCD/PLY's NaN and inf points (a depth camera's invalid pixels) are removed and counted.
+// Throws InputError naming the file: unreadable, not a PCD/PLY (the header and the data size are
+// checked before PCL's reader sees the file), unknown extension, index out of range, or empty.
 ObjectCloud LoadObjectCloud(const std::string& path,
                             int cloud_index,
                             const std::vector<std::string>& part_names = {});
+
+// Drops the non-finite points (and their labels), adding their count to removed_non_finite.
+// Throws InputError when no point is left of a cloud that had some.
+void RemoveNonFinitePoints(ObjectCloud* cloud);
 
 // Throws InputError("<source>: ...") for an empty cloud or a non-finite point (its index).
 void CheckCloud(const ObjectCloud& cloud);

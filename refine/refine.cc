@@ -38,6 +38,25 @@ struct ClassifierStack {
   }
 };
 
+// The robot's scene (--scene) with the object's lowest point on its table.
+Scene SceneOfCloud(const RefineOptions& options, const ObjectCloud& cloud) {
+  Scene scene = LoadScene(ResolveScenePath(options.execution.scene));
+  PlaceOnTable(cloud.points, &scene);
+  return scene;
+}
+
+// What the samplers know of the scene: the table of --scene and the cloud's cameras.
+SamplerScene SamplerSceneOf(const RefineOptions& options, const ObjectCloud& cloud) {
+  SamplerScene scene;
+  if (options.sampler.scene_rules.table) {
+    scene.table_obj = TableInObjectFrame(SceneOfCloud(options, cloud));
+  }
+  for (const Eigen::Matrix4d& T : cloud.T_obj_camera) {
+    scene.cameras_obj.push_back(T.topRightCorner<3, 1>());
+  }
+  return scene;
+}
+
 ClassifierStack BuildClassifiers(const RefineOptions& options,
                                  const ObjectCloud& cloud,
                                  const GripperModel& gripper) {
@@ -48,8 +67,7 @@ ClassifierStack BuildClassifiers(const RefineOptions& options,
       stack.Add(std::make_unique<StabilityClassifier>(
           options.model, gripper.name, cloud.points, options.stability));
     } else if (name == "E") {
-      Scene scene = LoadScene(ResolveScenePath(options.execution.scene));
-      PlaceOnTable(cloud.points, &scene);
+      const Scene scene = SceneOfCloud(options, cloud);
       ExecutionOptions execution = options.execution;
       execution.threads = options.threads;
       stack.Add(std::make_unique<ExecutionClassifier>(scene, gripper, execution));
@@ -140,11 +158,19 @@ ObjectCloud LoadLabelledCloud(const RefineOptions& options) {
 // are none.
 std::vector<Eigen::Matrix4d> InitialGrasps(const RefineOptions& options,
                                            const ObjectCloud& cloud,
-                                           const GripperModel& gripper) {
+                                           const GripperModel& gripper,
+                                           SamplerCounts* counts) {
   std::vector<Eigen::Matrix4d> initial;
   if (!options.grasps.empty()) {
     initial = ReadInitialGrasps(options.grasps);
   } else {
+    const SamplerScene scene = SamplerSceneOf(options, cloud);
+    if (scene.cameras_obj.empty() && options.sampler.scene_rules.observed_side && !options.quiet) {
+      spdlog::info(
+          "{}: the cloud has no camera poses: normals point away from its centroid and "
+          "the samplers' view rule is off",
+          cloud.source);
+    }
     // A chain such as "gpd,uniform": each sampler supplies what the ones before it did not find.
     for (const std::string& name : SamplerChain(options.sampler.sampler)) {
       const int missing = options.sampler.count - static_cast<int>(initial.size());
@@ -152,12 +178,18 @@ std::vector<Eigen::Matrix4d> InitialGrasps(const RefineOptions& options,
       SamplerOptions one = options.sampler;
       one.sampler = name;
       one.count = missing;
-      const std::vector<Eigen::Matrix4d> found =
-          SampleGrasps(cloud.points, gripper, one, options.flow.seed, cloud.object_id);
+      SamplerCounts found_counts;
+      const std::vector<Eigen::Matrix4d> found = SampleGrasps(
+          cloud.points, gripper, one, options.flow.seed, cloud.object_id, scene, &found_counts);
       if (!options.quiet || static_cast<int>(found.size()) < missing) {
-        spdlog::info(
-            "{}: {} sampler: {} of {} grasps", cloud.object_id, name, found.size(), missing);
+        spdlog::info("{}: {} sampler: {} of {} grasps ({})",
+                     cloud.object_id,
+                     name,
+                     found.size(),
+                     missing,
+                     found_counts.Summary());
       }
+      *counts += found_counts;
       initial.insert(initial.end(), found.begin(), found.end());
     }
   }
@@ -302,12 +334,19 @@ RefineSummary RunRefine(const RefineOptions& options_in) {
   options.sampler.threads = options.threads;
   const GripperModel gripper = LoadGripper(ResolveGripperPath(options.gripper));
   const ObjectCloud cloud = LoadLabelledCloud(options);
+  if (cloud.removed_non_finite > 0 && !options.quiet) {
+    spdlog::warn("{}: removed {} NaN/inf points (invalid depth pixels); {} points left",
+                 cloud.source,
+                 cloud.removed_non_finite,
+                 cloud.points.size());
+  }
   const ClassifierStack stack = BuildClassifiers(options, cloud, gripper);
 
   RefineSummary summary;
   summary.classifiers = options.classifiers;
   const auto start = std::chrono::steady_clock::now();
-  const std::vector<Eigen::Matrix4d> initial = InitialGrasps(options, cloud, gripper);
+  const std::vector<Eigen::Matrix4d> initial =
+      InitialGrasps(options, cloud, gripper, &summary.sampler_counts);
   summary.initial = static_cast<int>(initial.size());
   std::vector<Vector6d> g0;
   for (const Eigen::Matrix4d& T : initial) g0.push_back(GraspCoordinates(T));

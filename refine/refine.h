@@ -78,6 +78,7 @@ struct RefineSummary {
   // grasps for which no executable turn exists (they start the flow as they are).
   int projected = 0;
   int unexecutable = 0;
+  SamplerCounts sampler_counts;  // the sampler chain's attempts and what each scene rule dropped
   double sample_seconds = 0.0;
   double refine_seconds = 0.0;
   double mean_p_before = 0.0;  // over the refined grasps

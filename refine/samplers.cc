@@ -8,6 +8,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <pcl/features/normal_3d.h>
+#include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
@@ -19,35 +20,69 @@
 namespace gf {
 namespace {
 
+using KdTree = pcl::KdTreeFLANN<pcl::PointXYZ>;
+
+pcl::PointCloud<pcl::PointXYZ>::Ptr ToPcl(const std::vector<Eigen::Vector3f>& points) {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+  cloud->reserve(points.size());
+  for (const Eigen::Vector3f& p : points) cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  return cloud;
+}
+
 struct CloudView {
   const std::vector<Eigen::Vector3f>& points;
   const std::vector<Eigen::Vector3f>& normals;
+  const KdTree& tree;  // this thread's
+
+  // Points within `radius` of `centre` (indices, ascending).
+  std::vector<int> Neighbours(const Eigen::Vector3f& centre, double radius) const {
+    std::vector<int> indices;
+    std::vector<float> distances;
+    tree.radiusSearch(
+        pcl::PointXYZ(centre.x(), centre.y(), centre.z()), radius, indices, distances);
+    std::sort(indices.begin(), indices.end());
+    return indices;
+  }
 };
 
-// Points within `radius` of `centre` (indices).
-std::vector<int> Neighbours(const std::vector<Eigen::Vector3f>& points,
-                            const Eigen::Vector3f& centre,
-                            float radius) {
-  std::vector<int> out;
-  const float r2 = radius * radius;
-  for (size_t i = 0; i < points.size(); ++i) {
-    if ((points[i] - centre).squaredNorm() <= r2) out.push_back(static_cast<int>(i));
-  }
-  return out;
-}
-
-// The collision boxes and the closing volume, tested for points given in the grasp frame.
+// The collision boxes and the closing volume, tested for cloud points at a grasp pose. The boxes
+// of our grippers are axis-aligned in the grasp frame, so a test is six comparisons.
 class HandTester {
  public:
   HandTester(const GripperModel& gripper, double margin)
       : boxes_(gripper.CollisionBoxes(gripper.max_opening)),
         closing_(gripper.closing_volume),
-        margin_(margin) {}
+        margin_(margin) {
+    for (const OrientedBox& box : boxes_) {
+      aligned_ &= box.rotation.isIdentity(1e-12);
+      lo_.push_back(box.center - 0.5 * box.size - Eigen::Vector3d::Constant(margin));
+      hi_.push_back(box.center + 0.5 * box.size + Eigen::Vector3d::Constant(margin));
+    }
+  }
+  bool Collides(const Eigen::Vector3d& p_grasp) const {
+    for (size_t b = 0; b < boxes_.size(); ++b) {
+      if (aligned_ ? (p_grasp.array() >= lo_[b].array()).all() &&
+                         (p_grasp.array() <= hi_[b].array()).all()
+                   : boxes_[b].Contains(p_grasp, margin_)) {
+        return true;
+      }
+    }
+    return false;
+  }
   bool Collides(const std::vector<Eigen::Vector3d>& points_grasp) const {
     for (const Eigen::Vector3d& p : points_grasp) {
-      for (const OrientedBox& box : boxes_) {
-        if (box.Contains(p, margin_)) return true;
-      }
+      if (Collides(p)) return true;
+    }
+    return false;
+  }
+  // Whether any of points[indices] at T_obj_grasp is inside a box (stops at the first).
+  bool Collides(const std::vector<Eigen::Vector3f>& points,
+                const std::vector<int>& indices,
+                const Eigen::Matrix4d& T_obj_grasp) const {
+    const Eigen::Matrix3d Rt = T_obj_grasp.topLeftCorner<3, 3>().transpose();
+    const Eigen::Vector3d t = T_obj_grasp.topRightCorner<3, 1>();
+    for (int i : indices) {
+      if (Collides(Eigen::Vector3d(Rt * (points[i].cast<double>() - t)))) return true;
     }
     return false;
   }
@@ -66,6 +101,8 @@ class HandTester {
   std::vector<OrientedBox> boxes_;
   OrientedBox closing_;
   double margin_;
+  bool aligned_ = true;
+  std::vector<Eigen::Vector3d> lo_, hi_;
 };
 
 double ReachRadius(const GripperModel& gripper) {
@@ -113,18 +150,39 @@ bool Antipodal(const CloudView& cloud,
   return left >= options.min_contact_points && right >= options.min_contact_points;
 }
 
-std::optional<Eigen::Matrix4d> GpdAttempt(const CloudView& cloud,
-                                          const GripperModel& gripper,
-                                          const HandTester& hand,
-                                          const SamplerOptions& options,
-                                          double reach,
-                                          Rng* rng) {
+// One attempt's outcome: a grasp that passed the scene's rules, or the rule that dropped the last
+// candidate the attempt found (none: the sampler's own search found nothing).
+struct Attempt {
+  std::optional<Eigen::Matrix4d> grasp;
+  std::optional<GraspRule> dropped;
+  // Takes T when the scene's rules keep it; true then.
+  bool Offer(const Eigen::Matrix4d& T, const SceneGraspFilter& filter) {
+    const GraspRule rule = filter.Check(T);
+    if (rule != GraspRule::kKept) {
+      dropped = rule;
+      return false;
+    }
+    grasp = T;
+    return true;
+  }
+};
+
+// The scene's rules are applied to each candidate inside the search, so that a hand orientation
+// the table forbids gives way to the next one.
+Attempt GpdAttempt(const CloudView& cloud,
+                   const GripperModel& gripper,
+                   const HandTester& hand,
+                   const SceneGraspFilter& filter,
+                   const SamplerOptions& options,
+                   double reach,
+                   Rng* rng) {
+  Attempt attempt;
   const int n = static_cast<int>(cloud.points.size());
   const Eigen::Vector3f& p = cloud.points[rng->UniformInt(0, n - 1)];
   // Local reference frame from the normals around p.
   Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
   Eigen::Vector3d mean_normal = Eigen::Vector3d::Zero();
-  for (int i : Neighbours(cloud.points, p, static_cast<float>(options.frame_radius))) {
+  for (int i : cloud.Neighbours(p, options.frame_radius)) {
     const Eigen::Vector3d normal = cloud.normals[i].cast<double>();
     M += normal * normal.transpose();
     mean_normal += normal;
@@ -134,7 +192,7 @@ std::optional<Eigen::Matrix4d> GpdAttempt(const CloudView& cloud,
   if (normal.dot(mean_normal) < 0.0) normal = -normal;
   const Eigen::Vector3d curvature_axis = eigen.eigenvectors().col(0);
   const Eigen::Vector3d binormal = curvature_axis.cross(normal);
-  const std::vector<int> neighbours = Neighbours(cloud.points, p, static_cast<float>(reach));
+  const std::vector<int> neighbours = cloud.Neighbours(p, reach);
   const double slab = hand.SlabHalfWidth();
   const int first = static_cast<int>(rng->UniformInt(0, options.orientations - 1));
   for (int o = 0; o < options.orientations; ++o) {
@@ -147,6 +205,7 @@ std::optional<Eigen::Matrix4d> GpdAttempt(const CloudView& cloud,
     R.col(2) = turn * -normal;
     R.col(0) = turn * binormal;
     R.col(1) = R.col(2).cross(R.col(0));
+    if (filter.table() != nullptr) R = LevelClosingAxis(R, *filter.table(), options.friction_angle);
     // Finger placement only shifts the hand along x and z: crop the points to its y slab once.
     std::vector<int> indices;
     for (int i : neighbours) {
@@ -169,40 +228,46 @@ std::optional<Eigen::Matrix4d> GpdAttempt(const CloudView& cloud,
       const Eigen::Matrix4d T = pose(lateral, options.init_bite);
       const std::vector<Eigen::Vector3d> local = ToGraspFrame(cloud.points, indices, T);
       if (hand.Collides(local)) continue;
-      bool any_inside = false;
-      for (const Eigen::Vector3d& q : local) any_inside |= hand.InClosing(q);
-      if (any_inside) feasible.push_back(lateral);
+      if (std::any_of(local.begin(), local.end(), [&](const Eigen::Vector3d& q) {
+            return hand.InClosing(q);
+          })) {
+        feasible.push_back(lateral);
+      }
     }
     if (feasible.empty()) continue;
     const double lateral = feasible[feasible.size() / 2];
-    // Deepen in 5 mm steps while the hand stays free.
+    // Deepen in 5 mm steps while the hand stays free of the cloud and above the table.
     double bite = options.init_bite;
     const double max_bite = gripper.closing_volume.size.z();
     while (bite + 0.005 <= max_bite &&
-           !hand.Collides(ToGraspFrame(cloud.points, indices, pose(lateral, bite + 0.005)))) {
+           !hand.Collides(cloud.points, indices, pose(lateral, bite + 0.005)) &&
+           !filter.IntoTable(pose(lateral, bite + 0.005))) {
       bite += 0.005;
     }
     const Eigen::Matrix4d T = pose(lateral, bite);
-    if (Antipodal(cloud, indices, ToGraspFrame(cloud.points, indices, T), R, hand, options)) {
-      return T;
+    if (Antipodal(cloud, indices, ToGraspFrame(cloud.points, indices, T), R, hand, options) &&
+        attempt.Offer(T, filter)) {
+      return attempt;
     }
   }
-  return std::nullopt;
+  return attempt;
 }
 
-std::optional<Eigen::Matrix4d> AntipodalAttempt(const CloudView& cloud,
-                                                const GripperModel& gripper,
-                                                const HandTester& hand,
-                                                const SamplerOptions& options,
-                                                double reach,
-                                                Rng* rng) {
+Attempt AntipodalAttempt(const CloudView& cloud,
+                         const GripperModel& gripper,
+                         const HandTester& hand,
+                         const SceneGraspFilter& filter,
+                         const SamplerOptions& options,
+                         double reach,
+                         Rng* rng) {
+  Attempt attempt;
   const int n = static_cast<int>(cloud.points.size());
   const int i = static_cast<int>(rng->UniformInt(0, n - 1));
   const Eigen::Vector3d p = cloud.points[i].cast<double>();
   const Eigen::Vector3d axis = -cloud.normals[i].cast<double>();  // into the object
   const double cos_friction = std::cos(options.friction_angle);
   double best = -1.0;
-  for (size_t j = 0; j < cloud.points.size(); ++j) {
+  for (int j : cloud.Neighbours(cloud.points[i], gripper.max_opening)) {
     const Eigen::Vector3d v = cloud.points[j].cast<double>() - p;
     const double s = v.dot(axis);
     if (s < 0.002 || s > gripper.max_opening - 0.004) continue;
@@ -211,15 +276,32 @@ std::optional<Eigen::Matrix4d> AntipodalAttempt(const CloudView& cloud,
     best = std::max(best, s);
   }
   const double roll0 = rng->Uniform(0.0, 2.0 * kPi);
-  if (best < 0.0) return std::nullopt;
+  if (best < 0.0) return attempt;
   const Eigen::Vector3d centre = p + 0.5 * best * axis;
-  const std::vector<int> indices = Neighbours(cloud.points, centre.cast<float>(), float(reach));
-  for (int r = 0; r < 8; ++r) {
-    const Eigen::Matrix4d T =
-        GraspFromClosingAxis(centre, axis, roll0 + r * kPi / 4.0, gripper.tcp_depth);
-    if (!hand.Collides(ToGraspFrame(cloud.points, indices, T))) return T;
+  const std::vector<int> indices = cloud.Neighbours(centre.cast<float>(), reach);
+  // Rolls 45° apart from a random one; on a table, a closing axis near the table's plane is made
+  // parallel to it and the rolls start near the top-down one, nearest first (0, +45°, −45°, ...).
+  Eigen::Vector3d closing = axis;
+  std::vector<double> rolls;
+  if (const TablePlane* table = filter.table()) {
+    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+    R.col(0) = closing;
+    R = LevelClosingAxis(R, *table, options.friction_angle);
+    closing = R.col(0);
+    // The approach at roll r is cos r·z0 + sin r·(x × z0), and x × z0 = −y0 (GraspFromClosingAxis).
+    const Eigen::Matrix3d R0 =
+        GraspFromClosingAxis(centre, closing, 0.0, 0.0).topLeftCorner<3, 3>();
+    const double top_down = std::atan2(table->normal.dot(R0.col(1)), -table->normal.dot(R0.col(2)));
+    const double start = top_down + 0.125 * kPi * std::sin(roll0);  // within ±22.5°
+    for (int r : {0, 1, -1, 2, -2, 3, -3, 4}) rolls.push_back(start + r * kPi / 4.0);
+  } else {
+    for (int r = 0; r < 8; ++r) rolls.push_back(roll0 + r * kPi / 4.0);
   }
-  return std::nullopt;
+  for (double roll : rolls) {
+    const Eigen::Matrix4d T = GraspFromClosingAxis(centre, closing, roll, gripper.tcp_depth);
+    if (!hand.Collides(cloud.points, indices, T) && attempt.Offer(T, filter)) return attempt;
+  }
+  return attempt;
 }
 
 }  // namespace
@@ -257,6 +339,7 @@ void SamplerOptions::Check() const {
   CheckOption(contact_band > 0.0, "contact_band", "a positive distance (m)");
   CheckOption(pair_radius > 0.0, "pair_radius", "a positive radius (m)");
   CheckOption(collision_margin >= 0.0, "collision_margin", "a margin >= 0 m");
+  scene_rules.Check();
 }
 
 void SamplerOptions::Register(OptionRegistry* r) {
@@ -273,16 +356,15 @@ void SamplerOptions::Register(OptionRegistry* r) {
   r->Add("contact_band", &contact_band, "GPD antipodal test: contact band at each side, m");
   r->Add("pair_radius", &pair_radius, "antipodal sampler: opposite-point distance to the line, m");
   r->Add("collision_margin", &collision_margin, "gripper-cloud collision margin, m");
+  scene_rules.Register(r);
 }
 
 std::vector<Eigen::Vector3f> EstimateNormals(const std::vector<Eigen::Vector3f>& points,
-                                             double radius) {
-  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+                                             double radius,
+                                             const std::vector<Eigen::Vector3d>& cameras_obj) {
+  const pcl::PointCloud<pcl::PointXYZ>::Ptr cloud = ToPcl(points);
   Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
-  for (const Eigen::Vector3f& p : points) {
-    cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-    centroid += p;
-  }
+  for (const Eigen::Vector3f& p : points) centroid += p;
   centroid /= std::max<size_t>(points.size(), 1);
   pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> estimation;
   estimation.setInputCloud(cloud);
@@ -298,6 +380,7 @@ std::vector<Eigen::Vector3f> EstimateNormals(const std::vector<Eigen::Vector3f>&
     if (n.dot(away) < 0.0f) n = -n;
     out[i] = n.normalized();
   }
+  OrientNormalsToCameras(points, cameras_obj, &out);
   return out;
 }
 
@@ -324,7 +407,9 @@ std::vector<Eigen::Matrix4d> SampleGrasps(const std::vector<Eigen::Vector3f>& po
                                           const GripperModel& gripper,
                                           const SamplerOptions& options,
                                           uint64_t seed,
-                                          const std::string& object_id) {
+                                          const std::string& object_id,
+                                          const SamplerScene& scene,
+                                          SamplerCounts* counts) {
   options.Check();
   if (points.empty()) throw std::invalid_argument("SampleGrasps: the cloud is empty");
   if (SamplerChain(options.sampler).size() != 1) {
@@ -332,43 +417,70 @@ std::vector<Eigen::Matrix4d> SampleGrasps(const std::vector<Eigen::Vector3f>& po
                                 "'");
   }
   const uint64_t stream = HashString(object_id + "/" + options.sampler);
-  std::vector<Eigen::Matrix4d> out;
-  if (options.sampler == "uniform") {
-    Eigen::Vector3f lo = points[0], hi = points[0];
-    for (const Eigen::Vector3f& p : points) {
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
-    const double grow = gripper.fingertip_depth;
-    for (int i = 0; i < options.count; ++i) {
-      Rng rng(seed, stream, static_cast<uint64_t>(i));
-      const Eigen::Matrix3d R = rng.UniformRotation().toRotationMatrix();
-      Eigen::Vector3d t;
-      for (int k = 0; k < 3; ++k) t[k] = rng.Uniform(lo[k] - grow, hi[k] + grow);
-      out.push_back(MakeTransform(R, t));
-    }
-    return out;
+  const SceneGraspFilter filter(scene, gripper, options.scene_rules);
+  const int threads = ResolveThreadCount(options.threads);
+
+  // The uniform sampler's box: the cloud's, grown by the gripper's reach.
+  Eigen::Vector3f lo = points[0], hi = points[0];
+  for (const Eigen::Vector3f& p : points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
   }
-  const std::vector<Eigen::Vector3f> normals = EstimateNormals(points, options.normal_radius);
-  const CloudView cloud{points, normals};
+  const auto uniform_attempt = [&](Rng* rng) {
+    const Eigen::Matrix3d R = rng->UniformRotation().toRotationMatrix();
+    Eigen::Vector3d t;
+    for (int k = 0; k < 3; ++k) {
+      t[k] = rng->Uniform(lo[k] - gripper.fingertip_depth, hi[k] + gripper.fingertip_depth);
+    }
+    return MakeTransform(R, t);
+  };
+
+  std::vector<Eigen::Vector3f> normals;
+  std::vector<KdTree> trees;  // one per thread: FLANN's searches are not documented thread-safe
+  if (options.sampler != "uniform") {
+    normals = EstimateNormals(points, options.normal_radius, scene.cameras_obj);
+    const pcl::PointCloud<pcl::PointXYZ>::Ptr cloud = ToPcl(points);
+    trees.resize(threads);
+    for (KdTree& tree : trees) tree.setInputCloud(cloud);
+  }
   const HandTester hand(gripper, options.collision_margin);
   const double reach = ReachRadius(gripper) + 0.01;
+
+  SamplerCounts local;
+  std::vector<Eigen::Matrix4d> out;
   const int64_t max_attempts = int64_t{options.count} * options.max_attempts_per_grasp;
   const int64_t block = std::max<int64_t>(64, 2 * options.count);
   for (int64_t begin = 0; begin < max_attempts && static_cast<int>(out.size()) < options.count;
        begin += block) {
     const int64_t size = std::min(block, max_attempts - begin);
-    std::vector<std::optional<Eigen::Matrix4d>> results(size);
-    ParallelFor(size, ResolveThreadCount(options.threads), [&](size_t k, int) {
+    std::vector<Attempt> results(size);
+    ParallelFor(size, threads, [&](size_t k, int thread) {
       Rng rng(seed, stream, static_cast<uint64_t>(begin + k));
-      results[k] = options.sampler == "gpd"
-                       ? GpdAttempt(cloud, gripper, hand, options, reach, &rng)
-                       : AntipodalAttempt(cloud, gripper, hand, options, reach, &rng);
+      if (options.sampler == "uniform") {
+        results[k].Offer(uniform_attempt(&rng), filter);
+      } else {
+        const CloudView cloud{points, normals, trees[thread]};
+        results[k] = options.sampler == "gpd"
+                         ? GpdAttempt(cloud, gripper, hand, filter, options, reach, &rng)
+                         : AntipodalAttempt(cloud, gripper, hand, filter, options, reach, &rng);
+      }
     });
-    for (const auto& result : results) {
-      if (result && static_cast<int>(out.size()) < options.count) out.push_back(*result);
+    // Counted in attempt order up to the grasp that completes the set: the same for any thread
+    // count.
+    for (const Attempt& a : results) {
+      if (static_cast<int>(out.size()) >= options.count) break;
+      ++local.attempts;
+      if (a.grasp) {
+        ++local.kept;
+        out.push_back(*a.grasp);
+      } else if (a.dropped) {
+        filter.Count(*a.dropped, &local);
+      } else {
+        ++local.no_grasp;
+      }
     }
   }
+  if (counts != nullptr) *counts += local;
   return out;
 }
 

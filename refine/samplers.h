@@ -14,10 +14,13 @@
 //   goes to the farthest cloud point within `pair_radius` of that line (closer than the opening)
 //   whose normal points out along the axis; a random roll about the axis; collision-free hands.
 // - uniform: positions uniform in the cloud's box grown by the gripper's reach, uniform rotations.
+// Every sampler knows the scene when it is given one (refine/sampler_scene.h): normals face the
+// cameras, and grasps into the table or from an unobserved side are dropped and counted.
 // Sample i depends only on (seed, object id, i): same seed → same grasps for any thread count.
 #pragma once
 
 #include "core/gripper.h"
+#include "refine/sampler_scene.h"
 
 #include <Eigen/Core>
 
@@ -46,6 +49,7 @@ struct SamplerOptions {
   double pair_radius = 0.008;       // m, antipodal sampler: opposite point off the closing line
   double collision_margin = 0.001;  // m
   int threads = 1;
+  SceneRuleOptions scene_rules;  // the table and view rules (refine/sampler_scene.h)
   void Check() const;
   void Register(OptionRegistry* registry);
 };
@@ -54,17 +58,23 @@ struct SamplerOptions {
 // before it did not find (and says so on the console).
 std::vector<std::string> SamplerChain(const std::string& text);
 
-// Outward unit normals of `points` (PCL; radius search). A point without enough neighbours gets
-// the direction away from the centroid.
+// Unit normals of `points` (PCL; radius search), facing the cameras (OrientNormalsToCameras) or,
+// without cameras, pointing away from the centroid. A point without enough neighbours gets the
+// direction away from the centroid.
 std::vector<Eigen::Vector3f> EstimateNormals(const std::vector<Eigen::Vector3f>& points,
-                                             double radius);
+                                             double radius,
+                                             const std::vector<Eigen::Vector3d>& cameras_obj = {});
 
-// T_obj_grasp samples. Throws std::invalid_argument for an empty cloud or an unknown sampler.
+// T_obj_grasp samples that pass the scene's rules (refine/sampler_scene.h; an empty scene has
+// none). `counts`, when given, is increased by what the attempts found and each rule dropped.
+// Throws std::invalid_argument for an empty cloud or an unknown sampler.
 std::vector<Eigen::Matrix4d> SampleGrasps(const std::vector<Eigen::Vector3f>& points,
                                           const GripperModel& gripper,
                                           const SamplerOptions& options,
                                           uint64_t seed,
-                                          const std::string& object_id);
+                                          const std::string& object_id,
+                                          const SamplerScene& scene = {},
+                                          SamplerCounts* counts = nullptr);
 
 // Cloud points inside the gripper's collision boxes (open) at T_obj_grasp, grown by `margin`.
 int CountGripperCollisions(const std::vector<Eigen::Vector3f>& points,

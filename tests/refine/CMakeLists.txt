@@ -1,10 +1,12 @@
 set(GF_REFINE_TEST_SRCS
     classifier_test.cc
+    cloud_input_test.cc
     execution_classifier_test.cc
     flow_test.cc
     panda_arm_test.cc
     part_segmentation_test.cc
     refine_test.cc
+    sampler_scene_test.cc
     samplers_test.cc)
 # The S adapter is tested only when the train stage is built (it needs libtorch to write a model).
 if(TARGET gf_train)

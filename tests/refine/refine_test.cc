@@ -52,7 +52,13 @@ ObservationSet HammerObservation() {
   };
   box({-0.20f, -0.0125f, 0.0f}, {0.0f, 0.0125f, 0.025f}, 1);
   box({0.0f, -0.05f, 0.0f}, {0.03f, 0.05f, 0.025f}, 0);
-  cloud.T_obj_camera.push_back(Eigen::Matrix4d::Identity());
+  // Four cameras 0.5 m away, 45° above the table (their positions orient the normals).
+  for (int k = 0; k < 4; ++k) {
+    Eigen::Matrix4d T_obj_camera = Eigen::Matrix4d::Identity();
+    T_obj_camera.topRightCorner<3, 1>() =
+        Eigen::Vector3d(0.35 * std::cos(k * 1.5708), 0.35 * std::sin(k * 1.5708), 0.35);
+    cloud.T_obj_camera.push_back(T_obj_camera);
+  }
   set.clouds.push_back(cloud);
   return set;
 }
@@ -176,18 +182,14 @@ TEST(RunRefine, BadInputsGetClearErrors) {
   options.classifiers = {"S"};
   EXPECT_THROW(options.Check(), OptionError);
   options = BaseOptions(dir);
-  // A cloud with a NaN point.
+  // A cloud with a NaN point, as a depth camera gives: the point is removed, the rest refined.
   ObservationSet set = HammerObservation();
   std::vector<Eigen::Vector3f> points = set.clouds[0].points_obj;
   points[5].x() = std::numeric_limits<float>::quiet_NaN();
-  WritePcdWithLabels(dir + "/nan.pcd", points, set.clouds[0].part_labels);
-  options.cloud = dir + "/nan.pcd";
-  try {
-    RunRefine(options);
-    FAIL() << "expected InputError";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("point 5 is not finite"), std::string::npos) << e.what();
-  }
+  WritePcdWithLabels(dir + "/hammer_005.pcd", points, set.clouds[0].part_labels);
+  options.cloud = dir + "/hammer_005.pcd";
+  options.part_names = set.part_names;
+  EXPECT_GT(RunRefine(options).initial, 0);
   // An empty cloud.
   WritePcdWithLabels(dir + "/empty.pcd", {}, {});
   options.cloud = dir + "/empty.pcd";
