@@ -15,4 +15,5 @@ endif()
 # ---- refine ----
 if(TARGET gf_refine)
   gf_add_executable(NAME gf-bench-refine SRCS refine_bench.cc LINK gf_refine)
+  gf_add_executable(NAME gf-bench-samplers SRCS sampler_bench.cc LINK gf_refine)
 endif()

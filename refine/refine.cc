@@ -45,18 +45,6 @@ Scene SceneOfCloud(const RefineOptions& options, const ObjectCloud& cloud) {
   return scene;
 }
 
-// What the samplers know of the scene: the table of --scene and the cloud's cameras.
-SamplerScene SamplerSceneOf(const RefineOptions& options, const ObjectCloud& cloud) {
-  SamplerScene scene;
-  if (options.sampler.scene_rules.table) {
-    scene.table_obj = TableInObjectFrame(SceneOfCloud(options, cloud));
-  }
-  for (const Eigen::Matrix4d& T : cloud.T_obj_camera) {
-    scene.cameras_obj.push_back(T.topRightCorner<3, 1>());
-  }
-  return scene;
-}
-
 ClassifierStack BuildClassifiers(const RefineOptions& options,
                                  const ObjectCloud& cloud,
                                  const GripperModel& gripper) {
@@ -164,7 +152,8 @@ std::vector<Eigen::Matrix4d> InitialGrasps(const RefineOptions& options,
   if (!options.grasps.empty()) {
     initial = ReadInitialGrasps(options.grasps);
   } else {
-    const SamplerScene scene = SamplerSceneOf(options, cloud);
+    const SamplerScene scene = MakeSamplerScene(
+        SceneOfCloud(options, cloud), cloud.T_obj_camera, options.sampler.scene_rules.table);
     if (scene.cameras_obj.empty() && options.sampler.scene_rules.observed_side && !options.quiet) {
       spdlog::info(
           "{}: the cloud has no camera poses: normals point away from its centroid and "

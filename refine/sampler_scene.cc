@@ -54,6 +54,15 @@ TablePlane TableInObjectFrame(const Scene& scene) {
   return plane;
 }
 
+SamplerScene MakeSamplerScene(const Scene& scene,
+                              const std::vector<Eigen::Matrix4d>& T_obj_camera,
+                              bool with_table) {
+  SamplerScene out;
+  if (with_table) out.table_obj = TableInObjectFrame(scene);
+  for (const Eigen::Matrix4d& T : T_obj_camera) out.cameras_obj.push_back(T.topRightCorner<3, 1>());
+  return out;
+}
+
 SamplerCounts& SamplerCounts::operator+=(const SamplerCounts& other) {
   attempts += other.attempts;
   no_grasp += other.no_grasp;
@@ -61,6 +70,7 @@ SamplerCounts& SamplerCounts::operator+=(const SamplerCounts& other) {
   pregrasp_table += other.pregrasp_table;
   unobserved += other.unobserved;
   kept += other.kept;
+  non_antipodal += other.non_antipodal;
   return *this;
 }
 
@@ -78,6 +88,7 @@ std::string SamplerCounts::Summary() const {
   part(pregrasp_table, "pre-grasp below the table");
   part(unobserved, "from an unobserved side");
   part(kept, "kept");
+  part(non_antipodal, "of them without antipodal contacts");
   return out.str();
 }
 

@@ -51,6 +51,12 @@ struct SamplerScene {
 // frame.
 TablePlane TableInObjectFrame(const Scene& scene);
 
+// What the samplers know: the table of `scene` (with the object placed) when `with_table`, and the
+// camera centres of the views T_obj_camera.
+SamplerScene MakeSamplerScene(const Scene& scene,
+                              const std::vector<Eigen::Matrix4d>& T_obj_camera,
+                              bool with_table);
+
 // What the sampler's attempts gave. An attempt tries several hand orientations; one whose every
 // candidate a rule dropped is counted under the rule that dropped its last candidate.
 struct SamplerCounts {
@@ -60,6 +66,7 @@ struct SamplerCounts {
   int64_t pregrasp_table = 0;  // ... at the pre-grasp
   int64_t unobserved = 0;      // approaches from a side no camera saw
   int64_t kept = 0;
+  int64_t non_antipodal = 0;  // kept GPD hands without antipodal contacts
   SamplerCounts& operator+=(const SamplerCounts& other);
   // "812 attempts: 402 found nothing, 150 below the table, ..." (the non-zero counts).
   std::string Summary() const;

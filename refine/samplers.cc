@@ -34,13 +34,12 @@ struct CloudView {
   const std::vector<Eigen::Vector3f>& normals;
   const KdTree& tree;  // this thread's
 
-  // Points within `radius` of `centre` (indices, ascending).
+  // Points within `radius` of `centre` (indices, in the tree's order: every use is order-free).
   std::vector<int> Neighbours(const Eigen::Vector3f& centre, double radius) const {
     std::vector<int> indices;
     std::vector<float> distances;
     tree.radiusSearch(
         pcl::PointXYZ(centre.x(), centre.y(), centre.z()), radius, indices, distances);
-    std::sort(indices.begin(), indices.end());
     return indices;
   }
 };
@@ -58,6 +57,9 @@ class HandTester {
       lo_.push_back(box.center - 0.5 * box.size - Eigen::Vector3d::Constant(margin));
       hi_.push_back(box.center + 0.5 * box.size + Eigen::Vector3d::Constant(margin));
     }
+    closing_aligned_ = closing_.rotation.isIdentity(1e-12);
+    closing_lo_ = closing_.center - 0.5 * closing_.size;
+    closing_hi_ = closing_.center + 0.5 * closing_.size;
   }
   bool Collides(const Eigen::Vector3d& p_grasp) const {
     for (size_t b = 0; b < boxes_.size(); ++b) {
@@ -86,7 +88,11 @@ class HandTester {
     }
     return false;
   }
-  bool InClosing(const Eigen::Vector3d& p) const { return closing_.Contains(p); }
+  bool InClosing(const Eigen::Vector3d& p) const {
+    return closing_aligned_ ? (p.array() >= closing_lo_.array()).all() &&
+                                  (p.array() <= closing_hi_.array()).all()
+                            : closing_.Contains(p);
+  }
   // Half-thickness of the hand along the grasp frame's y: points farther off can touch nothing.
   double SlabHalfWidth() const {
     double half = 0.0;
@@ -103,6 +109,8 @@ class HandTester {
   double margin_;
   bool aligned_ = true;
   std::vector<Eigen::Vector3d> lo_, hi_;
+  bool closing_aligned_ = true;
+  Eigen::Vector3d closing_lo_, closing_hi_;
 };
 
 double ReachRadius(const GripperModel& gripper) {
@@ -155,6 +163,7 @@ bool Antipodal(const CloudView& cloud,
 struct Attempt {
   std::optional<Eigen::Matrix4d> grasp;
   std::optional<GraspRule> dropped;
+  bool antipodal = true;  // false: a GPD hand without antipodal contacts (require_antipodal off)
   // Takes T when the scene's rules keep it; true then.
   bool Offer(const Eigen::Matrix4d& T, const SceneGraspFilter& filter) {
     const GraspRule rule = filter.Check(T);
@@ -195,6 +204,7 @@ Attempt GpdAttempt(const CloudView& cloud,
   const std::vector<int> neighbours = cloud.Neighbours(p, reach);
   const double slab = hand.SlabHalfWidth();
   const int first = static_cast<int>(rng->UniformInt(0, options.orientations - 1));
+  std::optional<Eigen::Matrix4d> fallback;  // the first free, occupied, kept hand
   for (int o = 0; o < options.orientations; ++o) {
     const double angle =
         -0.5 * kPi + kPi * ((first + o) % options.orientations) / options.orientations;
@@ -206,30 +216,46 @@ Attempt GpdAttempt(const CloudView& cloud,
     R.col(0) = turn * binormal;
     R.col(1) = R.col(2).cross(R.col(0));
     if (filter.table() != nullptr) R = LevelClosingAxis(R, *filter.table(), options.friction_angle);
-    // Finger placement only shifts the hand along x and z: crop the points to its y slab once.
+    // Finger placement only shifts the hand along x and z: crop the points to its y slab and turn
+    // them into the hand's axes once; a placement then only subtracts its offset.
     std::vector<int> indices;
+    std::vector<Eigen::Vector3d> turned;  // R_obj_handᵀ (q − p)
     for (int i : neighbours) {
-      if (std::abs(R.col(1).dot(cloud.points[i].cast<double>() - p.cast<double>())) <= slab) {
+      const Eigen::Vector3d q = R.transpose() * (cloud.points[i].cast<double>() - p.cast<double>());
+      if (std::abs(q.y()) <= slab) {
         indices.push_back(i);
+        turned.push_back(q);
       }
     }
-    // Finger placement: lateral offsets across the opening, at the initial bite.
     const auto pose = [&](double lateral, double bite) {
       const Eigen::Vector3d origin =
           p.cast<double>() + lateral * R.col(0) + (bite - gripper.fingertip_depth) * R.col(2);
       return MakeTransform(R, origin);
     };
+    // The points in the grasp frame of pose(lateral, bite) are turned − offset.
+    const auto offset = [&](double lateral, double bite) {
+      return Eigen::Vector3d(lateral, 0.0, bite - gripper.fingertip_depth);
+    };
+    const auto collides = [&](double lateral, double bite) {
+      const Eigen::Vector3d o = offset(lateral, bite);
+      return std::any_of(turned.begin(), turned.end(), [&](const Eigen::Vector3d& q) {
+        return hand.Collides(Eigen::Vector3d(q - o));
+      });
+    };
+    // On a table the first bite is at most what keeps the fingertips above it: a lying fork's top
+    // is a few mm high, and a 1 cm bite would put the fingers into the table.
+    double first_bite = options.init_bite;
+    while (first_bite > -0.02 && filter.IntoTable(pose(0.0, first_bite))) first_bite -= 0.002;
     std::vector<double> feasible;
     for (int f = 0; f < options.finger_placements; ++f) {
       const double lateral =
           options.finger_placements == 1
               ? 0.0
               : gripper.max_opening * (-0.5 + double(f) / (options.finger_placements - 1));
-      const Eigen::Matrix4d T = pose(lateral, options.init_bite);
-      const std::vector<Eigen::Vector3d> local = ToGraspFrame(cloud.points, indices, T);
-      if (hand.Collides(local)) continue;
-      if (std::any_of(local.begin(), local.end(), [&](const Eigen::Vector3d& q) {
-            return hand.InClosing(q);
+      if (collides(lateral, first_bite)) continue;
+      const Eigen::Vector3d o = offset(lateral, first_bite);
+      if (std::any_of(turned.begin(), turned.end(), [&](const Eigen::Vector3d& q) {
+            return hand.InClosing(Eigen::Vector3d(q - o));
           })) {
         feasible.push_back(lateral);
       }
@@ -237,18 +263,25 @@ Attempt GpdAttempt(const CloudView& cloud,
     if (feasible.empty()) continue;
     const double lateral = feasible[feasible.size() / 2];
     // Deepen in 5 mm steps while the hand stays free of the cloud and above the table.
-    double bite = options.init_bite;
+    double bite = first_bite;
     const double max_bite = gripper.closing_volume.size.z();
-    while (bite + 0.005 <= max_bite &&
-           !hand.Collides(cloud.points, indices, pose(lateral, bite + 0.005)) &&
+    while (bite + 0.005 <= max_bite && !collides(lateral, bite + 0.005) &&
            !filter.IntoTable(pose(lateral, bite + 0.005))) {
       bite += 0.005;
     }
     const Eigen::Matrix4d T = pose(lateral, bite);
-    if (Antipodal(cloud, indices, ToGraspFrame(cloud.points, indices, T), R, hand, options) &&
-        attempt.Offer(T, filter)) {
-      return attempt;
+    if (Antipodal(cloud, indices, ToGraspFrame(cloud.points, indices, T), R, hand, options)) {
+      if (attempt.Offer(T, filter)) return attempt;
+    } else if (!options.require_antipodal && !fallback && filter.Check(T) == GraspRule::kKept) {
+      fallback = T;
     }
+  }
+  // GPD's own candidates need only a free hand with points between the fingers; the antipodal
+  // test, which thin parts seen from above (normals all up) never pass, is a preference here.
+  if (fallback) {
+    attempt.grasp = fallback;
+    attempt.dropped.reset();
+    attempt.antipodal = false;
   }
   return attempt;
 }
@@ -352,6 +385,9 @@ void SamplerOptions::Register(OptionRegistry* r) {
   r->Add("gpd_finger_placements", &finger_placements, "GPD lateral finger placements");
   r->Add("gpd_init_bite", &init_bite, "GPD initial bite, m");
   r->Add("friction_angle", &friction_angle, "antipodal friction-cone half-angle, rad");
+  r->Add("gpd_require_antipodal",
+         &require_antipodal,
+         "GPD: only hands with antipodal contacts (else those are preferred)");
   r->Add("min_contact_points", &min_contact_points, "GPD antipodal test: points per finger side");
   r->Add("contact_band", &contact_band, "GPD antipodal test: contact band at each side, m");
   r->Add("pair_radius", &pair_radius, "antipodal sampler: opposite-point distance to the line, m");
@@ -441,7 +477,10 @@ std::vector<Eigen::Matrix4d> SampleGrasps(const std::vector<Eigen::Vector3f>& po
     normals = EstimateNormals(points, options.normal_radius, scene.cameras_obj);
     const pcl::PointCloud<pcl::PointXYZ>::Ptr cloud = ToPcl(points);
     trees.resize(threads);
-    for (KdTree& tree : trees) tree.setInputCloud(cloud);
+    for (KdTree& tree : trees) {
+      tree.setSortedResults(false);
+      tree.setInputCloud(cloud);
+    }
   }
   const HandTester hand(gripper, options.collision_margin);
   const double reach = ReachRadius(gripper) + 0.01;
@@ -472,6 +511,7 @@ std::vector<Eigen::Matrix4d> SampleGrasps(const std::vector<Eigen::Vector3f>& po
       ++local.attempts;
       if (a.grasp) {
         ++local.kept;
+        local.non_antipodal += !a.antipodal;
         out.push_back(*a.grasp);
       } else if (a.dropped) {
         filter.Count(*a.dropped, &local);

@@ -2,14 +2,16 @@
 // of the cloud, and uniform poses.
 //
 // - gpd: GPD's candidate generation (ten Pas et al.) on our gripper model. Surface normals from
-//   PCL (NormalEstimation, radius `normal_radius`, oriented away from the cloud's centroid); at a
-//   random point, a local frame from the normals within `frame_radius` (M = Σ n nᵀ: the normal is
-//   the eigenvector of the largest eigenvalue, the curvature axis that of the smallest); hands
-//   rotated about the curvature axis over `orientations` angles in [−π/2, π/2); finger placement
-//   by sliding the hand along the closing axis and pushing it forward from `init_bite` in 5 mm
-//   steps while the gripper's collision boxes stay free of cloud points; the antipodal check
-//   (points near both inner faces whose normals lie within `friction_angle` of the closing axis,
-//   at least `min_contact_points` per side).
+//   PCL (NormalEstimation, radius `normal_radius`, facing the cameras); neighbours from PCL's
+//   KdTree; at a random point, a local frame from the normals within `frame_radius` (M = Σ n nᵀ:
+//   the normal is the eigenvector of the largest eigenvalue, the curvature axis that of the
+//   smallest); hands rotated about the curvature axis over `orientations` angles in [−π/2, π/2);
+//   finger placement by sliding the hand along the closing axis and pushing it forward from
+//   `init_bite` (less on a table, so the fingertips stay above it) in 5 mm steps while the
+//   gripper's collision boxes stay free of cloud points and the table; the antipodal check (points
+//   near both inner faces whose normals lie within `friction_angle` of the closing axis, at least
+//   `min_contact_points` per side) is preferred, GPD's own rule (a free hand with points between
+//   the fingers) accepted unless `require_antipodal`.
 // - antipodal: a point and its normal; the closing axis is the inward normal, the opposite finger
 //   goes to the farthest cloud point within `pair_radius` of that line (closer than the opening)
 //   whose normal points out along the axis; a random roll about the axis; collision-free hands.
@@ -41,6 +43,10 @@ struct SamplerOptions {
   int orientations = 8;          // GPD hand rotations about the curvature axis
   int finger_placements = 10;    // GPD lateral placements
   double init_bite = 0.01;       // m the fingertips reach past the sampled point at first
+  // GPD: a hand orientation passing the antipodal test is preferred; without one, the first free
+  // hand with points between the fingers is kept (GPD's own candidate rule; counted) unless this
+  // is set.
+  bool require_antipodal = false;
   double friction_angle = 0.35;  // rad (20°), antipodal test
   // Rendered observations hold ~1000 points (about 1 cm apart on a hammer), so the defaults are
   // looser than GPD's (6 points within 3 mm) and the radii wider than for a dense camera cloud.
