@@ -1,4 +1,4 @@
-find_package(PCL REQUIRED COMPONENTS common io features kdtree search)
+find_package(PCL REQUIRED COMPONENTS common io features kdtree search sample_consensus segmentation)
 
 set(GF_REFINE_PRIVATE_LINK CGAL::CGAL spdlog::spdlog nlohmann_json::nlohmann_json ${PCL_LIBRARIES})
 gf_add_library(
@@ -15,6 +15,7 @@ gf_add_library(
     refine_output.cc
     sampler_scene.cc
     samplers.cc
+    scan_input.cc
     scene.cc
     stability_classifier.cc
   PUBLIC_LINK gf_core

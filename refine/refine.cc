@@ -13,9 +13,11 @@
 #include "refine/cloud_input.h"
 #include "refine/part_segmentation.h"
 #include "refine/refine_output.h"
+#include "refine/scan_input.h"
 #include "refine/stability_classifier.h"
 #include "train/compute_threads.h"
 
+#include <spdlog/fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -47,7 +49,8 @@ Scene SceneOfCloud(const RefineOptions& options, const ObjectCloud& cloud) {
 
 ClassifierStack BuildClassifiers(const RefineOptions& options,
                                  const ObjectCloud& cloud,
-                                 const GripperModel& gripper) {
+                                 const GripperModel& gripper,
+                                 const Scene& scene) {
   ClassifierStack stack;
   for (const std::string& name : options.classifiers) {
     if (name == "S") {
@@ -55,7 +58,6 @@ ClassifierStack BuildClassifiers(const RefineOptions& options,
       stack.Add(std::make_unique<StabilityClassifier>(
           options.model, gripper.name, cloud.points, options.stability));
     } else if (name == "E") {
-      const Scene scene = SceneOfCloud(options, cloud);
       ExecutionOptions execution = options.execution;
       execution.threads = options.threads;
       stack.Add(std::make_unique<ExecutionClassifier>(scene, gripper, execution));
@@ -147,13 +149,14 @@ ObjectCloud LoadLabelledCloud(const RefineOptions& options) {
 std::vector<Eigen::Matrix4d> InitialGrasps(const RefineOptions& options,
                                            const ObjectCloud& cloud,
                                            const GripperModel& gripper,
+                                           const Scene& robot_scene,
                                            SamplerCounts* counts) {
   std::vector<Eigen::Matrix4d> initial;
   if (!options.grasps.empty()) {
     initial = ReadInitialGrasps(options.grasps);
   } else {
-    const SamplerScene scene = MakeSamplerScene(
-        SceneOfCloud(options, cloud), cloud.T_obj_camera, options.sampler.scene_rules.table);
+    const SamplerScene scene =
+        MakeSamplerScene(robot_scene, cloud.T_obj_camera, options.sampler.scene_rules.table);
     if (scene.cameras_obj.empty() && options.sampler.scene_rules.observed_side && !options.quiet) {
       spdlog::info(
           "{}: the cloud has no camera poses: normals point away from its centroid and "
@@ -254,7 +257,15 @@ std::string CategoryFromObjectId(const std::string& object_id) {
 }
 
 void RefineOptions::Check() const {
-  CheckOption(!cloud.empty() || !objects.empty(), "cloud", "an observation .h5, .pcd or .ply file");
+  const bool from_scan = IsScanFile(execution.scene);
+  CheckOption(!cloud.empty() || !objects.empty() || from_scan,
+              "cloud",
+              "an observation .h5, .pcd or .ply file (or a scan: --scene scan.pcd)");
+  CheckOption(!from_scan || (cloud.empty() && objects.empty()),
+              "cloud",
+              "no --cloud or --objects with a scan (--scene " + execution.scene +
+                  "): the object cloud is segmented from the scan");
+  if (from_scan) scan.Check();
   CheckOption(
       split.empty() || split == "train" || split == "test", "split", "train, test or empty");
   CheckOption(cloud_index >= 0, "cloud_index", "an index >= 0");
@@ -315,6 +326,7 @@ void RefineOptions::Register(OptionRegistry* r) {
   stability.Register(r);
   execution.Register(r);
   handover.Register(r);
+  scan.Register(r);
 }
 
 RefineSummary RunRefine(const RefineOptions& options_in) {
@@ -322,20 +334,41 @@ RefineSummary RunRefine(const RefineOptions& options_in) {
   options.Check();
   options.sampler.threads = options.threads;
   const GripperModel gripper = LoadGripper(ResolveGripperPath(options.gripper));
-  const ObjectCloud cloud = LoadLabelledCloud(options);
+  RefineSummary summary;
+  ObjectCloud cloud;
+  Scene scene;
+  if (IsScanFile(options.execution.scene)) {
+    const SegmentedScan scan = SegmentScan(options.execution.scene, options.scan);
+    cloud = scan.object;
+    scene = scan.scene;
+    summary.T_base_obj = scan.T_base_obj;
+    if (!options.quiet) {
+      spdlog::info(
+          "{}: table plane of {} points; {} object cluster(s) ({} points); chose {} "
+          "({} points)",
+          options.execution.scene,
+          scan.table_points,
+          scan.cluster_sizes.size(),
+          fmt::join(scan.cluster_sizes, ", "),
+          scan.chosen,
+          scan.cluster_sizes[scan.chosen]);
+    }
+  } else {
+    cloud = LoadLabelledCloud(options);
+    scene = SceneOfCloud(options, cloud);
+  }
   if (cloud.removed_non_finite > 0 && !options.quiet) {
     spdlog::warn("{}: removed {} NaN/inf points (invalid depth pixels); {} points left",
                  cloud.source,
                  cloud.removed_non_finite,
                  cloud.points.size());
   }
-  const ClassifierStack stack = BuildClassifiers(options, cloud, gripper);
+  const ClassifierStack stack = BuildClassifiers(options, cloud, gripper, scene);
 
-  RefineSummary summary;
   summary.classifiers = options.classifiers;
   const auto start = std::chrono::steady_clock::now();
   const std::vector<Eigen::Matrix4d> initial =
-      InitialGrasps(options, cloud, gripper, &summary.sampler_counts);
+      InitialGrasps(options, cloud, gripper, scene, &summary.sampler_counts);
   summary.initial = static_cast<int>(initial.size());
   std::vector<Vector6d> g0;
   for (const Eigen::Matrix4d& T : initial) g0.push_back(GraspCoordinates(T));

@@ -13,8 +13,10 @@
 #include "refine/flow.h"
 #include "refine/handover_classifier.h"
 #include "refine/samplers.h"
+#include "refine/scan_input.h"
 #include "refine/stability_classifier.h"
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -56,6 +58,7 @@ struct RefineOptions {
   StabilityOptions stability;
   ExecutionOptions execution;
   HandoverOptions handover;
+  ScanOptions scan;  // with --scene scan.pcd (refine/scan_input.h)
   void Check() const;
   void Register(OptionRegistry* registry);
 };
@@ -78,7 +81,11 @@ struct RefineSummary {
   // grasps for which no executable turn exists (they start the flow as they are).
   int projected = 0;
   int unexecutable = 0;
-  SamplerCounts sampler_counts;  // the sampler chain's attempts and what each scene rule dropped
+  SamplerCounts sampler_counts;
+  // From a scan: the object frame in the robot's base frame (the grasps are also written as
+  // T_base_grasp, <out>_base.csv).
+  std::optional<Eigen::Matrix4d>
+      T_base_obj;  // the sampler chain's attempts and what each scene rule dropped
   double sample_seconds = 0.0;
   double refine_seconds = 0.0;
   double mean_p_before = 0.0;  // over the refined grasps

@@ -29,12 +29,45 @@ std::string Join(const std::vector<std::string>& names) {
 }  // namespace
 
 std::string CsvPath(const std::string& out_h5) { return WithoutExtension(out_h5) + ".csv"; }
+std::string BaseCsvPath(const std::string& out_h5) {
+  return WithoutExtension(out_h5) + "_base.csv";
+}
 std::string TrajectoryPath(const std::string& out_h5) {
   return WithoutExtension(out_h5) + "_trajectory.csv";
 }
 std::string OptionsPath(const std::string& out_h5) {
   return WithoutExtension(out_h5) + "_options.json";
 }
+
+namespace {
+
+// One line per ranked grasp, its pose T_frame_grasp = T_frame_obj · T_obj_grasp.
+std::string GraspCsv(const RefineSummary& summary, const Eigen::Matrix4d& T_frame_obj) {
+  std::ostringstream csv;
+  csv.precision(10);
+  csv << "rank,initial_index,p";
+  for (const std::string& name : summary.classifiers) csv << ",p_" << name;
+  csv << ",initial_p";
+  for (const std::string& name : summary.classifiers) csv << ",initial_p_" << name;
+  csv << ",tx,ty,tz,roll,pitch,yaw";
+  for (int k = 0; k < 16; ++k) csv << ",T" << k / 4 << k % 4;
+  csv << '\n';
+  for (size_t r = 0; r < summary.ranked.size(); ++r) {
+    const RefinedGrasp& grasp = summary.ranked[r];
+    csv << r << ',' << grasp.initial_index << ',' << grasp.p;
+    for (double s : grasp.scores) csv << ',' << s;
+    csv << ',' << grasp.initial_p;
+    for (double s : grasp.initial_scores) csv << ',' << s;
+    const Eigen::Matrix4d T = T_frame_obj * grasp.T_obj_grasp;
+    const Vector6d g = GraspCoordinates(T);
+    for (int k = 0; k < 6; ++k) csv << ',' << g[k];
+    for (int k = 0; k < 16; ++k) csv << ',' << T(k / 4, k % 4);
+    csv << '\n';
+  }
+  return csv.str();
+}
+
+}  // namespace
 
 void WriteRefinedGrasps(const RefineOptions& options,
                         const RefineSummary& summary,
@@ -76,29 +109,17 @@ void WriteRefinedGrasps(const RefineOptions& options,
                     {g + "p", {n}, p},
                     {g + "initial_p", {n}, initial_p}};
   scores.integers = {{g + "initial_index", initial_index}};
+  if (summary.T_base_obj) {
+    std::vector<double> T(16);
+    for (int k = 0; k < 16; ++k) T[k] = (*summary.T_base_obj)(k / 4, k % 4);
+    scores.doubles.push_back({g + "T_base_obj", {4, 4}, T});
+  }
   WriteGraspFile(options.out, set, scores);
 
-  std::ostringstream csv;
-  csv.precision(10);
-  csv << "rank,initial_index,p";
-  for (const std::string& name : summary.classifiers) csv << ",p_" << name;
-  csv << ",initial_p";
-  for (const std::string& name : summary.classifiers) csv << ",initial_p_" << name;
-  csv << ",tx,ty,tz,roll,pitch,yaw";
-  for (int k = 0; k < 16; ++k) csv << ",T" << k / 4 << k % 4;
-  csv << '\n';
-  for (size_t r = 0; r < n; ++r) {
-    const RefinedGrasp& grasp = summary.ranked[r];
-    csv << r << ',' << grasp.initial_index << ',' << grasp.p;
-    for (double s : grasp.scores) csv << ',' << s;
-    csv << ',' << grasp.initial_p;
-    for (double s : grasp.initial_scores) csv << ',' << s;
-    const Vector6d g = GraspCoordinates(grasp.T_obj_grasp);
-    for (int k = 0; k < 6; ++k) csv << ',' << g[k];
-    for (int k = 0; k < 16; ++k) csv << ',' << grasp.T_obj_grasp(k / 4, k % 4);
-    csv << '\n';
+  WriteFileAtomically(CsvPath(options.out), GraspCsv(summary, Eigen::Matrix4d::Identity()));
+  if (summary.T_base_obj) {
+    WriteFileAtomically(BaseCsvPath(options.out), GraspCsv(summary, *summary.T_base_obj));
   }
-  WriteFileAtomically(CsvPath(options.out), csv.str());
   WriteFileAtomically(OptionsPath(options.out), options_json + "\n");
 }
 

@@ -5,6 +5,8 @@
 //   float64), p and initial_p (N, ∏ᵢ pᵢ), initial_index (N, int64).
 // - <out>.csv: one line per ranked grasp: rank, initial_index, p, p_<C>..., initial_p,
 //   initial_p_<C>..., tx, ty, tz, roll, pitch, yaw, T00..T33 (row-major T_obj_grasp).
+// - <out>_base.csv (from a scan): the same lines with the poses T_base_grasp in the robot's base
+//   frame; the h5 then also holds graspflow/refine/T_base_obj (4×4).
 // - <out>_options.json: the effective options (loadable with --config).
 // - <out>_trajectory.csv (--trajectories): step, grasp (initial index), tx, ty, tz, roll, pitch,
 // yaw.
@@ -19,6 +21,7 @@
 namespace gf {
 
 std::string CsvPath(const std::string& out_h5);
+std::string BaseCsvPath(const std::string& out_h5);
 std::string TrajectoryPath(const std::string& out_h5);
 std::string OptionsPath(const std::string& out_h5);
 

@@ -38,11 +38,11 @@ struct SamplerOptions {
   std::string sampler = "gpd";  // gpd | antipodal | uniform (SampleGrasps); chains in RunRefine
   int count = 200;              // grasps to return (fewer if the attempts run out)
   int max_attempts_per_grasp = 30;
-  double normal_radius = 0.02;   // m, PCL normal estimation
-  double frame_radius = 0.015;   // m, GPD local frame
-  int orientations = 8;          // GPD hand rotations about the curvature axis
-  int finger_placements = 10;    // GPD lateral placements
-  double init_bite = 0.01;       // m the fingertips reach past the sampled point at first
+  double normal_radius = 0.02;  // m, PCL normal estimation
+  double frame_radius = 0.015;  // m, GPD local frame
+  int orientations = 8;         // GPD hand rotations about the curvature axis
+  int finger_placements = 10;   // GPD lateral placements
+  double init_bite = 0.01;      // m the fingertips reach past the sampled point at first
   // GPD: a hand orientation passing the antipodal test is preferred; without one, the first free
   // hand with points between the fingers is kept (GPD's own candidate rule; counted) unless this
   // is set.
