@@ -111,9 +111,15 @@ ModelFile ReadModelFile(const std::string& path) {
     out.net->eval();
   } catch (const InputError&) {
     throw;
+  } catch (const c10::Error& e) {
+    // libtorch's message carries its C++ backtrace: keep the first line of the message alone.
+    const std::string message = e.what_without_backtrace();
+    throw InputError(path + ": not a readable gf-train model file (libtorch: " +
+                     message.substr(0, message.find('\n')) + ")");
   } catch (const std::exception& e) {
+    const std::string message = e.what();
     throw InputError(path + ": not a readable gf-train model file (" +
-                     std::string(e.what()).substr(0, 300) + ")");
+                     message.substr(0, std::min<size_t>(message.find('\n'), 300)) + ")");
   }
   return out;
 }

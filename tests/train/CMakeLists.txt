@@ -4,6 +4,7 @@ gf_add_test(
   SRCS
     grouped_mlp_test.cc
     metrics_test.cc
+    model_file_test.cc
     network_test.cc
     point_sampling_test.cc
     rigid_augmentation_test.cc
