@@ -25,13 +25,6 @@ namespace {
 
 std::string Stem(const std::string& path) { return std::filesystem::path(path).stem().string(); }
 
-void CheckPose(const Eigen::Matrix4d& T, const std::string& where) {
-  if (!T.allFinite()) throw InputError(where + ": expected a finite 4x4 pose, got NaN or inf");
-  if (!IsRigidTransform(T, 1e-4)) {
-    throw InputError(where +
-                     ": expected a rigid transform (orthonormal rotation, last row 0 0 0 1)");
-  }
-}
 
 // Header lines of a PCD (up to DATA) or PLY (up to end_header) file, and the header's byte size.
 // False when the file ends, or holds a NUL byte, before the header does.
@@ -246,7 +239,7 @@ std::vector<Eigen::Matrix4d> ReadCsvGrasps(const std::string& path) {
     }
     Eigen::Matrix4d T;
     for (int k = 0; k < 16; ++k) T(k / 4, k % 4) = values[k];
-    CheckPose(T, where);
+    CheckRigidPose(T, where);
     grasps.push_back(T);
   }
   return grasps;
@@ -286,7 +279,7 @@ std::vector<Eigen::Matrix4d> ReadJsonGrasps(const std::string& path) {
       // A null in the JSON is how NaN usually arrives.
       throw InputError(where + ": expected a 4x4 array of finite numbers");
     }
-    CheckPose(T, where);
+    CheckRigidPose(T, where);
     grasps.push_back(T);
   }
   return grasps;
@@ -308,6 +301,14 @@ void RemoveNonFinitePoints(ObjectCloud* cloud) {
   if (kept == 0 && cloud->removed_non_finite > 0) {
     throw InputError(cloud->source + ": all " + std::to_string(cloud->removed_non_finite) +
                      " points are NaN or inf (invalid depth pixels); no point is left");
+  }
+}
+
+void CheckRigidPose(const Eigen::Matrix4d& T, const std::string& where) {
+  if (!T.allFinite()) throw InputError(where + ": expected a finite 4x4 pose, got NaN or inf");
+  if (!IsRigidTransform(T, 1e-4)) {
+    throw InputError(where +
+                     ": expected a rigid transform (orthonormal rotation, last row 0 0 0 1)");
   }
 }
 
@@ -367,7 +368,7 @@ std::vector<Eigen::Matrix4d> ReadInitialGrasps(const std::string& path) {
   if (extension == "h5" || extension == "hdf5") {
     grasps = ReadGraspFile(path).T_obj_grasp;
     for (size_t i = 0; i < grasps.size(); ++i) {
-      CheckPose(grasps[i], path + ": grasps/transforms[" + std::to_string(i) + "]");
+      CheckRigidPose(grasps[i], path + ": grasps/transforms[" + std::to_string(i) + "]");
     }
   } else if (extension == "csv" || extension == "txt") {
     grasps = ReadCsvGrasps(path);

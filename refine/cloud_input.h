@@ -46,6 +46,10 @@ void RemoveNonFinitePoints(ObjectCloud* cloud);
 // Throws InputError("<source>: ...") for an empty cloud or a non-finite point (its index).
 void CheckCloud(const ObjectCloud& cloud);
 
+// Throws InputError("<where>: ...") unless T is finite and rigid (orthonormal rotation, last row
+// 0 0 0 1, to 1e-4).
+void CheckRigidPose(const Eigen::Matrix4d& T, const std::string& where);
+
 // Reads initial grasps T_obj_grasp. Throws InputError naming the file and the line / entry for a
 // malformed, non-finite or non-rigid pose.
 std::vector<Eigen::Matrix4d> ReadInitialGrasps(const std::string& path);

@@ -23,13 +23,6 @@
 namespace gf {
 namespace {
 
-void CheckCameraPose(const Eigen::Matrix4d& T, const std::string& where) {
-  if (!T.allFinite()) throw InputError(where + ": expected a finite 4x4 pose, got NaN or inf");
-  if (!IsRigidTransform(T, 1e-4)) {
-    throw InputError(where +
-                     ": expected a rigid transform (orthonormal rotation, last row 0 0 0 1)");
-  }
-}
 
 Eigen::Matrix4d PoseFromJson(const std::string& path) {
   const nlohmann::json json = ReadJsonFile(path);
@@ -67,7 +60,7 @@ Eigen::Matrix4d PoseFromJson(const std::string& path) {
       root.Fail("rpy", "expected T_base_camera, or translation with rpy or quaternion");
     }
   }
-  CheckCameraPose(T, path);
+  CheckRigidPose(T, path);
   return T;
 }
 
@@ -158,7 +151,7 @@ Eigen::Matrix4d ReadCameraPose(const ScanOptions& options) {
   }
   Eigen::Matrix4d T;
   for (int k = 0; k < 16; ++k) T(k / 4, k % 4) = values[k];
-  CheckCameraPose(T, "--T_base_camera");
+  CheckRigidPose(T, "--T_base_camera");
   return T;
 }
 
