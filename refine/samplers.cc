@@ -88,6 +88,10 @@ class HandTester {
     }
     return false;
   }
+  // The boxes' bounds (grown by the margin) when every box is axis-aligned in the grasp frame.
+  bool aligned() const { return aligned_; }
+  const std::vector<Eigen::Vector3d>& lo() const { return lo_; }
+  const std::vector<Eigen::Vector3d>& hi() const { return hi_; }
   bool InClosing(const Eigen::Vector3d& p) const {
     return closing_aligned_ ? (p.array() >= closing_lo_.array()).all() &&
                                   (p.array() <= closing_hi_.array()).all()
@@ -158,6 +162,60 @@ bool Antipodal(const CloudView& cloud,
   return left >= options.min_contact_points && right >= options.min_contact_points;
 }
 
+// The points of one hand orientation in the hand's axes, split per axis-aligned collision box by
+// the box's y range: finger placement shifts the hand in x and z only, so a box can only ever
+// touch the points of its own y range. The same comparisons as HandTester::Collides, fewer of them.
+class BoxSlabs {
+ public:
+  BoxSlabs(const HandTester& hand, const std::vector<Eigen::Vector3d>& turned)
+      : hand_(hand), turned_(turned), slabs_(hand.lo().size()) {}
+  // Splits `turned` (held by reference) anew; the buffers are kept from one orientation to the
+  // next.
+  void Split() {
+    if (!hand_.aligned()) return;
+    const HandTester& hand = hand_;
+    for (Slab& slab : slabs_) {
+      slab.x.clear();
+      slab.z.clear();
+    }
+    for (const Eigen::Vector3d& q : turned_) {
+      for (size_t b = 0; b < slabs_.size(); ++b) {
+        if (q.y() >= hand.lo()[b].y() && q.y() <= hand.hi()[b].y()) {
+          slabs_[b].x.push_back(q.x());
+          slabs_[b].z.push_back(q.z());
+        }
+      }
+    }
+  }
+  // Whether a point lies in a box of the hand shifted by −offset (offset.y() is 0).
+  bool Collides(const Eigen::Vector3d& offset) const {
+    if (!hand_.aligned()) {
+      return std::any_of(turned_.begin(), turned_.end(), [&](const Eigen::Vector3d& q) {
+        return hand_.Collides(Eigen::Vector3d(q - offset));
+      });
+    }
+    for (size_t b = 0; b < slabs_.size(); ++b) {
+      const Eigen::Vector3d& lo = hand_.lo()[b];
+      const Eigen::Vector3d& hi = hand_.hi()[b];
+      const std::vector<double>& x = slabs_[b].x;
+      const std::vector<double>& z = slabs_[b].z;
+      for (size_t k = 0; k < x.size(); ++k) {
+        const double px = x[k] - offset.x(), pz = z[k] - offset.z();
+        if (px >= lo.x() && px <= hi.x() && pz >= lo.z() && pz <= hi.z()) return true;
+      }
+    }
+    return false;
+  }
+
+ private:
+  struct Slab {
+    std::vector<double> x, z;
+  };
+  const HandTester& hand_;
+  const std::vector<Eigen::Vector3d>& turned_;
+  std::vector<Slab> slabs_;
+};
+
 // One attempt's outcome: a grasp that passed the scene's rules, or the rule that dropped the last
 // candidate the attempt found (none: the sampler's own search found nothing).
 struct Attempt {
@@ -205,6 +263,11 @@ Attempt GpdAttempt(const CloudView& cloud,
   const double slab = hand.SlabHalfWidth();
   const int first = static_cast<int>(rng->UniformInt(0, options.orientations - 1));
   std::optional<Eigen::Matrix4d> fallback;  // the first free, occupied, kept hand
+  std::vector<int> indices;                 // the neighbours in the hand's slab, per orientation
+  std::vector<Eigen::Vector3d> turned;      // R_obj_handᵀ (q − p) of those
+  indices.reserve(neighbours.size());
+  turned.reserve(neighbours.size());
+  BoxSlabs slabs(hand, turned);
   for (int o = 0; o < options.orientations; ++o) {
     const double angle =
         -0.5 * kPi + kPi * ((first + o) % options.orientations) / options.orientations;
@@ -218,8 +281,8 @@ Attempt GpdAttempt(const CloudView& cloud,
     if (filter.table() != nullptr) R = LevelClosingAxis(R, *filter.table(), options.friction_angle);
     // Finger placement only shifts the hand along x and z: crop the points to its y slab and turn
     // them into the hand's axes once; a placement then only subtracts its offset.
-    std::vector<int> indices;
-    std::vector<Eigen::Vector3d> turned;  // R_obj_handᵀ (q − p)
+    indices.clear();
+    turned.clear();
     for (int i : neighbours) {
       const Eigen::Vector3d q = R.transpose() * (cloud.points[i].cast<double>() - p.cast<double>());
       if (std::abs(q.y()) <= slab) {
@@ -236,11 +299,9 @@ Attempt GpdAttempt(const CloudView& cloud,
     const auto offset = [&](double lateral, double bite) {
       return Eigen::Vector3d(lateral, 0.0, bite - gripper.fingertip_depth);
     };
+    slabs.Split();
     const auto collides = [&](double lateral, double bite) {
-      const Eigen::Vector3d o = offset(lateral, bite);
-      return std::any_of(turned.begin(), turned.end(), [&](const Eigen::Vector3d& q) {
-        return hand.Collides(Eigen::Vector3d(q - o));
-      });
+      return slabs.Collides(offset(lateral, bite));
     };
     // On a table the first bite is at most what keeps the fingertips above it: a lying fork's top
     // is a few mm high, and a 1 cm bite would put the fingers into the table.
