@@ -32,7 +32,10 @@ void ExecutionOptions::Check() const {
 }
 
 void ExecutionOptions::Register(OptionRegistry* r) {
-  r->Add("scene", &scene, "E: scene config (robot base, table, object pose): name or .json");
+  r->Add("scene",
+         &scene,
+         "scene config (robot base, table, object pose): name or .json; or a raw scan .pcd/.ply "
+         "(with --camera_pose)");
   r->Add("e_gain", &manipulability_gain, "E: C in p = sigmoid(C (w - w_th))");
   r->Add("e_threshold", &manipulability_threshold, "E: manipulability threshold w_th");
   r->Add("e_q7_samples", &q7_samples, "E: q7 grid size for the IK sweep");
