@@ -25,7 +25,6 @@ namespace {
 
 std::string Stem(const std::string& path) { return std::filesystem::path(path).stem().string(); }
 
-
 // Header lines of a PCD (up to DATA) or PLY (up to end_header) file, and the header's byte size.
 // False when the file ends, or holds a NUL byte, before the header does.
 bool ReadHeader(const std::string& bytes,
@@ -265,17 +264,8 @@ std::vector<Eigen::Matrix4d> ReadJsonGrasps(const std::string& path) {
   for (size_t i = 0; i < list->size(); ++i) {
     const std::string where =
         path + ": field '" + (key.empty() ? "" : key) + "[" + std::to_string(i) + "]'";
-    const nlohmann::json& m = (*list)[i];
     Eigen::Matrix4d T;
-    bool ok = m.is_array() && m.size() == 4;
-    for (int r = 0; ok && r < 4; ++r) {
-      ok = m[r].is_array() && m[r].size() == 4;
-      for (int c = 0; ok && c < 4; ++c) {
-        ok = m[r][c].is_number();
-        if (ok) T(r, c) = m[r][c].get<double>();
-      }
-    }
-    if (!ok) {
+    if (!Matrix4FromJson((*list)[i], &T)) {
       // A null in the JSON is how NaN usually arrives.
       throw InputError(where + ": expected a 4x4 array of finite numbers");
     }
@@ -302,6 +292,18 @@ void RemoveNonFinitePoints(ObjectCloud* cloud) {
     throw InputError(cloud->source + ": all " + std::to_string(cloud->removed_non_finite) +
                      " points are NaN or inf (invalid depth pixels); no point is left");
   }
+}
+
+bool Matrix4FromJson(const nlohmann::json& m, Eigen::Matrix4d* T) {
+  bool ok = m.is_array() && m.size() == 4;
+  for (int r = 0; ok && r < 4; ++r) {
+    ok = m[r].is_array() && m[r].size() == 4;
+    for (int c = 0; ok && c < 4; ++c) {
+      ok = m[r][c].is_number();
+      if (ok) (*T)(r, c) = m[r][c].get<double>();
+    }
+  }
+  return ok;
 }
 
 void CheckRigidPose(const Eigen::Matrix4d& T, const std::string& where) {

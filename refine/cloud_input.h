@@ -10,6 +10,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <nlohmann/json_fwd.hpp>
 
 #include <cstdint>
 #include <string>
@@ -45,6 +46,10 @@ void RemoveNonFinitePoints(ObjectCloud* cloud);
 
 // Throws InputError("<source>: ...") for an empty cloud or a non-finite point (its index).
 void CheckCloud(const ObjectCloud& cloud);
+
+// A JSON 4×4 array of numbers (rows) into *T; false when it is not one (a null, how NaN usually
+// arrives in JSON, included). Rigidity is not checked (CheckRigidPose).
+bool Matrix4FromJson(const nlohmann::json& value, Eigen::Matrix4d* T);
 
 // Throws InputError("<where>: ...") unless T is finite and rigid (orthonormal rotation, last row
 // 0 0 0 1, to 1e-4).

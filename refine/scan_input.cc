@@ -23,23 +23,15 @@
 namespace gf {
 namespace {
 
-
 Eigen::Matrix4d PoseFromJson(const std::string& path) {
   const nlohmann::json json = ReadJsonFile(path);
   const JsonObject root(json, path);
   root.RejectUnknownKeys({"T_base_camera", "translation", "rpy", "quaternion", "frame"});
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
   if (root.Has("T_base_camera")) {
-    const nlohmann::json& m = json.at("T_base_camera");
-    bool ok = m.is_array() && m.size() == 4;
-    for (int r = 0; ok && r < 4; ++r) {
-      ok = m[r].is_array() && m[r].size() == 4;
-      for (int c = 0; ok && c < 4; ++c) {
-        ok = m[r][c].is_number();
-        if (ok) T(r, c) = m[r][c].get<double>();
-      }
+    if (!Matrix4FromJson(json.at("T_base_camera"), &T)) {
+      root.Fail("T_base_camera", "expected a 4x4 array of finite numbers");
     }
-    if (!ok) root.Fail("T_base_camera", "expected a 4x4 array of finite numbers");
   } else {
     T.topRightCorner<3, 1>() = root.Vector3("translation");
     if (root.Has("quaternion")) {
