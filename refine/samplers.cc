@@ -71,12 +71,6 @@ class HandTester {
     }
     return false;
   }
-  bool Collides(const std::vector<Eigen::Vector3d>& points_grasp) const {
-    for (const Eigen::Vector3d& p : points_grasp) {
-      if (Collides(p)) return true;
-    }
-    return false;
-  }
   // Whether any of points[indices] at T_obj_grasp is inside a box (stops at the first).
   bool Collides(const std::vector<Eigen::Vector3f>& points,
                 const std::vector<int>& indices,
