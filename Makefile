@@ -76,6 +76,15 @@ $(RUNS)/models/standard/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done
 	  $(DEMO_TRAIN_FLAGS)
 	touch $@
 
+# The grasp sampler: the 6-DoF GraspNet VAE on the training objects' positives (mined ones too).
+DEMO_VAE_FLAGS ?= --threads 1
+$(RUNS)/models/vae/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done $(RUNS)/mined/.done
+	$(BIN)/gf-train --config configs/train/vae.json --objects $(RUNS)/objects \
+	  --grasps $(RUNS)/grasps --observations $(RUNS)/observations --mined $(RUNS)/mined \
+	  --output $(RUNS)/models/vae --seed 0 $$(test -d $(RUNS)/models/vae/checkpoints && echo --resume) \
+	  $(DEMO_VAE_FLAGS)
+	touch $@
+
 # Both evaluation protocols on the held-out objects (gf-evaluate calls gf-refine's RunRefine), small:
 # sim (5 base grasps per object refined by S, S+E, MH and GraspNet) and robot (1 placement per object
 # in a resting pose, the top 5 of 100 samples by S refined by S, S+E, S+E+H), 20 steps. Sized to keep
@@ -85,11 +94,11 @@ $(RUNS)/models/standard/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done
 DEMO_EVAL_FLAGS ?= --grasps 5 --steps 20 --samplers gpd+uniform --methods S,S+E,MH,GraspNet \
   --placements 1 --robot_samples 100 --robot_top 5 --robot_steps 20
 DEMO_STANDARD ?= 0
-EVAL_MODELS = $(RUNS)/models/robust/.done $(if $(filter 1,$(DEMO_STANDARD)),$(RUNS)/models/standard/.done)
+EVAL_MODELS = $(RUNS)/models/robust/.done $(RUNS)/models/vae/.done $(if $(filter 1,$(DEMO_STANDARD)),$(RUNS)/models/standard/.done)
 EVAL_STANDARD = $(if $(filter 1,$(DEMO_STANDARD)),--standard_model $(RUNS)/models/standard)
 $(RUNS)/report/report.md: $(EVAL_MODELS)
 	$(BIN)/gf-evaluate --objects $(RUNS)/objects --observations $(RUNS)/observations \
-	  --model $(RUNS)/models/robust $(EVAL_STANDARD) \
+	  --model $(RUNS)/models/robust $(EVAL_STANDARD) --vae_model $(RUNS)/models/vae \
 	  --output $(RUNS)/report --seed 0 $(DEMO_EVAL_FLAGS)
 
 objects: build $(RUNS)/objects/manifest.json

@@ -309,6 +309,14 @@ void EvaluateOptions::Check() const {
         "sampler chains joined by '+' (gpd+uniform), separated by ','; got '" + chain + "'");
   }
   CheckOption(!robot_sampler.empty(), "robot_sampler", "a sampler chain (e.g. gpd+uniform)");
+  std::vector<std::string> chains = samplers;
+  chains.push_back(robot_sampler);
+  for (std::string chain : chains) {
+    std::replace(chain.begin(), chain.end(), '+', ',');
+    SamplerOptions one = sampler;
+    one.sampler = chain;
+    one.Check();  // known names; vae needs --vae_model
+  }
   CheckOption(sampler.sampler == SamplerOptions{}.sampler,
               "sampler",
               "not used by gf-evaluate: choose the base samplers with --samplers (sim) and "
@@ -364,8 +372,29 @@ void EvaluateOptions::Register(OptionRegistry* r) {
   handover.Register(r);
 }
 
-EvaluateSummary RunEvaluate(const EvaluateOptions& options) {
-  options.Check();
+namespace {
+
+// The chains with "auto" replaced by the sampler it stands for (SamplerOptions::Resolved), so that
+// reports and folders name the real sampler.
+EvaluateOptions WithResolvedSamplers(EvaluateOptions options) {
+  const auto resolve = [&](std::string chain) {
+    std::replace(chain.begin(), chain.end(), '+', ',');
+    SamplerOptions one = options.sampler;
+    one.sampler = chain;
+    std::string resolved = one.Resolved();
+    std::replace(resolved.begin(), resolved.end(), ',', '+');
+    return resolved;
+  };
+  for (std::string& chain : options.samplers) chain = resolve(chain);
+  options.robot_sampler = resolve(options.robot_sampler);
+  return options;
+}
+
+}  // namespace
+
+EvaluateSummary RunEvaluate(const EvaluateOptions& given) {
+  given.Check();
+  const EvaluateOptions options = WithResolvedSamplers(given);
   const GripperModel gripper = LoadGripper(ResolveGripperPath("franka_panda"));
   ObjectBatchSpec spec;
   spec.stage = "evaluate";

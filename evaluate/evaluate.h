@@ -42,13 +42,14 @@ struct EvaluateOptions {
   std::vector<std::string> object_ids;  // only these (empty: the whole split)
   std::vector<std::string> protocols = {"sim", "robot"};
   // sim: base samplers, each a chain joined by '+' ("gpd+uniform": uniform fills what gpd misses).
-  std::vector<std::string> samplers = {"gpd+uniform", "antipodal"};
+  // "auto" in a chain is vae when sampler.vae_model is given, else gpd.
+  std::vector<std::string> samplers = {"auto+uniform", "antipodal"};
   std::vector<std::string> methods = {
       "S", "S+E", "S+E+H", "S-logD", "MH", "GraspNet", "S-standard"};
   int grasps = 50;  // sim: base grasps per object and sampler (all refined)
   // robot: the paper's real-robot setting.
   int placements = 3;
-  std::string robot_sampler = "gpd+uniform";
+  std::string robot_sampler = "auto+uniform";
   int robot_samples = 200;
   int robot_top = 10;
   int robot_steps = 50;

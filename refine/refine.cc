@@ -164,7 +164,7 @@ std::vector<Eigen::Matrix4d> InitialGrasps(const RefineOptions& options,
           cloud.source);
     }
     // A chain such as "gpd,uniform": each sampler supplies what the ones before it did not find.
-    for (const std::string& name : SamplerChain(options.sampler.sampler)) {
+    for (const std::string& name : SamplerChain(options.sampler.Resolved())) {
       const int missing = options.sampler.count - static_cast<int>(initial.size());
       if (missing <= 0) break;
       SamplerOptions one = options.sampler;
@@ -186,9 +186,10 @@ std::vector<Eigen::Matrix4d> InitialGrasps(const RefineOptions& options,
     }
   }
   if (initial.empty()) {
-    throw InputError(cloud.source + ": the " + options.sampler.sampler +
-                     " sampler found no grasp on this cloud (try --sampler " +
-                     options.sampler.sampler + ",uniform or more --sampler_attempts)");
+    const std::string chain = options.sampler.Resolved();
+    throw InputError(cloud.source + ": the " + chain +
+                     " sampler found no grasp on this cloud (try --sampler " + chain +
+                     ",uniform or more --sampler_attempts)");
   }
   return initial;
 }

@@ -1,5 +1,6 @@
 #include "refine/samplers.h"
 
+#include "core/errors.h"
 #include "core/gripper.h"
 #include "core/options.h"
 #include "core/parallel.h"
@@ -16,6 +17,10 @@
 #include <cmath>
 #include <optional>
 #include <stdexcept>
+
+#ifdef GF_HAVE_TRAIN
+#include "train/grasp_vae_sampler.h"
+#endif
 
 namespace gf {
 namespace {
@@ -392,6 +397,52 @@ Attempt AntipodalAttempt(const CloudView& cloud,
   return attempt;
 }
 
+// Attempts in blocks: attempt i decodes z_i drawn from Rng(seed, stream, i), and the scene's rules
+// keep it or drop it; counted in attempt order, so the result is the same for any block size.
+std::vector<Eigen::Matrix4d> SampleVaeGrasps(const std::vector<Eigen::Vector3f>& points,
+                                             const GripperModel& gripper,
+                                             const SamplerOptions& options,
+                                             uint64_t seed,
+                                             uint64_t stream,
+                                             const SceneGraspFilter& filter,
+                                             SamplerCounts* counts) {
+#ifdef GF_HAVE_TRAIN
+  const std::unique_ptr<GraspVaeSampler> vae = GraspVaeSampler::Load(options.vae_model);
+  vae->CheckGripper(gripper);
+  SamplerCounts local;
+  std::vector<Eigen::Matrix4d> out;
+  const int latent = vae->latent();
+  const int64_t max_attempts = int64_t{options.count} * options.max_attempts_per_grasp;
+  const int64_t block = std::max<int64_t>(64, options.count + options.count / 4);
+  for (int64_t begin = 0; begin < max_attempts && static_cast<int>(out.size()) < options.count;
+       begin += block) {
+    const int64_t size = std::min(block, max_attempts - begin);
+    std::vector<float> codes(static_cast<size_t>(size) * latent);
+    for (int64_t k = 0; k < size; ++k) {
+      Rng rng(seed, stream, static_cast<uint64_t>(begin + k));
+      for (int d = 0; d < latent; ++d) codes[k * latent + d] = static_cast<float>(rng.Normal());
+    }
+    const std::vector<Eigen::Matrix4d> decoded = vae->Decode(points, codes);
+    for (const Eigen::Matrix4d& T : decoded) {
+      if (static_cast<int>(out.size()) >= options.count) break;
+      ++local.attempts;
+      const GraspRule rule = filter.Check(T);
+      if (rule == GraspRule::kKept) {
+        ++local.kept;
+        out.push_back(T);
+      } else {
+        filter.Count(rule, &local);
+      }
+    }
+  }
+  if (counts != nullptr) *counts += local;
+  return out;
+#else
+  (void)points, (void)gripper, (void)options, (void)seed, (void)stream, (void)filter, (void)counts;
+  throw InputError("--sampler vae: this build has no train stage (libtorch); use gpd");
+#endif
+}
+
 }  // namespace
 
 std::vector<std::string> SamplerChain(const std::string& text) {
@@ -407,9 +458,14 @@ std::vector<std::string> SamplerChain(const std::string& text) {
 
 void SamplerOptions::Check() const {
   for (const std::string& name : SamplerChain(sampler)) {
-    CheckOption(name == "gpd" || name == "antipodal" || name == "uniform",
-                "sampler",
-                "gpd, antipodal or uniform, or a comma-separated chain of them (e.g. gpd,uniform)");
+    CheckOption(
+        name == "auto" || name == "vae" || name == "gpd" || name == "antipodal" ||
+            name == "uniform",
+        "sampler",
+        "auto, vae, gpd, antipodal or uniform, or a comma-separated chain (e.g. vae,uniform)");
+    CheckOption(name != "vae" || !vae_model.empty(),
+                "vae_model",
+                "a grasp VAE (gf-train --model vae output) for --sampler vae");
   }
   CheckOption(count >= 1 && count <= 1000000, "n", "an integer in [1, 1e6]");
   CheckOption(max_attempts_per_grasp >= 1, "sampler_attempts", "an integer >= 1");
@@ -430,8 +486,21 @@ void SamplerOptions::Check() const {
   scene_rules.Check();
 }
 
+std::string SamplerOptions::Resolved() const {
+  std::string out;
+  for (const std::string& name : SamplerChain(sampler)) {
+    if (!out.empty()) out += ",";
+    out += name != "auto" ? name : vae_model.empty() ? "gpd" : "vae";
+  }
+  return out;
+}
+
 void SamplerOptions::Register(OptionRegistry* r) {
-  r->Add("sampler", &sampler, "base sampler q0 when no --grasps file: gpd | antipodal | uniform");
+  r->Add("sampler",
+         &sampler,
+         "base sampler q0 when no --grasps file: auto (vae with --vae_model, else gpd) | vae | gpd | "
+         "antipodal | uniform, or a chain (vae,uniform)");
+  r->Add("vae_model", &vae_model, "grasp VAE for --sampler vae (gf-train --model vae output)");
   r->Add("n", &count, "grasps to sample");
   r->Add("sampler_attempts", &max_attempts_per_grasp, "sampler attempts per requested grasp");
   r->Add("normal_radius", &normal_radius, "PCL normal-estimation radius, m");
@@ -503,12 +572,15 @@ std::vector<Eigen::Matrix4d> SampleGrasps(const std::vector<Eigen::Vector3f>& po
                                           SamplerCounts* counts) {
   options.Check();
   if (points.empty()) throw std::invalid_argument("SampleGrasps: the cloud is empty");
-  if (SamplerChain(options.sampler).size() != 1) {
-    throw std::invalid_argument("SampleGrasps: one sampler at a time, got '" + options.sampler +
-                                "'");
+  const std::string sampler = options.Resolved();
+  if (SamplerChain(sampler).size() != 1) {
+    throw std::invalid_argument("SampleGrasps: one sampler at a time, got '" + sampler + "'");
   }
-  const uint64_t stream = HashString(object_id + "/" + options.sampler);
+  const uint64_t stream = HashString(object_id + "/" + sampler);
   const SceneGraspFilter filter(scene, gripper, options.scene_rules);
+  if (sampler == "vae") {
+    return SampleVaeGrasps(points, gripper, options, seed, stream, filter, counts);
+  }
   const int threads = ResolveThreadCount(options.threads);
 
   // The uniform sampler's box: the cloud's, grown by the gripper's reach.
@@ -528,7 +600,7 @@ std::vector<Eigen::Matrix4d> SampleGrasps(const std::vector<Eigen::Vector3f>& po
 
   std::vector<Eigen::Vector3f> normals;
   std::vector<KdTree> trees;  // one per thread: FLANN's searches are not documented thread-safe
-  if (options.sampler != "uniform") {
+  if (sampler != "uniform") {
     normals = EstimateNormals(points, options.normal_radius, scene.cameras_obj);
     const pcl::PointCloud<pcl::PointXYZ>::Ptr cloud = ToPcl(points);
     trees.resize(threads);
@@ -550,11 +622,11 @@ std::vector<Eigen::Matrix4d> SampleGrasps(const std::vector<Eigen::Vector3f>& po
     std::vector<Attempt> results(size);
     ParallelFor(size, threads, [&](size_t k, int thread) {
       Rng rng(seed, stream, static_cast<uint64_t>(begin + k));
-      if (options.sampler == "uniform") {
+      if (sampler == "uniform") {
         results[k].Offer(uniform_attempt(&rng), filter);
       } else {
         const CloudView cloud{points, normals, trees[thread]};
-        results[k] = options.sampler == "gpd"
+        results[k] = sampler == "gpd"
                          ? GpdAttempt(cloud, gripper, hand, filter, options, reach, &rng)
                          : AntipodalAttempt(cloud, gripper, hand, filter, options, reach, &rng);
       }

@@ -16,6 +16,9 @@
 //   goes to the farthest cloud point within `pair_radius` of that line (closer than the opening)
 //   whose normal points out along the axis; a random roll about the axis; collision-free hands.
 // - uniform: positions uniform in the cloud's box grown by the gripper's reach, uniform rotations.
+// - vae: the 6-DoF GraspNet VAE trained by gf-train --model vae (`vae_model`): attempt i decodes
+//   z_i ~ N(0, I) on the cloud (train/grasp_vae_sampler.h); its raw samples, only the scene's rules
+//   apply. "auto" (the default) is vae when a VAE model is given, else gpd.
 // Every sampler knows the scene when it is given one (refine/sampler_scene.h): normals face the
 // cameras, and grasps into the table or from an unobserved side are dropped and counted.
 // Sample i depends only on (seed, object id, i): same seed → same grasps for any thread count.
@@ -35,7 +38,8 @@ namespace gf {
 class OptionRegistry;
 
 struct SamplerOptions {
-  std::string sampler = "gpd";  // gpd | antipodal | uniform (SampleGrasps); chains in RunRefine
+  std::string sampler = "auto";  // auto | vae | gpd | antipodal | uniform; chains in RunRefine
+  std::string vae_model;         // gf-train --model vae output (model.pt or its folder)
   int count = 200;              // grasps to return (fewer if the attempts run out)
   int max_attempts_per_grasp = 30;
   double normal_radius = 0.02;  // m, PCL normal estimation
@@ -58,6 +62,8 @@ struct SamplerOptions {
   SceneRuleOptions scene_rules;  // the table and view rules (refine/sampler_scene.h)
   void Check() const;
   void Register(OptionRegistry* registry);
+  // The sampler name with "auto" resolved (vae with a VAE model, else gpd), chains kept.
+  std::string Resolved() const;
 };
 
 // "gpd,uniform" → {"gpd", "uniform"}: RunRefine asks each sampler in turn for the grasps the ones

@@ -6,6 +6,8 @@ gf_add_library(
   SRCS
     compute_threads.cc
     fused_ops.cc
+    grasp_vae.cc
+    grasp_vae_sampler.cc
     grouped_mlp_folded.cc
     grouped_mlp_level.cc
     grouped_mlp_training.cc
@@ -20,6 +22,8 @@ gf_add_library(
     train_report.cc
     trainer.cc
     training_data.cc
+    vae_report.cc
+    vae_trainer.cc
   PUBLIC_LINK gf_core
   PRIVATE_LINK ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json spdlog::spdlog)
 # Torch's headers warn about their own code; include them as system headers.

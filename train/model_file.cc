@@ -10,6 +10,7 @@ namespace gf {
 namespace {
 
 constexpr const char* kFormat = "graspflow-stability-evaluator";
+constexpr const char* kVaeFormat = "graspflow-grasp-vae";
 constexpr int64_t kVersion = 1;
 
 std::string ReadString(torch::serialize::InputArchive& archive, const std::string& key) {
@@ -25,6 +26,95 @@ void WriteArchive(const std::string& path, torch::serialize::OutputArchive& arch
   AtomicFile file(path);
   archive.save_to(file.temp_path());
   file.Commit();
+}
+
+// The fields both model kinds share, before "model".
+void WriteHeader(torch::serialize::OutputArchive& archive,
+                 const char* format,
+                 const NetworkOptions& network,
+                 const std::string& options_json,
+                 const std::string& gripper_name,
+                 const std::vector<Eigen::Vector3d>& control_points) {
+  archive.write("format", c10::IValue(std::string(format)));
+  archive.write("version", c10::IValue(kVersion));
+  archive.write("network", c10::IValue(OptionsToJson(network)));
+  archive.write("options", c10::IValue(options_json));
+  archive.write("gripper_name", c10::IValue(gripper_name));
+  torch::Tensor points = torch::empty({int64_t(control_points.size()), 3}, torch::kFloat64);
+  for (size_t i = 0; i < control_points.size(); ++i)
+    for (int k = 0; k < 3; ++k) points[i][k] = control_points[i][k];
+  archive.write("control_points", points);
+}
+
+struct Header {
+  NetworkOptions network;
+  std::string options_json, gripper_name;
+  std::vector<Eigen::Vector3d> control_points;
+};
+
+std::string FormatOf(torch::serialize::InputArchive& archive) {
+  try {
+    return ReadString(archive, "format");
+  } catch (const std::exception&) {
+    return "";
+  }
+}
+
+// Checks the format (naming the other model kind when it is that one) and reads the shared fields.
+Header ReadHeader(torch::serialize::InputArchive& archive,
+                  const std::string& path,
+                  const std::string& expected) {
+  const std::string format = FormatOf(archive);
+  if (format != expected) {
+    const std::string what = format == kFormat      ? " (this is a stability model)"
+                             : format == kVaeFormat ? " (this is a grasp VAE: pass it as --vae_model)"
+                                                    : "";
+    throw InputError(path + ": field 'format': expected a gf-train " +
+                     (expected == kFormat ? std::string("stability model") : "grasp VAE") + " (" +
+                     expected + ")" + what);
+  }
+  c10::IValue version;
+  archive.read("version", version);
+  if (!version.isInt() || version.toInt() != kVersion) {
+    throw InputError(path + ": field 'version': expected " + std::to_string(kVersion));
+  }
+  Header h;
+  h.network = NetworkOptionsFromJson(ReadString(archive, "network"), path);
+  h.options_json = ReadString(archive, "options");
+  h.gripper_name = ReadString(archive, "gripper_name");
+  torch::Tensor points;
+  archive.read("control_points", points);
+  if (points.dim() != 2 || points.size(1) != 3 || points.size(0) < 1) {
+    throw InputError(path + ": field 'control_points': expected an n×3 array");
+  }
+  points = points.to(torch::kFloat64).contiguous();
+  for (int64_t i = 0; i < points.size(0); ++i) {
+    h.control_points.emplace_back(
+        points[i][0].item<double>(), points[i][1].item<double>(), points[i][2].item<double>());
+  }
+  return h;
+}
+
+// Runs `read` on the loaded archive; libtorch's and other failures become one-line InputErrors.
+template <typename Read>
+void ReadModelArchive(const std::string& path, const Read& read) {
+  if (!FileExists(path)) throw InputError(path + ": no such model file");
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(path, torch::Device(torch::kCPU));
+    read(archive);
+  } catch (const InputError&) {
+    throw;
+  } catch (const c10::Error& e) {
+    // libtorch's message carries its C++ backtrace: keep the first line of the message alone.
+    const std::string message = e.what_without_backtrace();
+    throw InputError(path + ": not a readable gf-train model file (libtorch: " +
+                     message.substr(0, message.find('\n')) + ")");
+  } catch (const std::exception& e) {
+    const std::string message = e.what();
+    throw InputError(path + ": not a readable gf-train model file (" +
+                     message.substr(0, std::min<size_t>(message.find('\n'), 300)) + ")");
+  }
 }
 
 }  // namespace
@@ -56,15 +146,7 @@ void WriteModelFile(const std::string& path,
                     const std::string& gripper_name,
                     const std::vector<Eigen::Vector3d>& control_points) {
   torch::serialize::OutputArchive archive;
-  archive.write("format", c10::IValue(std::string(kFormat)));
-  archive.write("version", c10::IValue(kVersion));
-  archive.write("network", c10::IValue(OptionsToJson(net->options())));
-  archive.write("options", c10::IValue(options_json));
-  archive.write("gripper_name", c10::IValue(gripper_name));
-  torch::Tensor points = torch::empty({int64_t(control_points.size()), 3}, torch::kFloat64);
-  for (size_t i = 0; i < control_points.size(); ++i)
-    for (int k = 0; k < 3; ++k) points[i][k] = control_points[i][k];
-  archive.write("control_points", points);
+  WriteHeader(archive, kFormat, net->options(), options_json, gripper_name, control_points);
   torch::serialize::OutputArchive model;
   net->save(model);
   archive.write("model", model);
@@ -72,60 +154,64 @@ void WriteModelFile(const std::string& path,
 }
 
 ModelFile ReadModelFile(const std::string& path) {
-  if (!FileExists(path)) throw InputError(path + ": no such model file");
   ModelFile out;
-  try {
-    torch::serialize::InputArchive archive;
-    archive.load_from(path, torch::Device(torch::kCPU));
-    std::string format;
-    try {
-      format = ReadString(archive, "format");
-    } catch (const std::exception&) {
-      format.clear();
-    }
-    if (format != kFormat) {
-      throw InputError(path + ": field 'format': expected a gf-train model (" + kFormat + ")");
-    }
-    c10::IValue version;
-    archive.read("version", version);
-    if (!version.isInt() || version.toInt() != kVersion) {
-      throw InputError(path + ": field 'version': expected " + std::to_string(kVersion));
-    }
-    out.network = NetworkOptionsFromJson(ReadString(archive, "network"), path);
-    out.options_json = ReadString(archive, "options");
-    out.gripper_name = ReadString(archive, "gripper_name");
-    torch::Tensor points;
-    archive.read("control_points", points);
-    if (points.dim() != 2 || points.size(1) != 3 || points.size(0) < 1) {
-      throw InputError(path + ": field 'control_points': expected an n×3 array");
-    }
-    points = points.to(torch::kFloat64).contiguous();
-    for (int64_t i = 0; i < points.size(0); ++i) {
-      out.control_points.emplace_back(
-          points[i][0].item<double>(), points[i][1].item<double>(), points[i][2].item<double>());
-    }
+  ReadModelArchive(path, [&](torch::serialize::InputArchive& archive) {
+    Header h = ReadHeader(archive, path, kFormat);
+    out.network = h.network;
+    out.options_json = std::move(h.options_json);
+    out.gripper_name = std::move(h.gripper_name);
+    out.control_points = std::move(h.control_points);
     out.net = GraspEvaluatorNet(out.network);
     torch::serialize::InputArchive model;
     archive.read("model", model);
     out.net->load(model);
     out.net->eval();
-  } catch (const InputError&) {
-    throw;
-  } catch (const c10::Error& e) {
-    // libtorch's message carries its C++ backtrace: keep the first line of the message alone.
-    const std::string message = e.what_without_backtrace();
-    throw InputError(path + ": not a readable gf-train model file (libtorch: " +
-                     message.substr(0, message.find('\n')) + ")");
-  } catch (const std::exception& e) {
-    const std::string message = e.what();
-    throw InputError(path + ": not a readable gf-train model file (" +
-                     message.substr(0, std::min<size_t>(message.find('\n'), 300)) + ")");
-  }
+  });
+  return out;
+}
+
+void WriteVaeModelFile(const std::string& path,
+                       GraspVaeNet& net,
+                       const std::string& options_json,
+                       const std::string& gripper_name,
+                       const std::vector<Eigen::Vector3d>& control_points) {
+  torch::serialize::OutputArchive archive;
+  WriteHeader(archive, kVaeFormat, net->network(), options_json, gripper_name, control_points);
+  archive.write("latent", c10::IValue(int64_t(net->latent())));
+  torch::serialize::OutputArchive model;
+  net->save(model);
+  archive.write("model", model);
+  WriteArchive(path, archive);
+}
+
+VaeModelFile ReadVaeModelFile(const std::string& path) {
+  VaeModelFile out;
+  ReadModelArchive(path, [&](torch::serialize::InputArchive& archive) {
+    Header h = ReadHeader(archive, path, kVaeFormat);
+    out.network = h.network;
+    out.options_json = std::move(h.options_json);
+    out.gripper_name = std::move(h.gripper_name);
+    out.control_points = std::move(h.control_points);
+    c10::IValue latent;
+    archive.read("latent", latent);
+    if (!latent.isInt() || latent.toInt() < 1 || latent.toInt() > 256) {
+      throw InputError(path + ": field 'latent': expected an integer in [1, 256]");
+    }
+    out.latent = static_cast<int>(latent.toInt());
+    out.net = GraspVaeNet(out.network,
+                          out.latent,
+                          ControlPointCentroid(out.control_points),
+                          static_cast<int>(out.control_points.size()));
+    torch::serialize::InputArchive model;
+    archive.read("model", model);
+    out.net->load(model);
+    out.net->eval();
+  });
   return out;
 }
 
 void WriteCheckpoint(const std::string& path,
-                     GraspEvaluatorNet& net,
+                     torch::nn::Module& net,
                      torch::optim::Adam& optimizer,
                      const CheckpointInfo& info) {
   torch::serialize::OutputArchive archive;
@@ -134,7 +220,7 @@ void WriteCheckpoint(const std::string& path,
   archive.write("history", c10::IValue(info.history_json));
   archive.write("resume_key", c10::IValue(info.resume_key));
   torch::serialize::OutputArchive model, adam;
-  net->save(model);
+  net.save(model);
   optimizer.save(adam);
   archive.write("model", model);
   archive.write("optimizer", adam);
@@ -142,7 +228,7 @@ void WriteCheckpoint(const std::string& path,
 }
 
 CheckpointInfo ReadCheckpoint(const std::string& path,
-                              GraspEvaluatorNet& net,
+                              torch::nn::Module& net,
                               torch::optim::Adam& optimizer) {
   CheckpointInfo info;
   try {
@@ -156,7 +242,7 @@ CheckpointInfo ReadCheckpoint(const std::string& path,
     torch::serialize::InputArchive model, adam;
     archive.read("model", model);
     archive.read("optimizer", adam);
-    net->load(model);
+    net.load(model);
     optimizer.load(adam);
   } catch (const std::exception& e) {
     throw InputError(path + ": not a readable gf-train checkpoint (" +

@@ -5,8 +5,11 @@
 // training configuration as JSON, for reports), "gripper_name", "control_points" (6×3 float64,
 // grasp frame, m) and "model" (parameters and batch-norm statistics). A checkpoint adds the Adam
 // state, the epoch and the metrics history.
+// The grasp VAE's model.pt (gf-train --model vae) has the same fields with format
+// "graspflow-grasp-vae", plus "latent" (the code's dimension).
 #pragma once
 
+#include "train/grasp_vae.h"
 #include "train/pointnet2.h"
 
 #include <Eigen/Core>
@@ -41,14 +44,32 @@ struct CheckpointInfo {
   std::string history_json;
   std::string resume_key;
 };
+struct VaeModelFile {
+  GraspVaeNet net{nullptr};
+  NetworkOptions network;
+  int latent = 2;
+  std::string options_json;
+  std::string gripper_name;
+  std::vector<Eigen::Vector3d> control_points;
+};
+void WriteVaeModelFile(const std::string& path,
+                       GraspVaeNet& net,
+                       const std::string& options_json,
+                       const std::string& gripper_name,
+                       const std::vector<Eigen::Vector3d>& control_points);
+// Throws InputError naming the file when it is missing or not a grasp VAE of gf-train (a stability
+// model is named as such).
+VaeModelFile ReadVaeModelFile(const std::string& path);
+
+// `module`: the network (a GraspEvaluatorNet or GraspVaeNet) whose parameters the optimizer holds.
 void WriteCheckpoint(const std::string& path,
-                     GraspEvaluatorNet& net,
+                     torch::nn::Module& module,
                      torch::optim::Adam& optimizer,
                      const CheckpointInfo& info);
 // Loads parameters and optimizer state into `net` / `optimizer` (already built with the same
 // options). Throws InputError naming the file.
 CheckpointInfo ReadCheckpoint(const std::string& path,
-                              GraspEvaluatorNet& net,
+                              torch::nn::Module& module,
                               torch::optim::Adam& optimizer);
 
 // NetworkOptions from their JSON (OptionsToJson); throws InputError naming `where`.

@@ -6,6 +6,8 @@
 
 #include <ATen/Parallel.h>
 
+#include <stdexcept>
+
 namespace gf {
 
 Grouping ComputeGrouping(
@@ -50,8 +52,12 @@ Grouping ComputeGrouping(
   return g;
 }
 
-GraspEvaluatorNetImpl::GraspEvaluatorNetImpl(const NetworkOptions& options) : options_(options) {
+GraspEvaluatorNetImpl::GraspEvaluatorNetImpl(const NetworkOptions& options,
+                                             int point_features,
+                                             bool heads)
+    : options_(options), heads_(heads) {
   options_.Check();
+  if (point_features < 1) throw std::invalid_argument("GraspEvaluatorNet: point_features < 1");
   const std::vector<int> m1 = options_.Sa1Mlp(), m2 = options_.Sa2Mlp(), m3 = options_.Sa3Mlp();
   const std::vector<int> head = options_.HeadMlp();
   auto chain = [&](const std::string& name, int in, const std::vector<int>& widths) {
@@ -62,13 +68,14 @@ GraspEvaluatorNetImpl::GraspEvaluatorNetImpl(const NetworkOptions& options) : op
     }
     return first;
   };
-  sa1_ = chain("sa1", 4, m1);
+  sa1_ = chain("sa1", 3 + point_features, m1);
   sa1_count_ = m1.size();
   sa2_ = chain("sa2", 3 + m1.back(), m2);
   sa2_count_ = m2.size();
   sa3_ = chain("sa3", 3 + m2.back(), m3);
   sa3_count_ = m3.size();
   trunk_ = chain("fc", m3.back(), {options_.fc});
+  if (!heads_) return;
   head_ = chain("head", options_.fc, head);
   head_count_ = head.size();
   AddLayer("logit", head.back(), 1, false);
@@ -208,11 +215,10 @@ torch::Tensor GraspEvaluatorNetImpl::GroupedLevel(const torch::Tensor& xyz_rows,
   return MaxOverGroups(x, group);
 }
 
-NetworkOutput GraspEvaluatorNetImpl::Forward(const torch::Tensor& xyz,
-                                             const torch::Tensor& features,
-                                             const Grouping& g,
-                                             bool with_pose,
-                                             const std::vector<FoldedLinear>* folded) {
+torch::Tensor GraspEvaluatorNetImpl::Embed(const torch::Tensor& xyz,
+                                           const torch::Tensor& features,
+                                           const Grouping& g,
+                                           const std::vector<FoldedLinear>* folded) {
   const int64_t batch = xyz.size(0), points = xyz.size(1);
   const torch::Tensor xyz_rows = xyz.reshape({batch * points, 3});
   const torch::Tensor feature_rows = features.reshape({batch * points, features.size(2)});
@@ -239,7 +245,17 @@ NetworkOutput GraspEvaluatorNetImpl::Forward(const torch::Tensor& xyz,
   torch::Tensor x = torch::cat({xyz2, l2}, 1);
   for (size_t i = sa3_; i < sa3_ + sa3_count_; ++i) x = Apply(i, x, folded);
   x = MaxOverGroups(x, options_.sa2_centroids);
-  const torch::Tensor trunk = Apply(trunk_, x, folded);
+  return Apply(trunk_, x, folded);
+}
+
+NetworkOutput GraspEvaluatorNetImpl::Forward(const torch::Tensor& xyz,
+                                             const torch::Tensor& features,
+                                             const Grouping& g,
+                                             bool with_pose,
+                                             const std::vector<FoldedLinear>* folded) {
+  if (!heads_) throw std::logic_error("GraspEvaluatorNet: Forward of a backbone without heads");
+  const int64_t batch = xyz.size(0);
+  const torch::Tensor trunk = Embed(xyz, features, g, folded);
   torch::Tensor h = trunk;
   for (size_t i = head_; i < head_ + head_count_ + 1; ++i) h = Apply(i, h, folded);
   NetworkOutput out;

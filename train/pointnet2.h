@@ -47,7 +47,12 @@ struct FoldedLinear {
 
 class GraspEvaluatorNetImpl : public torch::nn::Module {
  public:
-  explicit GraspEvaluatorNetImpl(const NetworkOptions& options);
+  // `point_features`: feature channels per input point (the evaluator's 1: object or gripper; the
+  // grasp VAE's decoder takes its latent code there). Without `heads` the module is the PointNet++
+  // backbone alone (Embed), as the grasp VAE uses it (train/grasp_vae.h).
+  explicit GraspEvaluatorNetImpl(const NetworkOptions& options,
+                                 int point_features = 1,
+                                 bool heads = true);
 
   // xyz: [B, N, 3] (N = cloud_points + control points); features: [B, N, 1]. In training mode
   // batch-norm uses the batch statistics. `folded` (from FoldedLayers, eval only) replaces every
@@ -57,6 +62,13 @@ class GraspEvaluatorNetImpl : public torch::nn::Module {
                         const Grouping& grouping,
                         bool with_pose,
                         const std::vector<FoldedLinear>* folded = nullptr);
+
+  // The trunk feature [B, fc] of the three set abstractions and the trunk FC (Forward's heads read
+  // it). features: [B, N, point_features].
+  torch::Tensor Embed(const torch::Tensor& xyz,
+                      const torch::Tensor& features,
+                      const Grouping& grouping,
+                      const std::vector<FoldedLinear>* folded = nullptr);
 
   // Linear layers with their batch-norm (running statistics) folded in, detached, in layer order.
   std::vector<FoldedLinear> FoldedLayers() const;
@@ -85,6 +97,7 @@ class GraspEvaluatorNetImpl : public torch::nn::Module {
                              const std::vector<FoldedLinear>* folded);
 
   NetworkOptions options_;
+  bool heads_ = true;
   std::vector<Layer> layers_;
   size_t sa1_ = 0, sa2_ = 0, sa3_ = 0, trunk_ = 0, head_ = 0, pose_ = 0;  // first layer of each
   size_t sa1_count_ = 0, sa2_count_ = 0, sa3_count_ = 0, head_count_ = 0;

@@ -1,4 +1,5 @@
-// The trainer's torch-free outputs: metrics.csv, curve.png, the history inside checkpoints.
+// The trainers' torch-free outputs: metrics.csv, curve.png, the history inside checkpoints, and
+// the checkpoint and micro-batch helpers both trainers use.
 #include "core/errors.h"
 #include "core/file_utils.h"
 #include "core/png_plot.h"
@@ -6,9 +7,39 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
 
 namespace gf {
+
+std::string CheckpointPath(const std::string& output_dir, int epoch) {
+  char name[64];
+  std::snprintf(name, sizeof(name), "/checkpoints/epoch_%03d.pt", epoch);
+  return output_dir + name;
+}
+
+int LastCheckpoint(const std::string& output_dir) {
+  int last = 0;
+  const std::filesystem::path folder = output_dir + "/checkpoints";
+  if (!std::filesystem::is_directory(folder)) return 0;
+  for (const auto& entry : std::filesystem::directory_iterator(folder)) {
+    const std::string name = entry.path().filename().string();
+    int epoch = 0;
+    char tail = 0;
+    if (std::sscanf(name.c_str(), "epoch_%d.p%c", &epoch, &tail) == 2 && tail == 't')
+      last = std::max(last, epoch);
+  }
+  return last;
+}
+
+std::vector<size_t> MicroBatchCuts(size_t batch_count, int micro_batch) {
+  std::vector<size_t> cuts;
+  for (size_t c = 0; c < batch_count; c += micro_batch) cuts.push_back(c);
+  if (batch_count - cuts.back() == 1) cuts.pop_back();
+  cuts.push_back(batch_count);
+  return cuts;
+}
 
 void WriteMetricsCsv(const std::string& path, const std::vector<EpochMetrics>& history) {
   std::string text =

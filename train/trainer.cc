@@ -26,27 +26,6 @@ constexpr uint64_t kTrainStream = 0x545241494eull;        // "TRAIN", + epoch
 constexpr uint64_t kHeldoutStream = 0x48454c44ull;        // "HELD"
 constexpr uint64_t kRecalibrationStream = 0x5245434cull;  // "RECL", + epoch
 
-std::string CheckpointPath(const std::string& output_dir, int epoch) {
-  char name[64];
-  std::snprintf(name, sizeof(name), "/checkpoints/epoch_%03d.pt", epoch);
-  return output_dir + name;
-}
-
-// The last epoch with a checkpoint in the output folder (0: none).
-int LastCheckpoint(const std::string& output_dir) {
-  int last = 0;
-  const std::filesystem::path folder = output_dir + "/checkpoints";
-  if (!std::filesystem::is_directory(folder)) return 0;
-  for (const auto& entry : std::filesystem::directory_iterator(folder)) {
-    const std::string name = entry.path().filename().string();
-    int epoch = 0;
-    char tail = 0;
-    if (std::sscanf(name.c_str(), "epoch_%d.p%c", &epoch, &tail) == 2 && tail == 't')
-      last = std::max(last, epoch);
-  }
-  return last;
-}
-
 struct BatchTensors {
   torch::Tensor xyz, features, label, rotation, translation;
   Grouping grouping;
@@ -247,7 +226,7 @@ std::vector<EpochMetrics> ResumeFromCheckpoint(const TrainOptions& options,
   const int last = LastCheckpoint(options.output_dir);
   if (last <= 0) return {};
   const std::string path = CheckpointPath(options.output_dir, last);
-  const CheckpointInfo info = ReadCheckpoint(path, net, optimizer);
+  const CheckpointInfo info = ReadCheckpoint(path, *net, optimizer);
   if (info.resume_key != resume_key) {
     throw OptionError("--resume: " + path +
                       " was written with different options; use a new --output or the same "
@@ -305,15 +284,6 @@ HeldoutSet PrepareHeldout(const RunSettings& run,
       summary->heldout_objects,
       heldout_plan.size());
   return heldout;
-}
-
-// Micro-batch boundaries; a lone last sample joins the previous pass (batch-norm needs 2).
-std::vector<size_t> MicroBatchCuts(size_t batch_count, int micro_batch) {
-  std::vector<size_t> cuts;
-  for (size_t c = 0; c < batch_count; c += micro_batch) cuts.push_back(c);
-  if (batch_count - cuts.back() == 1) cuts.pop_back();
-  cuts.push_back(batch_count);
-  return cuts;
 }
 
 // Forward and backward of the `count` samples of the plan from `first`: the loss is scaled by the
@@ -451,7 +421,7 @@ void WriteEpochFiles(const TrainOptions& options,
   info.epoch = history.back().epoch;
   info.history_json = HistoryToJson(history);
   info.resume_key = outputs.resume_key;
-  WriteCheckpoint(CheckpointPath(options.output_dir, info.epoch), net, optimizer, info);
+  WriteCheckpoint(CheckpointPath(options.output_dir, info.epoch), *net, optimizer, info);
   WriteModelFile(outputs.model_path,
                  net,
                  outputs.options_json,
@@ -464,6 +434,8 @@ void WriteEpochFiles(const TrainOptions& options,
 }  // namespace
 
 void TrainOptions::Check() const {
+  CheckOption(model == "stability" || model == "vae", "model", "stability or vae");
+  vae.Check();
   data.Check();
   network.Check();
   augmentation.Check();
@@ -493,6 +465,8 @@ void TrainOptions::Check() const {
 }
 
 void TrainOptions::Register(OptionRegistry* r) {
+  r->Add("model", &model, "what to train: stability (the classifier) | vae (the grasp sampler)");
+  vae.Register(r);
   data.Register(r);
   r->Add("output", &output_dir, "output folder (model.pt, checkpoints/, metrics.csv, curve.png)");
   r->Add("gripper", &gripper, "gripper config: a name in configs/grippers/ or a .json path");
@@ -528,6 +502,10 @@ TrainSummary Train(const TrainingData& data,
                    const TrainOptions& options,
                    const GripperModel& gripper) {
   options.Check();
+  if (options.model != "stability") {
+    throw OptionError("option 'model': Train trains the stability classifier; got '" +
+                      options.model + "' (TrainVae trains the VAE)");
+  }
   KeepFreedMemoryInProcess();
   const auto start_time = std::chrono::steady_clock::now();
   const int threads = SetComputeThreads(options.threads);

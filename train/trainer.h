@@ -21,6 +21,7 @@
 #include "train/network_options.h"
 #include "train/rigid_augmentation.h"
 #include "train/training_data.h"
+#include "train/vae_options.h"
 
 #include <cstdint>
 #include <string>
@@ -31,6 +32,11 @@ namespace gf {
 struct GripperModel;
 
 struct TrainOptions {
+  // "stability": the classifier (Train); "vae": the grasp sampler (TrainVae, train/vae_trainer.h),
+  // trained on the positives with the same data, batches, optimizer, resume and files; the loss
+  // weights and hard-negative share are the classifier's only.
+  std::string model = "stability";
+  VaeOptions vae;
   DataOptions data;
   std::string output_dir = "model";
   std::string gripper = "franka_panda";  // a name in configs/grippers/ or a .json path
@@ -96,6 +102,14 @@ TrainSummary RunTrain(const TrainOptions& options);
 TrainSummary Train(const TrainingData& data,
                    const TrainOptions& options,
                    const GripperModel& gripper);
+
+// Helpers both trainers share (train/train_report.cc).
+// <output_dir>/checkpoints/epoch_NNN.pt, and the last epoch with a checkpoint there (0: none).
+std::string CheckpointPath(const std::string& output_dir, int epoch);
+int LastCheckpoint(const std::string& output_dir);
+// Micro-batch boundaries of a batch; a lone last sample joins the previous pass (batch-norm needs
+// 2).
+std::vector<size_t> MicroBatchCuts(size_t batch_count, int micro_batch);
 
 // Files written beside the model (train/train_report.cc).
 void WriteMetricsCsv(const std::string& path, const std::vector<EpochMetrics>& history);

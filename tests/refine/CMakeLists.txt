@@ -11,7 +11,7 @@ set(GF_REFINE_TEST_SRCS
     samplers_test.cc)
 # The S adapter is tested only when the train stage is built (it needs libtorch to write a model).
 if(TARGET gf_train)
-  list(APPEND GF_REFINE_TEST_SRCS stability_classifier_test.cc)
+  list(APPEND GF_REFINE_TEST_SRCS stability_classifier_test.cc vae_sampler_test.cc)
 endif()
 gf_add_test(NAME gf_refine_tests SRCS ${GF_REFINE_TEST_SRCS} LINK gf_refine gf_datasets)
 if(TARGET gf_train)

@@ -78,6 +78,25 @@ inline TrainingData SyntheticData(int train_objects,
   return data;
 }
 
+// The synthetic boxes with every positive turned top-down (approach −z, random yaw), the pad
+// centre kept at the box centre.
+inline TrainingData TopDownData(int objects, int grasps, int points) {
+  TrainingData data = SyntheticData(objects, 1, grasps, points);
+  Rng rng(11);
+  for (TrainingObject& o : data.objects) {
+    for (size_t i = 0; i < o.T_obj_grasp.size(); ++i) {
+      if (!o.label[i]) continue;
+      const Eigen::Vector3d pad = (o.T_obj_grasp[i] * Eigen::Vector4d(0, 0, 0.1034, 1)).head<3>();
+      const Eigen::Matrix3d R =
+          (Eigen::AngleAxisd(rng.Uniform(0, 2 * kPi), Eigen::Vector3d::UnitZ()) *
+           Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()))
+              .toRotationMatrix();
+      o.T_obj_grasp[i] = MakeTransform(R, pad - R * Eigen::Vector3d(0, 0, 0.1034));
+    }
+  }
+  return data;
+}
+
 // A network small enough for tests (milliseconds per batch).
 inline NetworkOptions TinyNetwork() {
   NetworkOptions o;
