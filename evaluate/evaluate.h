@@ -43,13 +43,13 @@ struct EvaluateOptions {
   std::vector<std::string> protocols = {"sim", "robot"};
   // sim: base samplers, each a chain joined by '+' ("gpd+uniform": uniform fills what gpd misses).
   // "auto" in a chain is vae when sampler.vae_model is given, else gpd.
-  std::vector<std::string> samplers = {"auto+uniform", "antipodal"};
+  std::vector<std::string> samplers = {"auto+gpd+uniform", "antipodal"};
   std::vector<std::string> methods = {
       "S", "S+E", "S+E+H", "S-logD", "MH", "GraspNet", "S-standard"};
   int grasps = 50;  // sim: base grasps per object and sampler (all refined)
   // robot: the paper's real-robot setting.
   int placements = 3;
-  std::string robot_sampler = "auto+uniform";
+  std::string robot_sampler = "auto+gpd+uniform";
   int robot_samples = 200;
   int robot_top = 10;
   int robot_steps = 50;

@@ -397,8 +397,24 @@ Attempt AntipodalAttempt(const CloudView& cloud,
   return attempt;
 }
 
-// Attempts in blocks: attempt i decodes z_i drawn from Rng(seed, stream, i), and the scene's rules
-// keep it or drop it; counted in attempt order, so the result is the same for any block size.
+// A decoded grasp shaped to the table as the other samplers shape theirs: a closing axis within
+// the friction angle of the table laid into it, then the hand backed off along its approach in
+// 2 mm steps (up to 3 cm, as GPD's first bite) while it reaches below the table. The VAE learnt
+// grasps of free-floating objects; on a table, most of those on a flat object touch it otherwise
+// (measured on the study's resting poses: 97 % of the raw samples reached below the table).
+Eigen::Matrix4d FitToTable(Eigen::Matrix4d T, const SceneGraspFilter& filter, double friction) {
+  const TablePlane* table = filter.table();
+  if (table == nullptr) return T;
+  T.topLeftCorner<3, 3>() = LevelClosingAxis(T.topLeftCorner<3, 3>(), *table, friction);
+  const Eigen::Vector3d approach = T.block<3, 1>(0, 2);
+  for (int step = 0; step < 15 && filter.IntoTable(T); ++step)
+    T.block<3, 1>(0, 3) -= 0.002 * approach;
+  return T;
+}
+
+// Attempts in blocks: attempt i decodes z_i drawn from Rng(seed, stream, i), fitted to the table,
+// and the scene's rules keep it or drop it; counted in attempt order, so the result is the same
+// for any block size.
 std::vector<Eigen::Matrix4d> SampleVaeGrasps(const std::vector<Eigen::Vector3f>& points,
                                              const GripperModel& gripper,
                                              const SamplerOptions& options,
@@ -423,9 +439,10 @@ std::vector<Eigen::Matrix4d> SampleVaeGrasps(const std::vector<Eigen::Vector3f>&
       for (int d = 0; d < latent; ++d) codes[k * latent + d] = static_cast<float>(rng.Normal());
     }
     const std::vector<Eigen::Matrix4d> decoded = vae->Decode(points, codes);
-    for (const Eigen::Matrix4d& T : decoded) {
+    for (const Eigen::Matrix4d& decoded_T : decoded) {
       if (static_cast<int>(out.size()) >= options.count) break;
       ++local.attempts;
+      const Eigen::Matrix4d T = FitToTable(decoded_T, filter, options.friction_angle);
       const GraspRule rule = filter.Check(T);
       if (rule == GraspRule::kKept) {
         ++local.kept;
@@ -487,11 +504,14 @@ void SamplerOptions::Check() const {
 }
 
 std::string SamplerOptions::Resolved() const {
-  std::string out;
+  std::vector<std::string> names;
   for (const std::string& name : SamplerChain(sampler)) {
-    if (!out.empty()) out += ",";
-    out += name != "auto" ? name : vae_model.empty() ? "gpd" : "vae";
+    const std::string real = name != "auto" ? name : vae_model.empty() ? "gpd" : "vae";
+    // A sampler named twice would repeat its own grasps ("auto,gpd" without a VAE).
+    if (std::find(names.begin(), names.end(), real) == names.end()) names.push_back(real);
   }
+  std::string out;
+  for (const std::string& name : names) out += (out.empty() ? "" : ",") + name;
   return out;
 }
 

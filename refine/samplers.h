@@ -62,7 +62,7 @@ struct SamplerOptions {
   SceneRuleOptions scene_rules;  // the table and view rules (refine/sampler_scene.h)
   void Check() const;
   void Register(OptionRegistry* registry);
-  // The sampler name with "auto" resolved (vae with a VAE model, else gpd), chains kept.
+  // The sampler chain with "auto" resolved (vae with a VAE model, else gpd) and repeats dropped.
   std::string Resolved() const;
 };
 
