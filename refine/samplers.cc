@@ -428,8 +428,8 @@ std::vector<Eigen::Matrix4d> SampleVaeGrasps(const std::vector<Eigen::Vector3f>&
   SamplerCounts local;
   std::vector<Eigen::Matrix4d> out;
   const int latent = vae->latent();
-  const int64_t max_attempts = int64_t{options.count} * options.max_attempts_per_grasp;
-  const int64_t block = std::max<int64_t>(64, options.count + options.count / 4);
+  const int64_t max_attempts = int64_t{options.count} * options.vae_attempts_per_grasp;
+  const int64_t block = std::max<int64_t>(256, 4 * int64_t{options.count});
   for (int64_t begin = 0; begin < max_attempts && static_cast<int>(out.size()) < options.count;
        begin += block) {
     const int64_t size = std::min(block, max_attempts - begin);
@@ -486,6 +486,7 @@ void SamplerOptions::Check() const {
   }
   CheckOption(count >= 1 && count <= 1000000, "n", "an integer in [1, 1e6]");
   CheckOption(max_attempts_per_grasp >= 1, "sampler_attempts", "an integer >= 1");
+  CheckOption(vae_attempts_per_grasp >= 1, "vae_attempts", "an integer >= 1");
   CheckOption(
       normal_radius > 0.0 && normal_radius < 0.2, "normal_radius", "a radius in (0, 0.2) m");
   CheckOption(frame_radius > 0.0 && frame_radius < 0.2, "frame_radius", "a radius in (0, 0.2) m");
@@ -523,6 +524,7 @@ void SamplerOptions::Register(OptionRegistry* r) {
   r->Add("vae_model", &vae_model, "grasp VAE for --sampler vae (gf-train --model vae output)");
   r->Add("n", &count, "grasps to sample");
   r->Add("sampler_attempts", &max_attempts_per_grasp, "sampler attempts per requested grasp");
+  r->Add("vae_attempts", &vae_attempts_per_grasp, "VAE samples drawn per requested grasp (at most)");
   r->Add("normal_radius", &normal_radius, "PCL normal-estimation radius, m");
   r->Add("frame_radius", &frame_radius, "GPD local-frame radius, m");
   r->Add("gpd_orientations", &orientations, "GPD hand orientations about the curvature axis");

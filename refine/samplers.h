@@ -42,6 +42,9 @@ struct SamplerOptions {
   std::string vae_model;         // gf-train --model vae output (model.pt or its folder)
   int count = 200;              // grasps to return (fewer if the attempts run out)
   int max_attempts_per_grasp = 30;
+  // The VAE's samples cost microseconds each, and on a table most of those on a flat object are
+  // dropped (they were learnt on free-floating objects): it may draw more.
+  int vae_attempts_per_grasp = 200;
   double normal_radius = 0.02;  // m, PCL normal estimation
   double frame_radius = 0.015;  // m, GPD local frame
   int orientations = 8;         // GPD hand rotations about the curvature axis

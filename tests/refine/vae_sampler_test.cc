@@ -70,9 +70,10 @@ TEST(SampleGrasps, VaeSamplesPassTheTableRuleAndRepeatPerSeed) {
   EXPECT_FALSE(a[0].isApprox(other[0], 1e-6));
   // A table above the object forbids every sample: none is returned, every attempt is counted.
   scene.table_obj = TablePlane{Eigen::Vector3d::UnitZ(), -1.0};
+  options.vae_attempts_per_grasp = 20;
   SamplerCounts none;
   EXPECT_TRUE(SampleGrasps(cloud, Panda(), options, 3, "box_0", scene, &none).empty());
-  EXPECT_EQ(none.attempts, int64_t{options.count} * options.max_attempts_per_grasp);
+  EXPECT_EQ(none.attempts, int64_t{options.count} * options.vae_attempts_per_grasp);
   EXPECT_EQ(none.table + none.pregrasp_table, none.attempts);
 }
 
