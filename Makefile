@@ -76,8 +76,9 @@ $(RUNS)/models/standard/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done
 	  $(DEMO_TRAIN_FLAGS)
 	touch $@
 
-# The grasp sampler: the 6-DoF GraspNet VAE on the training objects' positives (mined ones too).
-DEMO_VAE_FLAGS ?= --threads 1
+# The grasp sampler: the 6-DoF GraspNet VAE on the training objects' positives (mined ones too);
+# gf-evaluate's samplers then start with it (vae+gpd+uniform: GPD fills what the VAE cannot place).
+DEMO_VAE_FLAGS ?= --threads 1 --epochs 25
 $(RUNS)/models/vae/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done $(RUNS)/mined/.done
 	$(BIN)/gf-train --config configs/train/vae.json --objects $(RUNS)/objects \
 	  --grasps $(RUNS)/grasps --observations $(RUNS)/observations --mined $(RUNS)/mined \
@@ -91,7 +92,7 @@ $(RUNS)/models/vae/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done $(RUNS
 # the demo within 10 minutes on 2 cores (the smoothed S gradient costs 13 forward passes a step; the
 # sampler about 5 s per 100 grasps); the demo leaves out the standard model and S-standard, which
 # `make study` runs (DEMO_STANDARD=1).
-DEMO_EVAL_FLAGS ?= --grasps 5 --steps 20 --samplers gpd+uniform --methods S,S+E,MH,GraspNet \
+DEMO_EVAL_FLAGS ?= --grasps 5 --steps 20 --samplers vae+gpd+uniform --methods S,S+E,MH,GraspNet \
   --placements 1 --robot_samples 100 --robot_top 5 --robot_steps 20
 DEMO_STANDARD ?= 0
 EVAL_MODELS = $(RUNS)/models/robust/.done $(RUNS)/models/vae/.done $(if $(filter 1,$(DEMO_STANDARD)),$(RUNS)/models/standard/.done)
@@ -116,7 +117,8 @@ demo: report
 # Run with -j2: the two classifiers then train side by side, one thread each.
 STUDY_VARS = RUNS=runs/study DEMO_STANDARD=1 DEMO_PER_CATEGORY=8 DEMO_ANTIPODAL=3000 DEMO_RANDOM=600 \
   DEMO_MINE_PARENTS=200 DEMO_TRAIN_FLAGS="--threads 1 --epochs 8 --epoch_samples 24000" \
-  DEMO_EVAL_FLAGS="--grasps 6 --steps 30 --samplers gpd+uniform,antipodal+uniform --placements 2 --robot_top 10"
+  DEMO_VAE_FLAGS="--threads 1 --epochs 30" \
+  DEMO_EVAL_FLAGS="--grasps 6 --steps 30 --samplers vae+gpd+uniform,gpd+uniform --placements 2 --robot_top 10"
 study:
 	$(MAKE) demo $(STUDY_VARS)
 

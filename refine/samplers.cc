@@ -517,14 +517,16 @@ std::string SamplerOptions::Resolved() const {
 }
 
 void SamplerOptions::Register(OptionRegistry* r) {
-  r->Add("sampler",
-         &sampler,
-         "base sampler q0 when no --grasps file: auto (vae with --vae_model, else gpd) | vae | gpd | "
-         "antipodal | uniform, or a chain (vae,uniform)");
+  r->Add(
+      "sampler",
+      &sampler,
+      "base sampler q0 when no --grasps file: auto (vae with --vae_model, else gpd) | vae | gpd | "
+      "antipodal | uniform, or a chain (vae,uniform)");
   r->Add("vae_model", &vae_model, "grasp VAE for --sampler vae (gf-train --model vae output)");
   r->Add("n", &count, "grasps to sample");
   r->Add("sampler_attempts", &max_attempts_per_grasp, "sampler attempts per requested grasp");
-  r->Add("vae_attempts", &vae_attempts_per_grasp, "VAE samples drawn per requested grasp (at most)");
+  r->Add(
+      "vae_attempts", &vae_attempts_per_grasp, "VAE samples drawn per requested grasp (at most)");
   r->Add("normal_radius", &normal_radius, "PCL normal-estimation radius, m");
   r->Add("frame_radius", &frame_radius, "GPD local-frame radius, m");
   r->Add("gpd_orientations", &orientations, "GPD hand orientations about the curvature axis");

@@ -40,7 +40,7 @@ class OptionRegistry;
 struct SamplerOptions {
   std::string sampler = "auto";  // auto | vae | gpd | antipodal | uniform; chains in RunRefine
   std::string vae_model;         // gf-train --model vae output (model.pt or its folder)
-  int count = 200;              // grasps to return (fewer if the attempts run out)
+  int count = 200;               // grasps to return (fewer if the attempts run out)
   int max_attempts_per_grasp = 30;
   // The VAE's samples cost microseconds each, and on a table most of those on a flat object are
   // dropped (they were learnt on free-floating objects): it may draw more.

@@ -61,8 +61,7 @@ VaeGrasp GraspVaeNetImpl::Decode(const torch::Tensor& h, const torch::Tensor& z)
   out.quaternion = F::normalize(g.narrow(1, 0, 4), F::NormalizeFuncOptions().dim(1).eps(1e-8));
   // Grasp origin = anchor position − R·anchor (the anchor's position is output in decimetres).
   const torch::Tensor R = RotationFromQuaternion(out.quaternion);
-  out.translation =
-      0.1 * g.narrow(1, 4, 3) - torch::matmul(R, anchor_.view({1, 3, 1})).squeeze(2);
+  out.translation = 0.1 * g.narrow(1, 4, 3) - torch::matmul(R, anchor_.view({1, 3, 1})).squeeze(2);
   return out;
 }
 
@@ -80,12 +79,12 @@ Eigen::Vector3d ControlPointCentroid(const std::vector<Eigen::Vector3d>& control
 torch::Tensor RotationFromQuaternion(const torch::Tensor& q) {
   const torch::Tensor w = q.select(1, 0), x = q.select(1, 1), y = q.select(1, 2),
                       z = q.select(1, 3);
-  const torch::Tensor r0 = torch::stack(
-      {1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)}, 1);
-  const torch::Tensor r1 = torch::stack(
-      {2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)}, 1);
-  const torch::Tensor r2 = torch::stack(
-      {2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)}, 1);
+  const torch::Tensor r0 =
+      torch::stack({1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)}, 1);
+  const torch::Tensor r1 =
+      torch::stack({2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)}, 1);
+  const torch::Tensor r2 =
+      torch::stack({2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)}, 1);
   return torch::stack({r0, r1, r2}, 1);
 }
 
@@ -97,7 +96,8 @@ torch::Tensor ControlPointError(const VaeGrasp& predicted,
   const auto place = [&](const torch::Tensor& R, const torch::Tensor& t) {
     return torch::matmul(control.unsqueeze(0), R.transpose(1, 2)) + t.unsqueeze(1);
   };
-  const torch::Tensor p = place(RotationFromQuaternion(predicted.quaternion), predicted.translation);
+  const torch::Tensor p =
+      place(RotationFromQuaternion(predicted.quaternion), predicted.translation);
   const torch::Tensor flip =
       torch::tensor({-1.0f, -1.0f, 1.0f}, target_rotation.options()).view({1, 1, 3});
   const auto error = [&](const torch::Tensor& R) {

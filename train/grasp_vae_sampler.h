@@ -32,8 +32,8 @@ class GraspVaeSampler {
   void CheckGripper(const GripperModel& gripper) const;
 
   // T_F_grasp decoded from `codes` (count·latent() numbers; z ~ N(0, I) for sampling) on the
-  // observed cloud cloud_F (frame F). Deterministic: the cloud is resampled to cloud_points() with a
-  // fixed key. Throws std::invalid_argument for an empty or non-finite cloud.
+  // observed cloud cloud_F (frame F). Deterministic: the cloud is resampled to cloud_points() with
+  // a fixed key. Throws std::invalid_argument for an empty or non-finite cloud.
   std::vector<Eigen::Matrix4d> Decode(const std::vector<Eigen::Vector3f>& cloud_F,
                                       const std::vector<float>& codes) const;
 

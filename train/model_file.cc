@@ -66,9 +66,10 @@ Header ReadHeader(torch::serialize::InputArchive& archive,
                   const std::string& expected) {
   const std::string format = FormatOf(archive);
   if (format != expected) {
-    const std::string what = format == kFormat      ? " (this is a stability model)"
-                             : format == kVaeFormat ? " (this is a grasp VAE: pass it as --vae_model)"
-                                                    : "";
+    const std::string what = format == kFormat ? " (this is a stability model)"
+                             : format == kVaeFormat
+                                 ? " (this is a grasp VAE: pass it as --vae_model)"
+                                 : "";
     throw InputError(path + ": field 'format': expected a gf-train " +
                      (expected == kFormat ? std::string("stability model") : "grasp VAE") + " (" +
                      expected + ")" + what);

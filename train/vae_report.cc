@@ -86,8 +86,7 @@ std::string VaeHistoryToJson(const std::vector<VaeEpochMetrics>& history) {
   return rows.dump(1);
 }
 
-std::vector<VaeEpochMetrics> VaeHistoryFromJson(const std::string& json,
-                                                const std::string& where) {
+std::vector<VaeEpochMetrics> VaeHistoryFromJson(const std::string& json, const std::string& where) {
   std::vector<VaeEpochMetrics> history;
   try {
     for (const nlohmann::json& r : nlohmann::json::parse(json)) {

@@ -217,7 +217,8 @@ PassLosses Pass(const Run& run,
                                first,
                                run.threads,
                                &storage);
-  const torch::Tensor h = net->EmbedClouds(t.clouds, t.grouping, folded).index_select(0, t.cloud_of);
+  const torch::Tensor h =
+      net->EmbedClouds(t.clouds, t.grouping, folded).index_select(0, t.cloud_of);
   const VaeCode code = net->Encode(h, t.controls);
   torch::Tensor z = code.mu;
   if (sample_z) {
@@ -231,8 +232,8 @@ PassLosses Pass(const Run& run,
           eps[g * run.options.vae.latent + k] = static_cast<float>(rng.Normal());
       }
     }
-    const torch::Tensor e = torch::from_blob(
-        eps.data(), {int64_t(g), run.options.vae.latent}, torch::kFloat32).clone();
+    const torch::Tensor e =
+        torch::from_blob(eps.data(), {int64_t(g), run.options.vae.latent}, torch::kFloat32).clone();
     z = code.mu + torch::exp(0.5 * code.log_var) * e;
   }
   const VaeGrasp grasp = net->Decode(h, z);
@@ -345,8 +346,7 @@ void EvaluatePrior(const Run& run,
     const std::vector<float> codes(z.data_ptr<float>(), z.data_ptr<float>() + z.numel());
     const std::vector<Eigen::Matrix4d> drawn =
         DecodeGraspsOnCloud(net, folded, object.clouds[0], codes);
-    const SampleMatch match =
-        MatchGrasps(drawn, reference, vae.match_translation, vae.match_angle);
+    const SampleMatch match = MatchGrasps(drawn, reference, vae.match_translation, vae.match_angle);
     precise += match.precision * drawn.size();
     samples += drawn.size();
     covered += match.coverage * reference.size();
@@ -384,9 +384,8 @@ void VaeOptions::Check() const {
               "an integer in [1, 4096]");
   CheckOption(kl_weight >= 0 && kl_weight < 10, "vae_kl_weight", "a weight in [0, 10)");
   CheckOption(kl_anneal_epochs >= 0, "vae_kl_anneal_epochs", "≥ 0 epochs (0: no annealing)");
-  CheckOption(eval_samples >= 1 && eval_samples <= 100000,
-              "vae_eval_samples",
-              "an integer in [1, 100000]");
+  CheckOption(
+      eval_samples >= 1 && eval_samples <= 100000, "vae_eval_samples", "an integer in [1, 100000]");
   CheckOption(match_translation > 0 && match_translation < 1,
               "vae_match_translation",
               "a distance in (0, 1) m");
@@ -399,7 +398,8 @@ void VaeOptions::Register(OptionRegistry* r) {
          &grasps_per_cloud,
          "VAE: grasps of an object per drawn cloud (batch_size and micro_batch count clouds)");
   r->Add("vae_kl_weight", &kl_weight, "VAE: weight of the KL term after annealing");
-  r->Add("vae_kl_anneal_epochs", &kl_anneal_epochs, "VAE: epochs over which the KL weight ramps up");
+  r->Add(
+      "vae_kl_anneal_epochs", &kl_anneal_epochs, "VAE: epochs over which the KL weight ramps up");
   r->Add("vae_eval_samples", &eval_samples, "VAE: prior samples per held-out object per epoch");
   r->Add("vae_match_translation",
          &match_translation,
@@ -434,8 +434,7 @@ SampleMatch MatchGrasps(const std::vector<Eigen::Matrix4d>& samples,
     precise += near;
   }
   match.precision = double(precise) / samples.size();
-  match.coverage =
-      double(std::count(covered.begin(), covered.end(), 1)) / double(reference.size());
+  match.coverage = double(std::count(covered.begin(), covered.end(), 1)) / double(reference.size());
   return match;
 }
 
@@ -505,8 +504,7 @@ VaeTrainSummary TrainVae(const TrainingData& data,
       return a.object != b.object ? a.object < b.object : a.grasp < b.grasp;
     });
   }
-  const std::vector<CloudGroup> heldout =
-      GroupByObject(heldout_refs, options.vae.grasps_per_cloud);
+  const std::vector<CloudGroup> heldout = GroupByObject(heldout_refs, options.vae.grasps_per_cloud);
   spdlog::info("train (vae): {} objects, {} positives; held-out ({}): {} objects, {} positives",
                summary.train_objects,
                static_cast<long long>(summary.train_positives),
@@ -531,7 +529,8 @@ VaeTrainSummary TrainVae(const TrainingData& data,
     if (options.epoch_samples > 0) {
       int64_t grasps = 0;
       size_t keep = 0;
-      while (keep < plan.size() && grasps < options.epoch_samples) grasps += plan[keep++].grasps.size();
+      while (keep < plan.size() && grasps < options.epoch_samples)
+        grasps += plan[keep++].grasps.size();
       plan.resize(keep);
     }
     TrainOnPlan(run, net, optimizer, plan, epoch, &m);

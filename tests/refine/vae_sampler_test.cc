@@ -1,16 +1,15 @@
 // --sampler vae: grasps decoded from a trained VAE pass the scene's rules, deterministic per seed
 // (built only with the train stage).
-#include "refine/samplers.h"
-
-#include "common/temp_dir.h"
 #include "core/errors.h"
 #include "core/gripper.h"
 #include "core/options.h"
 #include "core/rng.h"
 #include "core/transform.h"
+#include "refine/samplers.h"
 #include "train/synthetic_data.h"
 #include "train/vae_trainer.h"
 
+#include "common/temp_dir.h"
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
@@ -61,12 +60,15 @@ TEST(SampleGrasps, VaeSamplesPassTheTableRuleAndRepeatPerSeed) {
       SampleGrasps(cloud, Panda(), options, 3, "box_0", scene, &counts);
   ASSERT_EQ(a.size(), 40u) << counts.Summary();
   EXPECT_EQ(counts.kept, 40);
-  EXPECT_EQ(counts.attempts, counts.kept + counts.table + counts.pregrasp_table + counts.unobserved);
+  EXPECT_EQ(counts.attempts,
+            counts.kept + counts.table + counts.pregrasp_table + counts.unobserved);
   const SceneGraspFilter filter(scene, Panda(), options.scene_rules);
   for (const Eigen::Matrix4d& T : a) EXPECT_EQ(filter.Check(T), GraspRule::kKept);
-  const std::vector<Eigen::Matrix4d> again = SampleGrasps(cloud, Panda(), options, 3, "box_0", scene);
+  const std::vector<Eigen::Matrix4d> again =
+      SampleGrasps(cloud, Panda(), options, 3, "box_0", scene);
   for (size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(a[i].isApprox(again[i], 1e-12)) << i;
-  const std::vector<Eigen::Matrix4d> other = SampleGrasps(cloud, Panda(), options, 4, "box_0", scene);
+  const std::vector<Eigen::Matrix4d> other =
+      SampleGrasps(cloud, Panda(), options, 4, "box_0", scene);
   EXPECT_FALSE(a[0].isApprox(other[0], 1e-6));
   // A table above the object forbids every sample: none is returned, every attempt is counted.
   scene.table_obj = TablePlane{Eigen::Vector3d::UnitZ(), -1.0};

@@ -2,7 +2,6 @@
 // torch-free sampler.
 #include "train/grasp_vae.h"
 
-#include "common/temp_dir.h"
 #include "core/errors.h"
 #include "core/file_utils.h"
 #include "core/gripper.h"
@@ -13,6 +12,7 @@
 #include "train/stability_evaluator.h"
 #include "train/vae_trainer.h"
 
+#include "common/temp_dir.h"
 #include "synthetic_data.h"
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -35,7 +35,8 @@ torch::Tensor Control() {
 
 VaeGrasp AsPrediction(const Eigen::Quaterniond& q, const Eigen::Vector3d& t) {
   VaeGrasp g;
-  g.quaternion = torch::tensor({float(q.w()), float(q.x()), float(q.y()), float(q.z())}).view({1, 4});
+  g.quaternion =
+      torch::tensor({float(q.w()), float(q.x()), float(q.y()), float(q.z())}).view({1, 4});
   g.translation = torch::tensor({float(t.x()), float(t.y()), float(t.z())}).view({1, 3});
   return g;
 }
@@ -81,13 +82,12 @@ TEST(GraspVae, KlIsZeroAtThePrior) {
 
 TEST(MatchGrasps, CountsNearGraspsWithTheFingerSwap) {
   const Eigen::Matrix4d a = MakeTransform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 0.1));
-  const Eigen::Matrix4d swapped =
-      MakeTransform(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitZ()).matrix(),
-                    Eigen::Vector3d(0.005, 0, 0.1));
-  const Eigen::Matrix4d turned =
-      MakeTransform(Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitX()).matrix(),
-                    Eigen::Vector3d(0, 0, 0.1));
-  const Eigen::Matrix4d far = MakeTransform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.1, 0, 0));
+  const Eigen::Matrix4d swapped = MakeTransform(
+      Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitZ()).matrix(), Eigen::Vector3d(0.005, 0, 0.1));
+  const Eigen::Matrix4d turned = MakeTransform(
+      Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitX()).matrix(), Eigen::Vector3d(0, 0, 0.1));
+  const Eigen::Matrix4d far =
+      MakeTransform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.1, 0, 0));
   const SampleMatch m = MatchGrasps({swapped, turned}, {a, far}, 0.01, 0.2618);
   EXPECT_DOUBLE_EQ(m.precision, 0.5);  // the swap matches, the 34° turn does not
   EXPECT_DOUBLE_EQ(m.coverage, 0.5);   // a is covered, far is not
@@ -127,8 +127,8 @@ TEST(TrainVae, LearnsTopDownGraspsAndWritesItsFiles) {
       << summary.history[0].reconstruction << " -> " << summary.history.back().reconstruction;
   EXPECT_GT(summary.history.back().heldout_grasps, 0);
   EXPECT_GT(summary.history.back().kl, 0.0);
-  for (const char* file : {"model.pt", "metrics.csv", "curve.png", "train_options.json",
-                           "checkpoints/epoch_012.pt"}) {
+  for (const char* file :
+       {"model.pt", "metrics.csv", "curve.png", "train_options.json", "checkpoints/epoch_012.pt"}) {
     EXPECT_TRUE(FileExists(options.output_dir + "/" + file)) << file;
   }
 
