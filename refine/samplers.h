@@ -42,9 +42,11 @@ struct SamplerOptions {
   std::string vae_model;         // gf-train --model vae output (model.pt or its folder)
   int count = 200;               // grasps to return (fewer if the attempts run out)
   int max_attempts_per_grasp = 30;
-  // The VAE's samples cost microseconds each, and on a table most of those on a flat object are
-  // dropped (they were learnt on free-floating objects): it may draw more.
-  int vae_attempts_per_grasp = 200;
+  // VAE samples drawn per requested grasp. They cost microseconds, but drawing more does not pay:
+  // on a table, the rare samples of a flat object that clear it are the model's tail, and with 200
+  // the study's robot Base fell from 38.5 % to 31.8 % success (GPD, next in the chain, places those
+  // objects better).
+  int vae_attempts_per_grasp = 30;
   double normal_radius = 0.02;  // m, PCL normal estimation
   double frame_radius = 0.015;  // m, GPD local frame
   int orientations = 8;         // GPD hand rotations about the curvature axis
