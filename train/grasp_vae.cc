@@ -1,6 +1,5 @@
 #include "train/grasp_vae.h"
 
-#include "core/rng.h"
 #include "train/training_data.h"
 
 #include <stdexcept>
@@ -111,13 +110,6 @@ torch::Tensor KlDivergence(const VaeCode& code) {
   return -0.5 * (1 + code.log_var - code.mu.pow(2) - code.log_var.exp()).sum(1);
 }
 
-namespace {
-
-// The cloud's subset: the StabilityEvaluator's key, so that S and the VAE see the same points.
-constexpr uint64_t kResampleSeed = 0x5354414249ull;  // "STABI"
-
-}  // namespace
-
 std::vector<Eigen::Matrix4d> DecodeGraspsOnCloud(GraspVaeNet& net,
                                                  const std::vector<FoldedLinear>& folded,
                                                  const std::vector<Eigen::Vector3f>& cloud_F,
@@ -126,16 +118,9 @@ std::vector<Eigen::Matrix4d> DecodeGraspsOnCloud(GraspVaeNet& net,
   const int n = o.cloud_points, latent = net->latent();
   if (cloud_F.empty()) throw std::invalid_argument("DecodeGraspsOnCloud: empty cloud");
   if (codes.size() % latent != 0) throw std::invalid_argument("DecodeGraspsOnCloud: code size");
-  Rng rng(kResampleSeed, 0, cloud_F.size());
-  const std::vector<Eigen::Vector3f> cloud =
-      static_cast<int>(cloud_F.size()) == n ? cloud_F : ResampleCloud(cloud_F, n, rng);
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const Eigen::Vector3f& p : cloud) mean += p.cast<double>();
-  mean /= n;
   torch::Tensor xyz = torch::empty({1, n, 3}, torch::kFloat32);
   float* x = xyz.data_ptr<float>();
-  for (int i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) x[3 * i + k] = static_cast<float>(cloud[i][k] - mean[k]);
+  const Eigen::Vector3d mean = CentredNetworkCloud(cloud_F, n, x);
 
   torch::NoGradGuard no_grad;
   net->eval();

@@ -2,7 +2,6 @@
 
 #include "core/errors.h"
 #include "core/file_utils.h"
-#include "core/rng.h"
 #include "train/fused_ops.h"
 #include "train/model_file.h"
 #include "train/pointnet2.h"
@@ -17,10 +16,6 @@
 namespace gf {
 
 namespace {
-
-// Keys the deterministic resampling of an input cloud (the same cloud always gives the same
-// subset, whatever else was evaluated before).
-constexpr uint64_t kResampleSeed = 0x5354414249ull;  // "STABI"
 
 // Grasps per forward pass: the largest grouped activation of one grasp × grasps ≈ 4 MiB, so a
 // layer's input and output stay in the 16 MiB L3.
@@ -96,16 +91,8 @@ std::vector<double> StabilityEvaluator::Evaluate(
   }
   const Impl& im = *impl_;
   const int n = im.network.cloud_points;
-  Rng rng(kResampleSeed, 0, cloud_F.size());
-  const std::vector<Eigen::Vector3f> cloud =
-      static_cast<int>(cloud_F.size()) == n ? cloud_F : ResampleCloud(cloud_F, n, rng);
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const Eigen::Vector3f& p : cloud) mean += p.cast<double>();
-  mean /= n;
   torch::Tensor object = torch::empty({1, n, 3}, torch::kFloat32);
-  float* o = object.data_ptr<float>();
-  for (int i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) o[3 * i + k] = static_cast<float>(cloud[i][k] - mean[k]);
+  const Eigen::Vector3d mean = CentredNetworkCloud(cloud_F, n, object.data_ptr<float>());
   const int64_t controls = im.control_h.size(0);
   const int points = n + static_cast<int>(controls);
 

@@ -213,6 +213,30 @@ std::vector<Eigen::Vector3f> ResampleCloud(const std::vector<Eigen::Vector3f>& c
   return out;
 }
 
+void AddJitter(double sigma, Rng& rng, std::vector<Eigen::Vector3f>* cloud) {
+  if (sigma <= 0) return;
+  const double clip = 3.0 * sigma;
+  for (Eigen::Vector3f& p : *cloud)
+    for (int k = 0; k < 3; ++k)
+      p[k] += static_cast<float>(std::clamp(rng.Normal(0.0, sigma), -clip, clip));
+}
+
+Eigen::Vector3d CentredNetworkCloud(const std::vector<Eigen::Vector3f>& cloud_F,
+                                    int count,
+                                    float* xyz) {
+  // The key of the stability evaluator's resampling ("STABI"), which the VAE shares.
+  constexpr uint64_t kResampleSeed = 0x5354414249ull;
+  Rng rng(kResampleSeed, 0, cloud_F.size());
+  const std::vector<Eigen::Vector3f> cloud =
+      static_cast<int>(cloud_F.size()) == count ? cloud_F : ResampleCloud(cloud_F, count, rng);
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3f& p : cloud) mean += p.cast<double>();
+  mean /= count;
+  for (int i = 0; i < count; ++i)
+    for (int k = 0; k < 3; ++k) xyz[3 * i + k] = static_cast<float>(cloud[i][k] - mean[k]);
+  return mean;
+}
+
 Eigen::Vector3d WriteNetworkInput(const std::vector<Eigen::Vector3f>& cloud,
                                   const Eigen::Matrix4d& T_grasp,
                                   const std::vector<Eigen::Vector3d>& control_points,
@@ -269,12 +293,7 @@ void BuildSamples(const TrainingData& data,
     std::vector<Eigen::Matrix4d> T = {object.T_obj_grasp[g]};
     const Eigen::Matrix4d T_aug = DrawRigidAugmentation(options.augmentation, rng);
     if (options.augmentation.enabled) ApplyRigidAugmentation(T_aug, &cloud, &T);
-    if (options.jitter > 0) {
-      const double clip = 3.0 * options.jitter;
-      for (Eigen::Vector3f& p : cloud)
-        for (int k = 0; k < 3; ++k)
-          p[k] += static_cast<float>(std::clamp(rng.Normal(0.0, options.jitter), -clip, clip));
-    }
+    AddJitter(options.jitter, rng, &cloud);
     const Eigen::Vector3d mean = WriteNetworkInput(cloud,
                                                    T[0],
                                                    options.control_points,

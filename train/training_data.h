@@ -113,6 +113,16 @@ std::vector<Eigen::Vector3f> ResampleCloud(const std::vector<Eigen::Vector3f>& c
                                            int count,
                                            Rng& rng);
 
+// Gaussian noise of σ `sigma` on every coordinate, clipped at 3σ (nothing when sigma is 0).
+void AddJitter(double sigma, Rng& rng, std::vector<Eigen::Vector3f>* cloud);
+
+// A cloud as the trained networks take it at inference: `count` points (as is when it has exactly
+// that many, else ResampleCloud keyed by the cloud's size, so the same cloud always gives the same
+// subset), mean-centred into xyz (count·3 floats). Returns the mean it subtracted.
+Eigen::Vector3d CentredNetworkCloud(const std::vector<Eigen::Vector3f>& cloud_F,
+                                    int count,
+                                    float* xyz);
+
 // Fills one sample's xyz/features (cloud already resampled, in the grasp's frame) and returns the
 // cloud mean it subtracted.
 Eigen::Vector3d WriteNetworkInput(const std::vector<Eigen::Vector3f>& cloud,

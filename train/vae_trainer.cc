@@ -111,12 +111,7 @@ GroupTensors BuildGroups(const TrainingData& data,
     for (int32_t g : group.grasps) T.push_back(object.T_obj_grasp[g]);
     const Eigen::Matrix4d T_aug = DrawRigidAugmentation(options.augmentation, rng);
     if (options.augmentation.enabled) ApplyRigidAugmentation(T_aug, &cloud, &T);
-    if (options.jitter > 0) {
-      const double clip = 3.0 * options.jitter;
-      for (Eigen::Vector3f& p : cloud)
-        for (int k = 0; k < 3; ++k)
-          p[k] += static_cast<float>(std::clamp(rng.Normal(0.0, options.jitter), -clip, clip));
-    }
+    AddJitter(options.jitter, rng, &cloud);
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
     for (const Eigen::Vector3f& p : cloud) mean += p.cast<double>();
     mean /= n;
