@@ -8,6 +8,7 @@ gf_add_library(
   SRCS
     evaluate.cc
     execution_judge.cc
+    flow_trace.cc
     grasp_judge.cc
     grasp_render.cc
     placements.cc

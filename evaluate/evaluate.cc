@@ -13,6 +13,7 @@
 #include "core/rng.h"
 #include "core/transform.h"
 #include "datagen/grasp_labeler.h"
+#include "evaluate/flow_trace.h"
 #include "evaluate/grasp_judge.h"
 #include "evaluate/grasp_render.h"
 
@@ -92,7 +93,8 @@ std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
                                             const std::string& avoid_part,
                                             GraspJudge* judge,
                                             std::vector<int>* base_indices,
-                                            std::vector<OutcomeRow>* rows) {
+                                            std::vector<OutcomeRow>* rows,
+                                            std::vector<TracedGrasp>* traces) {
   const std::string& id = record.id;
   const std::string folder = SettingFolder(setting.options, setting);
   RefineOptions r = MethodRefineOptions(method, setting.options);
@@ -105,6 +107,7 @@ std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
   r.out = folder + "/" + method + "/" + id + ".h5";
   if (method == "Base") {
     r.top = setting.top;
+    r.flow.trace = false;
   } else {
     r.grasps = folder + "/Base/" + id + ".h5";
   }
@@ -121,6 +124,16 @@ std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
   if (method == "Base") {
     base_indices->clear();
     for (const RefinedGrasp& g : refined.ranked) base_indices->push_back(g.initial_index);
+  }
+  if (r.flow.trace) {
+    for (TracedGrasp& t : TracedGrasps(refined, *base_indices)) {
+      t.protocol = setting.protocol;
+      t.sampler = setting.sampler;
+      t.placement = setting.placement.index;
+      t.object_id = id;
+      t.method = method;
+      traces->push_back(std::move(t));
+    }
   }
   const std::vector<GraspOutcome> outcomes = judge->Judge(poses);
   for (size_t k = 0; k < outcomes.size(); ++k) {
@@ -177,6 +190,7 @@ void EvaluateObject(const ObjectRecord& record,
   };
 
   std::vector<OutcomeRow> object_rows;
+  std::vector<TracedGrasp> object_traces;
   std::map<std::string, std::vector<Eigen::Matrix4d>> shown;  // the first sim setting's grasps
   if (has("sim")) {
     PlacementOptions upright = options.placement;
@@ -199,8 +213,8 @@ void EvaluateObject(const ObjectRecord& record,
       setting.sampler = sampler;
       std::vector<int> base_indices;
       for (const std::string& method : summary->methods) {
-        std::vector<Eigen::Matrix4d> poses =
-            RefineAndJudge(method, record, setting, part, &judge, &base_indices, &object_rows);
+        std::vector<Eigen::Matrix4d> poses = RefineAndJudge(
+            method, record, setting, part, &judge, &base_indices, &object_rows, &object_traces);
         if (sampler == options.samplers.front()) shown[method] = std::move(poses);
         progress->Advance();
       }
@@ -227,12 +241,14 @@ void EvaluateObject(const ObjectRecord& record,
       judge.Place(setting.placement.scene);
       std::vector<int> base_indices;
       for (const std::string& method : summary->robot_methods) {
-        RefineAndJudge(method, record, setting, part, &judge, &base_indices, &object_rows);
+        RefineAndJudge(
+            method, record, setting, part, &judge, &base_indices, &object_rows, &object_traces);
         progress->Advance();
       }
     }
   }
   summary->rows.insert(summary->rows.end(), object_rows.begin(), object_rows.end());
+  summary->traces.insert(summary->traces.end(), object_traces.begin(), object_traces.end());
   if (options.render_grasps > 0 && !shown.empty()) {
     const std::string drawn = RenderObject(options, cloud, gripper, shown, id);
     if (!drawn.empty()) summary->renders.push_back(drawn);

@@ -19,6 +19,7 @@
 
 #include "core/batch_report.h"
 #include "datagen/grasp_labeler.h"
+#include "evaluate/flow_trace.h"
 #include "evaluate/grasp_judge.h"
 #include "evaluate/placements.h"
 #include "refine/refine.h"
@@ -60,7 +61,9 @@ struct EvaluateOptions {
   PlacementOptions placement;  // the table area; resting poses (robot protocol)
   GraspJudgeOptions judge;     // the vote and the execution judge
   GraspSimOptions sim;         // the trial that judges stability (datagen's defaults)
-  // Step sizes and steps of every method; flow.seed (--seed) also keys placements and jitters.
+  // Step sizes and steps of every method; flow.seed (--seed) also keys placements and jitters;
+  // flow.trace (--trace) records every refined grasp's path and writes trace.md
+  // (evaluate/flow_trace.h).
   FlowOptions flow;
   SamplerOptions sampler;      // the samplers' settings (count: grasps / robot_samples)
   StabilityOptions stability;  // how S's gradient is taken
@@ -96,6 +99,7 @@ struct OutcomeRow {
 
 struct EvaluateSummary {
   std::vector<OutcomeRow> rows;
+  std::vector<TracedGrasp> traces;         // with --trace
   std::vector<std::string> methods;        // sim: Base first, in the order run
   std::vector<std::string> robot_methods;  // robot: Base first
   std::vector<std::string> renders;  // renders/<id>.png written, relative to the output folder

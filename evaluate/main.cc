@@ -2,6 +2,7 @@
 // report with tables and figures (evaluate/report.h).
 #include "core/cli.h"
 #include "evaluate/evaluate.h"
+#include "evaluate/flow_trace.h"
 #include "evaluate/report.h"
 
 #include <spdlog/spdlog.h>
@@ -42,6 +43,10 @@ int main(int argc, char** argv) {
         }
         const gf::EvaluateSummary summary = gf::RunEvaluate(options);
         gf::WriteReport(inputs, summary);
+        if (options.flow.trace) {
+          gf::WriteFlowTrace(options.output_dir, summary.traces, summary.rows);
+          spdlog::info("evaluate: flow trace in {}/trace.md", options.output_dir);
+        }
         spdlog::info("evaluate: report in {}/report.md ({} objects failed)",
                      options.output_dir,
                      summary.objects.failed.size());

@@ -42,6 +42,15 @@ class GraspClassifier {
   virtual void Evaluate(const std::vector<Vector6d>& grasps,
                         std::vector<double>* logits,
                         std::vector<Vector6d>* gradients) const = 0;
+  // A classifier whose score falls off a cliff at the edge of a set — E: a grasp the arm cannot
+  // reach scores ≤ −K_u however close it is to a reachable one — says so here, so that the flow
+  // can keep grasps that are inside the set from stepping out (FlowOptions::constrain): a gradient
+  // sees slopes, not cliffs. Default: no such set.
+  virtual bool HasFeasibleSet() const { return false; }
+  // (*inside)[i] = 1 when grasps[i] is in the set; called only when HasFeasibleSet().
+  virtual void Feasible(const std::vector<Vector6d>& grasps, std::vector<char>* inside) const {
+    inside->assign(grasps.size(), 1);
+  }
 };
 
 // A known logistic field, for tests, calibration and benchmarks: logit(g) = offset + wᵀ(g − μ)

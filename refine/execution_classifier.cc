@@ -165,6 +165,14 @@ ExecutionDetail ExecutionClassifier::Explain(const Vector6d& g) const {
 
 bool ExecutionClassifier::Executable(const Vector6d& g) const { return Explain(g).executable; }
 
+void ExecutionClassifier::Feasible(const std::vector<Vector6d>& grasps,
+                                   std::vector<char>* inside) const {
+  inside->assign(grasps.size(), 0);
+  ParallelFor(grasps.size(), ResolveThreadCount(options_.threads), [&](size_t i, int) {
+    (*inside)[i] = Explain(grasps[i]).reachable ? 1 : 0;
+  });
+}
+
 std::optional<Vector6d> ExecutionClassifier::ClosestExecutable(const Vector6d& g) const {
   if (Executable(g)) return g;
   const Eigen::Matrix4d T_obj_grasp = GraspPose(g);

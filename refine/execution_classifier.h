@@ -44,7 +44,11 @@ struct ExecutionOptions {
   double table_gain = 100.0;    // K_t: logit per m the gripper reaches into the table
   // K_u: an unexecutable grasp scores at most −K_u (p ≤ σ(−5) = 0.007), whatever its gentle slope.
   double unexecutable_offset = 5.0;
-  double table_margin = 0.005;  // m of clearance the gripper keeps above the table
+  // m of clearance the gripper's boxes keep above the table: 0, the samplers' table rule. A grasp
+  // on a lying fork or spatula needs its fingertips within millimetres of the table; with 5 mm, E
+  // rejected 103 of 200 Base grasps on training objects that the execution judge accepts, and its
+  // pull lifted them off (docs/refine.md, "Composing S and E").
+  double table_margin = 0.0;
   double gradient_step = 1e-4;  // central-difference step, m and rad
   // Before the flow, map every grasp E rejects to the closest executable one with the same finger
   // contacts (ClosestExecutable): the paper maps unreachable grasps to the closest reachable grasp.
@@ -77,6 +81,10 @@ class ExecutionClassifier : public GraspClassifier {
   void Evaluate(const std::vector<Vector6d>& grasps,
                 std::vector<double>* logits,
                 std::vector<Vector6d>* gradients) const override;
+  // The set is the reachable grasps (exact IK within limits at grasp and pre-grasp, clear of the
+  // table), where the score is the paper's smooth σ(C(ω − ω_th)).
+  bool HasFeasibleSet() const override { return true; }
+  void Feasible(const std::vector<Vector6d>& grasps, std::vector<char>* inside) const override;
 
   // The full search for one grasp (object-frame coordinates).
   ExecutionDetail Explain(const Vector6d& g) const;

@@ -19,15 +19,63 @@ Rng StepRng(uint64_t seed, const char* what, size_t grasp, int step) {
 }
 
 void Record(const FlowOptions& options, const std::vector<Vector6d>& g, FlowResult* result) {
-  if (options.trajectories) result->trajectory.push_back(g);
+  if (options.trajectories || options.trace) result->trajectory.push_back(g);
+}
+
+void RecordScores(const FlowOptions& options, const ScoreBatch& scores, FlowResult* result) {
+  if (options.trace) result->trace.push_back(scores);
 }
 
 void Finish(const std::vector<const GraspClassifier*>& classifiers,
+            const FlowOptions& options,
             std::chrono::steady_clock::time_point start,
             FlowResult* result) {
   result->final_scores = ScoreGrasps(classifiers, result->grasps, false);
   ++result->forward_evaluations;
+  RecordScores(options, result->final_scores, result);
   result->seconds = SecondsSince(start);
+}
+
+// The grasps inside every classifier's feasible set (all of them when no classifier has one).
+std::vector<char> InsideAll(const std::vector<const GraspClassifier*>& constraints,
+                            const std::vector<Vector6d>& grasps) {
+  std::vector<char> inside(grasps.size(), 1), one;
+  for (const GraspClassifier* c : constraints) {
+    c->Feasible(grasps, &one);
+    for (size_t i = 0; i < grasps.size(); ++i) inside[i] = inside[i] && one[i];
+  }
+  return inside;
+}
+
+// Applies the proposed steps (from grasps to proposals) under the constraints: a grasp inside
+// the sets takes its step if it stays inside, else half of it if that does, else stays; a grasp
+// outside takes its step and is inside from then on if it lands there.
+void StepWithin(const std::vector<const GraspClassifier*>& constraints,
+                const std::vector<Vector6d>& proposals,
+                std::vector<Vector6d>* grasps,
+                std::vector<char>* inside,
+                FlowResult* result) {
+  const std::vector<char> lands = InsideAll(constraints, proposals);
+  std::vector<size_t> retry;
+  std::vector<Vector6d> halves;
+  for (size_t i = 0; i < proposals.size(); ++i) {
+    if ((*inside)[i] && !lands[i]) {
+      retry.push_back(i);
+      halves.push_back(0.5 * ((*grasps)[i] + proposals[i]));
+      continue;
+    }
+    (*grasps)[i] = proposals[i];
+    (*inside)[i] = lands[i];
+  }
+  const std::vector<char> half_lands = InsideAll(constraints, halves);
+  for (size_t k = 0; k < retry.size(); ++k) {
+    if (half_lands[k]) {
+      (*grasps)[retry[k]] = halves[k];
+      ++result->halved_steps;
+    } else {
+      ++result->dropped_steps;
+    }
+  }
 }
 
 }  // namespace
@@ -60,6 +108,9 @@ void FlowOptions::Check() const {
   CheckOption(graspnet_max_step > 0.0, "graspnet_max_step", "a positive distance (m)");
   CheckOption(mh_translation > 0.0, "mh_translation", "a positive distance (m)");
   CheckOption(mh_rotation > 0.0, "mh_rotation", "a positive angle (rad)");
+  CheckOption(inside_gradient_scale >= 0.0 && inside_gradient_scale <= 1.0,
+              "inside_gradient_scale",
+              "a share in [0, 1]");
   CheckOption(mh_steps >= 0, "mh_steps", "an integer >= 0 (0: equal compute with the flow)");
 }
 
@@ -75,7 +126,19 @@ void FlowOptions::Register(OptionRegistry* r) {
   r->Add("mh_rotation", &mh_rotation, "MH proposal half-width, rad");
   r->Add("mh_steps", &mh_steps, "MH iterations; 0: equal compute with the flow (measured)");
   r->Add("seed", &seed, "seed of the flow noise, MH proposals and samplers");
+  r->Add(
+      "constrain",
+      &constrain,
+      "GraspFlow: keep grasps inside E's reachable set once there (steps leaving it halved, then "
+      "dropped)");
+  r->Add("inside_gradient_scale",
+         &inside_gradient_scale,
+         "GraspFlow with constrain: share of E's gradient followed inside its reachable set "
+         "(0: E bounds and ranks, S steers; 1: the plain product gradient)");
   r->Add("trajectories", &trajectories, "record every step (written as <out>_trajectory.csv)");
+  r->Add("trace",
+         &trace,
+         "record every step's classifier logits, weights and gradient norms (<out>_trace.csv)");
 }
 
 ScoreBatch ScoreGrasps(const std::vector<const GraspClassifier*>& classifiers,
@@ -102,9 +165,10 @@ Combined Combine(const ScoreBatch& scores, size_t grasp) {
   if (one_minus_p < 1e-12) one_minus_p = std::max(tail_sum, 1e-300);
   out.d = out.log_p - std::log(one_minus_p);
   if (!scores.gradients.empty()) {
+    out.weights.resize(scores.logits.size());
     for (size_t c = 0; c < scores.logits.size(); ++c) {
-      const double weight = std::min(1.0, Sigmoid(-scores.logits[c][grasp]) / one_minus_p);
-      out.grad_d += weight * scores.gradients[c][grasp];
+      out.weights[c] = std::min(1.0, Sigmoid(-scores.logits[c][grasp]) / one_minus_p);
+      out.grad_d += out.weights[c] * scores.gradients[c][grasp];
     }
   }
   return out;
@@ -121,23 +185,47 @@ FlowResult RunGraspFlow(const std::vector<const GraspClassifier*>& classifiers,
   Record(options, result.grasps, &result);
   const double noise_t = std::sqrt(2.0 * options.gamma * options.eta_translation);
   const double noise_r = std::sqrt(2.0 * options.gamma * options.eta_rotation);
+  std::vector<const GraspClassifier*> constraints;
+  std::vector<size_t> constraint_index;  // their positions among the classifiers
+  if (options.constrain) {
+    for (size_t c = 0; c < classifiers.size(); ++c) {
+      if (!classifiers[c]->HasFeasibleSet()) continue;
+      constraints.push_back(classifiers[c]);
+      constraint_index.push_back(c);
+    }
+  }
+  std::vector<char> inside;
+  if (!constraints.empty()) inside = InsideAll(constraints, result.grasps);
   for (int step = 0; step < options.steps; ++step) {
     const ScoreBatch scores = ScoreGrasps(classifiers, result.grasps, true);
     ++result.gradient_evaluations;
+    RecordScores(options, scores, &result);
+    std::vector<Vector6d> proposals = result.grasps;
     for (size_t i = 0; i < result.grasps.size(); ++i) {
       const Combined c = Combine(scores, i);
       double s = 1.0;
       if (divergence == Divergence::kLogD) s = Sigmoid(-c.d);
       if (divergence == Divergence::kJS) s = Sigmoid(c.d);
-      const Vector6d v = s * c.grad_d;
+      Vector6d grad_d = c.grad_d;
+      if (!constraints.empty() && inside[i]) {
+        for (size_t k : constraint_index) {
+          grad_d -= (1.0 - options.inside_gradient_scale) * c.weights[k] * scores.gradients[k][i];
+        }
+      }
+      const Vector6d v = s * grad_d;
       Rng rng = StepRng(options.seed, "graspflow-noise", i, step);
-      Vector6d& g = result.grasps[i];
+      Vector6d& g = proposals[i];
       for (int k = 0; k < 3; ++k) g[k] += options.eta_translation * v[k] + noise_t * rng.Normal();
       for (int k = 3; k < 6; ++k) g[k] += options.eta_rotation * v[k] + noise_r * rng.Normal();
     }
+    if (constraints.empty()) {
+      result.grasps = std::move(proposals);
+    } else {
+      StepWithin(constraints, proposals, &result.grasps, &inside, &result);
+    }
     Record(options, result.grasps, &result);
   }
-  Finish(classifiers, start, &result);
+  Finish(classifiers, options, start, &result);
   return result;
 }
 
@@ -152,6 +240,7 @@ FlowResult RunGraspNetAscent(const std::vector<const GraspClassifier*>& classifi
   for (int step = 0; step < options.steps; ++step) {
     const ScoreBatch scores = ScoreGrasps(classifiers, result.grasps, true);
     ++result.gradient_evaluations;
+    RecordScores(options, scores, &result);
     for (size_t i = 0; i < result.grasps.size(); ++i) {
       const Vector6d grad = Combine(scores, i).grad_d;
       const double norm_t = grad.head<3>().norm();
@@ -160,7 +249,7 @@ FlowResult RunGraspNetAscent(const std::vector<const GraspClassifier*>& classifi
     }
     Record(options, result.grasps, &result);
   }
-  Finish(classifiers, start, &result);
+  Finish(classifiers, options, start, &result);
   return result;
 }
 
@@ -202,7 +291,7 @@ FlowResult RunMetropolis(const std::vector<const GraspClassifier*>& classifiers,
     Record(options, result.grasps, &result);
   }
   result.acceptance = iterations > 0 && n > 0 ? double(accepted) / (double(iterations) * n) : 0.0;
-  Finish(classifiers, start, &result);
+  Finish(classifiers, options, start, &result);
   return result;
 }
 

@@ -6,6 +6,10 @@
 // s = σ(−d) (logD: the velocity is ∇ log P, the sum of the classifiers' log-sigmoid gradients) and
 // s = σ(d) (JS). ∇d = Σᵢ wᵢ ∇lᵢ with wᵢ = σ(−lᵢ)/(1 − P) ∈ [0, 1]. Translation and rotation have
 // their own η; ξ ~ N(0, I) is keyed by (seed, grasp, step), so results do not depend on threads.
+// A classifier may have a feasible set whose edge is a cliff of its score (E's reachable grasps);
+// with `constrain` a grasp inside it stays inside: a step that leaves it is halved, then dropped
+// (Langevin dynamics with a rejecting boundary; the density is the product restricted to the set),
+// and inside the set that classifier's share of ∇d is scaled by `inside_gradient_scale`.
 // With KL the chain's stationary density is ∝ exp(d(g)/γ) in the coordinates g = (t, rpy).
 //
 // Baselines: GraspNet's gradient ascent on d with step multiplier min(max_step/‖∇_t d‖, 1) (the
@@ -40,7 +44,20 @@ struct FlowOptions {
   double mh_rotation = 0.02;        // rad, per Euler angle
   int mh_steps = 135;               // MH iterations (the paper: 135 against 50 flow steps)
   uint64_t seed = 0;
+  // GraspFlow keeps a grasp inside the feasible set of each classifier that has one (E: the
+  // reachable grasps) once it is there: a step that would leave it is halved, and dropped when the
+  // half step leaves it too. Grasps outside still follow the gradient of the infeasible score.
+  bool constrain = true;
+  // With `constrain`, the share of such a classifier's gradient the flow follows while the grasp is
+  // inside the set(s): 1 is the plain product gradient; at 1, E's manipulability pull turned grasps
+  // by 2–5° where S could not tell and cost 3.5 points of stability on training objects, at 0.25
+  // and 0 none (docs/refine.md, "Composing S and E"). The reference code likewise gives each
+  // classifier its own step size.
+  double inside_gradient_scale = 0.25;
   bool trajectories = false;  // record g after every step
+  // Record every step's classifier logits and gradients (and g), for the diagnosis of how the
+  // classifiers pull (gf-refine: <out>_trace.csv; gf-evaluate --trace: trace.md).
+  bool trace = false;
   void Check() const;
   void Register(OptionRegistry* registry);
 };
@@ -59,6 +76,7 @@ struct Combined {
   double log_p = 0.0;
   double d = 0.0;
   Vector6d grad_d = Vector6d::Zero();
+  std::vector<double> weights;  // wᵢ of ∇d = Σ wᵢ∇lᵢ, one per classifier (with gradients only)
 };
 Combined Combine(const ScoreBatch& scores, size_t grasp);
 
@@ -66,9 +84,14 @@ struct FlowResult {
   std::vector<Vector6d> grasps;
   std::vector<std::vector<Vector6d>> trajectory;  // [step][grasp], steps + 1 entries when recorded
   ScoreBatch final_scores;                        // without gradients
-  int64_t gradient_evaluations = 0;               // batch evaluations with gradients
-  int64_t forward_evaluations = 0;                // batch evaluations without gradients
-  double acceptance = 0.0;                        // MH acceptance rate
+  // With options.trace: the scores with gradients that GraspFlow or GraspNet stepped on at each
+  // step, then final_scores — steps + 1 entries, aligned with `trajectory` (MH: final_scores only).
+  std::vector<ScoreBatch> trace;
+  int64_t gradient_evaluations = 0;  // batch evaluations with gradients
+  int64_t forward_evaluations = 0;   // batch evaluations without gradients
+  double acceptance = 0.0;           // MH acceptance rate
+  int64_t halved_steps = 0;          // constrain: steps halved at a feasible set's edge
+  int64_t dropped_steps = 0;         // constrain: steps dropped there
   double seconds = 0.0;
 };
 

@@ -381,6 +381,11 @@ RefineSummary RunRefine(const RefineOptions& options_in) {
   const std::vector<int> order = BestInitialGrasps(log_p0, options.top);
   std::vector<Vector6d> selected;
   for (int i : order) selected.push_back(g0[i]);
+  if (options.flow.trace) {
+    summary.trace.initial_index = order;
+    summary.trace.before_projection = selected;
+    summary.trace.before_projection_scores = ScoreGrasps(stack.pointers, selected, false);
+  }
   ProjectToExecutable(stack, options, &selected, &summary);
   if (!options.quiet && (summary.projected > 0 || summary.unexecutable > 0)) {
     spdlog::info(
@@ -396,13 +401,25 @@ RefineSummary RunRefine(const RefineOptions& options_in) {
     flow.mh_steps = MhStepsAtEqualCompute(stack, selected, flow.steps);
   }
   summary.mh_steps = flow.method == "mh" ? flow.mh_steps : 0;
-  const FlowResult result = RunRefinement(stack.pointers, selected, flow);
+  FlowResult result = RunRefinement(stack.pointers, selected, flow);
   summary.refine_seconds = result.seconds;
+  summary.halved_steps = result.halved_steps;
+  summary.dropped_steps = result.dropped_steps;
+  if (!options.quiet && result.halved_steps + result.dropped_steps > 0) {
+    spdlog::info("flow: {} steps halved and {} dropped to stay inside E's reachable set",
+                 result.halved_steps,
+                 result.dropped_steps);
+  }
   RankRefined(result, initial_scores, log_p0, order, &summary);
 
   WriteRefinedGrasps(options, summary, cloud.object_id);
   if (options.flow.trajectories) {
     WriteTrajectoryCsv(TrajectoryPath(options.out), result.trajectory, order);
+  }
+  if (options.flow.trace) {
+    summary.trace.steps = std::move(result.trace);
+    summary.trace.grasps = std::move(result.trajectory);
+    WriteTraceCsv(TracePath(options.out), summary.classifiers, summary.trace);
   }
   if (!options.quiet) LogRefinedGrasps(summary, options.print_top);
   return summary;

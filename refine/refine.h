@@ -72,6 +72,17 @@ struct RefinedGrasp {
   std::vector<double> initial_scores;  // pᵢ before
 };
 
+// With flow.trace: how the flow moved each refined grasp k (in the flow's order; its initial index
+// is initial_index[k]). Step 0 is the flow's start, after E's projection; `before_projection` is
+// the grasp and its scores before it.
+struct RefineTrace {
+  std::vector<int> initial_index;
+  std::vector<Vector6d> before_projection;
+  ScoreBatch before_projection_scores;        // without gradients
+  std::vector<ScoreBatch> steps;              // FlowResult::trace
+  std::vector<std::vector<Vector6d>> grasps;  // [step][k], FlowResult::trajectory
+};
+
 struct RefineSummary {
   std::vector<std::string> classifiers;
   int initial = 0;                   // grasps sampled or read
@@ -81,6 +92,9 @@ struct RefineSummary {
   // grasps for which no executable turn exists (they start the flow as they are).
   int projected = 0;
   int unexecutable = 0;
+  // With flow.constrain: flow steps halved or dropped at the edge of E's reachable set.
+  int64_t halved_steps = 0;
+  int64_t dropped_steps = 0;
   SamplerCounts sampler_counts;
   // From a scan: the object frame in the robot's base frame (the grasps are also written as
   // T_base_grasp, <out>_base.csv).
@@ -90,6 +104,7 @@ struct RefineSummary {
   double refine_seconds = 0.0;
   double mean_p_before = 0.0;  // over the refined grasps
   double mean_p_after = 0.0;
+  RefineTrace trace;  // with flow.trace
 };
 
 // The category of an object id: the id without a trailing "_<digits>" ("mug_012" → "mug").

@@ -35,6 +35,8 @@ std::string BaseCsvPath(const std::string& out_h5) {
 std::string TrajectoryPath(const std::string& out_h5) {
   return WithoutExtension(out_h5) + "_trajectory.csv";
 }
+
+std::string TracePath(const std::string& out_h5) { return WithoutExtension(out_h5) + "_trace.csv"; }
 std::string OptionsPath(const std::string& out_h5) {
   return WithoutExtension(out_h5) + "_options.json";
 }
@@ -134,6 +136,45 @@ void WriteTrajectoryCsv(const std::string& path,
       csv << step << ',' << initial_index[k];
       for (int j = 0; j < 6; ++j) csv << ',' << trajectory[step][k][j];
       csv << '\n';
+    }
+  }
+  WriteFileAtomically(path, csv.str());
+}
+
+void WriteTraceCsv(const std::string& path,
+                   const std::vector<std::string>& classifiers,
+                   const RefineTrace& trace) {
+  std::ostringstream csv;
+  csv.precision(10);
+  csv << "step,grasp,tx,ty,tz,roll,pitch,yaw,d";
+  for (const std::string& c : classifiers)
+    csv << ",l_" << c << ",w_" << c << ",gt_" << c << ",gr_" << c;
+  csv << '\n';
+  const auto line = [&](int step, size_t k, const Vector6d& g, const ScoreBatch& scores) {
+    const Combined combined = Combine(scores, k);
+    csv << step << ',' << trace.initial_index[k];
+    for (int j = 0; j < 6; ++j) csv << ',' << g[j];
+    csv << ',' << combined.d;
+    for (size_t c = 0; c < scores.logits.size(); ++c) {
+      csv << ',' << scores.logits[c][k];
+      if (scores.gradients.empty()) {
+        csv << ",,,";
+      } else {
+        const Vector6d& grad = scores.gradients[c][k];
+        csv << ',' << combined.weights[c] << ',' << grad.head<3>().norm() << ','
+            << grad.tail<3>().norm();
+      }
+    }
+    csv << '\n';
+  };
+  for (size_t k = 0; k < trace.before_projection.size(); ++k) {
+    line(-1, k, trace.before_projection[k], trace.before_projection_scores);
+  }
+  // The scores end-aligned with the poses: MH records only its final scores.
+  const size_t skipped = trace.grasps.size() - std::min(trace.grasps.size(), trace.steps.size());
+  for (size_t step = skipped; step < trace.grasps.size(); ++step) {
+    for (size_t k = 0; k < trace.grasps[step].size(); ++k) {
+      line(static_cast<int>(step), k, trace.grasps[step][k], trace.steps[step - skipped]);
     }
   }
   WriteFileAtomically(path, csv.str());

@@ -10,6 +10,10 @@
 // - <out>_options.json: the effective options (loadable with --config).
 // - <out>_trajectory.csv (--trajectories): step, grasp (initial index), tx, ty, tz, roll, pitch,
 // yaw.
+// - <out>_trace.csv (--trace): one line per step and grasp — step (-1: before E's projection,
+//   0: the flow's start), grasp (initial index), tx … yaw, d, then per classifier C: l_C (logit),
+//   w_C (its weight in ∇d = Σ w_C ∇l_C), gt_C = ‖∂l_C/∂t‖ (logit/m) and gr_C = ‖∂l_C/∂rpy‖
+//   (logit/rad); weights and norms are empty where no gradient was taken (step -1, the last step).
 #pragma once
 
 #include "refine/classifier.h"
@@ -24,6 +28,7 @@ std::string CsvPath(const std::string& out_h5);
 std::string BaseCsvPath(const std::string& out_h5);
 std::string TrajectoryPath(const std::string& out_h5);
 std::string OptionsPath(const std::string& out_h5);
+std::string TracePath(const std::string& out_h5);
 
 void WriteRefinedGrasps(const RefineOptions& options,
                         const RefineSummary& summary,
@@ -32,6 +37,9 @@ void WriteRefinedGrasps(const RefineOptions& options,
 void WriteTrajectoryCsv(const std::string& path,
                         const std::vector<std::vector<Vector6d>>& trajectory,
                         const std::vector<int>& initial_index);
+void WriteTraceCsv(const std::string& path,
+                   const std::vector<std::string>& classifiers,
+                   const RefineTrace& trace);
 // The summary line and the best `count` grasps as a table, through the logger.
 void LogRefinedGrasps(const RefineSummary& summary, int count);
 

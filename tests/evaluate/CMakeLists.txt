@@ -3,6 +3,7 @@ gf_add_test(
   SRCS
     evaluate_test.cc
     execution_judge_test.cc
+    flow_trace_test.cc
     grasp_judge_test.cc
     report_stats_test.cc
     report_test.cc

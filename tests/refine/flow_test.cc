@@ -110,6 +110,139 @@ TEST(GraspFlow, MovesGraspsIntoTheHighProbabilityRegion) {
   }
 }
 
+// Two bumps along x (σ = 1 cm, peak logit 4) at 0 and 2 cm: by symmetry their product peaks at
+// x = 1 cm, y = 0, where both hold (logit 3.5). Grasps start where A holds and B does not; the flow
+// must reach the product's mode and keep A satisfied all along (composition without loss).
+TEST(GraspFlow, ComposedBumpsReachTheProductModeWithoutLeavingTheFirst) {
+  LogisticField a, b;
+  a.name = "A";
+  a.offset = 4.0;
+  a.sigma[0] = a.sigma[1] = 0.01;
+  b = a;
+  b.name = "B";
+  b.mean[0] = 0.02;
+  const AnalyticClassifier ca(a), cb(b);
+  FlowOptions options;
+  options.steps = 300;
+  options.gamma = 1e-7;
+  options.trace = true;
+  std::vector<Vector6d> start;
+  for (int i = 0; i < 16; ++i) {
+    Vector6d g = Vector6d::Zero();
+    g[0] = -0.01;
+    g[1] = 0.004 * (i % 4 - 1.5) / 1.5;  // y in ±4 mm
+    start.push_back(g);
+  }
+  const ScoreBatch before = ScoreGrasps({&ca, &cb}, start, false);
+  const FlowResult result = RunGraspFlow({&ca, &cb}, start, options);
+  ASSERT_EQ(result.trace.size(), 301u);
+  for (size_t i = 0; i < start.size(); ++i) {
+    EXPECT_GT(before.logits[0][i], 3.0);
+    EXPECT_LT(before.logits[1][i], 0.0);
+    EXPECT_NEAR(result.grasps[i][0], 0.01, 1e-3) << i;
+    EXPECT_NEAR(result.grasps[i][1], 0.0, 1e-3) << i;
+    EXPECT_GT(result.final_scores.logits[1][i], 3.0);
+    for (const ScoreBatch& step : result.trace) EXPECT_GT(step.logits[0][i], 3.0) << i;
+  }
+}
+
+// A classifier with a feasible set whose edge is a cliff, like E: inside (x < 1 cm) its logit rises
+// with x (E's manipulability wants more), outside it is −5 less the distance (E's slope back).
+class CliffClassifier : public GraspClassifier {
+ public:
+  const std::string& name() const override { return name_; }
+  void Evaluate(const std::vector<Vector6d>& grasps,
+                std::vector<double>* logits,
+                std::vector<Vector6d>* gradients) const override {
+    logits->resize(grasps.size());
+    if (gradients != nullptr) gradients->assign(grasps.size(), Vector6d::Zero());
+    for (size_t i = 0; i < grasps.size(); ++i) {
+      const double x = grasps[i][0];
+      const bool inside = x < kEdge;
+      (*logits)[i] = inside ? 200.0 * x : -5.0 - 100.0 * (x - kEdge);
+      if (gradients != nullptr) (*gradients)[i][0] = inside ? 200.0 : -100.0;
+    }
+  }
+  bool HasFeasibleSet() const override { return true; }
+  void Feasible(const std::vector<Vector6d>& grasps, std::vector<char>* inside) const override {
+    inside->resize(grasps.size());
+    for (size_t i = 0; i < grasps.size(); ++i) (*inside)[i] = grasps[i][0] < kEdge;
+  }
+  static constexpr double kEdge = 0.01;
+
+ private:
+  std::string name_ = "C";
+};
+
+// The gradient of the cliff classifier pushes grasps over its edge, where their product collapses;
+// with `constrain` a grasp inside never leaves, so the flow (following the whole gradient inside,
+// inside_gradient_scale 1) ends just inside the edge, and grasps that start outside are pulled in
+// and then stay.
+TEST(GraspFlow, ConstrainKeepsGraspsInsideAFeasibleSet) {
+  LogisticField wide;  // a gentle bump that holds over the whole range
+  wide.offset = 3.0;
+  wide.sigma[0] = 0.05;
+  const AnalyticClassifier a(wide);
+  const CliffClassifier cliff;
+  std::vector<Vector6d> start(12, Vector6d::Zero());
+  for (size_t i = 0; i < start.size(); ++i) start[i][0] = i < 8 ? -0.01 + 0.002 * i : 0.02;
+  FlowOptions options;
+  options.steps = 200;
+  options.eta_translation = 2e-6;  // 0.4 mm a step inside, 0.2 mm back from outside
+  options.gamma = 1e-6;
+  options.trace = true;
+  options.inside_gradient_scale = 1.0;
+  const FlowResult kept = RunGraspFlow({&a, &cliff}, start, options);
+  EXPECT_GT(kept.halved_steps + kept.dropped_steps, 0);
+  for (size_t i = 0; i < start.size(); ++i) {
+    EXPECT_LT(kept.grasps[i][0], CliffClassifier::kEdge) << i;
+    EXPECT_GT(kept.grasps[i][0], CliffClassifier::kEdge - 0.002) << i;
+    bool was_inside = false;
+    for (const std::vector<Vector6d>& step : kept.trajectory) {
+      const bool inside = step[i][0] < CliffClassifier::kEdge;
+      EXPECT_FALSE(was_inside && !inside) << "grasp " << i << " left the set";
+      was_inside = was_inside || inside;
+    }
+  }
+  // Without the constraint the same flow ends with grasps over the edge.
+  options.constrain = false;
+  const FlowResult free = RunGraspFlow({&a, &cliff}, start, options);
+  int outside = 0;
+  for (const Vector6d& g : free.grasps) outside += g[0] >= CliffClassifier::kEdge;
+  EXPECT_GT(outside, 0);
+  EXPECT_EQ(free.halved_steps + free.dropped_steps, 0);
+}
+
+// With inside_gradient_scale 0 the cliff classifier only bounds the flow inside its set: grasps there follow the bump alone towards its mode at x = 0, grasps outside are pulled in by
+// the cliff's slope, and none leaves the set.
+TEST(GraspFlow, InsideItsSetAConstraintBoundsButDoesNotSteer) {
+  LogisticField bump;
+  bump.offset = 3.0;
+  bump.sigma[0] = 0.01;
+  const AnalyticClassifier a(bump);
+  const CliffClassifier cliff;
+  std::vector<Vector6d> start(6, Vector6d::Zero());
+  for (size_t i = 0; i < start.size(); ++i) start[i][0] = i < 4 ? -0.008 + 0.004 * i : 0.02;
+  FlowOptions options;
+  options.steps = 400;
+  // The cliff's p = 0.5 at x = 0 makes 1 − P large, so the bump's weight there is ~0.09: larger
+  // steps.
+  options.eta_translation = 1e-4;
+  options.gamma = 1e-7;
+  options.trajectories = true;
+  options.inside_gradient_scale = 0.0;
+  const FlowResult result = RunGraspFlow({&a, &cliff}, start, options);
+  for (size_t i = 0; i < start.size(); ++i) {
+    EXPECT_NEAR(result.grasps[i][0], 0.0, 1e-3) << i;  // the bump's mode, not the cliff's edge
+    bool was_inside = false;
+    for (const std::vector<Vector6d>& step : result.trajectory) {
+      const bool inside = step[i][0] < CliffClassifier::kEdge;
+      EXPECT_FALSE(was_inside && !inside) << "grasp " << i << " left the set";
+      was_inside = was_inside || inside;
+    }
+  }
+}
+
 TEST(GraspFlow, SameSeedSameResultAndTrajectories) {
   LogisticField field;
   field.slope << 10, 0, 0, 0, 0, 1;

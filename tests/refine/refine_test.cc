@@ -117,6 +117,62 @@ TEST(RunRefine, RefinesRanksAndWritesReadableFiles) {
   fs::remove_all(dir);
 }
 
+// Grasps E could reach at the flow's start (logit >= -4: an unreachable grasp scores <= -5) that
+// it could not reach at some later step.
+int LeftEsReachableSet(const RefineTrace& trace, int* reachable_at_start) {
+  int left = 0;
+  *reachable_at_start = 0;
+  for (size_t k = 0; k < trace.initial_index.size(); ++k) {
+    if (trace.steps[0].logits[0][k] < -4.0) continue;  // E is the first classifier
+    ++*reachable_at_start;
+    bool out = false;
+    for (const ScoreBatch& step : trace.steps) out = out || step.logits[0][k] < -4.0;
+    left += out;
+  }
+  return left;
+}
+
+// --trace: every step's scores, weights and gradients per classifier, in the summary and in
+// <out>_trace.csv. With E's constraint (the default) a grasp E can reach at the flow's start stays
+// reachable at every step, even with steps 100 times the default that take grasps out without it.
+TEST(RunRefine, TraceRecordsEveryStepAndEStaysReachable) {
+  const std::string dir = TempDir("trace");
+  RefineOptions options = BaseOptions(dir);
+  options.flow.steps = 6;
+  options.flow.trace = true;
+  options.flow.eta_translation = 1e-3;
+  options.flow.eta_rotation = 1e-2;
+  options.flow.inside_gradient_scale = 1.0;
+  const RefineSummary summary = RunRefine(options);
+  const RefineTrace& trace = summary.trace;
+  ASSERT_EQ(trace.initial_index.size(), 8u);
+  ASSERT_EQ(trace.before_projection.size(), 8u);
+  ASSERT_EQ(trace.steps.size(), 7u);  // steps 0..5 with gradients, then the final scores
+  ASSERT_EQ(trace.grasps.size(), 7u);
+  EXPECT_EQ(trace.steps.front().gradients.size(), 2u);
+  EXPECT_TRUE(trace.steps.back().gradients.empty());
+  int reachable = 0;
+  EXPECT_EQ(LeftEsReachableSet(trace, &reachable), 0);
+  EXPECT_GT(reachable, 0);
+  EXPECT_GT(summary.halved_steps + summary.dropped_steps, 0);
+  std::ifstream csv(TracePath(options.out));
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "step,grasp,tx,ty,tz,roll,pitch,yaw,d,l_E,w_E,gt_E,gr_E,l_H,w_H,gt_H,gr_H");
+  int lines = 0, before_projection = 0;
+  for (std::string line; std::getline(csv, line);) {
+    ++lines;
+    before_projection += line.rfind("-1,", 0) == 0;
+  }
+  EXPECT_EQ(lines, 8 * (1 + 7));
+  EXPECT_EQ(before_projection, 8);
+
+  options.flow.constrain = false;
+  const RefineSummary free = RunRefine(options);
+  EXPECT_GT(LeftEsReachableSet(free.trace, &reachable), 0);
+  fs::remove_all(dir);
+}
+
 // With E, RunRefine starts the flow from the closest executable turn of each rejected grasp: with
 // no flow steps, every grasp it counts as turned or executable comes out executable.
 TEST(RunRefine, UnexecutableGraspsStartFromTheClosestExecutableTurn) {
