@@ -3,10 +3,13 @@
 #include "core/options.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/border.h>
+#include <CGAL/Polygon_mesh_processing/measure.h>
 #include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
 #include <CGAL/Polygon_mesh_processing/stitch_borders.h>
+#include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
 #include <CGAL/Surface_mesh.h>
 
 #include <array>
@@ -14,6 +17,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 namespace gf {
 namespace {
@@ -43,11 +47,54 @@ std::vector<int> MergeVertices(const std::vector<Eigen::Vector3d>& vertices,
   return remap;
 }
 
+// Fills every border cycle of at most `max_edges` edges; each patch takes the part label most
+// common among the faces around its hole.
+void FillHoles(SurfaceMesh* sm,
+               double max_edges,
+               SurfaceMesh::Property_map<SurfaceMesh::Face_index, int> part,
+               MeshRepairReport* report) {
+  std::vector<SurfaceMesh::Halfedge_index> cycles;
+  PMP::extract_boundary_cycles(*sm, std::back_inserter(cycles));
+  for (SurfaceMesh::Halfedge_index h : cycles) {
+    std::map<int, int> around;
+    int edges = 0;
+    for (SurfaceMesh::Halfedge_index b : CGAL::halfedges_around_face(h, *sm)) {
+      ++edges;
+      ++around[part[sm->face(sm->opposite(b))]];
+    }
+    if (edges > max_edges) {
+      ++report->holes_left;
+      continue;
+    }
+    int label = -1, most = 0;
+    for (const auto& [l, n] : around) {
+      if (n > most) std::tie(label, most) = std::tie(l, n);
+    }
+    std::vector<SurfaceMesh::Face_index> patch;
+    std::vector<SurfaceMesh::Vertex_index> added;
+    const bool faired = std::get<0>(PMP::triangulate_refine_and_fair_hole(
+        *sm, h, std::back_inserter(patch), std::back_inserter(added)));
+    if (patch.empty()) {
+      ++report->holes_left;
+      continue;
+    }
+    ++report->holes_filled;
+    if (!faired) ++report->holes_not_faired;
+    for (SurfaceMesh::Face_index f : patch) {
+      part[f] = label;
+      report->hole_area_added += PMP::face_area(f, *sm);
+    }
+  }
+}
+
 }  // namespace
 
 void MeshRepairOptions::Check() const {
   CheckOption(
       merge_tolerance > 0.0 && merge_tolerance < 1e-3, "merge_tolerance", "a length in (0, 1 mm)");
+  CheckOption(max_hole_fraction >= 0.0 && max_hole_fraction <= 1.0,
+              "max_hole_fraction",
+              "a share of the mesh's edges in [0, 1] (0: no hole filling)");
 }
 
 std::string MeshRepairReport::Summary() const {
@@ -55,6 +102,12 @@ std::string MeshRepairReport::Summary() const {
   out << "merged " << merged_vertices << " vertices, dropped " << removed_degenerate_faces
       << " degenerate and " << removed_duplicate_faces << " duplicate faces, stitched "
       << stitched_boundary_edges << " of " << boundary_edges_before << " border edges";
+  if (holes_filled + holes_left > 0) {
+    out << ", filled " << holes_filled << " of " << holes_filled + holes_left << " holes ("
+        << hole_area_added * 1e4 << " cm² added";
+    if (holes_not_faired > 0) out << ", " << holes_not_faired << " not faired";
+    out << ")";
+  }
   if (split_nonmanifold_vertices > 0)
     out << ", split " << split_nonmanifold_vertices << " vertices";
   if (reversed_orientation) out << ", reoriented faces";
@@ -122,6 +175,15 @@ TriangleMesh RepairMesh(const TriangleMesh& input,
     if (sm.is_border(h)) ++boundary_after;
   }
   report->stitched_boundary_edges = report->boundary_edges_before - boundary_after;
+  SurfaceMesh::Property_map<SurfaceMesh::Face_index, int> part =
+      sm.add_property_map<SurfaceMesh::Face_index, int>("f:part", -1).first;
+  if (labelled) {
+    for (SurfaceMesh::Face_index f : sm.faces()) part[f] = polygon_parts.at(static_cast<size_t>(f));
+  }
+  if (boundary_after > 0 && options.max_hole_fraction > 0.0) {
+    FillHoles(
+        &sm, options.max_hole_fraction * static_cast<double>(sm.number_of_edges()), part, report);
+  }
   if (CGAL::is_closed(sm)) {
     // Per connected component, nested shells included: outer ones face out, cavities face in.
     const SurfaceMesh::Halfedge_index probe = sm.halfedge(*sm.faces().begin());
@@ -149,7 +211,7 @@ TriangleMesh RepairMesh(const TriangleMesh& input,
       face[k++] = vertex_index[v];
     }
     out.faces.push_back(face);
-    if (labelled) out.face_parts.push_back(polygon_parts.at(static_cast<size_t>(f)));
+    if (labelled) out.face_parts.push_back(std::max(0, part[f]));
   }
   report->topology = ComputeTopology(out);
   return out;

@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <map>
 
@@ -81,7 +82,11 @@ ObjectRecord ImportOne(const ImportItem& item, const ImportObjectsOptions& optio
   ValidateMesh(mesh, item.path, options.validation);
   MeshRepairReport report;
   mesh = RepairMesh(mesh, options.repair, &report);
-  spdlog::debug("{}: {}", item.relative, report.Summary());
+  if (report.holes_filled > 0) {
+    spdlog::info("{}: {}", item.relative, report.Summary());  // the patches are new geometry
+  } else {
+    spdlog::debug("{}: {}", item.relative, report.Summary());
+  }
   if (options.require_watertight && !report.topology.IsWatertight()) {
     throw InputError(item.path + ": topology: not watertight after repair (" + report.Summary() +
                      "); fix the mesh (e.g. with Manifold) or pass --require_watertight=false");
@@ -93,8 +98,18 @@ ObjectRecord ImportOne(const ImportItem& item, const ImportObjectsOptions& optio
                                 -props.bbox_min.z());
     for (Eigen::Vector3d& v : mesh.vertices) v += shift;
   }
-  if (report.topology.IsWatertight() && !(ComputeMassProperties(mesh).volume > 0.0)) {
-    throw InputError(item.path + ": volume: expected a positive volume after repair");
+  if (report.topology.IsWatertight()) {
+    // A closed surface of zero thickness (a flat sheet whose border hole filling closed on both
+    // sides) encloses a volume of rounding noise; real objects enclose > 1e-6 of the cube on their
+    // largest side.
+    const MassProperties props = ComputeMassProperties(mesh);
+    const double box = std::pow(props.Extent().maxCoeff(), 3);
+    if (!(props.volume > 1e-6 * box)) {
+      throw InputError(item.path + ": volume: expected a positive volume after repair, got " +
+                       std::to_string(props.volume) + " m³ for an object of " +
+                       std::to_string(props.Extent().maxCoeff()) +
+                       " m (a flat or inside-out surface)");
+    }
   }
   return WriteObject(mesh,
                      item.id,
@@ -138,6 +153,9 @@ void ImportObjectsOptions::Register(OptionRegistry* r) {
       "max_extent", &validation.max_extent, "reject objects whose largest side is above this, m");
   r->Add("max_faces", &validation.max_faces, "reject meshes with more triangles than this");
   r->Add("merge_tolerance", &repair.merge_tolerance, "vertices closer than this are merged, m");
+  r->Add("max_hole_fraction",
+         &repair.max_hole_fraction,
+         "fill holes whose border has at most this share of the mesh's edges (0: none)");
   defaults.Register(r);
 }
 

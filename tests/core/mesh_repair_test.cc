@@ -68,14 +68,69 @@ TEST(RepairMesh, DropsDegenerateAndDuplicateFacesKeepingLabels) {
   EXPECT_EQ(lid_faces, 1);
 }
 
-TEST(RepairMesh, OpenMeshStaysOpenAndSaysSo) {
+TEST(RepairMesh, OpenMeshStaysOpenAndSaysSoWithoutHoleFilling) {
   TriangleMesh box = testing::MakeBox(Eigen::Vector3d(0.1, 0.1, 0.1));
   box.faces.resize(10);
+  MeshRepairOptions options;
+  options.max_hole_fraction = 0.0;
   MeshRepairReport report;
-  RepairMesh(box, MeshRepairOptions(), &report);
+  RepairMesh(box, options, &report);
   EXPECT_FALSE(report.topology.IsWatertight());
   EXPECT_GT(report.topology.boundary_edges, 0);
   EXPECT_NE(report.Summary().find("NOT watertight"), std::string::npos);
+}
+
+// A labelled box without one side (two of its twelve triangles): the hole of 4 edges is filled,
+// the result is watertight with the box's volume, and the patch takes its neighbours' label.
+TEST(RepairMesh, FillsABoxWithAMissingSide) {
+  TriangleMesh box = testing::MakeBox(Eigen::Vector3d(0.1, 0.1, 0.1));
+  box.part_names = {"body", "lid"};
+  box.face_parts.assign(box.faces.size(), 1);
+  box.faces.resize(10);
+  box.face_parts.resize(10);
+  MeshRepairReport report;
+  const TriangleMesh filled = RepairMesh(box, MeshRepairOptions(), &report);
+  EXPECT_TRUE(report.topology.IsWatertight()) << report.Summary();
+  EXPECT_EQ(report.holes_filled, 1);
+  EXPECT_EQ(report.holes_left, 0);
+  EXPECT_NEAR(report.hole_area_added, 0.01, 1e-6);  // one 10 cm side
+  EXPECT_NEAR(ComputeMassProperties(filled).volume, 1e-3, 1e-6);
+  for (int part : filled.face_parts) EXPECT_EQ(part, 1);
+  EXPECT_NE(report.Summary().find("filled 1 of 1 holes"), std::string::npos) << report.Summary();
+}
+
+// A cylinder (r 3 cm, h 10 cm, 32 segments) without its top cap: the 32-edge hole is filled, the
+// volume is πr²h within the polygon's and the faired patch's error; with a limit below the hole's
+// share of the edges it stays open and is counted as left.
+TEST(RepairMesh, FillsAnOpenCylinderEndUnlessTheHoleIsTooLarge) {
+  const int n = 32;
+  const double r = 0.03, h = 0.1;
+  TriangleMesh open;
+  for (int k = 0; k < n; ++k) {
+    const double a = 2.0 * M_PI * k / n;
+    open.vertices.emplace_back(r * std::cos(a), r * std::sin(a), 0.0);
+    open.vertices.emplace_back(r * std::cos(a), r * std::sin(a), h);
+  }
+  open.vertices.emplace_back(0.0, 0.0, 0.0);  // the bottom cap's centre
+  for (int k = 0; k < n; ++k) {
+    const int b0 = 2 * k, t0 = 2 * k + 1, b1 = 2 * ((k + 1) % n), t1 = b1 + 1;
+    open.faces.emplace_back(b0, b1, t1);
+    open.faces.emplace_back(b0, t1, t0);
+    open.faces.emplace_back(2 * n, b1, b0);
+  }
+  MeshRepairReport report;
+  const TriangleMesh filled = RepairMesh(open, MeshRepairOptions(), &report);
+  ASSERT_TRUE(report.topology.IsWatertight()) << report.Summary();
+  EXPECT_EQ(report.holes_filled, 1);
+  const double polygon_area = 0.5 * n * r * r * std::sin(2.0 * M_PI / n);
+  EXPECT_NEAR(ComputeMassProperties(filled).volume, polygon_area * h, 0.05 * polygon_area * h);
+
+  MeshRepairOptions strict;
+  strict.max_hole_fraction = 0.1;  // the hole has 32 of 224 edges (14 %)
+  RepairMesh(open, strict, &report);
+  EXPECT_FALSE(report.topology.IsWatertight());
+  EXPECT_EQ(report.holes_filled, 0);
+  EXPECT_EQ(report.holes_left, 1);
 }
 
 }  // namespace

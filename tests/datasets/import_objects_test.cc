@@ -43,6 +43,7 @@ TEST(RunImportObjects, ImportsTheGoodNamesTheBroken) {
   options.output_dir = FreshDir("output");
   options.units = "cm";  // the sample cubes are 1-2 units wide: centimetres make them hand-sized
   options.threads = 2;
+  options.repair.max_hole_fraction = 0.0;  // no hole filling: the open sphere must be refused
   const ObjectSetSummary summary = RunImportObjects(options);
   // The two cube files share an id stem, so both get their extension appended.
   EXPECT_EQ(summary.written,
@@ -83,6 +84,7 @@ TEST(RunImportObjects, TargetSizeRecenterAndOpenMeshesWhenAllowed) {
   options.target_size = 0.06;
   options.recenter = true;
   options.require_watertight = false;
+  options.repair.max_hole_fraction = 0.0;  // the sphere stays open, and is kept
   options.category = "test_shapes";
   const ObjectSetSummary summary = RunImportObjects(options);
   EXPECT_TRUE(summary.failed.empty());
@@ -96,6 +98,25 @@ TEST(RunImportObjects, TargetSizeRecenterAndOpenMeshesWhenAllowed) {
   EXPECT_NEAR(props.bbox_min.x() + props.bbox_max.x(), 0.0, 1e-12);
   EXPECT_FALSE(manifest.Find("open")->watertight);
   EXPECT_EQ(manifest.Find("open")->category, "test_shapes");
+}
+
+// assimp's sphere with a hole (9 border edges) imports watertight once its hole is filled, with a
+// positive volume, and the repair says so.
+TEST(RunImportObjects, FillsTheHoleOfAnOpenSphere) {
+  ImportObjectsOptions options;
+  options.input_dir = FreshDir("input3");
+  fs::copy_file(kModels + "/STL/sphereWithHole.stl", options.input_dir + "/open.stl");
+  options.output_dir = FreshDir("output3");
+  options.target_size = 0.06;
+  options.category = "test_shapes";
+  const ObjectSetSummary summary = RunImportObjects(options);
+  ASSERT_TRUE(summary.failed.empty()) << summary.failed[0].second;
+  const ObjectManifest manifest = ReadManifest(summary.manifest_path);
+  ASSERT_EQ(manifest.objects.size(), 1u);
+  EXPECT_TRUE(manifest.objects[0].watertight);
+  EXPECT_GT(manifest.objects[0].volume, 0.0);
+  const TriangleMesh mesh = ReadObjectPly(options.output_dir + "/" + manifest.objects[0].mesh);
+  EXPECT_TRUE(ComputeTopology(mesh).IsWatertight());
 }
 
 TEST(RunImportObjects, BadOptionsNameTheField) {
