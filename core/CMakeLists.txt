@@ -16,6 +16,7 @@ gf_add_library(
     mesh_io.cc
     mesh_query.cc
     mesh_repair.cc
+    mesh_wrap.cc
     object_batch.cc
     observation_file.cc
     options.cc

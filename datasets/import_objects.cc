@@ -81,15 +81,33 @@ ObjectRecord ImportOne(const ImportItem& item, const ImportObjectsOptions& optio
   }
   ValidateMesh(mesh, item.path, options.validation);
   MeshRepairReport report;
-  mesh = RepairMesh(mesh, options.repair, &report);
-  if (report.holes_filled > 0) {
-    spdlog::info("{}: {}", item.relative, report.Summary());  // the patches are new geometry
+  std::string how;  // what made the mesh watertight, for the log
+  const TriangleMesh loaded = mesh;  // the wrap wraps the input, not basic's patches
+  if (options.repair_mode != "wrap") {
+    mesh = RepairMesh(mesh, options.repair, &report);
+    how = report.Summary();
+  }
+  if (options.repair_mode == "wrap" ||
+      (options.repair_mode == "auto" && !report.topology.IsWatertight())) {
+    MeshWrapReport wrap;
+    TriangleMesh wrapped = WrapMesh(loaded, options.wrap, &wrap);
+    how = (how.empty() ? "" : how + "; then ") + wrap.Summary();
+    if (!wrap.accepted) {
+      throw InputError(item.path + ": repair: the alpha wrap deviates " +
+                       std::to_string(wrap.deviation * 1e3) + " mm from the input, more than " +
+                       "--max_wrap_deviation allows (" + how + ")");
+    }
+    mesh = std::move(wrapped);
+    report.topology = ComputeTopology(mesh);
+  }
+  if (report.holes_filled > 0 || how.find("wrapped") != std::string::npos) {
+    spdlog::info("{}: {}", item.relative, how);  // new geometry: say so
   } else {
-    spdlog::debug("{}: {}", item.relative, report.Summary());
+    spdlog::debug("{}: {}", item.relative, how);
   }
   if (options.require_watertight && !report.topology.IsWatertight()) {
-    throw InputError(item.path + ": topology: not watertight after repair (" + report.Summary() +
-                     "); fix the mesh (e.g. with Manifold) or pass --require_watertight=false");
+    throw InputError(item.path + ": topology: not watertight after repair (" + how +
+                     "); try --repair_mode auto or wrap, or pass --require_watertight=false");
   }
   if (options.recenter) {
     const MassProperties props = ComputeMassProperties(mesh);
@@ -132,7 +150,11 @@ void ImportObjectsOptions::Check() const {
   CheckOption(target_size >= 0.0, "target_size", "0 (keep size) or a positive length in metres");
   CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
   validation.Check();
+  CheckOption(repair_mode == "basic" || repair_mode == "wrap" || repair_mode == "auto",
+              "repair_mode",
+              "basic, wrap or auto");
   repair.Check();
+  wrap.Check();
   defaults.Check();
 }
 
@@ -153,6 +175,14 @@ void ImportObjectsOptions::Register(OptionRegistry* r) {
       "max_extent", &validation.max_extent, "reject objects whose largest side is above this, m");
   r->Add("max_faces", &validation.max_faces, "reject meshes with more triangles than this");
   r->Add("merge_tolerance", &repair.merge_tolerance, "vertices closer than this are merged, m");
+  r->Add("repair_mode",
+         &repair_mode,
+         "basic (merge, orient, stitch, fill holes) | wrap (alpha wrap) | auto (basic, then wrap)");
+  r->Add("wrap_alpha", &wrap.alpha_fraction, "alpha wrap: alpha as a share of the largest side");
+  r->Add("wrap_offset", &wrap.offset_fraction, "alpha wrap: offset as a share of the largest side");
+  r->Add("max_wrap_deviation",
+         &wrap.max_deviation_fraction,
+         "refuse a wrap farther from the input than this share of the largest side");
   r->Add("max_hole_fraction",
          &repair.max_hole_fraction,
          "fill holes whose border has at most this share of the mesh's edges (0: none)");

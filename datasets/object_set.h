@@ -9,6 +9,7 @@
 
 #include "core/mesh_io.h"
 #include "core/mesh_repair.h"
+#include "core/mesh_wrap.h"
 
 #include <cstdint>
 #include <string>
@@ -63,7 +64,11 @@ struct ImportObjectsOptions {
       false;  // label faces by the sub-mesh (OBJ group, glTF node) they came from
   int threads = 0;
   MeshValidationOptions validation;
+  // basic: merge, orient, stitch, fill holes (core/mesh_repair.h); wrap: alpha-wrap every mesh
+  // (core/mesh_wrap.h); auto: basic, then the wrap for what basic leaves open.
+  std::string repair_mode = "auto";
   MeshRepairOptions repair;
+  MeshWrapOptions wrap;
   ObjectDefaults defaults;
   void Check() const;
   void Register(OptionRegistry* registry);

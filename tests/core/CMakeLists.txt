@@ -8,6 +8,7 @@ gf_add_test(
     mesh_io_test.cc
     mesh_query_test.cc
     mesh_repair_test.cc
+    mesh_wrap_test.cc
     mesh_test.cc
     object_batch_test.cc
     observation_file_test.cc

@@ -43,6 +43,7 @@ TEST(RunImportObjects, ImportsTheGoodNamesTheBroken) {
   options.output_dir = FreshDir("output");
   options.units = "cm";  // the sample cubes are 1-2 units wide: centimetres make them hand-sized
   options.threads = 2;
+  options.repair_mode = "basic";           // no wrap and
   options.repair.max_hole_fraction = 0.0;  // no hole filling: the open sphere must be refused
   const ObjectSetSummary summary = RunImportObjects(options);
   // The two cube files share an id stem, so both get their extension appended.
@@ -84,6 +85,7 @@ TEST(RunImportObjects, TargetSizeRecenterAndOpenMeshesWhenAllowed) {
   options.target_size = 0.06;
   options.recenter = true;
   options.require_watertight = false;
+  options.repair_mode = "basic";
   options.repair.max_hole_fraction = 0.0;  // the sphere stays open, and is kept
   options.category = "test_shapes";
   const ObjectSetSummary summary = RunImportObjects(options);
@@ -117,6 +119,37 @@ TEST(RunImportObjects, FillsTheHoleOfAnOpenSphere) {
   EXPECT_GT(manifest.objects[0].volume, 0.0);
   const TriangleMesh mesh = ReadObjectPly(options.output_dir + "/" + manifest.objects[0].mesh);
   EXPECT_TRUE(ComputeTopology(mesh).IsWatertight());
+}
+
+// A box without a side, with hole filling off: --repair_mode basic refuses it as open, auto wraps
+// it (and says so) into a watertight object of about the box's size.
+TEST(RunImportObjects, AutoRepairWrapsWhatBasicCannotClose) {
+  ImportObjectsOptions options;
+  options.input_dir = FreshDir("input4");
+  {
+    std::ofstream obj(options.input_dir + "/open_box.obj");
+    obj << "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
+           "f 1 3 2\nf 1 4 3\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\n"
+           "f 4 1 5\nf 4 5 8\n";  // the top (z = 1) is missing
+  }
+  options.units = "cm";
+  options.scale = 5.0;  // a 5 cm box
+  options.repair.max_hole_fraction = 0.0;
+  options.repair_mode = "basic";
+  options.output_dir = FreshDir("output4");
+  const ObjectSetSummary refused = RunImportObjects(options);
+  ASSERT_EQ(refused.failed.size(), 1u);
+  EXPECT_NE(refused.failed[0].second.find("not watertight"), std::string::npos);
+  options.repair_mode = "auto";
+  options.output_dir = FreshDir("output5");
+  const ObjectSetSummary wrapped = RunImportObjects(options);
+  ASSERT_TRUE(wrapped.failed.empty()) << wrapped.failed[0].second;
+  const ObjectManifest manifest = ReadManifest(wrapped.manifest_path);
+  ASSERT_EQ(manifest.objects.size(), 1u);
+  EXPECT_TRUE(manifest.objects[0].watertight);
+  EXPECT_NEAR(manifest.objects[0].extent.maxCoeff(), 0.05, 0.002);  // the offset adds < 1 mm
+  options.repair_mode = "glue";
+  EXPECT_THROW(RunImportObjects(options), std::invalid_argument);
 }
 
 TEST(RunImportObjects, BadOptionsNameTheField) {

@@ -1,0 +1,41 @@
+// Alpha wrapping (CGAL 3D Alpha Wrapping): a watertight, orientable 2-manifold around any input —
+// triangle soups, self-intersections, overlapping shells, inner faces — that the repair of
+// core/mesh_repair.h cannot close. The wrap is an offset surface: it keeps features larger than α
+// and lies about `offset` outside the input.
+#pragma once
+
+#include "core/mesh.h"
+
+#include <string>
+
+namespace gf {
+
+struct MeshWrapOptions {
+  // α and the offset relative to the mesh's largest side: 0.02 and 0.005 keep features of ~2 mm
+  // on a 10 cm object and put the wrap 0.5 mm outside it.
+  double alpha_fraction = 0.02;
+  double offset_fraction = 0.005;
+  // The wrap is refused when it deviates from the input by more than this share of the largest
+  // side.
+  double max_deviation_fraction = 0.02;
+  void Check() const;
+};
+
+struct MeshWrapReport {
+  double alpha = 0.0;          // m
+  double offset = 0.0;         // m
+  double deviation = 0.0;      // m: the largest distance of a wrap vertex to the input surface
+  double input_to_wrap = 0.0;  // m: of an input vertex to the wrap (large with inner faces)
+  int faces = 0;
+  bool accepted = false;  // watertight and within max_deviation_fraction
+  std::string Summary() const;
+};
+
+// The alpha wrap of `input`. Part labels: each face of the wrap takes the label of the input face
+// nearest to its centroid. Distances are taken from the vertices of one mesh to the surface of the
+// other (a vertex-sampled approximation of the one-sided Hausdorff distances).
+TriangleMesh WrapMesh(const TriangleMesh& input,
+                      const MeshWrapOptions& options,
+                      MeshWrapReport* report);
+
+}  // namespace gf
