@@ -8,6 +8,7 @@
 #include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Polygon_mesh_processing/stitch_borders.h>
 #include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
 #include <CGAL/Surface_mesh.h>
@@ -111,6 +112,7 @@ std::string MeshRepairReport::Summary() const {
   if (split_nonmanifold_vertices > 0)
     out << ", split " << split_nonmanifold_vertices << " vertices";
   if (reversed_orientation) out << ", reoriented faces";
+  if (self_intersecting) out << ", self-intersecting";
   out << "; " << (topology.IsWatertight() ? "watertight" : "NOT watertight") << " ("
       << topology.boundary_edges << " border, " << topology.nonmanifold_edges
       << " non-manifold edges)";
@@ -185,6 +187,7 @@ TriangleMesh RepairMesh(const TriangleMesh& input,
         &sm, options.max_hole_fraction * static_cast<double>(sm.number_of_edges()), part, report);
   }
   if (CGAL::is_closed(sm)) {
+    report->self_intersecting = PMP::does_self_intersect(sm);
     // Per connected component, nested shells included: outer ones face out, cavities face in.
     const SurfaceMesh::Halfedge_index probe = sm.halfedge(*sm.faces().begin());
     const SurfaceMesh::Vertex_index probe_target = sm.target(probe);

@@ -29,6 +29,7 @@ struct MeshRepairReport {
   int holes_not_faired = 0;            // filled, but CGAL's fairing failed (flat patch kept)
   double hole_area_added = 0.0;        // m² of the patches
   bool reversed_orientation = false;   // some or all faces were flipped to face outwards
+  bool self_intersecting = false;      // closed, but faces cross (e.g. overlapping shells)
   MeshTopology topology;               // of the result
   std::string Summary() const;
 };

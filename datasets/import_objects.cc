@@ -66,7 +66,10 @@ std::vector<ImportItem> ListMeshFiles(const ImportObjectsOptions& options, size_
   return items;
 }
 
-ObjectRecord ImportOne(const ImportItem& item, const ImportObjectsOptions& options) {
+// Imports one file; *watertight_by names the step that closed it and what it did.
+ObjectRecord ImportOne(const ImportItem& item,
+                       const ImportObjectsOptions& options,
+                       std::pair<std::string, std::string>* watertight_by) {
   MeshLoadOptions load;
   load.scale = options.scale * UnitFactor(options.units);
   load.parts_from_submeshes = options.parts_from_submeshes;
@@ -81,14 +84,23 @@ ObjectRecord ImportOne(const ImportItem& item, const ImportObjectsOptions& optio
   }
   ValidateMesh(mesh, item.path, options.validation);
   MeshRepairReport report;
-  std::string how;  // what made the mesh watertight, for the log
+  std::string how;                   // what made the mesh watertight, for the log
   const TriangleMesh loaded = mesh;  // the wrap wraps the input, not basic's patches
   if (options.repair_mode != "wrap") {
     mesh = RepairMesh(mesh, options.repair, &report);
     how = report.Summary();
   }
-  if (options.repair_mode == "wrap" ||
-      (options.repair_mode == "auto" && !report.topology.IsWatertight())) {
+  // Closed by its edges but crossing itself (overlapping shells): physics needs one surface.
+  const bool wrap_it = options.repair_mode == "wrap" ||
+                       (options.repair_mode == "auto" &&
+                        (!report.topology.IsWatertight() || report.self_intersecting));
+  *watertight_by = {report.holes_filled > 0 ? "hole filling"
+                    : report.stitched_boundary_edges > 0 || report.merged_vertices > 0 ||
+                            report.reversed_orientation
+                        ? "basic repair"
+                        : "none needed",
+                    how};
+  if (wrap_it) {
     MeshWrapReport wrap;
     TriangleMesh wrapped = WrapMesh(loaded, options.wrap, &wrap);
     how = (how.empty() ? "" : how + "; then ") + wrap.Summary();
@@ -99,6 +111,7 @@ ObjectRecord ImportOne(const ImportItem& item, const ImportObjectsOptions& optio
     }
     mesh = std::move(wrapped);
     report.topology = ComputeTopology(mesh);
+    *watertight_by = {"alpha wrap", how};
   }
   if (report.holes_filled > 0 || how.find("wrapped") != std::string::npos) {
     spdlog::info("{}: {}", item.relative, how);  // new geometry: say so
@@ -197,12 +210,19 @@ ObjectSetSummary RunImportObjects(const ImportObjectsOptions& options) {
                items.size(),
                options.input_dir,
                skipped);
-  const ObjectResults results = BuildObjects(
+  std::vector<std::pair<std::string, std::string>> watertight_by(items.size());
+  ObjectResults results = BuildObjects(
       items.size(),
       options.threads,
       "import objects",
       [&](size_t k) { return items[k].relative; },
-      [&](size_t k) { return ImportOne(items[k], options); });
+      [&](size_t k) { return ImportOne(items[k], options, &watertight_by[k]); });
+  std::map<std::string, size_t> item_of_source;
+  for (size_t k = 0; k < items.size(); ++k) item_of_source["import:" + items[k].relative] = k;
+  for (const ObjectRecord& r : results.written) {
+    const auto& [step, how] = watertight_by.at(item_of_source.at(r.source));
+    results.repaired.emplace_back(r.id, step + ": " + how);
+  }
   return FinishObjectSet(
       options.output_dir, "import", OptionsToJson(options), options.defaults, results);
 }

@@ -93,6 +93,12 @@ ObjectSetSummary FinishObjectSet(const std::string& output_dir,
   for (const auto& [source, reason] : failed) {
     report["failed"].push_back({{"source", source}, {"reason", reason}});
   }
+  if (!results.repaired.empty()) {
+    report["repaired"] = nlohmann::ordered_json::array();
+    for (const auto& [id, how] : results.repaired) {
+      report["repaired"].push_back({{"id", id}, {"repair", how}});
+    }
+  }
   WriteFileAtomically(output_dir + "/" + command + "_report.json", report.dump(2) + "\n");
   summary.failed = failed;
 

@@ -25,6 +25,8 @@ ObjectRecord WriteObject(const TriangleMesh& mesh,
 struct ObjectResults {
   std::vector<ObjectRecord> written;                        // in item order
   std::vector<std::pair<std::string, std::string>> failed;  // (source, reason), in item order
+  // (id, what the repair did) for the written objects whose repair said something (import).
+  std::vector<std::pair<std::string, std::string>> repaired;
 };
 
 // Runs make_object(k) for k in [0, count) on `threads` threads with a progress bar. An exception
@@ -36,7 +38,8 @@ ObjectResults BuildObjects(size_t count,
                            const std::function<ObjectRecord(size_t)>& make_object);
 
 // Merges `records` into <output_dir>/manifest.json (created when missing), assigns splits to new
-// objects, and writes <command>_options.json and <command>_report.json. Returns the summary.
+// objects, and writes <command>_options.json and <command>_report.json (written ids, failures with
+// their reasons, and what the repair did to each written object). Returns the summary.
 ObjectSetSummary FinishObjectSet(const std::string& output_dir,
                                  const std::string& command,
                                  const std::string& options_json,

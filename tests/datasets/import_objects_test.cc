@@ -148,6 +148,11 @@ TEST(RunImportObjects, AutoRepairWrapsWhatBasicCannotClose) {
   ASSERT_EQ(manifest.objects.size(), 1u);
   EXPECT_TRUE(manifest.objects[0].watertight);
   EXPECT_NEAR(manifest.objects[0].extent.maxCoeff(), 0.05, 0.002);  // the offset adds < 1 mm
+  // import_report.json names the step that closed it.
+  const nlohmann::json report = ReadJsonFile(options.output_dir + "/import_report.json");
+  ASSERT_EQ(report["repaired"].size(), 1u);
+  EXPECT_EQ(report["repaired"][0]["id"], manifest.objects[0].id);
+  EXPECT_EQ(report["repaired"][0]["repair"].get<std::string>().rfind("alpha wrap: ", 0), 0u);
   options.repair_mode = "glue";
   EXPECT_THROW(RunImportObjects(options), std::invalid_argument);
 }
