@@ -144,6 +144,13 @@ bool MeshQuery::Overlaps(const OrientedBox& box) const {
          box.Contains(impl_->mesh.vertices.front());
 }
 
+std::pair<double, int> MeshQuery::Nearest(const Eigen::Vector3d& point) const {
+  const Point p = ToPoint(point);
+  const auto [closest, face] = impl_->tree.closest_point_and_primitive(p);
+  return {std::sqrt(CGAL::squared_distance(p, closest)),
+          static_cast<int>(face - impl_->triangles.cbegin())};
+}
+
 SurfaceSample MeshQuery::SampleSurface(Rng* rng) const {
   const std::vector<double>& cumulative = impl_->cumulative_area;
   const double target = rng->Uniform() * cumulative.back();

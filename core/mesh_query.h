@@ -12,6 +12,7 @@
 
 #include <memory>
 #include <optional>
+#include <utility>
 #include <vector>
 
 namespace gf {
@@ -53,6 +54,8 @@ class MeshQuery {
   bool Overlaps(const OrientedBox& box_obj) const;
   // A point on the surface, uniform by area.
   SurfaceSample SampleSurface(Rng* rng) const;
+  // The distance (m) from a point to the surface, and the face nearest to it.
+  std::pair<double, int> Nearest(const Eigen::Vector3d& point) const;
 
  private:
   struct Impl;

@@ -1,10 +1,8 @@
 #include "core/mesh_wrap.h"
 
+#include "core/mesh_query.h"
 #include "core/options.h"
 
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/alpha_wrap_3.h>
@@ -17,31 +15,13 @@
 namespace gf {
 namespace {
 
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-using Point = Kernel::Point_3;
-using Triangle = Kernel::Triangle_3;
-using TriangleIterator = std::vector<Triangle>::const_iterator;
-using Primitive = CGAL::AABB_triangle_primitive<Kernel, TriangleIterator>;
-using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
+using Point = CGAL::Exact_predicates_inexact_constructions_kernel::Point_3;
 
-Point ToPoint(const Eigen::Vector3d& v) { return Point(v.x(), v.y(), v.z()); }
-
-std::vector<Triangle> Triangles(const TriangleMesh& mesh) {
-  std::vector<Triangle> out;
-  out.reserve(mesh.faces.size());
-  for (const Eigen::Vector3i& f : mesh.faces) {
-    out.emplace_back(
-        ToPoint(mesh.vertices[f[0]]), ToPoint(mesh.vertices[f[1]]), ToPoint(mesh.vertices[f[2]]));
-  }
-  return out;
-}
-
-// The largest distance from a vertex of `mesh` to the surface in `tree`.
-double LargestDistance(const TriangleMesh& mesh, const Tree& tree) {
+// The largest distance from a vertex of `mesh` to the surface of `surface`.
+double LargestDistance(const TriangleMesh& mesh, const MeshQuery& surface) {
   double largest = 0.0;
-  for (const Eigen::Vector3d& v : mesh.vertices) {
-    largest = std::max(largest, std::sqrt(tree.squared_distance(ToPoint(v))));
-  }
+  for (const Eigen::Vector3d& v : mesh.vertices)
+    largest = std::max(largest, surface.Nearest(v).first);
   return largest;
 }
 
@@ -86,7 +66,7 @@ TriangleMesh WrapMesh(const TriangleMesh& input,
 
   std::vector<Point> points;
   points.reserve(input.vertices.size());
-  for (const Eigen::Vector3d& v : input.vertices) points.push_back(ToPoint(v));
+  for (const Eigen::Vector3d& v : input.vertices) points.emplace_back(v.x(), v.y(), v.z());
   std::vector<std::array<size_t, 3>> faces;
   faces.reserve(input.faces.size());
   for (const Eigen::Vector3i& f : input.faces) {
@@ -111,22 +91,18 @@ TriangleMesh WrapMesh(const TriangleMesh& input,
     if (k == 3) out.faces.push_back(face);
   }
   report->faces = static_cast<int>(out.faces.size());
-
-  const std::vector<Triangle> input_triangles = Triangles(input);
-  const Tree input_tree(input_triangles.begin(), input_triangles.end());
+  if (out.faces.empty()) return out;  // not accepted
+  const MeshQuery input_surface(input);
   if (input.HasParts()) {
     out.part_names = input.part_names;
     for (const Eigen::Vector3i& f : out.faces) {
       const Eigen::Vector3d c =
           (out.vertices[f[0]] + out.vertices[f[1]] + out.vertices[f[2]]) / 3.0;
-      const auto nearest = input_tree.closest_point_and_primitive(ToPoint(c));
-      out.face_parts.push_back(input.face_parts[nearest.second - input_triangles.begin()]);
+      out.face_parts.push_back(input.face_parts[input_surface.Nearest(c).second]);
     }
   }
-  const std::vector<Triangle> wrap_triangles = Triangles(out);
-  const Tree wrap_tree(wrap_triangles.begin(), wrap_triangles.end());
-  report->deviation = LargestDistance(out, input_tree);
-  report->input_to_wrap = LargestDistance(input, wrap_tree);
+  report->deviation = LargestDistance(out, input_surface);
+  report->input_to_wrap = LargestDistance(input, MeshQuery(out));
   report->accepted = ComputeTopology(out).IsWatertight() &&
                      report->deviation <= options.max_deviation_fraction * size;
   return out;

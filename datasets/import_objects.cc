@@ -13,6 +13,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <optional>
 
 namespace gf {
 namespace fs = std::filesystem;
@@ -84,8 +85,10 @@ ObjectRecord ImportOne(const ImportItem& item,
   }
   ValidateMesh(mesh, item.path, options.validation);
   MeshRepairReport report;
-  std::string how;                   // what made the mesh watertight, for the log
-  const TriangleMesh loaded = mesh;  // the wrap wraps the input, not basic's patches
+  std::string how;  // what made the mesh watertight, for the log
+  // The wrap wraps the input, not basic's patches: keep it while a wrap may follow.
+  const std::optional<TriangleMesh> loaded =
+      options.repair_mode == "basic" ? std::nullopt : std::optional<TriangleMesh>(mesh);
   if (options.repair_mode != "wrap") {
     mesh = RepairMesh(mesh, options.repair, &report);
     how = report.Summary();
@@ -102,7 +105,7 @@ ObjectRecord ImportOne(const ImportItem& item,
                     how};
   if (wrap_it) {
     MeshWrapReport wrap;
-    TriangleMesh wrapped = WrapMesh(loaded, options.wrap, &wrap);
+    TriangleMesh wrapped = WrapMesh(*loaded, options.wrap, &wrap);
     how = (how.empty() ? "" : how + "; then ") + wrap.Summary();
     if (!wrap.accepted) {
       throw InputError(item.path + ": repair: the alpha wrap deviates " +

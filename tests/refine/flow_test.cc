@@ -174,6 +174,17 @@ class CliffClassifier : public GraspClassifier {
   std::string name_ = "C";
 };
 
+// Whether grasp i, once inside the cliff classifier's set, ever stepped out of it.
+bool LeftTheSet(const std::vector<std::vector<Vector6d>>& trajectory, size_t i) {
+  bool was_inside = false;
+  for (const std::vector<Vector6d>& step : trajectory) {
+    const bool inside = step[i][0] < CliffClassifier::kEdge;
+    if (was_inside && !inside) return true;
+    was_inside = was_inside || inside;
+  }
+  return false;
+}
+
 // The gradient of the cliff classifier pushes grasps over its edge, where their product collapses;
 // with `constrain` a grasp inside never leaves, so the flow (following the whole gradient inside,
 // inside_gradient_scale 1) ends just inside the edge, and grasps that start outside are pulled in
@@ -197,12 +208,7 @@ TEST(GraspFlow, ConstrainKeepsGraspsInsideAFeasibleSet) {
   for (size_t i = 0; i < start.size(); ++i) {
     EXPECT_LT(kept.grasps[i][0], CliffClassifier::kEdge) << i;
     EXPECT_GT(kept.grasps[i][0], CliffClassifier::kEdge - 0.002) << i;
-    bool was_inside = false;
-    for (const std::vector<Vector6d>& step : kept.trajectory) {
-      const bool inside = step[i][0] < CliffClassifier::kEdge;
-      EXPECT_FALSE(was_inside && !inside) << "grasp " << i << " left the set";
-      was_inside = was_inside || inside;
-    }
+    EXPECT_FALSE(LeftTheSet(kept.trajectory, i)) << "grasp " << i;
   }
   // Without the constraint the same flow ends with grasps over the edge.
   options.constrain = false;
@@ -213,8 +219,9 @@ TEST(GraspFlow, ConstrainKeepsGraspsInsideAFeasibleSet) {
   EXPECT_EQ(free.halved_steps + free.dropped_steps, 0);
 }
 
-// With inside_gradient_scale 0 the cliff classifier only bounds the flow inside its set: grasps there follow the bump alone towards its mode at x = 0, grasps outside are pulled in by
-// the cliff's slope, and none leaves the set.
+// With inside_gradient_scale 0 the cliff classifier only bounds the flow inside its set: grasps
+// there follow the bump alone towards its mode at x = 0, grasps outside are pulled in by the
+// cliff's slope, and none leaves the set.
 TEST(GraspFlow, InsideItsSetAConstraintBoundsButDoesNotSteer) {
   LogisticField bump;
   bump.offset = 3.0;
@@ -234,12 +241,7 @@ TEST(GraspFlow, InsideItsSetAConstraintBoundsButDoesNotSteer) {
   const FlowResult result = RunGraspFlow({&a, &cliff}, start, options);
   for (size_t i = 0; i < start.size(); ++i) {
     EXPECT_NEAR(result.grasps[i][0], 0.0, 1e-3) << i;  // the bump's mode, not the cliff's edge
-    bool was_inside = false;
-    for (const std::vector<Vector6d>& step : result.trajectory) {
-      const bool inside = step[i][0] < CliffClassifier::kEdge;
-      EXPECT_FALSE(was_inside && !inside) << "grasp " << i << " left the set";
-      was_inside = was_inside || inside;
-    }
+    EXPECT_FALSE(LeftTheSet(result.trajectory, i)) << "grasp " << i;
   }
 }
 
