@@ -1,6 +1,8 @@
 #include "train/metrics.h"
 
 #include <algorithm>
+#include <cmath>
+#include <functional>
 #include <numeric>
 #include <stdexcept>
 
@@ -47,6 +49,47 @@ BinaryMetrics ComputeBinaryMetrics(const std::vector<double>& scores,
   const double p = double(m.positives), n = double(negatives);
   m.roc_auc = (positive_rank_sum - p * (p + 1) / 2) / (p * n);
   return m;
+}
+
+double TnrAtTpr(const std::vector<double>& positive_scores,
+                const std::vector<double>& negative_scores,
+                double tpr) {
+  if (positive_scores.empty() || negative_scores.empty()) return 0.0;
+  std::vector<double> sorted = positive_scores;
+  std::sort(sorted.begin(), sorted.end(), std::greater<double>());
+  const double wanted = std::clamp(tpr, 0.0, 1.0) * static_cast<double>(sorted.size());
+  const size_t accepted = std::max<size_t>(1, static_cast<size_t>(std::ceil(wanted - 1e-9)));
+  const double threshold = sorted[std::min(accepted, sorted.size()) - 1];
+  const auto rejected = std::count_if(
+      negative_scores.begin(), negative_scores.end(), [&](double s) { return s < threshold; });
+  return static_cast<double>(rejected) / static_cast<double>(negative_scores.size());
+}
+
+double MeanGroupAuc(const std::vector<double>& scores,
+                    const std::vector<int>& labels,
+                    const std::vector<int>& set,
+                    int set_count) {
+  if (scores.size() != labels.size() || scores.size() != set.size()) {
+    throw std::invalid_argument("MeanGroupAuc: scores, labels and sets differ in size");
+  }
+  std::vector<std::vector<double>> group_scores(static_cast<size_t>(set_count));
+  std::vector<std::vector<int>> group_labels(static_cast<size_t>(set_count));
+  for (size_t i = 0; i < scores.size(); ++i) {
+    if (set[i] < 0 || set[i] >= set_count) {
+      throw std::invalid_argument("MeanGroupAuc: a set index outside 0..set_count-1");
+    }
+    group_scores[static_cast<size_t>(set[i])].push_back(scores[i]);
+    group_labels[static_cast<size_t>(set[i])].push_back(labels[i]);
+  }
+  double sum = 0.0;
+  int groups = 0;
+  for (int k = 0; k < set_count; ++k) {
+    const BinaryMetrics m = ComputeBinaryMetrics(group_scores[k], group_labels[k]);
+    if (m.positives == 0 || m.positives == m.count) continue;
+    sum += m.roc_auc;
+    ++groups;
+  }
+  return groups ? sum / groups : 0.5;
 }
 
 }  // namespace gf

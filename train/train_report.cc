@@ -45,31 +45,38 @@ void WriteMetricsCsv(const std::string& path, const std::vector<EpochMetrics>& h
   std::string text =
       "epoch,lr,samples,loss,bce,rotation,translation,train_accuracy,heldout_count,"
       "heldout_positives,balanced_accuracy,tpr,tnr,hard_tnr,roc_auc,accuracy,train_seconds,samples_"
-      "per_s\n";
+      "per_s,hard_tnr_at_tpr80,hard_negatives,local_auc,local_sets,rank,pairs\n";
   char line[512];
   for (const EpochMetrics& m : history) {
-    std::snprintf(
-        line,
-        sizeof(line),
-        "%d,%.6g,%lld,%.6f,%.6f,%.6f,%.8f,%.4f,%lld,%lld,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.2f,%.1f\n",
-        m.epoch,
-        m.lr,
-        static_cast<long long>(m.samples),
-        m.loss,
-        m.bce,
-        m.rotation,
-        m.translation,
-        m.train_accuracy,
-        static_cast<long long>(m.heldout.count),
-        static_cast<long long>(m.heldout.positives),
-        m.heldout.balanced_accuracy,
-        m.heldout.tpr,
-        m.heldout.tnr,
-        m.heldout_hard_tnr,
-        m.heldout.roc_auc,
-        m.heldout.accuracy,
-        m.seconds,
-        m.samples_per_second);
+    std::snprintf(line,
+                  sizeof(line),
+                  "%d,%.6g,%lld,%.6f,%.6f,%.6f,%.8f,%.4f,%lld,%lld,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%."
+                  "2f,%.1f,%.4f,%lld,"
+                  "%.4f,%d,%.6f,%lld\n",
+                  m.epoch,
+                  m.lr,
+                  static_cast<long long>(m.samples),
+                  m.loss,
+                  m.bce,
+                  m.rotation,
+                  m.translation,
+                  m.train_accuracy,
+                  static_cast<long long>(m.heldout.count),
+                  static_cast<long long>(m.heldout.positives),
+                  m.heldout.balanced_accuracy,
+                  m.heldout.tpr,
+                  m.heldout.tnr,
+                  m.heldout_hard_tnr,
+                  m.heldout.roc_auc,
+                  m.heldout.accuracy,
+                  m.seconds,
+                  m.samples_per_second,
+                  m.heldout_hard_tnr_at_tpr,
+                  static_cast<long long>(m.heldout_hard_negatives),
+                  m.heldout_local_auc,
+                  m.heldout_local_sets,
+                  m.rank,
+                  static_cast<long long>(m.pairs));
     text += line;
   }
   WriteFileAtomically(path, text);
@@ -88,14 +95,18 @@ void WriteLearningCurve(const std::string& path, const std::vector<EpochMetrics>
   PlotSeries auc{"held-out roc auc", {}, {}, 0xff7f0e};
   PlotSeries train{"train accuracy", {}, {}, 0x2ca02c};
   PlotSeries bce{"train bce", {}, {}, 0xd62728};
+  PlotSeries hard{"hard-neg TNR at TPR 0.8", {}, {}, 0x9467bd};
+  PlotSeries local{"local-set AUC", {}, {}, 0x8c564b};
   for (const EpochMetrics& m : history) {
-    for (PlotSeries* s : {&ba, &auc, &train, &bce}) s->x.push_back(m.epoch);
+    for (PlotSeries* s : {&ba, &auc, &train, &bce, &hard, &local}) s->x.push_back(m.epoch);
+    hard.y.push_back(m.heldout_hard_tnr_at_tpr);
+    local.y.push_back(m.heldout_local_auc);
     ba.y.push_back(m.heldout.balanced_accuracy);
     auc.y.push_back(m.heldout.roc_auc);
     train.y.push_back(m.train_accuracy);
     bce.y.push_back(m.bce);
   }
-  plot.series = {ba, auc, train, bce};
+  plot.series = {ba, auc, train, bce, hard, local};
   WriteLinePlotPng(path, plot);
 }
 
@@ -116,6 +127,12 @@ std::string HistoryToJson(const std::vector<EpochMetrics>& history) {
                     {"tpr", m.heldout.tpr},
                     {"tnr", m.heldout.tnr},
                     {"hard_tnr", m.heldout_hard_tnr},
+                    {"hard_tnr_at_tpr80", m.heldout_hard_tnr_at_tpr},
+                    {"hard_negatives", m.heldout_hard_negatives},
+                    {"local_auc", m.heldout_local_auc},
+                    {"local_sets", m.heldout_local_sets},
+                    {"rank", m.rank},
+                    {"pairs", m.pairs},
                     {"roc_auc", m.heldout.roc_auc},
                     {"accuracy", m.heldout.accuracy},
                     {"seconds", m.seconds},
@@ -143,6 +160,13 @@ std::vector<EpochMetrics> HistoryFromJson(const std::string& json, const std::st
       m.heldout.tpr = r.at("tpr").get<double>();
       m.heldout.tnr = r.at("tnr").get<double>();
       m.heldout_hard_tnr = r.at("hard_tnr").get<double>();
+      // Added later: absent from older checkpoints.
+      m.heldout_hard_tnr_at_tpr = r.value("hard_tnr_at_tpr80", 0.0);
+      m.heldout_hard_negatives = r.value("hard_negatives", int64_t{0});
+      m.heldout_local_auc = r.value("local_auc", 0.5);
+      m.heldout_local_sets = r.value("local_sets", 0);
+      m.rank = r.value("rank", 0.0);
+      m.pairs = r.value("pairs", int64_t{0});
       m.heldout.roc_auc = r.at("roc_auc").get<double>();
       m.heldout.accuracy = r.at("accuracy").get<double>();
       m.seconds = r.at("seconds").get<double>();
@@ -176,6 +200,7 @@ std::string ResumeKey(const TrainOptions& options) {
   TrainOptions key = options;
   key.data.objects_dir = key.data.grasps_dir = key.data.observations_dir = "";
   key.data.mined_dir = key.data.mined_dir.empty() ? "" : "mined";
+  key.data.heldout_mined_dir = key.data.heldout_mined_dir.empty() ? "" : "mined";
   key.output_dir = "";
   key.threads = 0;
   key.device = "cpu";

@@ -143,9 +143,8 @@ void LogEpoch(const EpochMetrics& m, int epochs) {
   spdlog::info(
       "epoch {}/{}  lr {:.2e}  loss {:.4f} (bce {:.4f} rot {:.4f} trans {:.2e})  train acc {:.3f}  "
       "|  "
-      "held-out bal.acc {:.3f}  TPR {:.3f}  TNR {:.3f} (hard {:.3f})  AUC {:.3f}  ({} grasps)  "
-      "{:.0f} "
-      "samples/s",
+      "held-out bal.acc {:.3f}  TPR {:.3f}  TNR {:.3f} (hard {:.3f}; at TPR 0.8 {:.3f} of {})  AUC "
+      "{:.3f}  local AUC {:.3f} ({} sets)  ({} grasps)  {:.0f} samples/s",
       m.epoch,
       epochs,
       m.lr,
@@ -158,7 +157,11 @@ void LogEpoch(const EpochMetrics& m, int epochs) {
       m.heldout.tpr,
       m.heldout.tnr,
       m.heldout_hard_tnr,
+      m.heldout_hard_tnr_at_tpr,
+      static_cast<long long>(m.heldout_hard_negatives),
       m.heldout.roc_auc,
+      m.heldout_local_auc,
+      m.heldout_local_sets,
       static_cast<long long>(m.heldout.count),
       m.samples_per_second);
 }
@@ -186,12 +189,17 @@ struct HeldoutSet {
   SampleBatch samples;
   std::vector<int> labels;
   std::vector<uint8_t> hard;
+  // The local sets (PlanLocalSets): their samples, labels and set numbers.
+  SampleBatch local_samples;
+  std::vector<int> local_labels;
+  std::vector<int> local_set;
+  int local_set_count = 0;
 };
 
 // Sums over an epoch's training passes (losses weighted by each pass's samples).
 struct EpochSums {
-  double bce = 0, rot = 0, trans = 0, correct = 0;
-  int64_t samples = 0;
+  double bce = 0, rot = 0, trans = 0, correct = 0, rank = 0;
+  int64_t samples = 0, pairs = 0;
 };
 
 // The data checks: the train objects need positives and negatives, every object a cloud. Returns
@@ -274,15 +282,32 @@ HeldoutSet PrepareHeldout(const RunSettings& run,
   heldout.labels.assign(heldout.samples.label.begin(), heldout.samples.label.end());
   for (const SampleRef& r : heldout_plan)
     heldout.hard.push_back(data.objects[r.object].hard[r.grasp]);
+  const LocalSetPlan local = PlanLocalSets(data, eval_role, options.local_sets, options.seed);
+  BuildSamples(data,
+               local.refs.data(),
+               static_cast<int>(local.refs.size()),
+               heldout_options,
+               options.seed,
+               kHeldoutStream + 1,
+               0,
+               run.threads,
+               &heldout.local_samples);
+  heldout.local_labels.assign(heldout.local_samples.label.begin(),
+                              heldout.local_samples.label.end());
+  heldout.local_set = local.set;
+  heldout.local_set_count = local.set_count;
   summary->heldout_grasps = static_cast<int64_t>(heldout_plan.size());
   spdlog::info(
-      "train: {} objects, {} positives, {} negatives; held-out ({}): {} objects, {} grasps",
+      "train: {} objects, {} positives, {} negatives; held-out ({}): {} objects, {} grasps, {} "
+      "local sets ({} grasps)",
       summary->train_objects,
       static_cast<long long>(summary->train_positives),
       static_cast<long long>(summary->train_negatives),
       eval_role,
       summary->heldout_objects,
-      heldout_plan.size());
+      heldout_plan.size(),
+      local.set_count,
+      local.refs.size());
   return heldout;
 }
 
@@ -311,6 +336,21 @@ void TrainMicroBatch(const RunSettings& run,
   const NetworkOutput out = net->Forward(t.xyz, t.features, t.grouping, run.with_pose);
   const torch::Tensor bce = torch::binary_cross_entropy_with_logits(out.logit, t.label);
   torch::Tensor loss = options.bce_weight * bce;
+  // Ranking pairs inside this pass (a pair cut by a pass boundary trains as two single samples):
+  // log(1 + exp(l_negative − l_positive)), the logistic loss of ordering the pair.
+  std::vector<int64_t> first_of_pair;
+  for (size_t i = 0; i + 1 < count; ++i)
+    if (plan[first + i].pair_next) first_of_pair.push_back(static_cast<int64_t>(i++));
+  if (options.rank_weight > 0 && !first_of_pair.empty()) {
+    const torch::Tensor index = torch::tensor(first_of_pair, torch::kLong).to(run.device);
+    const torch::Tensor margin =
+        out.logit.index_select(0, index + 1) - out.logit.index_select(0, index);
+    const torch::Tensor rank = torch::softplus(margin);
+    // Scaled so that the term's weight is per pair of the pass, like BCE's per sample.
+    loss = loss + options.rank_weight * rank.sum() / static_cast<double>(count);
+    sums->rank += rank.sum().item<double>();
+    sums->pairs += static_cast<int64_t>(first_of_pair.size());
+  }
   torch::Tensor rot, trans;
   if (run.with_pose) {
     rot = SymmetricRotationLoss(out.rotation6, t.rotation).mean();
@@ -365,8 +405,10 @@ void TrainOnPlan(const RunSettings& run,
   m->bce = sums.bce / n;
   m->rotation = sums.rot / n;
   m->translation = sums.trans / n;
+  m->rank = sums.pairs ? sums.rank / sums.pairs : 0.0;
+  m->pairs = sums.pairs;
   m->loss = options.bce_weight * m->bce + options.rotation_weight * m->rotation +
-            options.translation_weight * m->translation;
+            options.translation_weight * m->translation + options.rank_weight * sums.rank / n;
   m->train_accuracy = sums.correct / n;
 }
 
@@ -386,6 +428,25 @@ void EvaluateHeldout(const RunSettings& run,
     hard_rejected += scores[i] < 0.5;
   }
   m->heldout_hard_tnr = hard ? double(hard_rejected) / hard : 0.0;
+
+  // At the reference TPR: the threshold from the held-out positives, the hard negatives of both
+  // sets (a local set's negatives are perturbations, hard by definition).
+  std::vector<double> positives, hard_negatives;
+  for (size_t i = 0; i < scores.size(); ++i) {
+    if (heldout.labels[i]) positives.push_back(scores[i]);
+    if (heldout.hard[i]) hard_negatives.push_back(scores[i]);
+  }
+  if (heldout.local_samples.batch > 0) {
+    const std::vector<double> local =
+        PredictHeldout(net, heldout.local_samples, eval_micro, run.threads, run.device);
+    for (size_t i = 0; i < local.size(); ++i)
+      if (!heldout.local_labels[i]) hard_negatives.push_back(local[i]);
+    m->heldout_local_auc =
+        MeanGroupAuc(local, heldout.local_labels, heldout.local_set, heldout.local_set_count);
+  }
+  m->heldout_local_sets = heldout.local_set_count;
+  m->heldout_hard_negatives = static_cast<int64_t>(hard_negatives.size());
+  m->heldout_hard_tnr_at_tpr = TnrAtTpr(positives, hard_negatives, kReferenceTpr);
 }
 
 // One epoch (0-based `epoch`): its learning rate lr·lr_decay^epoch, training on its plan, the
@@ -401,8 +462,12 @@ EpochMetrics RunEpoch(const RunSettings& run,
   m.lr = options.lr * std::pow(options.lr_decay, epoch);
   for (auto& group : optimizer.param_groups())
     static_cast<torch::optim::AdamOptions&>(group.options()).lr(m.lr);
-  const std::vector<SampleRef> plan =
-      PlanEpoch(run.data, options.hard_negative_share, options.epoch_samples, options.seed, epoch);
+  const std::vector<SampleRef> plan = PlanEpoch(run.data,
+                                                options.hard_negative_share,
+                                                options.epoch_samples,
+                                                options.seed,
+                                                epoch,
+                                                options.rank_weight > 0 ? options.pair_share : 0.0);
   TrainOnPlan(run, net, optimizer, plan, epoch, &m);
   RecalibrateBatchNorm(
       net, run.data, plan, run.sample_options, options, epoch, run.threads, run.device);
@@ -460,6 +525,9 @@ void TrainOptions::Check() const {
               "a share in [0, 1]");
   CheckOption(epoch_samples >= 0, "epoch_samples", "≥ 0 (0: 2 × train positives)");
   CheckOption(eval_grasps >= 0, "eval_grasps", "≥ 0 (0: all held-out grasps)");
+  CheckOption(local_sets >= 0, "local_sets", "≥ 0 (0: all held-out local sets)");
+  CheckOption(pair_share >= 0 && pair_share <= 1, "pair_share", "a share in [0, 1]");
+  CheckOption(rank_weight >= 0, "rank_weight", "≥ 0 (0: no ranking pairs)");
   CheckOption(jitter >= 0 && jitter < 0.05, "jitter", "a noise σ in [0, 0.05) m");
   CheckOption(bn_recalibration_samples >= 0, "bn_recalibration_samples", "≥ 0 (0: off)");
 }
@@ -486,8 +554,18 @@ void TrainOptions::Register(OptionRegistry* r) {
   r->Add("translation_weight", &translation_weight, "weight of the translation MSE (0: off)");
   r->Add(
       "hard_negative_share", &hard_negative_share, "share of an epoch's negatives that are hard");
+  r->Add("rank_weight",
+         &rank_weight,
+         "weight of the ranking loss on pairs of one local set (positive above negative; 0: off)");
+  r->Add(
+      "pair_share",
+      &pair_share,
+      "share of an epoch's samples that are ranking pairs of a local set (with rank_weight > 0)");
   r->Add("epoch_samples", &epoch_samples, "samples per epoch cap (0: 2 x train positives)");
   r->Add("eval_grasps", &eval_grasps, "held-out grasps evaluated per epoch (0: all)");
+  r->Add("local_sets",
+         &local_sets,
+         "held-out local sets (a grasp and its mined perturbations) evaluated per epoch (0: all)");
   r->Add("jitter", &jitter, "per-point Gaussian noise sigma during training, m");
   r->Add("bn_recalibration_samples",
          &bn_recalibration_samples,
@@ -558,8 +636,9 @@ TrainSummary RunTrain(const TrainOptions& options) {
     const EpochMetrics& last = summary.history.back();
     spdlog::info(
         "gf-train: {} after {} epochs: held-out ({}, {} grasps of {} objects) balanced accuracy "
-        "{:.3f}, TPR {:.3f}, TNR {:.3f} (hard negatives {:.3f}), ROC-AUC {:.3f}; {:.0f} samples/s; "
-        "{:.1f} s",
+        "{:.3f}, TPR {:.3f}, TNR {:.3f} (hard negatives {:.3f}; at TPR 0.8 {:.3f}), ROC-AUC "
+        "{:.3f}, "
+        "local AUC {:.3f}; {:.0f} samples/s; {:.1f} s",
         summary.model_path,
         last.epoch,
         options.data.eval_split,
@@ -569,7 +648,9 @@ TrainSummary RunTrain(const TrainOptions& options) {
         last.heldout.tpr,
         last.heldout.tnr,
         last.heldout_hard_tnr,
+        last.heldout_hard_tnr_at_tpr,
         last.heldout.roc_auc,
+        last.heldout_local_auc,
         last.samples_per_second,
         summary.seconds);
   }

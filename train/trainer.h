@@ -53,9 +53,18 @@ struct TrainOptions {
   double rotation_weight = 0.149;
   double translation_weight = 0.001;
   double hard_negative_share = 0.3;  // of the negatives of an epoch
-  int64_t epoch_samples = 0;         // cap per epoch (0: 2 × train positives)
-  int64_t eval_grasps = 4000;        // cap of the held-out set (balanced when capped)
-  double jitter = 0.001;             // m, σ of the per-point noise (training only)
+  // Ranking pairs: a share of an epoch's samples drawn as (positive, negative) pairs of one local
+  // set of the mined data (a grasp and its perturbations), with the same cloud and augmentation,
+  // and rank_weight · log(1 + exp(l₋ − l₊)) per pair added to the loss (0: no pairs). The
+  // neighbourhood of a grasp is where refinement moves; BCE alone learns near-vs-far.
+  double rank_weight = 0.0;
+  double pair_share = 0.3;
+  int64_t epoch_samples = 0;   // cap per epoch (0: 2 × train positives)
+  int64_t eval_grasps = 4000;  // cap of the held-out set (balanced when capped)
+  // Held-out local sets (a grasp and its mined perturbations, data.mined_dir for validation
+  // objects, data.heldout_mined_dir for test ones) evaluated per epoch (0: all of them).
+  int local_sets = 300;
+  double jitter = 0.001;  // m, σ of the per-point noise (training only)
   // After each epoch, batch-norm running statistics are re-estimated (cumulative average over this
   // many training samples, forward only) so that evaluation uses statistics of the final weights,
   // not a lagging average over the epoch (0: keep the running averages).
@@ -76,12 +85,23 @@ struct EpochMetrics {
   double bce = 0.0;
   double rotation = 0.0;
   double translation = 0.0;
+  double rank = 0.0;            // mean ranking loss per pair (0 without pairs)
+  int64_t pairs = 0;            // ranking pairs trained on
   double train_accuracy = 0.0;  // of the training-mode forward passes
   BinaryMetrics heldout;
   double heldout_hard_tnr = 0.0;  // TNR among the held-out hard negatives (0 when there are none)
-  double seconds = 0.0;           // training part of the epoch
+  // The same at the threshold where the held-out TPR is kReferenceTpr (0.8), over the held-out
+  // hard negatives and the local sets' negatives.
+  double heldout_hard_tnr_at_tpr = 0.0;
+  double heldout_local_auc = 0.5;      // mean ROC-AUC within the held-out local sets
+  int heldout_local_sets = 0;          // local sets evaluated
+  int64_t heldout_hard_negatives = 0;  // hard negatives behind heldout_hard_tnr_at_tpr
+  double seconds = 0.0;                // training part of the epoch
   double samples_per_second = 0.0;
 };
+
+// The TPR at which the held-out hard-negative TNR is reported (issue 16's target: TNR ≥ 0.7 there).
+constexpr double kReferenceTpr = 0.8;
 
 struct TrainSummary {
   std::vector<EpochMetrics> history;

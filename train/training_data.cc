@@ -18,6 +18,7 @@ namespace {
 
 constexpr uint64_t kEpochStream = 0x45504f4348ull;  // "EPOCH"
 constexpr uint64_t kEvalStream = 0x4556414cull;     // "EVAL"
+constexpr uint64_t kLocalStream = 0x4c4f43414cull;  // "LOCAL"
 
 bool IsHardNegative(const GraspSet& set, size_t i) {
   if (!set.reason.empty()) {
@@ -27,8 +28,26 @@ bool IsHardNegative(const GraspSet& set, size_t i) {
   return !set.source.empty() && static_cast<GraspSource>(set.source[i]) == GraspSource::kPerturbed;
 }
 
-void AddGrasps(const GraspSet& set, TrainingObject* object) {
+// Appends the grasps of `set` to `object`. A mined file (`mined`) that names each grasp's parent in
+// the object's grasp file (read first, so its indices are the object's; augment writes them) makes
+// local sets of parent and children; without parent_index its grasps join no set.
+void AddGrasps(const GraspSet& set, bool mined, const std::string& path, TrainingObject* object) {
+  const size_t parents = object->T_obj_grasp.size();
+  const bool with_sets = mined && !set.parent_index.empty();
+  if (with_sets) object->local_set.resize(parents, -1);
   for (size_t i = 0; i < set.size(); ++i) {
+    if (with_sets) {
+      const int64_t p = set.parent_index[i];
+      if (p < 0 || p >= static_cast<int64_t>(parents)) {
+        throw InputError(
+            path + ": field 'grasps/graspflow/parent_index': expected an index below " +
+            std::to_string(parents) + " (the grasp file's count), got " + std::to_string(p));
+      }
+      object->local_set[static_cast<size_t>(p)] = static_cast<int32_t>(p);
+      object->local_set.push_back(static_cast<int32_t>(p));
+    } else if (!object->local_set.empty()) {
+      object->local_set.push_back(-1);
+    }
     object->T_obj_grasp.push_back(set.T_obj_grasp[i]);
     const bool positive = set.object_in_gripper[i] == 1;
     object->label.push_back(positive ? 1 : 0);
@@ -75,6 +94,9 @@ void DataOptions::Register(OptionRegistry* r) {
   r->Add(
       "observations", &observations_dir, "folder of observation files <id>.h5 (rendered clouds)");
   r->Add("mined", &mined_dir, "optional folder of mined grasp files <id>.h5 (train objects only)");
+  r->Add("heldout_mined",
+         &heldout_mined_dir,
+         "optional folder of grasps mined on the test objects: held-out local-set metrics only");
   r->Add("eval_split",
          &eval_split,
          "held-out objects: test, or validation (train objects held out, for tuning)");
@@ -125,19 +147,29 @@ TrainingData LoadTrainingData(const DataOptions& options, std::vector<std::strin
                        ": field 'observations': expected at least one non-empty cloud");
     }
     for (const ObservedCloud& c : observations.clouds) object.clouds.push_back(c.points_obj);
-    AddGrasps(ReadGraspFile(grasp_path), &object);
-    if (object_role == "train" && !options.mined_dir.empty()) {
-      const std::string mined_path = options.mined_dir + "/" + r.id + ".h5";
-      if (FileExists(mined_path)) AddGrasps(ReadGraspFile(mined_path), &object);
+    AddGrasps(ReadGraspFile(grasp_path), false, grasp_path, &object);
+    // Train objects (validation ones too: they are train objects of the manifest) use the mined
+    // folder; test objects only the held-out one, for their metrics.
+    const std::string& mined_dir =
+        r.split == "train" ? options.mined_dir : options.heldout_mined_dir;
+    if (!mined_dir.empty()) {
+      const std::string mined_path = mined_dir + "/" + r.id + ".h5";
+      if (FileExists(mined_path)) AddGrasps(ReadGraspFile(mined_path), true, mined_path, &object);
     }
     data.objects.push_back(std::move(object));
   }
   return data;
 }
 
-std::vector<SampleRef> PlanEpoch(
-    const TrainingData& data, double hard_share, int64_t max_samples, uint64_t seed, int epoch) {
+std::vector<SampleRef> PlanEpoch(const TrainingData& data,
+                                 double hard_share,
+                                 int64_t max_samples,
+                                 uint64_t seed,
+                                 int epoch,
+                                 double pair_share) {
   std::vector<SampleRef> positives, hard, easy;
+  // Local sets of the train objects with both labels: their positive and negative members.
+  std::map<std::pair<int32_t, int32_t>, std::pair<std::vector<int32_t>, std::vector<int32_t>>> sets;
   for (size_t o = 0; o < data.objects.size(); ++o) {
     const TrainingObject& object = data.objects[o];
     if (object.role != "train") continue;
@@ -148,20 +180,57 @@ std::vector<SampleRef> PlanEpoch(
       } else {
         (object.hard[g] ? hard : easy).push_back(ref);
       }
+      if (pair_share > 0 && !object.local_set.empty() && object.local_set[g] >= 0) {
+        auto& members = sets[{ref.object, object.local_set[g]}];
+        (object.label[g] ? members.first : members.second).push_back(ref.grasp);
+      }
     }
   }
   Rng rng(seed, kEpochStream, static_cast<uint64_t>(epoch));
-  std::vector<SampleRef> plan = positives;
+  // Units of the plan: single samples, or a pair (two adjacent samples).
+  std::vector<std::pair<SampleRef, SampleRef>> units;
+  const SampleRef kSingle{-1, -1};
+  for (const SampleRef& p : positives) units.push_back({p, kSingle});
   const int64_t negatives = static_cast<int64_t>(positives.size());
   int64_t from_hard = hard.empty() ? 0 : std::llround(hard_share * negatives);
   if (easy.empty()) from_hard = hard.empty() ? 0 : negatives;
   for (int64_t i = 0; i < negatives; ++i) {
     const std::vector<SampleRef>& pool = i < from_hard ? hard : easy;
     if (pool.empty()) break;
-    plan.push_back(pool[static_cast<size_t>(rng.UniformInt(0, int64_t(pool.size()) - 1))]);
+    units.push_back(
+        {pool[static_cast<size_t>(rng.UniformInt(0, int64_t(pool.size()) - 1))], kSingle});
   }
-  Shuffle(&plan, rng);
+  std::vector<std::pair<int32_t, const std::pair<std::vector<int32_t>, std::vector<int32_t>>*>>
+      mixed;
+  for (const auto& [key, members] : sets)
+    if (!members.first.empty() && !members.second.empty()) mixed.push_back({key.first, &members});
+  if (!mixed.empty()) {
+    // Each pair replaces a single positive and a single negative.
+    const int64_t negative_units = static_cast<int64_t>(units.size()) - negatives;
+    const int64_t pairs = std::min<int64_t>(
+        std::llround(pair_share * static_cast<double>(units.size()) / 2.0), negative_units);
+    for (int64_t k = 0; k < pairs; ++k) {
+      const auto& [object, members] =
+          mixed[static_cast<size_t>(rng.UniformInt(0, int64_t(mixed.size()) - 1))];
+      const auto pick = [&](const std::vector<int32_t>& from) {
+        return from[static_cast<size_t>(rng.UniformInt(0, int64_t(from.size()) - 1))];
+      };
+      const int32_t positive = pick(members->first);
+      const int32_t negative = pick(members->second);
+      units[static_cast<size_t>(k)] = {SampleRef{object, positive, 1}, SampleRef{object, negative}};
+      units[static_cast<size_t>(negatives + k)] = units.back();
+      units.pop_back();
+    }
+  }
+  Shuffle(&units, rng);
+  std::vector<SampleRef> plan;
+  plan.reserve(units.size() * 2);
+  for (const auto& [first, second] : units) {
+    plan.push_back(first);
+    if (first.pair_next) plan.push_back(second);
+  }
   if (max_samples > 0 && static_cast<int64_t>(plan.size()) > max_samples) plan.resize(max_samples);
+  if (!plan.empty()) plan.back().pair_next = 0;
   return plan;
 }
 
@@ -173,8 +242,10 @@ std::vector<SampleRef> PlanEvaluation(const TrainingData& data,
   for (size_t o = 0; o < data.objects.size(); ++o) {
     const TrainingObject& object = data.objects[o];
     if (object.role != role) continue;
-    for (size_t g = 0; g < object.label.size(); ++g)
+    for (size_t g = 0; g < object.label.size(); ++g) {
+      if (object.IsMined(g)) continue;
       by_label[object.label[g]].push_back({static_cast<int32_t>(o), static_cast<int32_t>(g)});
+    }
   }
   std::vector<SampleRef> plan;
   const bool cap = max_grasps > 0 && int64_t(by_label[0].size() + by_label[1].size()) > max_grasps;
@@ -190,6 +261,44 @@ std::vector<SampleRef> PlanEvaluation(const TrainingData& data,
   std::sort(plan.begin(), plan.end(), [](const SampleRef& a, const SampleRef& b) {
     return a.object != b.object ? a.object < b.object : a.grasp < b.grasp;
   });
+  return plan;
+}
+
+LocalSetPlan PlanLocalSets(const TrainingData& data,
+                           const std::string& role,
+                           int max_sets,
+                           uint64_t seed) {
+  // Members of each set, keyed by (object, parent) in order.
+  std::map<std::pair<int32_t, int32_t>, std::vector<int32_t>> members;
+  for (size_t o = 0; o < data.objects.size(); ++o) {
+    const TrainingObject& object = data.objects[o];
+    if (object.role != role) continue;
+    for (size_t g = 0; g < object.local_set.size(); ++g) {
+      if (object.local_set[g] < 0) continue;
+      members[{static_cast<int32_t>(o), object.local_set[g]}].push_back(static_cast<int32_t>(g));
+    }
+  }
+  std::vector<std::pair<int32_t, const std::vector<int32_t>*>> sets;
+  for (const auto& [key, grasps] : members) {
+    const TrainingObject& object = data.objects[static_cast<size_t>(key.first)];
+    int positives = 0;
+    for (const int32_t g : grasps) positives += object.label[static_cast<size_t>(g)];
+    if (positives == 0 || positives == static_cast<int>(grasps.size())) continue;
+    sets.push_back({key.first, &grasps});
+  }
+  if (max_sets > 0 && static_cast<int>(sets.size()) > max_sets) {
+    Rng rng(seed, kLocalStream, 0);
+    Shuffle(&sets, rng);
+    sets.resize(static_cast<size_t>(max_sets));
+  }
+  LocalSetPlan plan;
+  for (const auto& [object, grasps] : sets) {
+    for (const int32_t g : *grasps) {
+      plan.refs.push_back({object, g});
+      plan.set.push_back(plan.set_count);
+    }
+    ++plan.set_count;
+  }
   return plan;
 }
 
@@ -286,7 +395,8 @@ void BuildSamples(const TrainingData& data,
   ParallelFor(static_cast<size_t>(count), threads, [&](size_t i, int) {
     const TrainingObject& object = data.objects[static_cast<size_t>(refs[i].object)];
     const size_t g = static_cast<size_t>(refs[i].grasp);
-    Rng rng(seed, stream, first_index + i);
+    const bool second_of_pair = i > 0 && refs[i - 1].pair_next;
+    Rng rng(seed, stream, first_index + i - (second_of_pair ? 1 : 0));
     const auto& source = object.clouds[static_cast<size_t>(
         rng.UniformInt(0, static_cast<int64_t>(object.clouds.size()) - 1))];
     std::vector<Eigen::Vector3f> cloud = ResampleCloud(source, options.cloud_points, rng);

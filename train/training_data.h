@@ -31,6 +31,12 @@ struct TrainingObject {
   std::vector<Eigen::Matrix4d> T_obj_grasp;
   std::vector<uint8_t> label;  // 1 = success
   std::vector<uint8_t> hard;   // 1 = hard negative (only for label 0)
+  // Local sets: a labelled grasp and the perturbations mined from it. Per grasp, the index of the
+  // set's parent grasp (the parent itself for the parent), −1 outside any set; empty: no sets.
+  std::vector<int32_t> local_set;
+  bool IsMined(size_t g) const {
+    return !local_set.empty() && local_set[g] >= 0 && local_set[g] != static_cast<int32_t>(g);
+  }
 };
 
 struct TrainingData {
@@ -44,6 +50,9 @@ struct DataOptions {
   std::string grasps_dir = "grasps";              // <id>.h5 from gf-datagen or ACRONYM
   std::string observations_dir = "observations";  // <id>.h5 from gf-datasets render
   std::string mined_dir;  // optional <id>.h5 of mined grasps (augment), used for train objects
+  // Optional <id>.h5 of grasps mined on the held-out objects: only for the held-out local-set
+  // metrics (hard-negative TNR at a fixed TPR, AUC within local sets); never trained on.
+  std::string heldout_mined_dir;
   std::string eval_split = "test";  // "test" or "validation"
   int validation_per_category = 1;
   void Check() const;
@@ -54,25 +63,48 @@ struct DataOptions {
 // skipped and named in `skipped` ("id: reason"); malformed files throw InputError naming the file.
 TrainingData LoadTrainingData(const DataOptions& options, std::vector<std::string>* skipped);
 
-// One sample: grasp `grasp` of object `object`.
+// One sample: grasp `grasp` of object `object`. `pair_next`: this sample (a positive) and the
+// next one (a negative of the same local set) form a ranking pair; they share their cloud, point
+// subset, augmentation and jitter (BuildSamples), so only the grasp differs.
 struct SampleRef {
   int32_t object = 0;
   int32_t grasp = 0;
+  uint8_t pair_next = 0;
 };
 
 // A balanced epoch over the train objects: every positive once, as many negatives (a share
 // `hard_share` of them drawn from the hard negatives, the rest from the easy ones; with
 // replacement), shuffled; truncated to `max_samples` when > 0. Keyed by (seed, epoch).
-std::vector<SampleRef> PlanEpoch(
-    const TrainingData& data, double hard_share, int64_t max_samples, uint64_t seed, int epoch);
+// `pair_share` of the samples (before truncation) are instead ranking pairs (SampleRef::pair_next)
+// drawn from the train objects' local sets with both labels: a positive and a negative of the same
+// set, adjacent, as many positives as negatives, so the balance holds.
+std::vector<SampleRef> PlanEpoch(const TrainingData& data,
+                                 double hard_share,
+                                 int64_t max_samples,
+                                 uint64_t seed,
+                                 int epoch,
+                                 double pair_share = 0.0);
 
-// The held-out set: all grasps of the evaluation objects, or — when there are more than
-// `max_grasps` (> 0) — up to max_grasps / 2 positives and as many negatives drawn without
+// The held-out set: all grasps of the evaluation objects except mined ones, or — when there are
+// more than `max_grasps` (> 0) — up to max_grasps / 2 positives and as many negatives drawn without
 // replacement, keyed by seed. Sorted by (object, grasp).
 std::vector<SampleRef> PlanEvaluation(const TrainingData& data,
                                       const std::string& role,
                                       int64_t max_grasps,
                                       uint64_t seed);
+
+// Held-out local sets: up to `max_sets` (> 0; 0: all) sets of the `role` objects that hold a
+// positive and a negative, drawn keyed by seed, every member of each. set[i] numbers the set of
+// refs[i] (0, 1, ...).
+struct LocalSetPlan {
+  std::vector<SampleRef> refs;
+  std::vector<int> set;
+  int set_count = 0;
+};
+LocalSetPlan PlanLocalSets(const TrainingData& data,
+                           const std::string& role,
+                           int max_sets,
+                           uint64_t seed);
 
 // How a sample becomes network input.
 struct SampleOptions {
@@ -95,7 +127,8 @@ struct SampleBatch {
 };
 
 // Sample i uses Rng(seed, stream, first_index + i): the observation, the point subset, the rigid
-// augmentation and the jitter, so a batch never depends on the threads or on earlier batches.
+// augmentation and the jitter, so a batch never depends on the threads or on earlier batches. The
+// second sample of a ranking pair uses its partner's key.
 void BuildSamples(const TrainingData& data,
                   const SampleRef* refs,
                   int count,

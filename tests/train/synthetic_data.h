@@ -64,6 +64,29 @@ inline TrainingObject SyntheticObject(const std::string& id,
   return o;
 }
 
+// Local sets as mined ones: every positive of every object gets `per_parent` children, its pose
+// moved by up to 4 cm in a random direction; a child is positive iff it moved less than 2 cm.
+inline void AddLocalSets(TrainingData* data, int per_parent, uint64_t seed) {
+  Rng rng(seed, 0x4c53);
+  for (TrainingObject& o : data->objects) {
+    const size_t parents = o.T_obj_grasp.size();
+    o.local_set.assign(parents, -1);
+    for (size_t p = 0; p < parents; ++p) {
+      if (!o.label[p]) continue;
+      o.local_set[p] = static_cast<int32_t>(p);
+      for (int k = 0; k < per_parent; ++k) {
+        const double distance = rng.Uniform(0.0, 0.04);
+        Eigen::Matrix4d T = o.T_obj_grasp[p];
+        T.topRightCorner<3, 1>() += rng.UnitVector() * distance;
+        o.T_obj_grasp.push_back(T);
+        o.label.push_back(distance < 0.02 ? 1 : 0);
+        o.hard.push_back(distance < 0.02 ? 0 : 1);
+        o.local_set.push_back(static_cast<int32_t>(p));
+      }
+    }
+  }
+}
+
 inline TrainingData SyntheticData(int train_objects,
                                   int test_objects,
                                   int grasps_per_label,

@@ -68,6 +68,29 @@ TEST(Train, LearnsASeparableProblem) {
   EXPECT_GE(correct, static_cast<int>(0.85 * p.size()));
 }
 
+// Local sets: ranking pairs train, and the held-out local-set metrics are reported.
+TEST(Train, RankingPairsAndLocalSetMetrics) {
+  TrainingData data = testing::SyntheticData(6, 2, 20, 64);
+  testing::AddLocalSets(&data, 4, 1);
+  TrainOptions options = TinyOptions(TempDir("rank"));
+  options.rank_weight = 1.0;
+  options.pair_share = 0.4;
+  const TrainSummary summary = Train(data, options, Panda());
+  const EpochMetrics& last = summary.history.back();
+  EXPECT_GT(last.pairs, 0);
+  EXPECT_GT(last.rank, 0.0);
+  EXPECT_GT(summary.history[0].rank, last.rank);
+  EXPECT_GT(last.heldout_local_sets, 10);
+  EXPECT_GT(last.heldout_hard_negatives, 10);
+  // The children of a positive moved by up to 4 cm, positive below 2 cm: a pad-centre distance
+  // the network sees, so both local metrics beat chance.
+  EXPECT_GT(last.heldout_local_auc, 0.6);
+  EXPECT_GT(last.heldout_hard_tnr_at_tpr, 0.3);
+  const std::string csv = ReadFileToString(options.output_dir + "/metrics.csv");
+  EXPECT_NE(csv.find("hard_tnr_at_tpr80,hard_negatives,local_auc,local_sets,rank,pairs"),
+            std::string::npos);
+}
+
 TEST(Train, ResumedRunEqualsUninterruptedRun) {
   const TrainingData data = testing::SyntheticData(3, 1, 24, 64);
   TrainOptions straight = TinyOptions(TempDir("straight"));

@@ -140,6 +140,107 @@ TEST(LoadTrainingData, AcronymStyleFilesAndMinedGrasps) {
   }
 }
 
+// A mined file with parent_index makes local sets: parent and children share the parent's index;
+// the held-out plan leaves the mined grasps out, the local-set plan takes whole mixed sets.
+TEST(LoadTrainingData, MinedParentsMakeLocalSets) {
+  const std::string root = WriteDataset("local");
+  GraspSet mined;
+  for (const std::string id : {"box0", "box2"}) {
+    const GraspSet parents = ReadGraspFile(root + "/grasps/" + id + ".h5");
+    mined = GraspSet();
+    // Parent 0 (positive) gets a positive and a negative child, parent 1 (negative) two negatives.
+    for (const auto& [parent, label] :
+         std::vector<std::pair<int, int>>{{0, 1}, {0, 0}, {1, 0}, {1, 0}}) {
+      mined.T_obj_grasp.push_back(parents.T_obj_grasp[parent]);
+      mined.object_in_gripper.push_back(label);
+      mined.parent_index.push_back(parent);
+      mined.source.push_back(static_cast<uint8_t>(GraspSource::kPerturbed));
+    }
+    WriteGraspFile(root + (id == "box0" ? "/mined/" : "/mined_heldout/") + id + ".h5", mined);
+  }
+  DataOptions options = Options(root);
+  options.mined_dir = root + "/mined";
+  options.heldout_mined_dir = root + "/mined_heldout";
+  const TrainingData data = LoadTrainingData(options, nullptr);
+  for (const TrainingObject& o : data.objects) {
+    if (o.id != "box0" && o.id != "box2") {
+      EXPECT_TRUE(o.local_set.empty()) << o.id;
+      continue;
+    }
+    ASSERT_EQ(o.label.size(), 14u) << o.id;
+    ASSERT_EQ(o.local_set.size(), 14u);
+    EXPECT_EQ(o.local_set[0], 0);
+    EXPECT_EQ(o.local_set[1], 1);
+    EXPECT_EQ(o.local_set[2], -1);
+    EXPECT_EQ(o.local_set[10], 0);
+    EXPECT_EQ(o.local_set[13], 1);
+    EXPECT_TRUE(o.IsMined(11));
+    EXPECT_FALSE(o.IsMined(0));
+  }
+  // Held-out (test): box2's mined grasps are not in the balanced plan.
+  for (const SampleRef& r : PlanEvaluation(data, "test", 0, 1))
+    EXPECT_FALSE(data.objects[r.object].IsMined(r.grasp));
+  EXPECT_EQ(PlanEvaluation(data, "test", 0, 1).size(), 20u);
+  // Local sets of the test objects: box2's parent 0 (positive, with a positive and a negative
+  // child) has both labels; parent 1 (a negative with two negative children) has not.
+  const LocalSetPlan local = PlanLocalSets(data, "test", 0, 1);
+  ASSERT_EQ(local.set_count, 1);
+  ASSERT_EQ(local.refs.size(), 3u);
+  for (const SampleRef& r : local.refs) {
+    EXPECT_EQ(data.objects[r.object].id, "box2");
+    EXPECT_EQ(data.objects[r.object].local_set[r.grasp], 0);
+  }
+  // A parent index outside the grasp file is named.
+  mined.parent_index[0] = 99;
+  WriteGraspFile(root + "/mined/box0.h5", mined);
+  try {
+    LoadTrainingData(options, nullptr);
+    ADD_FAILURE() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("parent_index"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("mined/box0.h5"), std::string::npos) << e.what();
+  }
+}
+
+// Ranking pairs: a positive then a negative of the same local set, adjacent, sharing their cloud;
+// the plan keeps its size and balance.
+TEST(PlanEpoch, RankingPairsComeFromOneLocalSet) {
+  TrainingData data = testing::SyntheticData(3, 0, 20, 32);
+  testing::AddLocalSets(&data, 6, 3);
+  const std::vector<SampleRef> single = PlanEpoch(data, 0.3, 0, 5, 0);
+  const std::vector<SampleRef> paired = PlanEpoch(data, 0.3, 0, 5, 0, 0.5);
+  ASSERT_EQ(paired.size(), single.size());
+  int pairs = 0, positives = 0;
+  for (size_t i = 0; i < paired.size(); ++i) {
+    const TrainingObject& o = data.objects[paired[i].object];
+    positives += o.label[paired[i].grasp];
+    if (!paired[i].pair_next) continue;
+    ASSERT_LT(i + 1, paired.size());
+    const SampleRef& next = paired[i + 1];
+    EXPECT_EQ(next.object, paired[i].object);
+    EXPECT_EQ(o.local_set[next.grasp], o.local_set[paired[i].grasp]);
+    EXPECT_EQ(o.label[paired[i].grasp], 1);
+    EXPECT_EQ(o.label[next.grasp], 0);
+    EXPECT_EQ(next.pair_next, 0);
+    ++pairs;
+  }
+  EXPECT_EQ(2 * positives, static_cast<int>(paired.size()));
+  EXPECT_NEAR(2.0 * pairs / paired.size(), 0.5, 0.01);
+  for (const SampleRef& r : single) EXPECT_EQ(r.pair_next, 0);
+  // The two grasps of a pair see the same cloud: identical object points.
+  SampleOptions sample_options;
+  sample_options.cloud_points = 16;
+  sample_options.augmentation.enabled = true;
+  sample_options.control_points = std::vector<Eigen::Vector3d>(2, Eigen::Vector3d(0, 0, 0.1));
+  size_t first = 0;
+  while (!paired[first].pair_next) ++first;
+  SampleBatch batch;
+  BuildSamples(data, paired.data() + first, 3, sample_options, 1, 2, first, 1, &batch);
+  const std::vector<float> a(batch.xyz.begin(), batch.xyz.begin() + 16 * 3);
+  const std::vector<float> b(batch.xyz.begin() + 18 * 3, batch.xyz.begin() + 34 * 3);
+  EXPECT_EQ(a, b);
+}
+
 TEST(PlanEpoch, BalancedWithTheHardShareAndKeyedByEpoch) {
   const TrainingData data = testing::SyntheticData(4, 1, 50, 32);
   const std::vector<SampleRef> plan = PlanEpoch(data, 0.5, 0, 9, 0);
