@@ -58,20 +58,32 @@ $(RUNS)/mined/.done: $(RUNS)/grasps/.done
 	  --seed 0 --split train --max_parents $(DEMO_MINE_PARENTS)
 	touch $@
 
+# The held-out objects mined the same way, fewer parents: never trained on, only the classifiers'
+# held-out local-set metrics (hard-negative TNR at TPR 0.8, AUC within a grasp's perturbations).
+DEMO_HELDOUT_PARENTS ?= 25
+$(RUNS)/mined_heldout/.done: $(RUNS)/grasps/.done
+	$(BIN)/gf-augment --objects $(RUNS)/objects --grasps $(RUNS)/grasps --output $(RUNS)/mined_heldout \
+	  --seed 0 --split test --max_parents $(DEMO_HELDOUT_PARENTS)
+	touch $@
+
 # The stability classifiers: robust (rigid augmentation, pose loss, mined data) and standard.
 # model.pt is rewritten every epoch, so a stamp marks a finished run; a rerun resumes.
 # One thread: libtorch's workers wait for each other on 2 shared cores (docs/train.md).
 DEMO_TRAIN_FLAGS ?= --threads 1
-$(RUNS)/models/robust/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done $(RUNS)/mined/.done
+$(RUNS)/models/robust/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done $(RUNS)/mined/.done \
+  $(RUNS)/mined_heldout/.done
 	$(BIN)/gf-train --config configs/train/robust.json --objects $(RUNS)/objects \
 	  --grasps $(RUNS)/grasps --observations $(RUNS)/observations --mined $(RUNS)/mined \
+	  --heldout_mined $(RUNS)/mined_heldout \
 	  --output $(RUNS)/models/robust --seed 0 $$(test -d $(RUNS)/models/robust/checkpoints && echo --resume) \
 	  $(DEMO_TRAIN_FLAGS)
 	touch $@
 
-$(RUNS)/models/standard/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done
+$(RUNS)/models/standard/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done \
+  $(RUNS)/mined_heldout/.done
 	$(BIN)/gf-train --config configs/train/standard.json --objects $(RUNS)/objects \
 	  --grasps $(RUNS)/grasps --observations $(RUNS)/observations \
+	  --heldout_mined $(RUNS)/mined_heldout \
 	  --output $(RUNS)/models/standard --seed 0 $$(test -d $(RUNS)/models/standard/checkpoints && echo --resume) \
 	  $(DEMO_TRAIN_FLAGS)
 	touch $@
@@ -105,7 +117,7 @@ $(RUNS)/report/report.md: $(EVAL_MODELS)
 objects: build $(RUNS)/objects/manifest.json
 grasps: objects $(RUNS)/grasps/.done
 observations: objects $(RUNS)/observations/.done
-mined: grasps $(RUNS)/mined/.done
+mined: grasps $(RUNS)/mined/.done $(RUNS)/mined_heldout/.done
 models: observations mined $(EVAL_MODELS)
 report: models $(RUNS)/report/report.md
 
@@ -116,7 +128,7 @@ demo: report
 # A larger run for the paper's comparisons on held-out objects (see README, "make study").
 # Run with -j2: the two classifiers then train side by side, one thread each.
 STUDY_VARS = RUNS=runs/study DEMO_STANDARD=1 DEMO_PER_CATEGORY=8 DEMO_ANTIPODAL=3000 DEMO_RANDOM=600 \
-  DEMO_MINE_PARENTS=200 DEMO_TRAIN_FLAGS="--threads 1 --epochs 8 --epoch_samples 24000" \
+  DEMO_MINE_PARENTS=200 DEMO_HELDOUT_PARENTS=50 DEMO_TRAIN_FLAGS="--threads 1 --epochs 8 --epoch_samples 24000" \
   DEMO_VAE_FLAGS="--threads 1 --epochs 30" \
   DEMO_EVAL_FLAGS="--grasps 6 --steps 30 --samplers vae+gpd+uniform,gpd+uniform --placements 2 --robot_top 10"
 study:

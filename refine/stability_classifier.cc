@@ -35,14 +35,6 @@ void StabilityOptions::Register(OptionRegistry* r) {
 
 #ifdef GF_HAVE_TRAIN
 
-namespace {
-
-double Logit(double p) {
-  const double clamped = std::clamp(p, 1e-16, 1.0 - 1e-16);
-  return std::log(clamped) - std::log1p(-clamped);
-}
-
-}  // namespace
 
 bool StabilityClassifierAvailable() { return true; }
 
@@ -82,10 +74,10 @@ void StabilityClassifier::Evaluate(const std::vector<Vector6d>& grasps,
   }
   const bool autograd = gradients != nullptr && !smoothed;
   std::vector<Matrix34d> dlogit_dT;
-  const std::vector<double> p =
-      evaluator_->Evaluate(cloud_obj_, poses, autograd ? &dlogit_dT : nullptr);
+  const std::vector<double> l =
+      evaluator_->EvaluateLogits(cloud_obj_, poses, autograd ? &dlogit_dT : nullptr);
   logits->resize(grasps.size());
-  for (size_t i = 0; i < grasps.size(); ++i) (*logits)[i] = Logit(p[stride * i]);
+  for (size_t i = 0; i < grasps.size(); ++i) (*logits)[i] = l[stride * i];
   if (gradients == nullptr) return;
   gradients->resize(grasps.size());
   for (size_t i = 0; i < grasps.size(); ++i) {
@@ -94,8 +86,8 @@ void StabilityClassifier::Evaluate(const std::vector<Vector6d>& grasps,
       continue;
     }
     for (int k = 0; k < 6; ++k) {
-      (*gradients)[i][k] = (Logit(p[stride * i + 1 + 2 * k]) - Logit(p[stride * i + 2 + 2 * k])) /
-                           (2.0 * options_.SmoothingStep(k));
+      (*gradients)[i][k] =
+          (l[stride * i + 1 + 2 * k] - l[stride * i + 2 + 2 * k]) / (2.0 * options_.SmoothingStep(k));
     }
   }
 }

@@ -53,7 +53,7 @@ class StabilityClassifier : public GraspClassifier {
                       const StabilityOptions& options = {});
   ~StabilityClassifier() override;
   const std::string& name() const override { return name_; }
-  // logit = log(p / (1 − p)) (clamped to ±36 where p rounds to 0 or 1); gradient as chosen by
+  // logit = log(p / (1 − p)), the network's own (never rebuilt from p); gradient as chosen by
   // the options (see the top of this file), with respect to (t, rpy).
   void Evaluate(const std::vector<Vector6d>& grasps,
                 std::vector<double>* logits,

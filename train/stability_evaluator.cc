@@ -77,6 +77,15 @@ std::vector<double> StabilityEvaluator::Evaluate(
     const std::vector<Eigen::Vector3f>& cloud_F,
     const std::vector<Eigen::Matrix4d>& T_F_grasp,
     std::vector<Eigen::Matrix<double, 3, 4>>* dlogit_dT) const {
+  std::vector<double> p = EvaluateLogits(cloud_F, T_F_grasp, dlogit_dT);
+  for (double& v : p) v = 1.0 / (1.0 + std::exp(-v));
+  return p;
+}
+
+std::vector<double> StabilityEvaluator::EvaluateLogits(
+    const std::vector<Eigen::Vector3f>& cloud_F,
+    const std::vector<Eigen::Matrix4d>& T_F_grasp,
+    std::vector<Eigen::Matrix<double, 3, 4>>* dlogit_dT) const {
   if (cloud_F.empty()) throw std::invalid_argument("StabilityEvaluator::Evaluate: empty cloud");
   for (const Eigen::Vector3f& p : cloud_F) {
     if (!p.allFinite()) {
@@ -96,7 +105,7 @@ std::vector<double> StabilityEvaluator::Evaluate(
   const int64_t controls = im.control_h.size(0);
   const int points = n + static_cast<int>(controls);
 
-  std::vector<double> probabilities(T_F_grasp.size());
+  std::vector<double> logits(T_F_grasp.size());
   if (dlogit_dT) dlogit_dT->assign(T_F_grasp.size(), Eigen::Matrix<double, 3, 4>::Zero());
   const bool grad = dlogit_dT != nullptr;
   // Gradients only when asked for, whatever the caller's autograd mode.
@@ -121,8 +130,8 @@ std::vector<double> StabilityEvaluator::Evaluate(
     const Grouping grouping =
         ComputeGrouping(values.data_ptr<float>(), b, points, im.network, torch::get_num_threads());
     const torch::Tensor logit = im.net->Forward(xyz, features, grouping, false, &im.folded).logit;
-    const torch::Tensor p = torch::sigmoid(logit.detach()).to(torch::kFloat64).contiguous();
-    for (int g = 0; g < b; ++g) probabilities[start + g] = p.data_ptr<double>()[g];
+    const torch::Tensor l = logit.detach().to(torch::kFloat64).contiguous();
+    for (int g = 0; g < b; ++g) logits[start + g] = l.data_ptr<double>()[g];
     if (grad) {
       logit.sum().backward();
       const torch::Tensor d = T34.grad().to(torch::kFloat64).contiguous();
@@ -132,7 +141,7 @@ std::vector<double> StabilityEvaluator::Evaluate(
           for (int c = 0; c < 4; ++c) (*dlogit_dT)[start + g](r, c) = dd[12 * g + 4 * r + c];
     }
   }
-  return probabilities;
+  return logits;
 }
 
 }  // namespace gf

@@ -46,6 +46,12 @@ class StabilityEvaluator {
   std::vector<double> Evaluate(const std::vector<Eigen::Vector3f>& cloud_F,
                                const std::vector<Eigen::Matrix4d>& T_F_grasp,
                                std::vector<Eigen::Matrix<double, 3, 4>>* dlogit_dT = nullptr) const;
+  // The same, returning the network's logit log(p / (1 − p)) itself: the flow works on logits, and
+  // one rebuilt from a float32 probability saturates (p rounds to 1 above a logit of ~16).
+  std::vector<double> EvaluateLogits(
+      const std::vector<Eigen::Vector3f>& cloud_F,
+      const std::vector<Eigen::Matrix4d>& T_F_grasp,
+      std::vector<Eigen::Matrix<double, 3, 4>>* dlogit_dT = nullptr) const;
 
   // Grasps per internal forward pass (default: sized from the network so activations stay in
   // L2/L3).

@@ -131,6 +131,13 @@ TEST(StabilityEvaluator, SaveLoadRoundTripGivesTheSameOutputs) {
   const std::vector<double> p = evaluator->Evaluate(fx.cloud, fx.grasps);
   ASSERT_EQ(p.size(), fx.grasps.size());
   for (size_t i = 0; i < p.size(); ++i) EXPECT_NEAR(p[i], expected[i].item<double>(), 1e-5) << i;
+  // The logits are the network's own, p their sigmoid.
+  const torch::Tensor expected_logits = fx.Run(nullptr);
+  const std::vector<double> l = evaluator->EvaluateLogits(fx.cloud, fx.grasps);
+  for (size_t i = 0; i < l.size(); ++i) {
+    EXPECT_NEAR(l[i], expected_logits[i].item<double>(), 1e-4) << i;
+    EXPECT_DOUBLE_EQ(p[i], 1.0 / (1.0 + std::exp(-l[i]))) << i;
+  }
   // Micro-batch size never changes a result; the folder form of the path loads too.
   const auto again = StabilityEvaluator::Load(path.substr(0, path.rfind('/')));
   again->set_micro_batch(1);
