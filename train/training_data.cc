@@ -187,40 +187,43 @@ std::vector<SampleRef> PlanEpoch(const TrainingData& data,
     }
   }
   Rng rng(seed, kEpochStream, static_cast<uint64_t>(epoch));
-  // Units of the plan: single samples, or a pair (two adjacent samples).
+  std::vector<std::pair<int32_t, const std::pair<std::vector<int32_t>, std::vector<int32_t>>*>>
+      mixed;
+  for (const auto& [key, members] : sets)
+    if (!members.first.empty() && !members.second.empty()) mixed.push_back({key.first, &members});
+  // Units of the plan: a ranking pair (two adjacent samples) or a single sample. A pair stands for
+  // a positive and a negative, so the epoch keeps 2 × positives samples, half of them positive; the
+  // single negatives left keep the hard share.
+  const int64_t count = static_cast<int64_t>(positives.size());
+  const int64_t pairs =
+      mixed.empty() ? 0 : std::min<int64_t>(std::llround(pair_share * count), count);
   std::vector<std::pair<SampleRef, SampleRef>> units;
   const SampleRef kSingle{-1, -1};
-  for (const SampleRef& p : positives) units.push_back({p, kSingle});
-  const int64_t negatives = static_cast<int64_t>(positives.size());
+  for (int64_t k = 0; k < pairs; ++k) {
+    const auto& [object, members] =
+        mixed[static_cast<size_t>(rng.UniformInt(0, int64_t(mixed.size()) - 1))];
+    const auto pick = [&](const std::vector<int32_t>& from) {
+      return from[static_cast<size_t>(rng.UniformInt(0, int64_t(from.size()) - 1))];
+    };
+    const int32_t positive = pick(members->first);
+    const int32_t negative = pick(members->second);
+    units.push_back({SampleRef{object, positive, 1}, SampleRef{object, negative}});
+  }
+  // Single positives: all of them without pairs; with pairs, a draw without repeats.
+  std::vector<SampleRef> single_positives = positives;
+  if (pairs > 0) {
+    Shuffle(&single_positives, rng);
+    single_positives.resize(static_cast<size_t>(count - pairs));
+  }
+  for (const SampleRef& p : single_positives) units.push_back({p, kSingle});
+  const int64_t negatives = count - pairs;
   int64_t from_hard = hard.empty() ? 0 : std::llround(hard_share * negatives);
   if (easy.empty()) from_hard = hard.empty() ? 0 : negatives;
   for (int64_t i = 0; i < negatives; ++i) {
     const std::vector<SampleRef>& pool = i < from_hard ? hard : easy;
     if (pool.empty()) break;
-    units.push_back(
-        {pool[static_cast<size_t>(rng.UniformInt(0, int64_t(pool.size()) - 1))], kSingle});
-  }
-  std::vector<std::pair<int32_t, const std::pair<std::vector<int32_t>, std::vector<int32_t>>*>>
-      mixed;
-  for (const auto& [key, members] : sets)
-    if (!members.first.empty() && !members.second.empty()) mixed.push_back({key.first, &members});
-  if (!mixed.empty()) {
-    // Each pair replaces a single positive and a single negative.
-    const int64_t negative_units = static_cast<int64_t>(units.size()) - negatives;
-    const int64_t pairs = std::min<int64_t>(
-        std::llround(pair_share * static_cast<double>(units.size()) / 2.0), negative_units);
-    for (int64_t k = 0; k < pairs; ++k) {
-      const auto& [object, members] =
-          mixed[static_cast<size_t>(rng.UniformInt(0, int64_t(mixed.size()) - 1))];
-      const auto pick = [&](const std::vector<int32_t>& from) {
-        return from[static_cast<size_t>(rng.UniformInt(0, int64_t(from.size()) - 1))];
-      };
-      const int32_t positive = pick(members->first);
-      const int32_t negative = pick(members->second);
-      units[static_cast<size_t>(k)] = {SampleRef{object, positive, 1}, SampleRef{object, negative}};
-      units[static_cast<size_t>(negatives + k)] = units.back();
-      units.pop_back();
-    }
+    units.push_back({pool[static_cast<size_t>(rng.UniformInt(0, int64_t(pool.size()) - 1))],
+                     kSingle});
   }
   Shuffle(&units, rng);
   std::vector<SampleRef> plan;

@@ -75,9 +75,10 @@ struct SampleRef {
 // A balanced epoch over the train objects: every positive once, as many negatives (a share
 // `hard_share` of them drawn from the hard negatives, the rest from the easy ones; with
 // replacement), shuffled; truncated to `max_samples` when > 0. Keyed by (seed, epoch).
-// `pair_share` of the samples (before truncation) are instead ranking pairs (SampleRef::pair_next)
-// drawn from the train objects' local sets with both labels: a positive and a negative of the same
-// set, adjacent, as many positives as negatives, so the balance holds.
+// With `pair_share` > 0, that share of the positives and as many negatives are instead drawn as
+// ranking pairs (SampleRef::pair_next) from the train objects' local sets with both labels: a
+// positive then a negative of the same set, adjacent (the size and balance hold; the single
+// negatives left keep `hard_share`).
 std::vector<SampleRef> PlanEpoch(const TrainingData& data,
                                  double hard_share,
                                  int64_t max_samples,

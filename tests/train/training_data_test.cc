@@ -210,10 +210,15 @@ TEST(PlanEpoch, RankingPairsComeFromOneLocalSet) {
   const std::vector<SampleRef> single = PlanEpoch(data, 0.3, 0, 5, 0);
   const std::vector<SampleRef> paired = PlanEpoch(data, 0.3, 0, 5, 0, 0.5);
   ASSERT_EQ(paired.size(), single.size());
-  int pairs = 0, positives = 0;
+  int pairs = 0, positives = 0, single_negatives = 0, single_hard = 0;
   for (size_t i = 0; i < paired.size(); ++i) {
     const TrainingObject& o = data.objects[paired[i].object];
     positives += o.label[paired[i].grasp];
+    const bool second = i > 0 && paired[i - 1].pair_next;
+    if (!paired[i].pair_next && !second && !o.label[paired[i].grasp]) {
+      ++single_negatives;
+      single_hard += o.hard[paired[i].grasp];
+    }
     if (!paired[i].pair_next) continue;
     ASSERT_LT(i + 1, paired.size());
     const SampleRef& next = paired[i + 1];
@@ -226,6 +231,9 @@ TEST(PlanEpoch, RankingPairsComeFromOneLocalSet) {
   }
   EXPECT_EQ(2 * positives, static_cast<int>(paired.size()));
   EXPECT_NEAR(2.0 * pairs / paired.size(), 0.5, 0.01);
+  // The single negatives left keep the hard share.
+  EXPECT_NEAR(single_negatives, pairs, 1);
+  EXPECT_EQ(single_hard, std::lround(0.3 * single_negatives));
   for (const SampleRef& r : single) EXPECT_EQ(r.pair_next, 0);
   // The two grasps of a pair see the same cloud: identical object points.
   SampleOptions sample_options;
