@@ -260,6 +260,8 @@ const char* ToString(GraspSource source) {
       return "perturbed";
     case GraspSource::kImported:
       return "imported";
+    case GraspSource::kOnPolicy:
+      return "on_policy";
   }
   return "unknown";
 }

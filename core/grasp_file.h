@@ -40,9 +40,10 @@ enum class GraspSource : uint8_t {
   kFarNegative = 2,  // deliberately far from the object (easy negative)
   kPerturbed = 3,    // a perturbation of another grasp (mining / augmentation)
   kImported = 4,     // read from another dataset (e.g. ACRONYM)
+  kOnPolicy = 5,     // a base sampler's or the flow's grasp, labelled by gf-evaluate's judge
 };
-constexpr int kNumGraspSources = 5;
-// "antipodal", "random", "far_negative", "perturbed", "imported"; "unknown" otherwise.
+constexpr int kNumGraspSources = 6;
+// "antipodal", "random", "far_negative", "perturbed", "imported", "on_policy"; "unknown" otherwise.
 const char* ToString(GraspSource source);
 
 // The object the grasps belong to: ACRONYM's object/ group. Physical values are those of the

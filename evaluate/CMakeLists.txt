@@ -7,6 +7,7 @@ gf_add_library(
   NAME gf_evaluate
   SRCS
     evaluate.cc
+    onpolicy_grasps.cc
     execution_judge.cc
     flow_trace.cc
     grasp_judge.cc

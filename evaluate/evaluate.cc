@@ -16,6 +16,7 @@
 #include "evaluate/flow_trace.h"
 #include "evaluate/grasp_judge.h"
 #include "evaluate/grasp_render.h"
+#include "evaluate/onpolicy_grasps.h"
 
 #include <spdlog/spdlog.h>
 
@@ -190,6 +191,7 @@ void EvaluateObject(const ObjectRecord& record,
   };
 
   std::vector<OutcomeRow> object_rows;
+  std::vector<Eigen::Matrix4d> object_poses;  // parallel to object_rows
   std::vector<TracedGrasp> object_traces;
   std::map<std::string, std::vector<Eigen::Matrix4d>> shown;  // the first sim setting's grasps
   if (has("sim")) {
@@ -215,6 +217,7 @@ void EvaluateObject(const ObjectRecord& record,
       for (const std::string& method : summary->methods) {
         std::vector<Eigen::Matrix4d> poses = RefineAndJudge(
             method, record, setting, part, &judge, &base_indices, &object_rows, &object_traces);
+        object_poses.insert(object_poses.end(), poses.begin(), poses.end());
         if (sampler == options.samplers.front()) shown[method] = std::move(poses);
         progress->Advance();
       }
@@ -241,11 +244,20 @@ void EvaluateObject(const ObjectRecord& record,
       judge.Place(setting.placement.scene);
       std::vector<int> base_indices;
       for (const std::string& method : summary->robot_methods) {
-        RefineAndJudge(
+        const std::vector<Eigen::Matrix4d> poses = RefineAndJudge(
             method, record, setting, part, &judge, &base_indices, &object_rows, &object_traces);
+        object_poses.insert(object_poses.end(), poses.begin(), poses.end());
         progress->Advance();
       }
     }
+  }
+  if (!options.training_output.empty() && !object_rows.empty()) {
+    WriteOnPolicyGrasps(options.training_output + "/" + id + ".h5",
+                        judge.Header(),
+                        object_rows,
+                        object_poses,
+                        options.training_round,
+                        OptionsToJson(options));
   }
   summary->rows.insert(summary->rows.end(), object_rows.begin(), object_rows.end());
   summary->traces.insert(summary->traces.end(), object_traces.begin(), object_traces.end());
@@ -346,6 +358,7 @@ void EvaluateOptions::Check() const {
   CheckOption(robot_steps >= 1, "robot_steps", "at least 1 flow step");
   CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
   CheckOption(render_grasps >= 0, "render_grasps", "a count >= 0 (0: no renders)");
+  CheckOption(training_round >= 0, "training_round", "a round number >= 0");
   placement.Check();
   judge.Check();
   sim.Check();
@@ -377,6 +390,11 @@ void EvaluateOptions::Register(OptionRegistry* r) {
   r->Add("robot_methods", &robot_methods, "robot: methods compared with Base");
   r->Add("threads", &threads, "worker threads (0: all cores)");
   r->Add("render_grasps", &render_grasps, "top grasps drawn per method in renders/<id>.png");
+  r->Add("training_output",
+         &training_output,
+         "write every judged grasp of an object as labelled training data <dir>/<id>.h5 (on-policy "
+         "grasps for gf-train --onpolicy; run it with --split train)");
+  r->Add("training_round", &training_round, "the data round stored with --training_output");
   r->Add("progress", &progress, "show a progress bar");
   placement.Register(r);
   judge.Register(r);

@@ -57,6 +57,10 @@ struct EvaluateOptions {
   std::vector<std::string> robot_methods = {"S", "S+E", "S+E+H"};
   int threads = 0;        // 0: all cores
   int render_grasps = 5;  // top grasps drawn per panel in renders/<id>.png (0: no renders)
+  // On-policy training data (evaluate/onpolicy_grasps.h): every judged grasp of an object, labelled
+  // by the judge, as <training_output>/<id>.h5 ("" : none); training_round is stored with them.
+  std::string training_output;
+  int training_round = 0;
   bool progress = true;
   PlacementOptions placement;  // the table area; resting poses (robot protocol)
   GraspJudgeOptions judge;     // the vote and the execution judge

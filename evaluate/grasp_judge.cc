@@ -71,6 +71,8 @@ GraspJudge::GraspJudge(const ObjectRecord& record,
   }
 }
 
+GraspSet GraspJudge::Header() const { return labeler_->Header(); }
+
 const TriangleMesh& GraspJudge::mesh() const { return labeler_->query().mesh(); }
 
 void GraspJudge::Place(const Scene& scene) {

@@ -80,6 +80,9 @@ class GraspJudge {
   bool has_avoid_part() const { return !part_triangles_.empty(); }
   const Scene& placed_scene() const { return placed_; }
   const TriangleMesh& mesh() const;
+  // The object and gripper part of the grasp files of this object (datagen's
+  // ObjectLabeler::Header).
+  GraspSet Header() const;
 
  private:
   // The hold fraction of every pose under `votes` jittered trials of vote `vote`.

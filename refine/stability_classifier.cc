@@ -35,7 +35,6 @@ void StabilityOptions::Register(OptionRegistry* r) {
 
 #ifdef GF_HAVE_TRAIN
 
-
 bool StabilityClassifierAvailable() { return true; }
 
 StabilityClassifier::StabilityClassifier(const std::string& model_path,
@@ -86,8 +85,8 @@ void StabilityClassifier::Evaluate(const std::vector<Vector6d>& grasps,
       continue;
     }
     for (int k = 0; k < 6; ++k) {
-      (*gradients)[i][k] =
-          (l[stride * i + 1 + 2 * k] - l[stride * i + 2 + 2 * k]) / (2.0 * options_.SmoothingStep(k));
+      (*gradients)[i][k] = (l[stride * i + 1 + 2 * k] - l[stride * i + 2 + 2 * k]) /
+                           (2.0 * options_.SmoothingStep(k));
     }
   }
 }

@@ -201,6 +201,7 @@ std::string ResumeKey(const TrainOptions& options) {
   key.data.objects_dir = key.data.grasps_dir = key.data.observations_dir = "";
   key.data.mined_dir = key.data.mined_dir.empty() ? "" : "mined";
   key.data.heldout_mined_dir = key.data.heldout_mined_dir.empty() ? "" : "mined";
+  key.data.onpolicy_dir = key.data.onpolicy_dir.empty() ? "" : "onpolicy";
   key.output_dir = "";
   key.threads = 0;
   key.device = "cpu";

@@ -462,12 +462,12 @@ EpochMetrics RunEpoch(const RunSettings& run,
   m.lr = options.lr * std::pow(options.lr_decay, epoch);
   for (auto& group : optimizer.param_groups())
     static_cast<torch::optim::AdamOptions&>(group.options()).lr(m.lr);
-  const std::vector<SampleRef> plan = PlanEpoch(run.data,
-                                                options.hard_negative_share,
-                                                options.epoch_samples,
-                                                options.seed,
-                                                epoch,
-                                                options.rank_weight > 0 ? options.pair_share : 0.0);
+  EpochMix mix;
+  mix.hard_share = options.hard_negative_share;
+  mix.pair_share = options.rank_weight > 0 ? options.pair_share : 0.0;
+  mix.onpolicy_share = options.onpolicy_share;
+  const std::vector<SampleRef> plan =
+      PlanEpoch(run.data, mix, options.epoch_samples, options.seed, epoch);
   TrainOnPlan(run, net, optimizer, plan, epoch, &m);
   RecalibrateBatchNorm(
       net, run.data, plan, run.sample_options, options, epoch, run.threads, run.device);
@@ -527,6 +527,7 @@ void TrainOptions::Check() const {
   CheckOption(eval_grasps >= 0, "eval_grasps", "≥ 0 (0: all held-out grasps)");
   CheckOption(local_sets >= 0, "local_sets", "≥ 0 (0: all held-out local sets)");
   CheckOption(pair_share >= 0 && pair_share <= 1, "pair_share", "a share in [0, 1]");
+  CheckOption(onpolicy_share >= 0 && onpolicy_share <= 1, "onpolicy_share", "a share in [0, 1]");
   CheckOption(rank_weight >= 0, "rank_weight", "≥ 0 (0: no ranking pairs)");
   CheckOption(jitter >= 0 && jitter < 0.05, "jitter", "a noise σ in [0, 0.05) m");
   CheckOption(bn_recalibration_samples >= 0, "bn_recalibration_samples", "≥ 0 (0: off)");
@@ -561,6 +562,9 @@ void TrainOptions::Register(OptionRegistry* r) {
       "pair_share",
       &pair_share,
       "share of an epoch's samples that are ranking pairs of a local set (with rank_weight > 0)");
+  r->Add("onpolicy_share",
+         &onpolicy_share,
+         "share of an epoch's single negatives drawn from the on-policy negatives (--onpolicy)");
   r->Add("epoch_samples", &epoch_samples, "samples per epoch cap (0: 2 x train positives)");
   r->Add("eval_grasps", &eval_grasps, "held-out grasps evaluated per epoch (0: all)");
   r->Add("local_sets",

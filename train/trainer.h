@@ -59,6 +59,9 @@ struct TrainOptions {
   // neighbourhood of a grasp is where refinement moves; BCE alone learns near-vs-far.
   double rank_weight = 0.0;
   double pair_share = 0.3;
+  // Share of an epoch's single negatives drawn from the on-policy negatives (data.onpolicy_dir:
+  // the samplers' and the flow's grasps the judge found unstable); 0: they join the hard ones.
+  double onpolicy_share = 0.2;
   int64_t epoch_samples = 0;   // cap per epoch (0: 2 × train positives)
   int64_t eval_grasps = 4000;  // cap of the held-out set (balanced when capped)
   // Held-out local sets (a grasp and its mined perturbations, data.mined_dir for validation

@@ -25,29 +25,48 @@ bool IsHardNegative(const GraspSet& set, size_t i) {
     const auto r = static_cast<GraspReason>(set.reason[i]);
     if (r == GraspReason::kLostWhileClosing || r == GraspReason::kLostWhileShaking) return true;
   }
-  return !set.source.empty() && static_cast<GraspSource>(set.source[i]) == GraspSource::kPerturbed;
+  if (set.source.empty()) return false;
+  const auto source = static_cast<GraspSource>(set.source[i]);
+  return source == GraspSource::kPerturbed || source == GraspSource::kOnPolicy;
 }
 
-// Appends the grasps of `set` to `object`. A mined file (`mined`) that names each grasp's parent in
-// the object's grasp file (read first, so its indices are the object's; augment writes them) makes
-// local sets of parent and children; without parent_index its grasps join no set.
-void AddGrasps(const GraspSet& set, bool mined, const std::string& path, TrainingObject* object) {
-  const size_t parents = object->T_obj_grasp.size();
-  const bool with_sets = mined && !set.parent_index.empty();
-  if (with_sets) object->local_set.resize(parents, -1);
+// Where a file's grasps come from, and what their parent_index refers to.
+enum class GraspOrigin {
+  kLabelled,  // the object's grasp file (read first)
+  kMined,     // parent_index: a grasp of the object's grasp file
+  kOnPolicy,  // parent_index: a grasp of the same file (its Base grasp)
+};
+
+// Appends the grasps of `set` to `object`. A mined or on-policy file that names each grasp's parent
+// makes local sets of parent and children; without parent_index its grasps join no set.
+void AddGrasps(const GraspSet& set,
+               GraspOrigin origin,
+               const std::string& path,
+               TrainingObject* object) {
+  const size_t before = object->T_obj_grasp.size();
+  const bool with_sets = origin != GraspOrigin::kLabelled && !set.parent_index.empty();
+  // Parents of a mined file are the grasp file's; of an on-policy file, its own grasps.
+  const size_t offset = origin == GraspOrigin::kOnPolicy ? before : 0;
+  const size_t parents = origin == GraspOrigin::kOnPolicy ? set.size() : before;
+  if (with_sets) object->local_set.resize(before, -1);
+  if (origin == GraspOrigin::kOnPolicy || !object->on_policy.empty())
+    object->on_policy.resize(before, 0);
   for (size_t i = 0; i < set.size(); ++i) {
     if (with_sets) {
       const int64_t p = set.parent_index[i];
       if (p < 0 || p >= static_cast<int64_t>(parents)) {
-        throw InputError(
-            path + ": field 'grasps/graspflow/parent_index': expected an index below " +
-            std::to_string(parents) + " (the grasp file's count), got " + std::to_string(p));
+        throw InputError(path +
+                         ": field 'grasps/graspflow/parent_index': expected an index below " +
+                         std::to_string(parents) + ", got " + std::to_string(p));
       }
-      object->local_set[static_cast<size_t>(p)] = static_cast<int32_t>(p);
-      object->local_set.push_back(static_cast<int32_t>(p));
+      const auto parent = static_cast<int32_t>(offset + static_cast<size_t>(p));
+      if (static_cast<size_t>(parent) < object->local_set.size())
+        object->local_set[static_cast<size_t>(parent)] = parent;
+      object->local_set.push_back(parent);
     } else if (!object->local_set.empty()) {
       object->local_set.push_back(-1);
     }
+    if (!object->on_policy.empty()) object->on_policy.push_back(origin == GraspOrigin::kOnPolicy);
     object->T_obj_grasp.push_back(set.T_obj_grasp[i]);
     const bool positive = set.object_in_gripper[i] == 1;
     object->label.push_back(positive ? 1 : 0);
@@ -94,6 +113,10 @@ void DataOptions::Register(OptionRegistry* r) {
   r->Add(
       "observations", &observations_dir, "folder of observation files <id>.h5 (rendered clouds)");
   r->Add("mined", &mined_dir, "optional folder of mined grasp files <id>.h5 (train objects only)");
+  r->Add("onpolicy",
+         &onpolicy_dir,
+         "optional folder of on-policy grasp files <id>.h5 (gf-evaluate --training_output), train "
+         "objects only");
   r->Add("heldout_mined",
          &heldout_mined_dir,
          "optional folder of grasps mined on the test objects: held-out local-set metrics only");
@@ -147,27 +170,29 @@ TrainingData LoadTrainingData(const DataOptions& options, std::vector<std::strin
                        ": field 'observations': expected at least one non-empty cloud");
     }
     for (const ObservedCloud& c : observations.clouds) object.clouds.push_back(c.points_obj);
-    AddGrasps(ReadGraspFile(grasp_path), false, grasp_path, &object);
+    AddGrasps(ReadGraspFile(grasp_path), GraspOrigin::kLabelled, grasp_path, &object);
     // Train objects (validation ones too: they are train objects of the manifest) use the mined
     // folder; test objects only the held-out one, for their metrics.
     const std::string& mined_dir =
         r.split == "train" ? options.mined_dir : options.heldout_mined_dir;
     if (!mined_dir.empty()) {
       const std::string mined_path = mined_dir + "/" + r.id + ".h5";
-      if (FileExists(mined_path)) AddGrasps(ReadGraspFile(mined_path), true, mined_path, &object);
+      if (FileExists(mined_path))
+        AddGrasps(ReadGraspFile(mined_path), GraspOrigin::kMined, mined_path, &object);
+    }
+    if (object_role == "train" && !options.onpolicy_dir.empty()) {
+      const std::string path = options.onpolicy_dir + "/" + r.id + ".h5";
+      if (FileExists(path)) AddGrasps(ReadGraspFile(path), GraspOrigin::kOnPolicy, path, &object);
     }
     data.objects.push_back(std::move(object));
   }
   return data;
 }
 
-std::vector<SampleRef> PlanEpoch(const TrainingData& data,
-                                 double hard_share,
-                                 int64_t max_samples,
-                                 uint64_t seed,
-                                 int epoch,
-                                 double pair_share) {
-  std::vector<SampleRef> positives, hard, easy;
+std::vector<SampleRef> PlanEpoch(
+    const TrainingData& data, const EpochMix& mix, int64_t max_samples, uint64_t seed, int epoch) {
+  const double pair_share = mix.pair_share;
+  std::vector<SampleRef> positives, hard, easy, on_policy;
   // Local sets of the train objects with both labels: their positive and negative members.
   std::map<std::pair<int32_t, int32_t>, std::pair<std::vector<int32_t>, std::vector<int32_t>>> sets;
   for (size_t o = 0; o < data.objects.size(); ++o) {
@@ -177,6 +202,8 @@ std::vector<SampleRef> PlanEpoch(const TrainingData& data,
       const SampleRef ref{static_cast<int32_t>(o), static_cast<int32_t>(g)};
       if (object.label[g]) {
         positives.push_back(ref);
+      } else if (mix.onpolicy_share > 0 && !object.on_policy.empty() && object.on_policy[g]) {
+        on_policy.push_back(ref);
       } else {
         (object.hard[g] ? hard : easy).push_back(ref);
       }
@@ -217,13 +244,18 @@ std::vector<SampleRef> PlanEpoch(const TrainingData& data,
   }
   for (const SampleRef& p : single_positives) units.push_back({p, kSingle});
   const int64_t negatives = count - pairs;
-  int64_t from_hard = hard.empty() ? 0 : std::llround(hard_share * negatives);
-  if (easy.empty()) from_hard = hard.empty() ? 0 : negatives;
+  const int64_t from_onpolicy =
+      on_policy.empty() ? 0 : std::llround(mix.onpolicy_share * negatives);
+  const int64_t rest = negatives - from_onpolicy;
+  int64_t from_hard = hard.empty() ? 0 : std::llround(mix.hard_share * rest);
+  if (easy.empty()) from_hard = hard.empty() ? 0 : rest;
   for (int64_t i = 0; i < negatives; ++i) {
-    const std::vector<SampleRef>& pool = i < from_hard ? hard : easy;
+    const std::vector<SampleRef>& pool = i < from_onpolicy               ? on_policy
+                                         : i < from_onpolicy + from_hard ? hard
+                                                                         : easy;
     if (pool.empty()) break;
-    units.push_back({pool[static_cast<size_t>(rng.UniformInt(0, int64_t(pool.size()) - 1))],
-                     kSingle});
+    units.push_back(
+        {pool[static_cast<size_t>(rng.UniformInt(0, int64_t(pool.size()) - 1))], kSingle});
   }
   Shuffle(&units, rng);
   std::vector<SampleRef> plan;

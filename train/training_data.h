@@ -34,6 +34,8 @@ struct TrainingObject {
   // Local sets: a labelled grasp and the perturbations mined from it. Per grasp, the index of the
   // set's parent grasp (the parent itself for the parent), −1 outside any set; empty: no sets.
   std::vector<int32_t> local_set;
+  // 1 = an on-policy grasp (gf-evaluate --training_output); empty: none.
+  std::vector<uint8_t> on_policy;
   bool IsMined(size_t g) const {
     return !local_set.empty() && local_set[g] >= 0 && local_set[g] != static_cast<int32_t>(g);
   }
@@ -53,6 +55,10 @@ struct DataOptions {
   // Optional <id>.h5 of grasps mined on the held-out objects: only for the held-out local-set
   // metrics (hard-negative TNR at a fixed TPR, AUC within local sets); never trained on.
   std::string heldout_mined_dir;
+  // Optional <id>.h5 of on-policy grasps (gf-evaluate --training_output on train objects): the
+  // samplers' and the flow's own grasps, labelled by the judge; read for train objects only (not
+  // for validation ones).
+  std::string onpolicy_dir;
   std::string eval_split = "test";  // "test" or "validation"
   int validation_per_category = 1;
   void Check() const;
@@ -72,19 +78,21 @@ struct SampleRef {
   uint8_t pair_next = 0;
 };
 
-// A balanced epoch over the train objects: every positive once, as many negatives (a share
-// `hard_share` of them drawn from the hard negatives, the rest from the easy ones; with
-// replacement), shuffled; truncated to `max_samples` when > 0. Keyed by (seed, epoch).
-// With `pair_share` > 0, that share of the positives and as many negatives are instead drawn as
-// ranking pairs (SampleRef::pair_next) from the train objects' local sets with both labels: a
-// positive then a negative of the same set, adjacent (the size and balance hold; the single
-// negatives left keep `hard_share`).
-std::vector<SampleRef> PlanEpoch(const TrainingData& data,
-                                 double hard_share,
-                                 int64_t max_samples,
-                                 uint64_t seed,
-                                 int epoch,
-                                 double pair_share = 0.0);
+// What an epoch is made of.
+struct EpochMix {
+  double hard_share = 0.3;      // of the single negatives, drawn from the hard ones (the rest easy)
+  double pair_share = 0.0;      // of the positives (and as many negatives) drawn as ranking pairs
+  double onpolicy_share = 0.0;  // of the single negatives, drawn from the on-policy negatives
+};
+
+// A balanced epoch over the train objects: every positive once, as many negatives (shares of them
+// from the on-policy and the hard negatives, the rest from the easy ones; with replacement),
+// shuffled; truncated to `max_samples` when > 0. Keyed by (seed, epoch). With pair_share > 0, that
+// share of the positives and as many negatives are instead drawn as ranking pairs
+// (SampleRef::pair_next) from the train objects' local sets with both labels: a positive then a
+// negative of the same set, adjacent; the size and balance hold.
+std::vector<SampleRef> PlanEpoch(
+    const TrainingData& data, const EpochMix& mix, int64_t max_samples, uint64_t seed, int epoch);
 
 // The held-out set: all grasps of the evaluation objects except mined ones, or — when there are
 // more than `max_grasps` (> 0) — up to max_grasps / 2 positives and as many negatives drawn without

@@ -475,6 +475,7 @@ TEST(GraspFileSet, EnumNamesMatchTheFormatDocs) {
   EXPECT_STREQ(ToString(GraspSource::kFarNegative), "far_negative");
   EXPECT_STREQ(ToString(GraspSource::kPerturbed), "perturbed");
   EXPECT_STREQ(ToString(GraspSource::kImported), "imported");
+  EXPECT_STREQ(ToString(GraspSource::kOnPolicy), "on_policy");
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 #include "evaluate/evaluate.h"
 
 #include "core/file_utils.h"
+#include "core/grasp_file.h"
 #include "core/gripper.h"
 #include "datasets/object_set.h"
 #include "datasets/render_observations.h"
@@ -76,7 +77,9 @@ EvaluateOptions SmallEvaluation(const std::string& out) {
 }
 
 TEST(RunEvaluate, BothProtocolsRefineTheSameBaseGraspsAndJudgeEveryOne) {
-  const EvaluateOptions options = SmallEvaluation("report");
+  EvaluateOptions options = SmallEvaluation("report");
+  options.training_output = options.output_dir + "/onpolicy";
+  options.training_round = 2;
   const EvaluateSummary summary = RunEvaluate(options);
   ASSERT_TRUE(summary.objects.failed.empty()) << summary.objects.failed[0].second;
   EXPECT_EQ(summary.methods,
@@ -108,6 +111,26 @@ TEST(RunEvaluate, BothProtocolsRefineTheSameBaseGraspsAndJudgeEveryOne) {
     EXPECT_TRUE(FileExists(out + "/refined/sim/gpd_uniform/p0/S+E/" + id + ".h5"));
     EXPECT_TRUE(FileExists(out + "/refined/robot/gpd_uniform/p0/S+E/" + id + ".h5"));
     EXPECT_TRUE(FileExists(out + "/renders/" + id + ".png"));
+  }
+
+  // On-policy training data: every judged grasp of an object, labelled by the vote, its parent the
+  // Base grasp it was refined from.
+  for (const char* id : {"box_000", "hammer_000"}) {
+    std::vector<const OutcomeRow*> rows;
+    for (const OutcomeRow& row : summary.rows)
+      if (row.object_id == id) rows.push_back(&row);
+    const GraspSet set = ReadGraspFile(options.training_output + "/" + id + ".h5");
+    ASSERT_EQ(set.size(), rows.size()) << id;
+    ASSERT_EQ(set.parent_index.size(), rows.size());
+    for (size_t i = 0; i < rows.size(); ++i) {
+      EXPECT_EQ(set.object_in_gripper[i], rows[i]->stable ? 1 : 0) << i;
+      EXPECT_EQ(set.source[i], static_cast<uint8_t>(GraspSource::kOnPolicy));
+      const OutcomeRow& parent = *rows[static_cast<size_t>(set.parent_index[i])];
+      EXPECT_EQ(parent.method, "Base") << i;
+      EXPECT_EQ(parent.protocol, rows[i]->protocol);
+      EXPECT_EQ(parent.initial_index, rows[i]->initial_index);
+    }
+    EXPECT_GT(set.object.mass, 0.0);
   }
 
   // The same options give the same judged grasps.

@@ -202,13 +202,61 @@ TEST(LoadTrainingData, MinedParentsMakeLocalSets) {
   }
 }
 
+// On-policy files (gf-evaluate --training_output): parents are the file's own grasps; read for
+// train objects only; their negatives form the on-policy pool of an epoch.
+TEST(LoadTrainingData, OnPolicyGraspsMakeTheirOwnLocalSets) {
+  const std::string root = WriteDataset("onpolicy");
+  GraspSet on_policy;
+  const GraspSet grasps = ReadGraspFile(root + "/grasps/box0.h5");
+  // A Base grasp (stable) and two refinements of it (one lost), then a lone unstable Base grasp.
+  for (const auto& [parent, label] :
+       std::vector<std::pair<int, int>>{{0, 1}, {0, 1}, {0, 0}, {3, 0}}) {
+    on_policy.T_obj_grasp.push_back(grasps.T_obj_grasp[0]);
+    on_policy.object_in_gripper.push_back(label);
+    on_policy.parent_index.push_back(parent);
+    on_policy.source.push_back(static_cast<uint8_t>(GraspSource::kOnPolicy));
+  }
+  WriteGraspFile(root + "/onpolicy/box0.h5", on_policy);
+  WriteGraspFile(root + "/onpolicy/box2.h5", on_policy);  // a test object: never read
+  DataOptions options = Options(root);
+  options.onpolicy_dir = root + "/onpolicy";
+  const TrainingData data = LoadTrainingData(options, nullptr);
+  for (const TrainingObject& o : data.objects) {
+    if (o.id != "box0") {
+      EXPECT_EQ(o.label.size(), 10u) << o.id;
+      continue;
+    }
+    ASSERT_EQ(o.label.size(), 14u);
+    ASSERT_EQ(o.local_set.size(), 14u);
+    ASSERT_EQ(o.on_policy.size(), 14u);
+    EXPECT_EQ(o.local_set[9], -1);
+    EXPECT_EQ(o.local_set[10], 10);
+    EXPECT_EQ(o.local_set[12], 10);
+    EXPECT_EQ(o.local_set[13], 13);
+    EXPECT_EQ(o.on_policy[9], 0);
+    EXPECT_EQ(o.on_policy[12], 1);
+    EXPECT_EQ(o.hard[12], 1);  // the flow's own failures are hard negatives
+  }
+  // With an on-policy share, single negatives come from box0's two on-policy negatives.
+  EpochMix mix;
+  mix.onpolicy_share = 0.5;
+  int from_onpolicy = 0, negatives = 0;
+  for (const SampleRef& r : PlanEpoch(data, mix, 0, 3, 0)) {
+    const TrainingObject& o = data.objects[r.object];
+    if (o.label[r.grasp]) continue;
+    ++negatives;
+    from_onpolicy += !o.on_policy.empty() && o.on_policy[r.grasp];
+  }
+  EXPECT_EQ(from_onpolicy, std::lround(0.5 * negatives));
+}
+
 // Ranking pairs: a positive then a negative of the same local set, adjacent, sharing their cloud;
 // the plan keeps its size and balance.
 TEST(PlanEpoch, RankingPairsComeFromOneLocalSet) {
   TrainingData data = testing::SyntheticData(3, 0, 20, 32);
   testing::AddLocalSets(&data, 6, 3);
-  const std::vector<SampleRef> single = PlanEpoch(data, 0.3, 0, 5, 0);
-  const std::vector<SampleRef> paired = PlanEpoch(data, 0.3, 0, 5, 0, 0.5);
+  const std::vector<SampleRef> single = PlanEpoch(data, {0.3}, 0, 5, 0);
+  const std::vector<SampleRef> paired = PlanEpoch(data, {0.3, 0.5}, 0, 5, 0);
   ASSERT_EQ(paired.size(), single.size());
   int pairs = 0, positives = 0, single_negatives = 0, single_hard = 0;
   for (size_t i = 0; i < paired.size(); ++i) {
@@ -251,7 +299,7 @@ TEST(PlanEpoch, RankingPairsComeFromOneLocalSet) {
 
 TEST(PlanEpoch, BalancedWithTheHardShareAndKeyedByEpoch) {
   const TrainingData data = testing::SyntheticData(4, 1, 50, 32);
-  const std::vector<SampleRef> plan = PlanEpoch(data, 0.5, 0, 9, 0);
+  const std::vector<SampleRef> plan = PlanEpoch(data, {0.5}, 0, 9, 0);
   ASSERT_EQ(plan.size(), 400u);
   int positives = 0, hard = 0;
   for (const SampleRef& r : plan) {
@@ -267,9 +315,9 @@ TEST(PlanEpoch, BalancedWithTheHardShareAndKeyedByEpoch) {
              return x.object == y.object && x.grasp == y.grasp;
            });
   };
-  EXPECT_TRUE(same(plan, PlanEpoch(data, 0.5, 0, 9, 0)));
-  EXPECT_FALSE(same(plan, PlanEpoch(data, 0.5, 0, 9, 1)));
-  EXPECT_EQ(PlanEpoch(data, 0.5, 100, 9, 0).size(), 100u);
+  EXPECT_TRUE(same(plan, PlanEpoch(data, {0.5}, 0, 9, 0)));
+  EXPECT_FALSE(same(plan, PlanEpoch(data, {0.5}, 0, 9, 1)));
+  EXPECT_EQ(PlanEpoch(data, {0.5}, 100, 9, 0).size(), 100u);
 }
 
 TEST(BuildSamples, CentredInputsAndDeterministic) {
