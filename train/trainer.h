@@ -52,13 +52,13 @@ struct TrainOptions {
   double bce_weight = 0.85;
   double rotation_weight = 0.149;
   double translation_weight = 0.001;
-  double hard_negative_share = 0.3;  // of the negatives of an epoch
+  double hard_negative_share = 0.0;  // of the single negatives of an epoch (pairs hold hard ones)
   // Ranking pairs: a share of an epoch's samples drawn as (positive, negative) pairs of one local
   // set of the mined data (a grasp and its perturbations), with the same cloud and augmentation,
   // and rank_weight · log(1 + exp(l₋ − l₊)) per pair added to the loss (0: no pairs). The
   // neighbourhood of a grasp is where refinement moves; BCE alone learns near-vs-far.
-  double rank_weight = 0.0;
-  double pair_share = 0.3;
+  double rank_weight = 1.0;
+  double pair_share = 0.8;
   // Share of an epoch's single negatives drawn from the on-policy negatives (data.onpolicy_dir:
   // the samplers' and the flow's grasps the judge found unstable); 0: they join the hard ones.
   double onpolicy_share = 0.2;
