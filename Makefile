@@ -17,7 +17,8 @@ help:
 deps:
 	bash scripts/install-deps.sh
 
-$(BUILD)/CMakeCache.txt:
+# Order-only on deps: under make -j the configure must wait for the packages.
+$(BUILD)/CMakeCache.txt: | deps
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
 
 configure: deps $(BUILD)/CMakeCache.txt
