@@ -35,8 +35,13 @@ DEMO_ANTIPODAL ?= 2000
 DEMO_RANDOM ?= 500
 DEMO_FAR ?= 50
 
+# DEMO_COMPOSITES > 0 adds that many random composite objects (unions of primitives, not a paper
+# category; docs/procedural_objects.md) to the set, split train/test like the others.
+DEMO_COMPOSITES ?= 0
 $(RUNS)/objects/manifest.json: | build
 	$(BIN)/gf-datasets generate --output $(RUNS)/objects --per_category $(DEMO_PER_CATEGORY) --seed 0
+	$(if $(filter-out 0,$(DEMO_COMPOSITES)),$(BIN)/gf-datasets generate --output $(RUNS)/objects \
+	  --categories composite --per_category $(DEMO_COMPOSITES) --seed 0)
 
 # Resumable: an interrupted run continues where it stopped when make is run again.
 $(RUNS)/grasps/.done: $(RUNS)/objects/manifest.json

@@ -9,6 +9,7 @@ gf_add_library(
     observation_renderer.cc
     object_writer.cc
     procedural.cc
+    procedural_composite.cc
     procedural_flat.cc
     procedural_upright.cc
     render_observations.cc

@@ -45,7 +45,10 @@ void GenerateObjectsOptions::Check() const {
 
 void GenerateObjectsOptions::Register(OptionRegistry* r) {
   r->Add("output", &output_dir, "folder of the object set (manifest.json, meshes/)");
-  r->Add("categories", &categories, "comma-separated categories (empty: all 10)");
+  r->Add(
+      "categories",
+      &categories,
+      "comma-separated categories (empty: the paper's 10; composite: random unions of primitives)");
   r->Add("per_category", &objects_per_category, "objects generated per category");
   r->Add("seed", &seed, "seed of the shapes: the same seed gives byte-identical files");
   r->Add("angular_segments", &angular_segments, "segments around round shapes");
@@ -57,7 +60,7 @@ ObjectSetSummary RunGenerateObjects(const GenerateObjectsOptions& options) {
   options.Check();
   std::vector<ObjectCategory> categories;
   for (const std::string& c : options.categories) categories.push_back(ParseObjectCategory(c));
-  if (categories.empty()) categories = AllObjectCategories();
+  if (categories.empty()) categories = PaperObjectCategories();
 
   struct Item {
     ObjectCategory category;

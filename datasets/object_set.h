@@ -31,8 +31,8 @@ struct ObjectDefaults {
 
 struct GenerateObjectsOptions {
   std::string output_dir = "objects";
-  // Category names (all 10 when empty): mug, hammer, bottle, box, cylinder, scissors, spatula,
-  // fork, pan, bowl.
+  // Category names (the paper's 10 when empty): mug, hammer, bottle, box, cylinder, scissors,
+  // spatula, fork, pan, bowl; and composite (random unions of primitives, not in the default).
   std::vector<std::string> categories;
   int objects_per_category = 3;
   uint64_t seed = 0;          // keys every object's shape: (seed, category, index)

@@ -30,8 +30,17 @@ std::string OptionsProblem(const ProceduralObjectOptions& options) {
 }  // namespace
 
 const std::vector<std::string>& ObjectCategoryNames() {
-  static const std::vector<std::string> names = {
-      "mug", "hammer", "bottle", "box", "cylinder", "scissors", "spatula", "fork", "pan", "bowl"};
+  static const std::vector<std::string> names = {"mug",
+                                                 "hammer",
+                                                 "bottle",
+                                                 "box",
+                                                 "cylinder",
+                                                 "scissors",
+                                                 "spatula",
+                                                 "fork",
+                                                 "pan",
+                                                 "bowl",
+                                                 "composite"};
   return names;
 }
 
@@ -45,7 +54,14 @@ const std::vector<ObjectCategory>& AllObjectCategories() {
                                                          ObjectCategory::kSpatula,
                                                          ObjectCategory::kFork,
                                                          ObjectCategory::kPan,
-                                                         ObjectCategory::kBowl};
+                                                         ObjectCategory::kBowl,
+                                                         ObjectCategory::kComposite};
+  return categories;
+}
+
+const std::vector<ObjectCategory>& PaperObjectCategories() {
+  static const std::vector<ObjectCategory> categories(AllObjectCategories().begin(),
+                                                      AllObjectCategories().begin() + 10);
   return categories;
 }
 
@@ -78,7 +94,8 @@ const std::vector<std::string>& CategoryPartNames(ObjectCategory category) {
                                                               {"blade", "handle"},    // spatula
                                                               {"tines", "handle"},    // fork
                                                               {"body", "handle"},     // pan
-                                                              {"body"}};              // bowl
+                                                              {"body"},               // bowl
+                                                              {"body"}};              // composite
   return parts.at(static_cast<size_t>(category));
 }
 
@@ -129,6 +146,9 @@ ProceduralObject GenerateProceduralObject(ObjectCategory category,
       break;
     case ObjectCategory::kBowl:
       object.mesh = pi::BuildBowl(options, &draw);
+      break;
+    case ObjectCategory::kComposite:
+      object.mesh = pi::BuildComposite(options, &draw);
       break;
   }
   RestOnGround(&object.mesh);

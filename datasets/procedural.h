@@ -8,7 +8,8 @@
 // 0) and its axis-aligned bounding box is centred on x = y = 0. Upright objects (mug, bottle, box,
 // cylinder, pan, bowl) stand with their axis on z; long objects (hammer, scissors, spatula, fork)
 // lie flat with their length along x, the working end (head, tips, blade, tines) towards +x. The
-// pan's and the mug's handles point along +x.
+// pan's and the mug's handles point along +x. Composite objects have no preferred axis: they keep
+// the random orientation they were built in, resting on their lowest point.
 //
 // Reproducibility: the mesh depends only on (category, seed, options). Randomness comes from
 // gf::Rng keyed by (seed, HashString(category name), 0), geometry avoids libm trigonometry and CGAL
@@ -36,14 +37,18 @@ enum class ObjectCategory {
   kSpatula,
   kFork,
   kPan,
-  kBowl
+  kBowl,
+  kComposite  // random unions of primitives (datasets/procedural_composite.cc), not a paper
+              // category
 };
 
-// "mug", "hammer", "bottle", "box", "cylinder", "scissors", "spatula", "fork", "pan", "bowl": in
-// enum order, so ObjectCategoryNames()[static_cast<int>(c)] == ToString(c).
+// "mug", "hammer", "bottle", "box", "cylinder", "scissors", "spatula", "fork", "pan", "bowl",
+// "composite": in enum order, so ObjectCategoryNames()[static_cast<int>(c)] == ToString(c).
 const std::vector<std::string>& ObjectCategoryNames();
 // All categories in enum order.
 const std::vector<ObjectCategory>& AllObjectCategories();
+// The paper's ten household categories (all but composite): the default object set.
+const std::vector<ObjectCategory>& PaperObjectCategories();
 std::string ToString(ObjectCategory category);
 // Inverse of ToString; throws std::invalid_argument listing the valid names.
 ObjectCategory ParseObjectCategory(const std::string& name);

@@ -58,6 +58,8 @@ TriangleMesh BuildHammer(const ProceduralObjectOptions& options, ParameterSample
 TriangleMesh BuildScissors(const ProceduralObjectOptions& options, ParameterSampler* draw);
 TriangleMesh BuildSpatula(const ProceduralObjectOptions& options, ParameterSampler* draw);
 TriangleMesh BuildFork(const ProceduralObjectOptions& options, ParameterSampler* draw);
+// Random unions of primitives (procedural_composite.cc):
+TriangleMesh BuildComposite(const ProceduralObjectOptions& options, ParameterSampler* draw);
 
 }  // namespace procedural_internal
 }  // namespace gf

@@ -345,6 +345,79 @@ TriangleMesh BuildTube(const std::vector<Eigen::Vector3d>& path,
   return mesh;
 }
 
+namespace {
+
+// sign(c) |c|^(k/4) with only sqrt and products, so the bits do not depend on the C library.
+double SignedQuarterPower(double c, int quarters) {
+  const double q = std::sqrt(std::sqrt(std::abs(c)));
+  double power = 1.0;
+  for (int i = 0; i < quarters; ++i) power *= q;
+  return c < 0.0 ? -power : power;
+}
+
+}  // namespace
+
+TriangleMesh BuildSuperquadric(const Eigen::Vector3d& semi_axes,
+                               double exponent_vertical,
+                               double exponent_around,
+                               int segments,
+                               const Eigen::Affine3d& pose,
+                               const std::string& part) {
+  if (!(semi_axes.minCoeff() > 0.0) || !semi_axes.allFinite()) {
+    throw std::invalid_argument("BuildSuperquadric: semi-axes must be positive");
+  }
+  if (segments < 8 || segments % 2 != 0) {
+    throw std::invalid_argument("BuildSuperquadric: need an even segment count >= 8");
+  }
+  const auto quarters = [](double exponent) {
+    const double k = exponent * 4.0;
+    if (!(k >= 2.0 && k <= 8.0) || k != std::floor(k)) {
+      throw std::invalid_argument(
+          "BuildSuperquadric: exponents must be multiples of 0.25 in [0.5, 2]");
+    }
+    return static_cast<int>(k);
+  };
+  const int k_vertical = quarters(exponent_vertical);
+  const int k_around = quarters(exponent_around);
+  const int rings = segments / 2;  // latitude steps from pole to pole
+  std::vector<Eigen::Vector2d> around(segments);
+  for (int j = 0; j < segments; ++j) around[j] = CosSin(kTwoPi * j / segments);
+
+  TriangleMesh mesh;
+  const int part_index = mesh.AddPart(part);
+  // Rings 1 .. rings-1 from the bottom, then the two poles.
+  for (int i = 1; i < rings; ++i) {
+    const Eigen::Vector2d latitude = CosSin(-0.25 * kTwoPi + 0.5 * kTwoPi * i / rings);
+    const double radial = SignedQuarterPower(latitude.x(), k_vertical);
+    const double z = SignedQuarterPower(latitude.y(), k_vertical);
+    for (int j = 0; j < segments; ++j) {
+      mesh.vertices.emplace_back(
+          semi_axes.x() * radial * SignedQuarterPower(around[j].x(), k_around),
+          semi_axes.y() * radial * SignedQuarterPower(around[j].y(), k_around),
+          semi_axes.z() * z);
+    }
+  }
+  const int bottom = static_cast<int>(mesh.vertices.size());
+  mesh.vertices.emplace_back(0.0, 0.0, -semi_axes.z());
+  const int top = bottom + 1;
+  mesh.vertices.emplace_back(0.0, 0.0, semi_axes.z());
+  const int last_ring = (rings - 2) * segments;
+  for (int j = 0; j < segments; ++j) {
+    const int k = (j + 1) % segments;
+    for (int i = 0; i + 2 < rings; ++i) {
+      const int a = i * segments;
+      const int b = a + segments;
+      mesh.faces.emplace_back(a + j, a + k, b + k);
+      mesh.faces.emplace_back(a + j, b + k, b + j);
+    }
+    mesh.faces.emplace_back(bottom, k, j);
+    mesh.faces.emplace_back(last_ring + j, last_ring + k, top);
+  }
+  mesh.face_parts.assign(mesh.faces.size(), part_index);
+  for (Eigen::Vector3d& v : mesh.vertices) v = pose * v;
+  return mesh;
+}
+
 void LabelFacesByCentroid(const std::vector<std::string>& part_names,
                           const std::function<int(const Eigen::Vector3d&)>& part_of,
                           TriangleMesh* mesh) {

@@ -101,6 +101,27 @@ TriangleMesh BuildTube(const std::vector<Eigen::Vector3d>& path,
                        int segments,
                        const std::string& part);
 
+// Superellipsoid (|x/a|^(2/e2) + |y/b|^(2/e2))^(e2/e1) + |z/c|^(2/e1) = 1 with semi_axes (a, b, c),
+// centred on the origin of its own frame and placed by `pose` (T_object_quadric): e = 1 gives the
+// ellipsoid, smaller exponents square it off towards a box, 2 pinches it towards an octahedron.
+// The exponents must be multiples of 0.25 in [0.5, 2] (then |c|^e needs only sqrt and products,
+// bit-identical everywhere; below 0.5 the flat sides would carry near-degenerate triangles).
+// `segments` (even, >= 8) vertices per ring and segments / 2 latitude steps between the poles.
+TriangleMesh BuildSuperquadric(const Eigen::Vector3d& semi_axes,
+                               double exponent_vertical,
+                               double exponent_around,
+                               int segments,
+                               const Eigen::Affine3d& pose,
+                               const std::string& part);
+
+// Exact 3-D booleans of closed, labelled, self-intersection-free meshes: the union of `add` minus
+// every mesh of `subtract`, all on exact (Epeck) arithmetic and rounded to double once at the end
+// (rounding between operations could make the next input self-intersect). Labels and ordering as
+// for UnionMeshes below; the faces a subtracted mesh carves keep that mesh's part. Throws
+// std::runtime_error when CGAL cannot produce a manifold result.
+TriangleMesh BooleanMeshes(const std::vector<TriangleMesh>& add,
+                           const std::vector<TriangleMesh>& subtract);
+
 // Boolean union of two closed, labelled, self-intersection-free meshes, computed with CGAL's
 // corefinement on exact (Epeck) arithmetic and rounded to double once at the end. Every output face
 // takes the part of the nearest input face (its centroid lies on one of them), and the part names

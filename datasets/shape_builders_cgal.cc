@@ -148,7 +148,7 @@ ExactMesh ToExactMesh(const TriangleMesh& mesh) {
   }
   for (const Eigen::Vector3i& f : mesh.faces) {
     if (out.add_face(vertices[f[0]], vertices[f[1]], vertices[f[2]]) == ExactMesh::null_face()) {
-      throw std::invalid_argument("UnionMeshes: input mesh is not an oriented 2-manifold");
+      throw std::invalid_argument("BooleanMeshes: input mesh is not an oriented 2-manifold");
     }
   }
   return out;
@@ -289,47 +289,73 @@ std::vector<Polygon2d> BooleanPolygons(const std::vector<std::vector<Eigen::Vect
 }
 
 TriangleMesh UnionMeshes(const TriangleMesh& a, const TriangleMesh& b) {
-  if (!a.HasParts() || !b.HasParts())
-    throw std::invalid_argument("UnionMeshes: inputs need labels");
-  ExactMesh exact_a = ToExactMesh(a);
-  ExactMesh exact_b = ToExactMesh(b);
-  ExactMesh exact_union;
-  if (!CGAL::Polygon_mesh_processing::corefine_and_compute_union(exact_a, exact_b, exact_union)) {
-    throw std::runtime_error("UnionMeshes: corefinement could not build a manifold union");
+  return BooleanMeshes({a, b}, {});
+}
+
+TriangleMesh BooleanMeshes(const std::vector<TriangleMesh>& add,
+                           const std::vector<TriangleMesh>& subtract) {
+  if (add.empty()) throw std::invalid_argument("BooleanMeshes: nothing to add");
+  std::vector<const TriangleMesh*> inputs;
+  for (const TriangleMesh& mesh : add) inputs.push_back(&mesh);
+  for (const TriangleMesh& mesh : subtract) inputs.push_back(&mesh);
+  for (const TriangleMesh* mesh : inputs) {
+    if (!mesh->HasParts()) throw std::invalid_argument("BooleanMeshes: inputs need labels");
   }
-  if (exact_union.has_garbage()) exact_union.collect_garbage();
+  ExactMesh exact_result = ToExactMesh(add.front());
+  const auto apply = [&](const TriangleMesh& mesh, bool is_union) {
+    ExactMesh exact_input = ToExactMesh(mesh);
+    ExactMesh exact_output;
+    const bool ok = is_union ? CGAL::Polygon_mesh_processing::corefine_and_compute_union(
+                                   exact_result, exact_input, exact_output)
+                             : CGAL::Polygon_mesh_processing::corefine_and_compute_difference(
+                                   exact_result, exact_input, exact_output);
+    if (!ok) {
+      throw std::runtime_error(
+          std::string("BooleanMeshes: corefinement could not build a manifold ") +
+          (is_union ? "union" : "difference"));
+    }
+    if (exact_output.has_garbage()) exact_output.collect_garbage();
+    exact_result = std::move(exact_output);
+  };
+  for (size_t i = 1; i < add.size(); ++i) apply(add[i], true);
+  for (const TriangleMesh& mesh : subtract) apply(mesh, false);
+  if (exact_result.number_of_faces() == 0) {
+    throw std::runtime_error("BooleanMeshes: the result is empty");
+  }
 
   TriangleMesh out;
-  out.part_names = a.part_names;
-  std::vector<int> b_part(b.part_names.size());
-  for (size_t i = 0; i < b_part.size(); ++i) b_part[i] = out.AddPart(b.part_names[i]);
-  out.vertices.reserve(exact_union.number_of_vertices());
-  for (const ExactMesh::Vertex_index v : exact_union.vertices()) {
-    const Epeck::Point_3& p = exact_union.point(v);
+  std::vector<std::vector<int>> input_parts;  // per input, its part indices in `out`
+  for (const TriangleMesh* mesh : inputs) {
+    std::vector<int> parts(mesh->part_names.size());
+    for (size_t i = 0; i < parts.size(); ++i) parts[i] = out.AddPart(mesh->part_names[i]);
+    input_parts.push_back(std::move(parts));
+  }
+  out.vertices.reserve(exact_result.number_of_vertices());
+  for (const ExactMesh::Vertex_index v : exact_result.vertices()) {
+    const Epeck::Point_3& p = exact_result.point(v);
     out.vertices.emplace_back(ToDouble(p.x()), ToDouble(p.y()), ToDouble(p.z()));
   }
-  for (const ExactMesh::Face_index f : exact_union.faces()) {
+  for (const ExactMesh::Face_index f : exact_result.faces()) {
     Eigen::Vector3i face;
     int k = 0;
     for (const ExactMesh::Vertex_index v :
-         CGAL::vertices_around_face(exact_union.halfedge(f), exact_union)) {
-      if (k == 3) throw std::runtime_error("UnionMeshes: corefinement produced a non-triangle");
+         CGAL::vertices_around_face(exact_result.halfedge(f), exact_result)) {
+      if (k == 3) throw std::runtime_error("BooleanMeshes: corefinement produced a non-triangle");
       face[k++] = static_cast<int>(v.idx());
     }
-    if (k != 3) throw std::runtime_error("UnionMeshes: corefinement produced a non-triangle");
+    if (k != 3) throw std::runtime_error("BooleanMeshes: corefinement produced a non-triangle");
     out.faces.push_back(face);
   }
 
   // Label transfer: each output face is a piece of one input face, so the input face nearest to its
-  // centroid (distance ~0) is where it came from. Where a and b share a coplanar patch either is
+  // centroid (distance ~0) is where it came from. Where two inputs share a coplanar patch either is
   // right.
   using Triangle = Epick::Triangle_3;
   using Primitive = CGAL::AABB_triangle_primitive<Epick, std::vector<Triangle>::const_iterator>;
   using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Epick, Primitive>>;
   std::vector<Triangle> triangles;
   std::vector<int> triangle_part;
-  triangles.reserve(a.faces.size() + b.faces.size());
-  const auto add_triangles = [&](const TriangleMesh& mesh, const std::vector<int>* remap) {
+  const auto add_triangles = [&](const TriangleMesh& mesh, const std::vector<int>& remap) {
     for (size_t i = 0; i < mesh.faces.size(); ++i) {
       const Eigen::Vector3i& f = mesh.faces[i];
       const auto point = [&](int k) {
@@ -338,11 +364,10 @@ TriangleMesh UnionMeshes(const TriangleMesh& a, const TriangleMesh& b) {
       };
       triangles.emplace_back(point(0), point(1), point(2));
       const int part = mesh.face_parts[i];
-      triangle_part.push_back(remap ? (*remap)[part] : part);
+      triangle_part.push_back(remap[part]);
     }
   };
-  add_triangles(a, nullptr);
-  add_triangles(b, &b_part);
+  for (size_t i = 0; i < inputs.size(); ++i) add_triangles(*inputs[i], input_parts[i]);
   Tree tree(triangles.cbegin(), triangles.cend());
   tree.accelerate_distance_queries();
   out.face_parts.reserve(out.faces.size());

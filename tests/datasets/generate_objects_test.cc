@@ -35,13 +35,13 @@ TEST(RunGenerateObjects, WritesEveryCategoryWithLabelsAndSplits) {
     const TriangleMesh mesh = ReadObjectPly(options.output_dir + "/" + r.mesh);
     EXPECT_EQ(mesh.part_names, r.parts);
   }
-  EXPECT_EQ(test_per_category.size(), 10u);
+  EXPECT_EQ(test_per_category.size(), 10u);  // the paper's categories; composite only when asked
   for (const auto& [category, n] : test_per_category) EXPECT_EQ(n, 1) << category;
 }
 
 TEST(RunGenerateObjects, SameSeedSameBytesForAnyThreadCount) {
   GenerateObjectsOptions options;
-  options.categories = {"mug", "scissors", "pan"};
+  options.categories = {"mug", "scissors", "pan", "composite"};
   options.objects_per_category = 2;
   options.seed = 11;
   options.threads = 1;
@@ -51,7 +51,7 @@ TEST(RunGenerateObjects, SameSeedSameBytesForAnyThreadCount) {
   options.threads = 2;
   options.output_dir = FreshDir("two_threads");
   RunGenerateObjects(options);
-  for (const std::string id : {"mug_000", "mug_001", "scissors_001", "pan_000"}) {
+  for (const std::string id : {"mug_000", "mug_001", "scissors_001", "pan_000", "composite_001"}) {
     EXPECT_EQ(ReadFileToString(first + "/meshes/" + id + ".ply"),
               ReadFileToString(options.output_dir + "/meshes/" + id + ".ply"))
         << id;

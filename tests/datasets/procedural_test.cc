@@ -38,6 +38,8 @@ const std::map<ObjectCategory, std::array<AxisRange, 3>>& ExpectedExtents() {
       {ObjectCategory::kFork, {{{0.17, 0.21}, {0.022, 0.03}, {0.003, 0.005}}}},
       {ObjectCategory::kPan, {{{0.33, 0.5}, {0.18, 0.28}, {0.04, 0.06}}}},
       {ObjectCategory::kBowl, {{{0.12, 0.2}, {0.12, 0.2}, {0.05, 0.08}}}},
+      // The largest side is the drawn size (0.06-0.2 m), the others anything below it.
+      {ObjectCategory::kComposite, {{{0.003, 0.2}, {0.003, 0.2}, {0.003, 0.2}}}},
   };
   return extents;
 }
@@ -123,9 +125,20 @@ int CountParts(const TriangleMesh& mesh, int part) {
 }
 
 TEST(ObjectCategory, NamesRoundTripAndBadNamesAreRejected) {
-  const std::vector<std::string> expected = {
-      "mug", "hammer", "bottle", "box", "cylinder", "scissors", "spatula", "fork", "pan", "bowl"};
+  const std::vector<std::string> expected = {"mug",
+                                             "hammer",
+                                             "bottle",
+                                             "box",
+                                             "cylinder",
+                                             "scissors",
+                                             "spatula",
+                                             "fork",
+                                             "pan",
+                                             "bowl",
+                                             "composite"};
   EXPECT_EQ(ObjectCategoryNames(), expected);
+  ASSERT_EQ(PaperObjectCategories().size(), 10u);
+  for (const ObjectCategory c : PaperObjectCategories()) EXPECT_NE(c, ObjectCategory::kComposite);
   for (const ObjectCategory c : AllObjectCategories()) {
     EXPECT_EQ(ParseObjectCategory(ToString(c)), c);
   }
@@ -212,7 +225,7 @@ TEST(GenerateProceduralObject, EveryCategoryIsWatertightSizedLabelledAndGrounded
         EXPECT_NEAR(ratio, 1.0, estimate.relative_tolerance);
         min_ratio = std::min(min_ratio, ratio);
         max_ratio = std::max(max_ratio, ratio);
-      } else {
+      } else if (category != ObjectCategory::kComposite) {  // its own test checks composites
         // Flat outlines: the solid fills a plausible share of its bounding box.
         const double fill = props.volume / extent.prod();
         EXPECT_GT(fill, 0.1);
@@ -225,6 +238,43 @@ TEST(GenerateProceduralObject, EveryCategoryIsWatertightSizedLabelledAndGrounded
     if (max_ratio > 0.0) std::cout << "  volume/analytic " << min_ratio << "-" << max_ratio;
     std::cout << "\n";
   }
+}
+
+TEST(GenerateProceduralObject, CompositesAreOnePieceOfTheirDrawnSizeAndVary) {
+  std::map<int, int> objects_per_part_count;
+  std::map<int, int> primitives_per_kind;
+  int carved = 0;
+  for (uint64_t seed = 1; seed <= 30; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const ProceduralObject object = GenerateProceduralObject(ObjectCategory::kComposite, seed, {});
+    const TriangleMesh& mesh = object.mesh;
+    ASSERT_TRUE(ComputeTopology(mesh).IsWatertight());
+    const MassProperties props = ComputeMassProperties(mesh);
+    EXPECT_NEAR(props.Extent().maxCoeff(), GetParameter(object, "size"), 1e-9);
+    // Not a thin shell nor a filled box: between 2 % and 90 % of its bounding box.
+    const double fill = props.volume / props.Extent().prod();
+    EXPECT_GT(fill, 0.02);
+    EXPECT_LT(fill, 0.9);
+    // The last attempt's draws describe the mesh (earlier attempts were discarded).
+    std::string attempt;
+    for (const auto& [name, value] : object.parameters) {
+      if (name.size() > 7 && name.compare(name.size() - 6, 6, "_parts") == 0) {
+        attempt = name.substr(0, name.size() - 5);
+      }
+    }
+    ASSERT_FALSE(attempt.empty());
+    const int parts = static_cast<int>(GetParameter(object, attempt + "parts"));
+    ++objects_per_part_count[parts];
+    for (int p = 0; p < parts; ++p) {
+      ++primitives_per_kind[static_cast<int>(
+          GetParameter(object, attempt + "p" + std::to_string(p) + "_kind"))];
+    }
+    carved += GetParameter(object, attempt + "carve") != 0.0;
+  }
+  EXPECT_EQ(objects_per_part_count.size(), 3u);  // 2, 3 and 4 primitives
+  EXPECT_EQ(primitives_per_kind.size(), 4u);     // box, cylinder, superquadric, tube
+  EXPECT_GE(carved, 3);
+  EXPECT_LE(carved, 20);
 }
 
 TEST(GenerateProceduralObject, SpatulaVolumeLiesBetweenItsParts) {

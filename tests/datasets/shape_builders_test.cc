@@ -233,6 +233,67 @@ TEST(UnionMeshes, CylinderThroughBoxKeepsPartsAndIsDeterministic) {
   EXPECT_THROW(UnionMeshes(TriangleMesh{}, rod), std::invalid_argument);
 }
 
+TEST(BuildSuperquadric, EllipsoidBoxyAndPinchedVolumes) {
+  const Eigen::Vector3d semi(0.03, 0.02, 0.05);
+  const double ellipsoid = 4.0 / 3.0 * kPi * semi.prod();
+  const double box = 8.0 * semi.prod();
+  const Eigen::Affine3d pose(Eigen::Translation3d(0.1, -0.2, 0.3));
+  const TriangleMesh round = BuildSuperquadric(semi, 1.0, 1.0, 64, pose, "q");
+  ASSERT_TRUE(ComputeTopology(round).IsWatertight());
+  const MassProperties round_props = ComputeMassProperties(round);
+  EXPECT_NEAR(round_props.volume / ellipsoid, 1.0, 0.01);  // inscribed facets: a little smaller
+  EXPECT_LT(round_props.volume, ellipsoid);
+  EXPECT_NEAR((round_props.bbox_max - round_props.bbox_min - 2.0 * semi).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((round_props.centroid - pose.translation()).norm(), 0.0, 1e-9);
+  // Squarer than the ellipsoid below 1, towards the octahedron (volume 8abc/6) at 2.
+  const double boxy =
+      ComputeMassProperties(BuildSuperquadric(semi, 0.5, 0.5, 64, pose, "q")).volume;
+  const double pinched =
+      ComputeMassProperties(BuildSuperquadric(semi, 2.0, 2.0, 64, pose, "q")).volume;
+  EXPECT_GT(boxy, round_props.volume);
+  EXPECT_LT(boxy, box);
+  EXPECT_NEAR(pinched / (box / 6.0), 1.0, 0.01);
+  EXPECT_EQ(BuildSuperquadric(semi, 0.75, 1.5, 32, pose, "q").vertices,
+            BuildSuperquadric(semi, 0.75, 1.5, 32, pose, "q").vertices);
+  EXPECT_THROW(BuildSuperquadric(semi, 0.3, 1.0, 32, pose, "q"), std::invalid_argument);
+  EXPECT_THROW(BuildSuperquadric(semi, 0.25, 1.0, 32, pose, "q"), std::invalid_argument);
+  EXPECT_THROW(BuildSuperquadric(semi, 1.0, 1.0, 31, pose, "q"), std::invalid_argument);
+  EXPECT_THROW(BuildSuperquadric(-semi, 1.0, 1.0, 32, pose, "q"), std::invalid_argument);
+}
+
+TEST(BooleanMeshes, UnionsAndADrilledHoleHaveAnalyticVolumes) {
+  // Three boxes in a row overlapping by 1 cm, minus a hexagonal rod through the middle one.
+  const Eigen::Vector3d size(0.05, 0.04, 0.03);
+  std::vector<TriangleMesh> row;
+  for (int i = 0; i < 3; ++i) {
+    row.push_back(BuildBox(size,
+                           Eigen::Affine3d(Eigen::Translation3d(0.04 * i, 0.0, 0.0)),
+                           "box" + std::to_string(i)));
+  }
+  const std::vector<Eigen::Vector2d> rod_profile = {
+      {0.0, -0.1}, {0.01, -0.1}, {0.01, 0.1}, {0.0, 0.1}};
+  TriangleMesh rod = BuildRevolution(rod_profile, "hole", 6);
+  TransformMesh(Eigen::Affine3d(Eigen::Translation3d(0.04, 0.0, 0.0)), &rod);
+  const TriangleMesh united = BooleanMeshes(row, {});
+  ASSERT_TRUE(ComputeTopology(united).IsWatertight());
+  const double row_volume = size.prod() * (3.0 - 2.0 * 0.01 / 0.05);
+  EXPECT_NEAR(ComputeMassProperties(united).volume, row_volume, 1e-15);
+  const TriangleMesh drilled = BooleanMeshes(row, {rod});
+  ASSERT_TRUE(ComputeTopology(drilled).IsWatertight());
+  const double hexagon = 1.5 * std::sqrt(3.0) * 0.01 * 0.01;
+  EXPECT_NEAR(ComputeMassProperties(drilled).volume, row_volume - hexagon * size.z(), 1e-15);
+  EXPECT_EQ(drilled.part_names, (std::vector<std::string>{"box0", "box1", "box2", "hole"}));
+  EXPECT_GT(FacesOfPart(drilled, "hole"), 0);  // the hole's walls
+  EXPECT_EQ(BooleanMeshes(row, {rod}).vertices, drilled.vertices);
+  EXPECT_THROW(BooleanMeshes({}, {rod}), std::invalid_argument);
+  // Everything carved away.
+  EXPECT_THROW(BooleanMeshes({row[1]},
+                             {BuildBox(Eigen::Vector3d(1, 1, 1),
+                                       Eigen::Affine3d(Eigen::Translation3d(0.04, 0, 0)),
+                                       "all")}),
+               std::runtime_error);
+}
+
 TEST(LabelFacesByCentroid, SplitsByPlaneAndRestOnGroundCentres) {
   TriangleMesh mesh = BuildBox(Eigen::Vector3d(0.2, 0.1, 0.04),
                                Eigen::Affine3d(Eigen::Translation3d(0.3, -0.2, 0.5)),
