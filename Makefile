@@ -104,6 +104,29 @@ $(RUNS)/models/vae/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done $(RUNS
 	  $(DEMO_VAE_FLAGS)
 	touch $@
 
+# On-policy data (issue 16), DEMO_ONPOLICY=1: the base sampler and the flow run on the training objects
+# with the robust model, the simulator judges what they produce (gf-evaluate --training_output), and
+# the robust classifier is trained again from scratch with those grasps added (gf-train --onpolicy);
+# the report then evaluates that model. One round.
+DEMO_ONPOLICY ?= 0
+DEMO_ONPOLICY_FLAGS ?= --grasps 8 --steps 20 --samplers gpd+uniform --methods S
+$(RUNS)/onpolicy/.done: $(RUNS)/models/robust/.done
+	$(BIN)/gf-evaluate --objects $(RUNS)/objects --observations $(RUNS)/observations \
+	  --model $(RUNS)/models/robust --output $(RUNS)/onpolicy/report --split train --protocol sim \
+	  --seed 1 --render_grasps 0 --training_output $(RUNS)/onpolicy/grasps --training_round 1 \
+	  $(DEMO_ONPOLICY_FLAGS)
+	touch $@
+
+$(RUNS)/models/robust_onpolicy/.done: $(RUNS)/onpolicy/.done
+	$(BIN)/gf-train --config configs/train/robust.json --objects $(RUNS)/objects \
+	  --grasps $(RUNS)/grasps --observations $(RUNS)/observations --mined $(RUNS)/mined \
+	  --heldout_mined $(RUNS)/mined_heldout --onpolicy $(RUNS)/onpolicy/grasps \
+	  --output $(RUNS)/models/robust_onpolicy --seed 0 \
+	  $$(test -d $(RUNS)/models/robust_onpolicy/checkpoints && echo --resume) $(DEMO_TRAIN_FLAGS)
+	touch $@
+
+ROBUST_MODEL = $(RUNS)/models/$(if $(filter 1,$(DEMO_ONPOLICY)),robust_onpolicy,robust)
+
 # Both evaluation protocols on the held-out objects (gf-evaluate calls gf-refine's RunRefine), small:
 # sim (5 base grasps per object refined by S, S+E, MH and GraspNet) and robot (1 placement per object
 # in a resting pose, the top 5 of 100 samples by S refined by S, S+E, S+E+H), 20 steps. Sized to keep
@@ -113,11 +136,11 @@ $(RUNS)/models/vae/.done: $(RUNS)/grasps/.done $(RUNS)/observations/.done $(RUNS
 DEMO_EVAL_FLAGS ?= --grasps 5 --steps 20 --samplers vae+gpd+uniform --methods S,S+E,MH,GraspNet \
   --placements 1 --robot_samples 100 --robot_top 5 --robot_steps 20
 DEMO_STANDARD ?= 0
-EVAL_MODELS = $(RUNS)/models/robust/.done $(RUNS)/models/vae/.done $(if $(filter 1,$(DEMO_STANDARD)),$(RUNS)/models/standard/.done)
+EVAL_MODELS = $(ROBUST_MODEL)/.done $(RUNS)/models/vae/.done $(if $(filter 1,$(DEMO_STANDARD)),$(RUNS)/models/standard/.done)
 EVAL_STANDARD = $(if $(filter 1,$(DEMO_STANDARD)),--standard_model $(RUNS)/models/standard)
 $(RUNS)/report/report.md: $(EVAL_MODELS)
 	$(BIN)/gf-evaluate --objects $(RUNS)/objects --observations $(RUNS)/observations \
-	  --model $(RUNS)/models/robust $(EVAL_STANDARD) --vae_model $(RUNS)/models/vae \
+	  --model $(ROBUST_MODEL) $(EVAL_STANDARD) --vae_model $(RUNS)/models/vae \
 	  --output $(RUNS)/report --seed 0 $(DEMO_EVAL_FLAGS)
 
 objects: build $(RUNS)/objects/manifest.json

@@ -216,8 +216,22 @@ TrainSummary CheckTrainingData(const TrainingData& data, const std::string& eval
         std::to_string(summary.train_positives) + " and " +
         std::to_string(summary.train_negatives));
   }
+  int64_t on_policy = 0, on_policy_positives = 0, on_policy_objects = 0;
   for (const TrainingObject& o : data.objects) {
     if (o.clouds.empty()) throw InputError(o.id + ": expected at least one observed cloud");
+    if (o.role != "train" || o.on_policy.empty()) continue;
+    ++on_policy_objects;
+    for (size_t g = 0; g < o.on_policy.size(); ++g) {
+      on_policy += o.on_policy[g];
+      on_policy_positives += o.on_policy[g] && o.label[g];
+    }
+  }
+  // What --onpolicy added, so a run that found no files says so instead of training as before.
+  if (on_policy_objects > 0) {
+    spdlog::info("train: {} on-policy grasps ({} positive) of {} train objects",
+                 static_cast<long long>(on_policy),
+                 static_cast<long long>(on_policy_positives),
+                 static_cast<long long>(on_policy_objects));
   }
   return summary;
 }

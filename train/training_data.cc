@@ -147,6 +147,7 @@ TrainingData LoadTrainingData(const DataOptions& options, std::vector<std::strin
     }
   }
   TrainingData data;
+  int onpolicy_files = 0;
   for (const ObjectRecord& r : manifest.objects) {
     const std::string object_role = role[r.id];
     if (object_role != "train" && object_role != options.eval_split) continue;
@@ -182,9 +183,18 @@ TrainingData LoadTrainingData(const DataOptions& options, std::vector<std::strin
     }
     if (object_role == "train" && !options.onpolicy_dir.empty()) {
       const std::string path = options.onpolicy_dir + "/" + r.id + ".h5";
-      if (FileExists(path)) AddGrasps(ReadGraspFile(path), GraspOrigin::kOnPolicy, path, &object);
+      if (FileExists(path)) {
+        AddGrasps(ReadGraspFile(path), GraspOrigin::kOnPolicy, path, &object);
+        ++onpolicy_files;
+      }
     }
     data.objects.push_back(std::move(object));
+  }
+  // A wrong folder would otherwise train exactly as without it.
+  if (!options.onpolicy_dir.empty() && onpolicy_files == 0) {
+    throw InputError("onpolicy: no on-policy grasp file <id>.h5 of a train object in '" +
+                     options.onpolicy_dir +
+                     "' (expected gf-evaluate --split train --training_output)");
   }
   return data;
 }

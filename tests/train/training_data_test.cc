@@ -12,10 +12,12 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <filesystem>
 #include <set>
 
 namespace gf {
 namespace {
+namespace fs = std::filesystem;
 
 // A manifest with 2 categories × 3 objects (one test object each), grasp and observation files.
 std::string WriteDataset(const std::string& name) {
@@ -248,6 +250,12 @@ TEST(LoadTrainingData, OnPolicyGraspsMakeTheirOwnLocalSets) {
     from_onpolicy += !o.on_policy.empty() && o.on_policy[r.grasp];
   }
   EXPECT_EQ(from_onpolicy, std::lround(0.5 * negatives));
+  // A folder holding no train object's file is an error, not a run without on-policy data.
+  options.onpolicy_dir = root + "/grasps_missing";
+  EXPECT_THROW(LoadTrainingData(options, nullptr), InputError);
+  fs::remove(root + "/onpolicy/box0.h5");
+  options.onpolicy_dir = root + "/onpolicy";  // only the test object's file is left
+  EXPECT_THROW(LoadTrainingData(options, nullptr), InputError);
 }
 
 // Ranking pairs: a positive then a negative of the same local set, adjacent, sharing their cloud;
