@@ -7,7 +7,7 @@ JOBS ?= $(shell nproc)
 RUNS ?= runs/demo
 BIN := $(BUILD)/bin
 
-.PHONY: all deps configure build test demo study objects grasps observations mined models report clean help
+.PHONY: all deps configure build test demo study objects grasps observations mined models report real-report clean help
 
 all: build
 
@@ -143,12 +143,32 @@ $(RUNS)/report/report.md: $(EVAL_MODELS)
 	  --model $(ROBUST_MODEL) $(EVAL_STANDARD) --vae_model $(RUNS)/models/vae \
 	  --output $(RUNS)/report --seed 0 $(DEMO_EVAL_FLAGS)
 
+# Real meshes (issue 16): the curated list of assimp-testmodels meshes imported into an object set of
+# their own (each row its size and split) and rendered; real-report evaluates the list's test rows with
+# the pipeline's models, as the report does the procedural test objects. (Their train rows are not
+# trained on yet: gf-train reads one object set.)
+REAL_LIST ?= configs/objects/assimp_real_meshes.tsv
+REAL = $(RUNS)/real
+$(REAL)/objects/manifest.json: $(REAL_LIST) | build
+	bash scripts/import-real-meshes.sh $(REAL_LIST) $(REAL)/objects $(BIN)/gf-datasets
+
+$(REAL)/observations/.done: $(REAL)/objects/manifest.json
+	$(BIN)/gf-datasets render --objects $(REAL)/objects --output $(REAL)/observations --seed 0 \
+	  --clouds $(DEMO_CLOUDS)
+	touch $@
+
+$(REAL)/report/report.md: $(EVAL_MODELS) $(REAL)/observations/.done
+	$(BIN)/gf-evaluate --objects $(REAL)/objects --observations $(REAL)/observations --split test \
+	  --model $(ROBUST_MODEL) $(EVAL_STANDARD) --vae_model $(RUNS)/models/vae \
+	  --output $(REAL)/report --seed 0 $(DEMO_EVAL_FLAGS)
+
 objects: build $(RUNS)/objects/manifest.json
 grasps: objects $(RUNS)/grasps/.done
 observations: objects $(RUNS)/observations/.done
 mined: grasps $(RUNS)/mined/.done $(RUNS)/mined_heldout/.done
 models: observations mined $(EVAL_MODELS)
 report: models $(RUNS)/report/report.md
+real-report: models $(REAL)/report/report.md
 
 demo: report
 	@echo "demo: objects in $(RUNS)/objects, grasps in $(RUNS)/grasps, observations in $(RUNS)/observations,"

@@ -16,6 +16,8 @@ void ObjectDefaults::Check() const {
   CheckOption(mass > 0.0, "mass", "a positive mass in kg");
   CheckOption(friction > 0.0, "friction", "a positive friction coefficient");
   CheckOption(test_fraction >= 0.0 && test_fraction < 1.0, "test_fraction", "a fraction in [0, 1)");
+  CheckOption(
+      split.empty() || split == "train" || split == "test", "split", "train, test or empty");
 }
 
 void ObjectDefaults::Register(OptionRegistry* r) {
@@ -23,6 +25,8 @@ void ObjectDefaults::Register(OptionRegistry* r) {
   r->Add("friction", &friction, "object friction coefficient written to the manifest");
   r->Add("test_fraction", &test_fraction, "share of each category held out as test objects");
   r->Add("split_seed", &split_seed, "seed of the train/test split");
+  r->Add(
+      "split", &split, "train | test: the split of every object written (empty: by test_fraction)");
 }
 
 void GenerateObjectsOptions::Check() const {

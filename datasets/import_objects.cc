@@ -47,7 +47,10 @@ std::vector<ImportItem> ListMeshFiles(const ImportObjectsOptions& options, size_
     }
     ImportItem item;
     item.path = path;
-    const fs::path relative = fs::relative(entry.path(), options.input_dir);
+    // Lexical, not fs::relative: a symlinked file keeps the name of its link (fs::relative would
+    // resolve it to its target's path).
+    const fs::path relative =
+        entry.path().lexically_relative(fs::path(options.input_dir).lexically_normal());
     item.relative = relative.string();
     item.id = SanitizeObjectId((relative.parent_path() / relative.stem()).string());
     const std::string folder = relative.parent_path().filename().string();

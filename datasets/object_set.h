@@ -25,6 +25,9 @@ struct ObjectDefaults {
   double friction = 1.0;       // Coulomb coefficient, as ACRONYM's FleX runs
   double test_fraction = 0.2;  // share of objects per category held out for testing
   uint64_t split_seed = 0;     // keys the train/test split
+  // "train" or "test" puts every object the run writes in that split (a curated test set); empty:
+  // test_fraction of each category, drawn by split_seed, and rewritten objects keep theirs.
+  std::string split;
   void Check() const;
   void Register(OptionRegistry* registry);
 };

@@ -79,6 +79,8 @@ ObjectSetSummary FinishObjectSet(const std::string& output_dir,
     // user.
     ObjectRecord merged = record;
     if (const ObjectRecord* existing = manifest.Find(record.id)) merged.split = existing->split;
+    // An explicit --split is the user's decision for the objects of this run, rewritten ones too.
+    if (!defaults.split.empty()) merged.split = defaults.split;
     manifest.Upsert(merged);
     summary.written.push_back(record.id);
   }

@@ -82,6 +82,25 @@ TEST(RunGenerateObjects, GrowingASetKeepsExistingSplits) {
   EXPECT_EQ(test, 2);
 }
 
+TEST(RunGenerateObjects, AnExplicitSplitPutsEveryObjectOfTheRunThere) {
+  GenerateObjectsOptions options;
+  options.categories = {"box"};
+  options.objects_per_category = 4;
+  options.output_dir = FreshDir("forced_split");
+  options.defaults.split = "test";
+  RunGenerateObjects(options);
+  options.categories = {"cylinder"};
+  options.defaults.split = "train";
+  RunGenerateObjects(options);
+  const ObjectManifest manifest = ReadManifest(options.output_dir + "/manifest.json");
+  ASSERT_EQ(manifest.objects.size(), 8u);
+  for (const ObjectRecord& r : manifest.objects) {
+    EXPECT_EQ(r.split, r.category == "box" ? "test" : "train") << r.id;
+  }
+  options.defaults.split = "validation";
+  EXPECT_THROW(RunGenerateObjects(options), std::invalid_argument);
+}
+
 TEST(RunGenerateObjects, RejectsUnknownCategory) {
   GenerateObjectsOptions options;
   options.categories = {"teapot"};
