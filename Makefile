@@ -7,7 +7,7 @@ JOBS ?= $(shell nproc)
 RUNS ?= runs/demo
 BIN := $(BUILD)/bin
 
-.PHONY: all deps configure build test demo study objects grasps observations mined models report real-report clean help
+.PHONY: all deps configure build test demo study objects grasps observations mined models report real-report ablations study-ablations clean help
 
 all: build
 
@@ -162,6 +162,51 @@ $(REAL)/report/report.md: $(EVAL_MODELS) $(REAL)/observations/.done
 	  --model $(ROBUST_MODEL) $(EVAL_STANDARD) --vae_model $(RUNS)/models/vae \
 	  --output $(REAL)/report --seed 0 $(DEMO_EVAL_FLAGS)
 
+# Ablations (issue 16): which step bought what. Each variant is the robust classifier with one step
+# of issue 16 left out (or refined with the other gradient); every variant refines the same base
+# grasps of the test objects with S in the sim protocol, and ablations.md is the table
+# (scripts/ablation-table.sh). `make ablations`, or `make study-ablations` at the study's size.
+ABL = $(RUNS)/ablations
+ABLATION_EVAL_FLAGS ?= --protocol sim --methods S --samplers gpd+uniform --grasps 10 --steps 30 \
+  --render_grasps 0
+ROBUST_DATA = --objects $(RUNS)/objects --grasps $(RUNS)/grasps --observations $(RUNS)/observations \
+  --heldout_mined $(RUNS)/mined_heldout --seed 0
+
+# Before issue 16: hard negatives 30 % of an epoch, no ranking pairs.
+$(RUNS)/models/robust_before16/.done: $(RUNS)/models/robust/.done
+	$(BIN)/gf-train --config configs/train/robust.json $(ROBUST_DATA) --mined $(RUNS)/mined \
+	  --hard_negative_share 0.3 --rank_weight 0 --output $(RUNS)/models/robust_before16 \
+	  $$(test -d $(RUNS)/models/robust_before16/checkpoints && echo --resume) $(DEMO_TRAIN_FLAGS)
+	touch $@
+
+# Without the mined perturbations (and so without local sets to pair).
+$(RUNS)/models/robust_nomined/.done: $(RUNS)/models/robust/.done
+	$(BIN)/gf-train --config configs/train/robust.json $(ROBUST_DATA) \
+	  --output $(RUNS)/models/robust_nomined \
+	  $$(test -d $(RUNS)/models/robust_nomined/checkpoints && echo --resume) $(DEMO_TRAIN_FLAGS)
+	touch $@
+
+# $(1) variant, $(2) model folder, $(3) extra gf-evaluate flags
+define ABLATION_EVAL
+$(ABL)/$(1)/outcomes.csv: $(2)/.done
+	$$(BIN)/gf-evaluate --objects $$(RUNS)/objects --observations $$(RUNS)/observations --model $(2) \
+	  --output $(ABL)/$(1) --seed 0 $$(ABLATION_EVAL_FLAGS) $(3)
+endef
+ABLATIONS = robust=$(RUNS)/models/robust autograd=$(RUNS)/models/robust \
+  before16=$(RUNS)/models/robust_before16 no_mined=$(RUNS)/models/robust_nomined \
+  onpolicy=$(RUNS)/models/robust_onpolicy standard=$(RUNS)/models/standard
+$(eval $(call ABLATION_EVAL,robust,$(RUNS)/models/robust,))
+$(eval $(call ABLATION_EVAL,autograd,$(RUNS)/models/robust,--s_gradient autograd))
+$(eval $(call ABLATION_EVAL,before16,$(RUNS)/models/robust_before16,))
+$(eval $(call ABLATION_EVAL,no_mined,$(RUNS)/models/robust_nomined,))
+$(eval $(call ABLATION_EVAL,onpolicy,$(RUNS)/models/robust_onpolicy,))
+$(eval $(call ABLATION_EVAL,standard,$(RUNS)/models/standard,))
+
+$(ABL)/ablations.md: $(foreach a,$(ABLATIONS),$(ABL)/$(firstword $(subst =, ,$(a)))/outcomes.csv)
+	bash scripts/ablation-table.sh $(ABL) $(ABLATIONS) > $@.partial
+	mv $@.partial $@
+	cat $@
+
 objects: build $(RUNS)/objects/manifest.json
 grasps: objects $(RUNS)/grasps/.done
 observations: objects $(RUNS)/observations/.done
@@ -169,6 +214,7 @@ mined: grasps $(RUNS)/mined/.done $(RUNS)/mined_heldout/.done
 models: observations mined $(EVAL_MODELS)
 report: models $(RUNS)/report/report.md
 real-report: models $(REAL)/report/report.md
+ablations: models $(ABL)/ablations.md
 
 demo: report
 	@echo "demo: objects in $(RUNS)/objects, grasps in $(RUNS)/grasps, observations in $(RUNS)/observations,"
@@ -182,6 +228,8 @@ STUDY_VARS = RUNS=runs/study DEMO_STANDARD=1 DEMO_PER_CATEGORY=8 DEMO_ANTIPODAL=
   DEMO_EVAL_FLAGS="--grasps 6 --steps 30 --samplers vae+gpd+uniform,gpd+uniform --placements 2 --robot_top 10"
 study:
 	$(MAKE) demo $(STUDY_VARS)
+study-ablations:
+	$(MAKE) ablations $(STUDY_VARS)
 
 clean:
 	rm -rf $(BUILD) $(RUNS)
