@@ -60,8 +60,13 @@ const std::vector<ObjectCategory>& AllObjectCategories() {
 }
 
 const std::vector<ObjectCategory>& PaperObjectCategories() {
-  static const std::vector<ObjectCategory> categories(AllObjectCategories().begin(),
-                                                      AllObjectCategories().begin() + 10);
+  static const std::vector<ObjectCategory> categories = [] {
+    std::vector<ObjectCategory> paper;
+    for (const ObjectCategory c : AllObjectCategories()) {
+      if (c != ObjectCategory::kComposite) paper.push_back(c);
+    }
+    return paper;
+  }();
   return categories;
 }
 

@@ -6,7 +6,6 @@
 #include "datasets/procedural_internal.h"
 #include "datasets/shape_builders.h"
 
-#include <algorithm>
 #include <numeric>
 #include <stdexcept>
 #include <string>

@@ -226,7 +226,8 @@ TrainSummary CheckTrainingData(const TrainingData& data, const std::string& eval
       on_policy_positives += o.on_policy[g] && o.label[g];
     }
   }
-  // What --onpolicy added, so a run that found no files says so instead of training as before.
+  // What --onpolicy added (LoadTrainingData already refused a folder without a train object's
+  // file).
   if (on_policy_objects > 0) {
     spdlog::info("train: {} on-policy grasps ({} positive) of {} train objects",
                  static_cast<long long>(on_policy),
