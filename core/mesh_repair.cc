@@ -8,6 +8,7 @@
 #include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
+#include <CGAL/Polygon_mesh_processing/repair.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Polygon_mesh_processing/stitch_borders.h>
 #include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
@@ -96,6 +97,7 @@ void MeshRepairOptions::Check() const {
   CheckOption(max_hole_fraction >= 0.0 && max_hole_fraction <= 1.0,
               "max_hole_fraction",
               "a share of the mesh's edges in [0, 1] (0: no hole filling)");
+  CheckOption(max_hole_edges >= 0, "max_hole_edges", "0 (no cap) or a positive count of edges");
 }
 
 std::string MeshRepairReport::Summary() const {
@@ -168,6 +170,9 @@ TriangleMesh RepairMesh(const TriangleMesh& input,
   // 3. To a halfedge mesh, stitch borders, orient outwards when closed. Face i is polygon i.
   SurfaceMesh sm;
   PMP::polygon_soup_to_polygon_mesh(points, polygons, sm);
+  // Points no polygon uses (dropped faces, unused file vertices) become isolated vertices, which
+  // orient_to_bound_a_volume does not expect (it crashed on assimp's UglyVertexColors.lwo).
+  PMP::remove_isolated_vertices(sm);
   for (SurfaceMesh::Halfedge_index h : sm.halfedges()) {
     if (sm.is_border(h)) ++report->boundary_edges_before;
   }
@@ -183,10 +188,11 @@ TriangleMesh RepairMesh(const TriangleMesh& input,
     for (SurfaceMesh::Face_index f : sm.faces()) part[f] = polygon_parts.at(static_cast<size_t>(f));
   }
   if (boundary_after > 0 && options.max_hole_fraction > 0.0) {
-    FillHoles(
-        &sm, options.max_hole_fraction * static_cast<double>(sm.number_of_edges()), part, report);
+    double max_edges = options.max_hole_fraction * static_cast<double>(sm.number_of_edges());
+    if (options.max_hole_edges > 0) max_edges = std::min(max_edges, double(options.max_hole_edges));
+    FillHoles(&sm, max_edges, part, report);
   }
-  if (CGAL::is_closed(sm)) {
+  if (sm.number_of_faces() > 0 && CGAL::is_closed(sm)) {
     report->self_intersecting = PMP::does_self_intersect(sm);
     // Per connected component, nested shells included: outer ones face out, cavities face in.
     const SurfaceMesh::Halfedge_index probe = sm.halfedge(*sm.faces().begin());

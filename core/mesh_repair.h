@@ -14,6 +14,9 @@ struct MeshRepairOptions {
   // border has at most this share of the mesh's edges: scans and CAD exports leave holes of a few
   // dozen edges, a box with a missing side has 4 of 16 (25 %). 0 fills none.
   double max_hole_fraction = 0.3;
+  // And, if > 0, at most this many edges (a cap in edges for very large meshes, where the share
+  // alone would let a hole the size of a missing side be filled).
+  int max_hole_edges = 0;
   void Check() const;
 };
 
@@ -25,7 +28,7 @@ struct MeshRepairReport {
   int boundary_edges_before = 0;       // after merging, before stitching
   int stitched_boundary_edges = 0;     // border edges closed by stitching
   int holes_filled = 0;                // border cycles closed by hole filling
-  int holes_left = 0;                  // border cycles larger than max_hole_fraction
+  int holes_left = 0;                  // border cycles over max_hole_fraction or max_hole_edges
   int holes_not_faired = 0;            // filled, but CGAL's fairing failed (flat patch kept)
   double hole_area_added = 0.0;        // m² of the patches
   bool reversed_orientation = false;   // some or all faces were flipped to face outwards
@@ -36,10 +39,10 @@ struct MeshRepairReport {
 
 // Merges duplicate vertices, drops degenerate and duplicate faces, orients the faces consistently
 // (CGAL orient_polygon_soup), stitches borders (stitch_borders), fills the holes left up to
-// `max_hole_fraction` (a patch takes the part label of the faces around its hole) and, when the
-// result is closed,
-// orients it to bound a volume with outward normals (orient_to_bound_a_volume). Part labels follow
-// their faces. The result may still be open or non-manifold: check report->topology.IsWatertight().
+// `max_hole_fraction` and `max_hole_edges` (a patch takes the part label of the faces around its
+// hole) and, when the result is closed, orients it to bound a volume with outward normals
+// (orient_to_bound_a_volume). Part labels follow their faces. The result may still be open or
+// non-manifold: check report->topology.IsWatertight().
 TriangleMesh RepairMesh(const TriangleMesh& input,
                         const MeshRepairOptions& options,
                         MeshRepairReport* report);

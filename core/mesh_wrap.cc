@@ -4,6 +4,7 @@
 #include "core/options.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/distance.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/alpha_wrap_3.h>
 
@@ -15,14 +16,39 @@
 namespace gf {
 namespace {
 
+namespace PMP = CGAL::Polygon_mesh_processing;
 using Point = CGAL::Exact_predicates_inexact_constructions_kernel::Point_3;
+using SurfaceMesh = CGAL::Surface_mesh<Point>;
 
-// The largest distance from a vertex of `mesh` to the surface of `surface`.
-double LargestDistance(const TriangleMesh& mesh, const MeshQuery& surface) {
+// The Hausdorff estimates sample a surface on a grid of α/2 per triangle (CGAL's grid sampling):
+// within about α/4 of the true distance, and deterministic — the same mesh, the same verdict.
+// (CGAL's random sampling is not: its edge sampler ignores the seed.)
+auto GridSampling(double alpha) {
+  return CGAL::parameters::use_grid_sampling(true).grid_spacing(0.5 * alpha);
+}
+
+// CGAL's approximate Hausdorff distance from the wrap to the input: points sampled on the wrap
+// (its vertices, edges and faces), each measured to the nearest input face. The input is a
+// triangle soup that need not be a valid CGAL mesh, so its side is our AABB tree (MeshQuery), not
+// PMP::approximate_Hausdorff_distance, which takes two meshes.
+double HausdorffWrapToInput(const SurfaceMesh& wrap, double alpha, const MeshQuery& input) {
+  std::vector<Point> samples;
+  PMP::sample_triangle_mesh(wrap, std::back_inserter(samples), GridSampling(alpha));
   double largest = 0.0;
-  for (const Eigen::Vector3d& v : mesh.vertices)
-    largest = std::max(largest, surface.Nearest(v).first);
+  for (const Point& p : samples)
+    largest = std::max(largest, input.Nearest(Eigen::Vector3d(p.x(), p.y(), p.z())).first);
   return largest;
+}
+
+// The other direction: the input soup sampled (vertices and faces), measured to the wrap. Large
+// whenever the input has inner faces, which the wrap rightly drops.
+double HausdorffInputToWrap(const std::vector<Point>& points,
+                            const std::vector<std::array<size_t, 3>>& faces,
+                            double alpha,
+                            const SurfaceMesh& wrap) {
+  std::vector<Point> samples(points);
+  PMP::sample_triangle_soup(points, faces, std::back_inserter(samples), GridSampling(alpha));
+  return PMP::max_distance_to_triangle_mesh<CGAL::Sequential_tag>(samples, wrap);
 }
 
 }  // namespace
@@ -72,7 +98,7 @@ TriangleMesh WrapMesh(const TriangleMesh& input,
   for (const Eigen::Vector3i& f : input.faces) {
     faces.push_back({size_t(f[0]), size_t(f[1]), size_t(f[2])});
   }
-  CGAL::Surface_mesh<Point> wrap;
+  SurfaceMesh wrap;
   CGAL::alpha_wrap_3(points, faces, report->alpha, report->offset, wrap);
 
   std::vector<int> index(wrap.number_of_vertices() + wrap.number_of_removed_vertices(), -1);
@@ -101,8 +127,8 @@ TriangleMesh WrapMesh(const TriangleMesh& input,
       out.face_parts.push_back(input.face_parts[input_surface.Nearest(c).second]);
     }
   }
-  report->deviation = LargestDistance(out, input_surface);
-  report->input_to_wrap = LargestDistance(input, MeshQuery(out));
+  report->deviation = HausdorffWrapToInput(wrap, report->alpha, input_surface);
+  report->input_to_wrap = HausdorffInputToWrap(points, faces, report->alpha, wrap);
   report->accepted = ComputeTopology(out).IsWatertight() &&
                      report->deviation <= options.max_deviation_fraction * size;
   return out;

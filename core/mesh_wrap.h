@@ -24,16 +24,16 @@ struct MeshWrapOptions {
 struct MeshWrapReport {
   double alpha = 0.0;          // m
   double offset = 0.0;         // m
-  double deviation = 0.0;      // m: the largest distance of a wrap vertex to the input surface
-  double input_to_wrap = 0.0;  // m: of an input vertex to the wrap (large with inner faces)
+  double deviation = 0.0;      // m: Hausdorff distance, wrap to input (checked)
+  double input_to_wrap = 0.0;  // m: input to wrap (reported; large with inner faces)
   int faces = 0;
   bool accepted = false;  // watertight and within max_deviation_fraction
   std::string Summary() const;
 };
 
 // The alpha wrap of `input`. Part labels: each face of the wrap takes the label of the input face
-// nearest to its centroid. Distances are taken from the vertices of one mesh to the surface of the
-// other (a vertex-sampled approximation of the one-sided Hausdorff distances).
+// nearest to its centroid. Distances: CGAL's approximate one-sided Hausdorff distances (seeded
+// grid samples on one surface, α/2 apart, measured to the other).
 TriangleMesh WrapMesh(const TriangleMesh& input,
                       const MeshWrapOptions& options,
                       MeshWrapReport* report);

@@ -126,7 +126,7 @@ ObjectRecord ImportOne(const ImportItem& item,
   }
   if (options.require_watertight && !report.topology.IsWatertight()) {
     throw InputError(item.path + ": topology: not watertight after repair (" + how +
-                     "); try --repair_mode auto or wrap, or pass --require_watertight=false");
+                     "); try --repair auto or wrap, or pass --require_watertight=false");
   }
   if (options.recenter) {
     const MassProperties props = ComputeMassProperties(mesh);
@@ -170,7 +170,7 @@ void ImportObjectsOptions::Check() const {
   CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
   validation.Check();
   CheckOption(repair_mode == "basic" || repair_mode == "wrap" || repair_mode == "auto",
-              "repair_mode",
+              "repair",
               "basic, wrap or auto");
   repair.Check();
   wrap.Check();
@@ -194,7 +194,7 @@ void ImportObjectsOptions::Register(OptionRegistry* r) {
       "max_extent", &validation.max_extent, "reject objects whose largest side is above this, m");
   r->Add("max_faces", &validation.max_faces, "reject meshes with more triangles than this");
   r->Add("merge_tolerance", &repair.merge_tolerance, "vertices closer than this are merged, m");
-  r->Add("repair_mode",
+  r->Add("repair",
          &repair_mode,
          "basic (merge, orient, stitch, fill holes) | wrap (alpha wrap) | auto (basic, then wrap)");
   r->Add("wrap_alpha", &wrap.alpha_fraction, "alpha wrap: alpha as a share of the largest side");
@@ -205,6 +205,9 @@ void ImportObjectsOptions::Register(OptionRegistry* r) {
   r->Add("max_hole_fraction",
          &repair.max_hole_fraction,
          "fill holes whose border has at most this share of the mesh's edges (0: none)");
+  r->Add("max_hole_edges",
+         &repair.max_hole_edges,
+         "and at most this many edges (0: no cap besides max_hole_fraction)");
   defaults.Register(r);
 }
 

@@ -31,6 +31,25 @@ TEST(RepairMesh, WeldsATriangleSoupIntoAWatertightMesh) {
   EXPECT_NEAR(ComputeMassProperties(repaired).volume, 0.001, 1e-9);
 }
 
+// Vertices no face uses — a file's spare vertices, or left by dropped faces — are removed before
+// orienting (orient_to_bound_a_volume crashed on them: assimp's UglyVertexColors.lwo).
+TEST(RepairMesh, IgnoresVerticesNoFaceUses) {
+  TriangleMesh box = testing::MakeBox(Eigen::Vector3d(0.1, 0.1, 0.1));
+  box.vertices.emplace_back(0.5, 0.5, 0.5);  // used by no face
+  box.vertices.emplace_back(0.7, 0.5, 0.5);  // only by a degenerate one, dropped
+  box.faces.emplace_back(9, 9, 8);
+  std::swap(box.vertices[0], box.vertices[8]);  // the spare vertex first, before the box's
+  for (Eigen::Vector3i& f : box.faces) {
+    for (int k = 0; k < 3; ++k) f[k] = f[k] == 0 ? 8 : f[k] == 8 ? 0 : f[k];
+  }
+  MeshRepairReport report;
+  const TriangleMesh repaired = RepairMesh(box, MeshRepairOptions(), &report);
+  EXPECT_TRUE(report.topology.IsWatertight()) << report.Summary();
+  EXPECT_EQ(repaired.NumVertices(), 8u);
+  EXPECT_EQ(report.removed_degenerate_faces, 1);
+  EXPECT_NEAR(ComputeMassProperties(repaired).volume, 0.001, 1e-12);
+}
+
 TEST(RepairMesh, FixesFlippedFacesAndInsideOutMeshes) {
   TriangleMesh box = testing::MakeBox(Eigen::Vector3d(0.1, 0.1, 0.1));
   std::swap(box.faces[3][1], box.faces[3][2]);
@@ -131,6 +150,18 @@ TEST(RepairMesh, FillsAnOpenCylinderEndUnlessTheHoleIsTooLarge) {
   EXPECT_FALSE(report.topology.IsWatertight());
   EXPECT_EQ(report.holes_filled, 0);
   EXPECT_EQ(report.holes_left, 1);
+
+  // The cap in edges: 31 leaves the 32-edge hole open, 32 fills it.
+  MeshRepairOptions capped;
+  capped.max_hole_edges = 31;
+  RepairMesh(open, capped, &report);
+  EXPECT_EQ(report.holes_left, 1);
+  capped.max_hole_edges = 32;
+  RepairMesh(open, capped, &report);
+  EXPECT_EQ(report.holes_filled, 1);
+  EXPECT_TRUE(report.topology.IsWatertight());
+  capped.max_hole_edges = -1;
+  EXPECT_THROW(RepairMesh(open, capped, &report), std::invalid_argument);
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include "core/mesh_wrap.h"
 
+#include "core/mesh_repair.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -61,6 +63,49 @@ TEST(WrapMesh, WrapsTwoOverlappingSpheresIntoOneSurface) {
   EXPECT_GT(left, 0);
   EXPECT_LT(left, static_cast<int>(wrap.faces.size()));
   EXPECT_NE(report.Summary().find("alpha-wrapped"), std::string::npos);
+}
+
+// One closed shell that crosses itself: a 4 cm cube whose top corner is pulled 6 cm down, through
+// the bottom face. Basic repair keeps it closed and flags it; the wrap is one watertight surface
+// within the deviation limit, and the Hausdorff distances are measured both ways.
+TEST(WrapMesh, WrapsAShellThatCrossesItself) {
+  const double s = 0.04;
+  TriangleMesh folded;
+  for (int k = 0; k < 8; ++k)
+    folded.vertices.emplace_back(s * (k & 1), s * ((k >> 1) & 1), s * ((k >> 2) & 1));
+  // Outward faces of the cube, two per side.
+  const int quads[6][4] = {
+      {0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& q : quads) {
+    folded.faces.emplace_back(q[0], q[1], q[2]);
+    folded.faces.emplace_back(q[0], q[2], q[3]);
+  }
+  folded.vertices[7].z() -= 1.5 * s;  // the corner (s, s, s) to (s, s, -s/2)
+  MeshRepairReport repair;
+  RepairMesh(folded, MeshRepairOptions(), &repair);
+  ASSERT_TRUE(repair.topology.IsWatertight()) << repair.Summary();
+  EXPECT_TRUE(repair.self_intersecting);
+
+  MeshWrapReport report;
+  const TriangleMesh wrap = WrapMesh(folded, MeshWrapOptions(), &report);
+  EXPECT_TRUE(report.accepted) << report.Summary();
+  EXPECT_TRUE(ComputeTopology(wrap).IsWatertight());
+  EXPECT_GT(report.deviation, 0.5 * report.offset);  // the wrap lies about `offset` outside
+  EXPECT_LE(report.deviation, MeshWrapOptions().max_deviation_fraction * 1.5 * s);
+  EXPECT_GT(report.input_to_wrap, 0.0);
+  // Its volume is the cube's minus the dent, plus the tip below: between half the cube and all.
+  const double volume = ComputeMassProperties(wrap).volume;
+  EXPECT_GT(volume, 0.5 * s * s * s);
+  EXPECT_LT(volume, 1.2 * s * s * s);
+  // The same mesh, the same verdict: the sampling is seeded.
+  MeshWrapReport again;
+  const TriangleMesh wrap_again = WrapMesh(folded, MeshWrapOptions(), &again);
+  ASSERT_EQ(wrap_again.vertices.size(), wrap.vertices.size());
+  for (size_t i = 0; i < wrap.vertices.size(); ++i)
+    ASSERT_EQ(wrap_again.vertices[i], wrap.vertices[i]) << i;
+  EXPECT_EQ(again.faces, report.faces);
+  EXPECT_EQ(again.deviation, report.deviation);
+  EXPECT_EQ(again.input_to_wrap, report.input_to_wrap);
 }
 
 // A tight limit refuses the wrap (its offset alone exceeds it); bad options name the field.

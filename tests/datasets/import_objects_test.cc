@@ -121,7 +121,7 @@ TEST(RunImportObjects, FillsTheHoleOfAnOpenSphere) {
   EXPECT_TRUE(ComputeTopology(mesh).IsWatertight());
 }
 
-// A box without a side, with hole filling off: --repair_mode basic refuses it as open, auto wraps
+// A box without a side, with hole filling off: --repair basic refuses it as open, auto wraps
 // it (and says so) into a watertight object of about the box's size.
 TEST(RunImportObjects, AutoRepairWrapsWhatBasicCannotClose) {
   ImportObjectsOptions options;
