@@ -15,9 +15,11 @@ struct MeshWrapOptions {
   // on a 10 cm object and put the wrap 0.5 mm outside it.
   double alpha_fraction = 0.02;
   double offset_fraction = 0.005;
-  // The wrap is refused when it deviates from the input by more than this share of the largest
-  // side.
-  double max_deviation_fraction = 0.02;
+  // The wrap is refused when its Hausdorff distance from the input exceeds this share of the
+  // largest side. A wrap's faces span gaps narrower than α, so they lie up to about α + offset from
+  // the input (2.4–2.9 mm on assimp's test models at α = 2.4 mm, offset 0.6 mm): a limit below
+  // α + offset refuses good wraps.
+  double max_deviation_fraction = 0.04;
   void Check() const;
 };
 

@@ -70,62 +70,73 @@ std::vector<ImportItem> ListMeshFiles(const ImportObjectsOptions& options, size_
   return items;
 }
 
-// Imports one file; *watertight_by names the step that closed it and what it did.
+// Imports and writes one file; *report says what made it watertight.
 ObjectRecord ImportOne(const ImportItem& item,
                        const ImportObjectsOptions& options,
-                       std::pair<std::string, std::string>* watertight_by) {
+                       MeshImportReport* report) {
+  const TriangleMesh mesh = ImportMesh(item.path, options, report);
+  return WriteObject(mesh,
+                     item.id,
+                     item.category,
+                     "import:" + item.relative,
+                     report->scale,
+                     options.defaults,
+                     options.output_dir);
+}
+
+}  // namespace
+
+TriangleMesh ImportMesh(const std::string& path,
+                        const ImportObjectsOptions& options,
+                        MeshImportReport* report) {
+  *report = MeshImportReport();
   MeshLoadOptions load;
   load.scale = options.scale * UnitFactor(options.units);
   load.parts_from_submeshes = options.parts_from_submeshes;
-  TriangleMesh mesh = LoadMesh(item.path, load);
-  double scale = load.scale;
+  TriangleMesh mesh = LoadMesh(path, load);
+  report->loaded_faces = static_cast<int>(mesh.faces.size());
+  report->scale = load.scale;
   if (options.target_size > 0.0) {
     const double extent = ComputeMassProperties(mesh).Extent().maxCoeff();
-    if (!(extent > 0.0)) throw InputError(item.path + ": extent: the mesh has zero size");
+    if (!(extent > 0.0)) throw InputError(path + ": extent: the mesh has zero size");
     const double factor = options.target_size / extent;
     for (Eigen::Vector3d& v : mesh.vertices) v *= factor;
-    scale *= factor;
+    report->scale *= factor;
   }
-  ValidateMesh(mesh, item.path, options.validation);
-  MeshRepairReport report;
-  std::string how;  // what made the mesh watertight, for the log
+  ValidateMesh(mesh, path, options.validation);
+  MeshRepairReport& repair = report->repair;
+  std::string& how = report->summary;
   // The wrap wraps the input, not basic's patches: keep it while a wrap may follow.
   const std::optional<TriangleMesh> loaded =
       options.repair_mode == "basic" ? std::nullopt : std::optional<TriangleMesh>(mesh);
   if (options.repair_mode != "wrap") {
-    mesh = RepairMesh(mesh, options.repair, &report);
-    how = report.Summary();
+    mesh = RepairMesh(mesh, options.repair, &repair);
+    how = repair.Summary();
   }
   // Closed by its edges but crossing itself (overlapping shells): physics needs one surface.
   const bool wrap_it = options.repair_mode == "wrap" ||
                        (options.repair_mode == "auto" &&
-                        (!report.topology.IsWatertight() || report.self_intersecting));
-  *watertight_by = {report.holes_filled > 0 ? "hole filling"
-                    : report.stitched_boundary_edges > 0 || report.merged_vertices > 0 ||
-                            report.reversed_orientation
-                        ? "basic repair"
-                        : "none needed",
-                    how};
+                        (!repair.topology.IsWatertight() || repair.self_intersecting));
+  report->watertight_by = repair.holes_filled > 0 ? "hole filling"
+                          : repair.stitched_boundary_edges > 0 || repair.merged_vertices > 0 ||
+                                  repair.reversed_orientation
+                              ? "basic repair"
+                              : "none needed";
   if (wrap_it) {
-    MeshWrapReport wrap;
-    TriangleMesh wrapped = WrapMesh(*loaded, options.wrap, &wrap);
-    how = (how.empty() ? "" : how + "; then ") + wrap.Summary();
-    if (!wrap.accepted) {
-      throw InputError(item.path + ": repair: the alpha wrap deviates " +
-                       std::to_string(wrap.deviation * 1e3) + " mm from the input, more than " +
-                       "--max_wrap_deviation allows (" + how + ")");
+    report->wrapped = true;
+    TriangleMesh wrapped = WrapMesh(*loaded, options.wrap, &report->wrap);
+    how = (how.empty() ? "" : how + "; then ") + report->wrap.Summary();
+    if (!report->wrap.accepted) {
+      throw InputError(path + ": repair: the alpha wrap deviates " +
+                       std::to_string(report->wrap.deviation * 1e3) +
+                       " mm from the input, more than --max_wrap_deviation allows (" + how + ")");
     }
     mesh = std::move(wrapped);
-    report.topology = ComputeTopology(mesh);
-    *watertight_by = {"alpha wrap", how};
+    repair.topology = ComputeTopology(mesh);
+    report->watertight_by = "alpha wrap";
   }
-  if (report.holes_filled > 0 || how.find("wrapped") != std::string::npos) {
-    spdlog::info("{}: {}", item.relative, how);  // new geometry: say so
-  } else {
-    spdlog::debug("{}: {}", item.relative, how);
-  }
-  if (options.require_watertight && !report.topology.IsWatertight()) {
-    throw InputError(item.path + ": topology: not watertight after repair (" + how +
+  if (options.require_watertight && !repair.topology.IsWatertight()) {
+    throw InputError(path + ": topology: not watertight after repair (" + how +
                      "); try --repair auto or wrap, or pass --require_watertight=false");
   }
   if (options.recenter) {
@@ -135,29 +146,21 @@ ObjectRecord ImportOne(const ImportItem& item,
                                 -props.bbox_min.z());
     for (Eigen::Vector3d& v : mesh.vertices) v += shift;
   }
-  if (report.topology.IsWatertight()) {
+  if (repair.topology.IsWatertight()) {
     // A closed surface of zero thickness (a flat sheet whose border hole filling closed on both
     // sides) encloses a volume of rounding noise; real objects enclose > 1e-6 of the cube on their
     // largest side.
     const MassProperties props = ComputeMassProperties(mesh);
     const double box = std::pow(props.Extent().maxCoeff(), 3);
     if (!(props.volume > 1e-6 * box)) {
-      throw InputError(item.path + ": volume: expected a positive volume after repair, got " +
+      throw InputError(path + ": volume: expected a positive volume after repair, got " +
                        std::to_string(props.volume) + " m³ for an object of " +
                        std::to_string(props.Extent().maxCoeff()) +
                        " m (a flat or inside-out surface)");
     }
   }
-  return WriteObject(mesh,
-                     item.id,
-                     item.category,
-                     "import:" + item.relative,
-                     scale,
-                     options.defaults,
-                     options.output_dir);
+  return mesh;
 }
-
-}  // namespace
 
 void ImportObjectsOptions::Check() const {
   CheckOption(!input_dir.empty(), "input", "a folder of mesh files");
@@ -219,18 +222,27 @@ ObjectSetSummary RunImportObjects(const ImportObjectsOptions& options) {
                items.size(),
                options.input_dir,
                skipped);
-  std::vector<std::pair<std::string, std::string>> watertight_by(items.size());
+  std::vector<MeshImportReport> reports(items.size());
   ObjectResults results = BuildObjects(
       items.size(),
       options.threads,
       "import objects",
       [&](size_t k) { return items[k].relative; },
-      [&](size_t k) { return ImportOne(items[k], options, &watertight_by[k]); });
+      [&](size_t k) {
+        ObjectRecord record = ImportOne(items[k], options, &reports[k]);
+        const MeshImportReport& report = reports[k];
+        if (report.wrapped || report.repair.holes_filled > 0) {
+          spdlog::info("{}: {}", items[k].relative, report.summary);  // new geometry: say so
+        } else {
+          spdlog::debug("{}: {}", items[k].relative, report.summary);
+        }
+        return record;
+      });
   std::map<std::string, size_t> item_of_source;
   for (size_t k = 0; k < items.size(); ++k) item_of_source["import:" + items[k].relative] = k;
   for (const ObjectRecord& r : results.written) {
-    const auto& [step, how] = watertight_by.at(item_of_source.at(r.source));
-    results.repaired.emplace_back(r.id, step + ": " + how);
+    const MeshImportReport& report = reports.at(item_of_source.at(r.source));
+    results.repaired.emplace_back(r.id, report.watertight_by + ": " + report.summary);
   }
   return FinishObjectSet(
       options.output_dir, "import", OptionsToJson(options), options.defaults, results);

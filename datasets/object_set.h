@@ -84,6 +84,25 @@ struct ObjectSetSummary {
   std::string manifest_path;
 };
 
+// What importing one mesh file did.
+struct MeshImportReport {
+  // The step that made it watertight: "none needed", "basic repair", "hole filling", "alpha wrap".
+  std::string watertight_by;
+  std::string summary;  // the repair's (and the wrap's) summary, for the log and import_report.json
+  double scale = 1.0;   // file units to metres, target_size included
+  int loaded_faces = 0;
+  MeshRepairReport repair;  // empty under repair "wrap"
+  bool wrapped = false;
+  MeshWrapReport wrap;  // when wrapped
+};
+
+// One file as RunImportObjects imports it, without writing it: load, scale, validate, repair (and
+// wrap, as options.repair_mode says), recentre, check the volume. Throws InputError naming the
+// file and the reason when it cannot become a watertight solid.
+TriangleMesh ImportMesh(const std::string& path,
+                        const ImportObjectsOptions& options,
+                        MeshImportReport* report);
+
 // Generates the procedural objects and writes (or updates) the manifest. Same options → identical
 // files.
 ObjectSetSummary RunGenerateObjects(const GenerateObjectsOptions& options);

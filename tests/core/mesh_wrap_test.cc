@@ -108,7 +108,7 @@ TEST(WrapMesh, WrapsAShellThatCrossesItself) {
   EXPECT_EQ(again.input_to_wrap, report.input_to_wrap);
 }
 
-// A tight limit refuses the wrap (its offset alone exceeds it); bad options name the field.
+// A tight limit refuses the wrap (the offset alone exceeds it); bad options name the field.
 TEST(WrapMesh, RefusesAWrapBeyondTheDeviationLimit) {
   TriangleMesh sphere;
   AddSphere(Eigen::Vector3d::Zero(), 0.03, 0, &sphere);

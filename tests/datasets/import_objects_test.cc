@@ -157,6 +157,42 @@ TEST(RunImportObjects, AutoRepairWrapsWhatBasicCannotClose) {
   EXPECT_THROW(RunImportObjects(options), std::invalid_argument);
 }
 
+// One file through ImportMesh, the importer's own path: a closed cube whose corner is pushed
+// through its bottom crosses itself; basic repair keeps it closed and flags it, auto wraps it and
+// reports the Hausdorff distance, within the limit; the Wuson scan (408 border edges) is closed by
+// the hole filling under basic.
+TEST(ImportMesh, SaysWhichStepClosedTheMesh) {
+  const std::string dir = FreshDir("import_mesh");
+  {
+    std::ofstream obj(dir + "/folded.obj");
+    obj << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\nv 1 0 1\nv 0 1 1\nv 1 1 -0.5\n"
+           "f 1 3 4\nf 1 4 2\nf 5 6 8\nf 5 8 7\nf 1 2 6\nf 1 6 5\nf 3 7 8\nf 3 8 4\n"
+           "f 1 5 7\nf 1 7 3\nf 2 4 8\nf 2 8 6\n";
+  }
+  ImportObjectsOptions options;
+  options.target_size = 0.04;
+  options.repair_mode = "basic";
+  MeshImportReport report;
+  ImportMesh(dir + "/folded.obj", options, &report);
+  EXPECT_TRUE(report.repair.self_intersecting);
+  EXPECT_FALSE(report.wrapped);
+  options.repair_mode = "auto";
+  const TriangleMesh wrapped = ImportMesh(dir + "/folded.obj", options, &report);
+  EXPECT_EQ(report.watertight_by, "alpha wrap");
+  EXPECT_TRUE(ComputeTopology(wrapped).IsWatertight());
+  EXPECT_GT(report.wrap.deviation, 0.0);
+  EXPECT_LE(report.wrap.deviation, options.wrap.max_deviation_fraction * 0.04);
+  EXPECT_NE(report.summary.find("alpha-wrapped"), std::string::npos);
+
+  options.repair_mode = "basic";
+  options.target_size = 0.12;
+  const TriangleMesh wuson = ImportMesh(kModels + "/STL/Wuson.stl", options, &report);
+  EXPECT_EQ(report.watertight_by, "hole filling");
+  EXPECT_GT(report.repair.holes_filled, 10);
+  EXPECT_TRUE(ComputeTopology(wuson).IsWatertight());
+  EXPECT_THROW(ImportMesh(kModels + "/invalid/empty.obj", options, &report), std::runtime_error);
+}
+
 TEST(RunImportObjects, BadOptionsNameTheField) {
   ImportObjectsOptions options;
   options.input_dir = "/nonexistent/folder";
