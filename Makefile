@@ -7,12 +7,12 @@ JOBS ?= $(shell nproc)
 RUNS ?= runs/demo
 BIN := $(BUILD)/bin
 
-.PHONY: all deps configure build test demo study objects grasps observations mined models report real-report ablations study-ablations clean help
+.PHONY: all deps configure build test sanitize demo study objects grasps observations mined models report real-report ablations study-ablations clean help
 
 all: build
 
 help:
-	@echo "make test | make demo | make build | make clean   (BUILD=$(BUILD) RUNS=$(RUNS) JOBS=$(JOBS))"
+	@echo "make test | make demo | make build | make sanitize | make clean   (BUILD=$(BUILD) RUNS=$(RUNS) JOBS=$(JOBS))"
 
 deps:
 	bash scripts/install-deps.sh
@@ -232,6 +232,25 @@ study:
 	$(MAKE) demo $(STUDY_VARS)
 study-ablations:
 	$(MAKE) ablations $(STUDY_VARS)
+
+# ---- sanitizers (issue 19, part 1; not in make test) ----
+# The tests of the file readers and the importer (core, datasets) built with AddressSanitizer and
+# UndefinedBehaviorSanitizer in their own folder and run; any report fails the target. CGAL's
+# templates make this build slow (see README, Development).
+SANITIZE_BUILD ?= build-sanitize
+SANITIZE_FLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+SANITIZE_TESTS ?= core/gf_core_tests datasets/gf_datasets_tests
+
+sanitize: deps
+	cmake -S . -B $(SANITIZE_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DCMAKE_CXX_FLAGS="$(SANITIZE_FLAGS)" -DCMAKE_C_FLAGS="$(SANITIZE_FLAGS)" \
+	  -DCMAKE_EXE_LINKER_FLAGS="$(SANITIZE_FLAGS)"
+	cmake --build $(SANITIZE_BUILD) -j$(JOBS) --target $(notdir $(SANITIZE_TESTS))
+	set -e; for t in $(SANITIZE_TESTS); do \
+	  echo "== $$t under ASan+UBSan"; \
+	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	    $(SANITIZE_BUILD)/tests/$$t; \
+	done
 
 clean:
 	rm -rf $(BUILD) $(RUNS)
