@@ -5,6 +5,7 @@ gf_add_library(
   NAME gf_core
   SRCS
     batch_report.cc
+    child_process.cc
     cli.cc
     file_utils.cc
     grasp_file.cc

@@ -1,5 +1,6 @@
 #include "core/mesh_io.h"
 
+#include "core/child_process.h"
 #include "core/errors.h"
 #include "core/file_utils.h"
 #include "core/options.h"
@@ -9,6 +10,7 @@
 #include <assimp/scene.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -74,11 +76,20 @@ void CheckDeclaredElementCounts(const std::string& path) {
     double vertices = 0.0, faces = 0.0;
     if (words >> vertices >> faces) declared = vertices + faces;
   } else {
-    while (std::getline(in, line) && line.rfind("end_header", 0) != 0) {
+    bool ended = false;
+    while (std::getline(in, line)) {
+      if (line.rfind("end_header", 0) == 0) {
+        ended = true;
+        break;
+      }
       std::istringstream words(line);
       std::string keyword, name;
       double count = 0.0;
       if (words >> keyword >> name >> count && keyword == "element") declared += count;
+    }
+    // assimp's PLY reader loops forever on a header that never ends (a truncated file).
+    if (!ended) {
+      throw InputError(path + ": header: no end_header line (corrupt or truncated PLY)");
     }
   }
   const double size = static_cast<double>(std::filesystem::file_size(path));
@@ -89,6 +100,92 @@ void CheckDeclaredElementCounts(const std::string& path) {
             << " bytes (corrupt or truncated)";
     throw InputError(message.str());
   }
+}
+
+// The loaded mesh as bytes, to cross from the reader process: counts, then the arrays.
+template <typename T>
+void Put(std::string* out, const T& value) {
+  out->append(reinterpret_cast<const char*>(&value), sizeof(T));
+}
+
+std::string SerializeMesh(const TriangleMesh& mesh) {
+  std::string out;
+  Put(&out, static_cast<uint64_t>(mesh.vertices.size()));
+  Put(&out, static_cast<uint64_t>(mesh.faces.size()));
+  Put(&out, static_cast<uint64_t>(mesh.face_parts.size()));
+  Put(&out, static_cast<uint64_t>(mesh.part_names.size()));
+  for (const Eigen::Vector3d& v : mesh.vertices)
+    for (int k = 0; k < 3; ++k) Put(&out, v[k]);
+  for (const Eigen::Vector3i& f : mesh.faces)
+    for (int k = 0; k < 3; ++k) Put(&out, static_cast<int32_t>(f[k]));
+  for (int p : mesh.face_parts) Put(&out, static_cast<int32_t>(p));
+  for (const std::string& name : mesh.part_names) {
+    Put(&out, static_cast<uint64_t>(name.size()));
+    out += name;
+  }
+  return out;
+}
+
+TriangleMesh DeserializeMesh(const std::string& bytes, const std::string& path) {
+  size_t at = 0;
+  const auto get = [&](auto* value) {
+    if (bytes.size() - at < sizeof(*value))
+      throw InputError(path + ": the reader process returned a truncated mesh");
+    std::memcpy(value, bytes.data() + at, sizeof(*value));
+    at += sizeof(*value);
+  };
+  uint64_t vertices = 0, faces = 0, face_parts = 0, part_names = 0;
+  get(&vertices);
+  get(&faces);
+  get(&face_parts);
+  get(&part_names);
+  if (vertices * 24 + faces * 12 + face_parts * 4 > bytes.size())
+    throw InputError(path + ": the reader process returned a truncated mesh");
+  TriangleMesh mesh;
+  mesh.vertices.resize(vertices);
+  for (Eigen::Vector3d& v : mesh.vertices)
+    for (int k = 0; k < 3; ++k) get(&v[k]);
+  mesh.faces.resize(faces);
+  for (Eigen::Vector3i& f : mesh.faces) {
+    for (int k = 0; k < 3; ++k) {
+      int32_t index = 0;
+      get(&index);
+      f[k] = index;
+    }
+  }
+  mesh.face_parts.resize(face_parts);
+  for (int& p : mesh.face_parts) {
+    int32_t part = 0;
+    get(&part);
+    p = part;
+  }
+  for (uint64_t k = 0; k < part_names; ++k) {
+    uint64_t size = 0;
+    get(&size);
+    if (size > bytes.size() - at)
+      throw InputError(path + ": the reader process returned a truncated mesh");
+    mesh.part_names.push_back(bytes.substr(at, size));
+    at += size;
+  }
+  return mesh;
+}
+
+// assimp's part of LoadMesh; runs in the reader process.
+TriangleMesh ReadWithAssimp(const std::string& path, bool parts_from_submeshes) {
+  Assimp::Importer importer;
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  const aiScene* scene = importer.ReadFile(
+      path, aiProcess_Triangulate | aiProcess_SortByPType | aiProcess_ValidateDataStructure);
+  if (scene == nullptr) {
+    throw InputError(path + ": cannot be read as a mesh (" + importer.GetErrorString() + ")");
+  }
+  if ((scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0 || scene->mRootNode == nullptr) {
+    throw InputError(path + ": the file holds no complete mesh (empty or incomplete scene)");
+  }
+  TriangleMesh mesh;
+  AppendNode(*scene, *scene->mRootNode, aiMatrix4x4(), parts_from_submeshes, &mesh);
+  return mesh;
 }
 
 }  // namespace
@@ -102,6 +199,7 @@ bool IsMeshFileExtension(const std::string& path) {
 
 void MeshLoadOptions::Check() const {
   CheckOption(std::isfinite(scale) && scale > 0.0, "scale", "a positive number");
+  CheckOption(reader_timeout_seconds > 0.0, "reader_timeout_seconds", "a positive time in s");
 }
 
 void MeshValidationOptions::Check() const {
@@ -114,19 +212,12 @@ TriangleMesh LoadMesh(const std::string& path, const MeshLoadOptions& options) {
   options.Check();
   if (!FileExists(path)) throw InputError(path + ": no such file");
   CheckDeclaredElementCounts(path);
-  Assimp::Importer importer;
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
-                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const aiScene* scene = importer.ReadFile(
-      path, aiProcess_Triangulate | aiProcess_SortByPType | aiProcess_ValidateDataStructure);
-  if (scene == nullptr) {
-    throw InputError(path + ": cannot be read as a mesh (" + importer.GetErrorString() + ")");
-  }
-  if ((scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0 || scene->mRootNode == nullptr) {
-    throw InputError(path + ": the file holds no complete mesh (empty or incomplete scene)");
-  }
-  TriangleMesh mesh;
-  AppendNode(*scene, *scene->mRootNode, aiMatrix4x4(), options.parts_from_submeshes, &mesh);
+  TriangleMesh mesh = DeserializeMesh(
+      RunInChildProcess(
+          [&] { return SerializeMesh(ReadWithAssimp(path, options.parts_from_submeshes)); },
+          options.reader_timeout_seconds,
+          path),
+      path);
   if (mesh.faces.empty()) throw InputError(path + ": faces: the file holds no triangles");
   for (Eigen::Vector3d& v : mesh.vertices) v *= options.scale;
   return mesh;

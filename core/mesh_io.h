@@ -12,13 +12,16 @@ struct MeshLoadOptions {
   double scale = 1.0;
   // Label each face with the name of the sub-mesh it came from ("part_<i>" when unnamed).
   bool parts_from_submeshes = false;
+  // assimp reads in a child process (core/child_process.h), stopped after this long: some corrupt
+  // files make it loop forever. The slowest good file measured (gf-bench-import) took 7 s.
+  double reader_timeout_seconds = 300.0;
   void Check() const;
 };
 
 // Loads any file assimp reads (OBJ, STL, PLY, OFF, glTF, DAE, 3DS, ...), triangulated, with every
 // sub-mesh merged into one mesh in the file's root frame (node transforms applied) and then scaled.
-// Points and lines are dropped. Throws InputError naming the file when assimp cannot read it or it
-// holds no triangles.
+// Points and lines are dropped. Throws InputError naming the file when assimp cannot read it,
+// crashes or hangs on it (it runs in a child process), or the file holds no triangles.
 TriangleMesh LoadMesh(const std::string& path, const MeshLoadOptions& options = {});
 
 // True for file extensions assimp can import ("obj", "STL", ...; case-insensitive).

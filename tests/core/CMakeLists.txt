@@ -1,6 +1,7 @@
 gf_add_test(
   NAME gf_core_tests
   SRCS
+    child_process_test.cc
     cli_test.cc
     grasp_file_test.cc
     gripper_test.cc

@@ -1,8 +1,10 @@
 #include "core/mesh_io.h"
 
+#include "core/file_utils.h"
 #include "core/json_utils.h"
 #include "core/mesh_repair.h"
 
+#include "common/mutations.h"
 #include "common/test_meshes.h"
 #include <gtest/gtest.h>
 
@@ -128,6 +130,41 @@ TEST(ObjectPly, TruncatedFileIsRejected) {
   std::filesystem::resize_file(path, std::filesystem::file_size(path) - 5);
   EXPECT_THROW(ReadObjectPly(path), InputError);
   EXPECT_THROW(ReadObjectPly(kModels + "/PLY/cube.ply"), InputError);
+}
+
+// Mutated mesh files (issue 19): truncated, bits flipped, counts made huge, chunks cut or repeated,
+// numbers replaced — each ends in a mesh or an error naming the file, never a crash or hang, in
+// every format family the importer sees most (OBJ, PLY text and binary, OFF, binary STL, glTF
+// binary) and our own object PLY.
+TEST(LoadMesh, MutatedFilesEndInAMeshOrAClearError) {
+  const std::string dir = TempDir("mutations");
+  int accepted = 0, refused = 0;
+  for (const std::string& file : {std::string("OBJ/box.obj"),
+                                  std::string("PLY/cube.ply"),
+                                  std::string("PLY/cube_binary.ply"),
+                                  std::string("OFF/Cube.off"),
+                                  std::string("STL/Spider_binary.stl"),
+                                  std::string("glTF2/BoxTextured-glTF-Binary/BoxTextured.glb")}) {
+    const std::string path = dir + "/mutated." + LowerExtension(file);
+    const testing::MutationTally tally =
+        testing::RunMutations(kModels + "/" + file, path, 150, [](const std::string& p) {
+          MeshLoadOptions load;
+          load.reader_timeout_seconds = 20.0;  // a hang is stopped, and named
+          MeshValidationOptions any_size;  // the spider is 3 units wide: keep it
+          any_size.max_extent = 1e6;
+          ValidateMesh(LoadMesh(p, load), p, any_size);
+        });
+    accepted += tally.accepted;
+    refused += tally.refused;
+  }
+  WriteObjectPly(dir + "/object.ply", testing::MakeBox(Eigen::Vector3d(0.1, 0.05, 0.02)));
+  const testing::MutationTally own = testing::RunMutations(
+      dir + "/object.ply", dir + "/mutated_object.ply", 300, [](const std::string& p) {
+        ReadObjectPly(p);
+      });
+  EXPECT_GT(own.refused, 100);  // most damage to our own format is caught
+  EXPECT_GT(refused, 100);
+  EXPECT_EQ(accepted + refused, 6 * 150);
 }
 
 }  // namespace
