@@ -1,5 +1,6 @@
 #include "refine/cloud_input.h"
 
+#include "core/child_process.h"
 #include "core/errors.h"
 #include "core/file_utils.h"
 #include "core/grasp_file.h"
@@ -15,6 +16,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -140,11 +143,9 @@ void CheckPlyHeader(const std::string& path, const std::string& bytes) {
   if (!vertex) throw InputError(path + ": PLY header: expected an 'element vertex <count>'");
 }
 
-ObjectCloud LoadPclCloud(const std::string& path,
-                         const std::string& extension,
-                         const std::vector<std::string>& part_names) {
-  const std::string bytes = ReadFileToString(path);
-  extension == "pcd" ? CheckPcdHeader(path, bytes) : CheckPlyHeader(path, bytes);
+// PCL's part of LoadPclCloud; runs in a child process (PCL's readers crash on some corrupt files).
+// Returns the points as bytes: a label flag, the count, x y z floats, then the labels.
+std::string ReadPclPoints(const std::string& path, const std::string& extension) {
   pcl::PCLPointCloud2 blob;
   int status = -1;
   try {
@@ -160,24 +161,54 @@ ObjectCloud LoadPclCloud(const std::string& path,
     has_label |= field.name == "label";
   }
   if (!has_x) throw InputError(path + ": field 'x': the cloud has no x/y/z coordinates");
-  ObjectCloud cloud;
-  cloud.source = path;
-  cloud.object_id = Stem(path);
+  std::vector<float> xyz;
+  std::vector<int32_t> labels;
   if (has_label) {
     pcl::PointCloud<pcl::PointXYZL> points;
     pcl::fromPCLPointCloud2(blob, points);
     for (const pcl::PointXYZL& p : points) {
-      cloud.points.emplace_back(p.x, p.y, p.z);
-      cloud.labels.push_back(static_cast<int32_t>(p.label));
-    }
-    cloud.part_names = part_names;
-    for (int32_t& label : cloud.labels) {
-      if (label >= static_cast<int32_t>(part_names.size())) label = -1;  // a label without a name
+      xyz.insert(xyz.end(), {p.x, p.y, p.z});
+      labels.push_back(static_cast<int32_t>(p.label));
     }
   } else {
     pcl::PointCloud<pcl::PointXYZ> points;
     pcl::fromPCLPointCloud2(blob, points);
-    for (const pcl::PointXYZ& p : points) cloud.points.emplace_back(p.x, p.y, p.z);
+    for (const pcl::PointXYZ& p : points) xyz.insert(xyz.end(), {p.x, p.y, p.z});
+  }
+  const uint64_t count = xyz.size() / 3;
+  std::string out(1, has_label ? 'L' : 'P');
+  out.append(reinterpret_cast<const char*>(&count), sizeof(count));
+  out.append(reinterpret_cast<const char*>(xyz.data()), xyz.size() * sizeof(float));
+  out.append(reinterpret_cast<const char*>(labels.data()), labels.size() * sizeof(int32_t));
+  return out;
+}
+
+ObjectCloud LoadPclCloud(const std::string& path,
+                         const std::string& extension,
+                         const std::vector<std::string>& part_names) {
+  const std::string bytes = ReadFileToString(path);
+  extension == "pcd" ? CheckPcdHeader(path, bytes) : CheckPlyHeader(path, bytes);
+  const std::string read =
+      RunInChildProcess([&] { return ReadPclPoints(path, extension); }, 600.0, path);
+  uint64_t count = 0;
+  const bool has_label = !read.empty() && read[0] == 'L';
+  if (read.size() >= 1 + sizeof(count)) std::memcpy(&count, read.data() + 1, sizeof(count));
+  const size_t expected = 1 + sizeof(count) + count * (12 + (has_label ? 4 : 0));
+  if (read.size() != expected) throw InputError(path + ": the cloud reader returned a bad result");
+  ObjectCloud cloud;
+  cloud.source = path;
+  cloud.object_id = Stem(path);
+  const char* data = read.data() + 1 + sizeof(count);
+  cloud.points.resize(count);
+  for (uint64_t i = 0; i < count; ++i) std::memcpy(cloud.points[i].data(), data + 12 * i, 12);
+  if (has_label) {
+    cloud.labels.resize(count);
+    std::memcpy(cloud.labels.data(), data + 12 * count, 4 * count);
+    cloud.part_names = part_names;
+    for (int32_t& label : cloud.labels) {
+      if (label < -1 || label >= static_cast<int32_t>(part_names.size()))
+        label = -1;  // a label without a name
+    }
   }
   return cloud;
 }

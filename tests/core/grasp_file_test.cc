@@ -6,6 +6,7 @@
 #include "core/rng.h"
 #include "core/transform.h"
 
+#include "common/mutations.h"
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -476,6 +477,16 @@ TEST(GraspFileSet, EnumNamesMatchTheFormatDocs) {
   EXPECT_STREQ(ToString(GraspSource::kPerturbed), "perturbed");
   EXPECT_STREQ(ToString(GraspSource::kImported), "imported");
   EXPECT_STREQ(ToString(GraspSource::kOnPolicy), "on_policy");
+}
+
+// Mutated grasp files (issue 19): each ends in a set or an error naming the file — HDF5's own
+// checks, ours of shapes and types, never a crash.
+TEST(GraspFile, MutatedFilesEndInASetOrAClearError) {
+  const std::string dir = TempDir("mutations");
+  WriteGraspFile(dir + "/seed.h5", MakeSet(40));
+  const testing::MutationTally tally = testing::RunMutations(
+      dir + "/seed.h5", dir + "/mutated.h5", 300, [](const std::string& p) { ReadGraspFile(p); });
+  EXPECT_GT(tally.refused, 30);
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include "core/json_utils.h"
 #include "core/transform.h"
 
+#include "common/mutations.h"
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -110,6 +111,14 @@ TEST(Gripper, ResolveGripperPath) {
   EXPECT_EQ(ResolveGripperPath("/x/y.json"), "/x/y.json");
   EXPECT_NE(ResolveGripperPath("franka_panda").find("grippers/franka_panda.json"),
             std::string::npos);
+}
+
+// Mutated gripper files (issue 19): a gripper or an error naming the file, never a crash.
+TEST(Gripper, MutatedFilesEndInAGripperOrAClearError) {
+  const std::string path = ::testing::TempDir() + "/gripper_mutated.json";
+  const testing::MutationTally tally = testing::RunMutations(
+      GripperFile("franka_panda"), path, 300, [](const std::string& p) { LoadGripper(p); });
+  EXPECT_GT(tally.refused, 100);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include "core/json_utils.h"
 
+#include "common/mutations.h"
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -116,6 +117,21 @@ TEST(Manifest, SplitsAreDeterministicPerCategoryAndOrderFree) {
     mug_test += r.category == "mug" && r.split == "test";
   }
   EXPECT_EQ(mug_test, 2);
+}
+
+// Mutated manifests (issue 19): a manifest or an error naming the file, never a crash.
+TEST(Manifest, MutatedFilesEndInAManifestOrAClearError) {
+  const std::string dir = ::testing::TempDir() + "/manifest_mutations";
+  std::filesystem::create_directories(dir);
+  ObjectManifest manifest;
+  manifest.Upsert(Record("mug_000", "mug"));
+  manifest.Upsert(Record("box_000", "box"));
+  WriteManifest(dir + "/seed.json", manifest);
+  const testing::MutationTally tally = testing::RunMutations(
+      dir + "/seed.json", dir + "/manifest.json", 300, [](const std::string& p) {
+        ReadManifest(p);
+      });
+  EXPECT_GT(tally.refused, 100);
 }
 
 }  // namespace

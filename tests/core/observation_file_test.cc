@@ -6,6 +6,7 @@
 #include "core/rng.h"
 #include "core/transform.h"
 
+#include "common/mutations.h"
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -106,6 +107,17 @@ TEST(ObservationFile, NamesTheFileWhenTheGroupIsMissing) {
     EXPECT_NE(message.find("observations"), std::string::npos) << message;
   }
   EXPECT_THROW(ReadObservationFile(dir + "/none.h5"), InputError);
+}
+
+// Mutated observation files (issue 19): a set or an error naming the file, never a crash.
+TEST(ObservationFile, MutatedFilesEndInASetOrAClearError) {
+  const std::string dir = TempDir("mutations");
+  WriteObservationFile(dir + "/seed.h5", MakeSet(2, 50, 4));
+  const testing::MutationTally tally =
+      testing::RunMutations(dir + "/seed.h5", dir + "/mutated.h5", 300, [](const std::string& p) {
+        ReadObservationFile(p);
+      });
+  EXPECT_GT(tally.refused, 30);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include "core/file_utils.h"
 #include "core/rng.h"
 
+#include "common/mutations.h"
 #include "common/temp_dir.h"
 #include <gtest/gtest.h>
 
@@ -103,6 +104,48 @@ TEST(LoadObjectCloud, NonFinitePointsAreRemovedAndCounted) {
   WritePcdWithLabels(dir + "/all_nan.pcd", points, labels);
   EXPECT_NE(ErrorOf([&] { LoadObjectCloud(dir + "/all_nan.pcd", 0); }).find("all 10 points"),
             std::string::npos);
+}
+
+// Mutated clouds and grasp lists (issue 19): binary and ASCII PCD, PLY, CSV and JSON grasps each
+// end in a cloud (or poses) or an error naming the file, never a crash.
+TEST(LoadObjectCloud, MutatedFilesEndInACloudOrAClearError) {
+  const std::string dir = FreshTempDir("cloud_input_mutations");
+  Rng rng(5);
+  std::vector<Eigen::Vector3f> points;
+  std::vector<int32_t> labels;
+  for (int i = 0; i < 64; ++i) {
+    points.emplace_back(rng.Uniform(), rng.Uniform(), rng.Uniform());
+    labels.push_back(static_cast<int32_t>(i % 2));
+  }
+  WriteFileAtomically(dir + "/binary.pcd", BinaryPcd(points, points.size() * 12));
+  WritePcdWithLabels(dir + "/ascii.pcd", points, labels);
+  std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 64\nproperty float x\n"
+      "property float y\nproperty float z\nend_header\n";
+  for (const Eigen::Vector3f& p : points)
+    ply += std::to_string(p.x()) + " " + std::to_string(p.y()) + " " + std::to_string(p.z()) + "\n";
+  WriteFileAtomically(dir + "/cloud.ply", ply);
+  int refused = 0;
+  for (const std::string seed : {"binary.pcd", "ascii.pcd", "cloud.ply"}) {
+    const std::string mutated = dir + "/mutated." + LowerExtension(seed);
+    refused += testing::RunMutations(dir + "/" + seed, mutated, 200, [](const std::string& p) {
+                 LoadObjectCloud(p, 0);
+               }).refused;
+  }
+  EXPECT_GT(refused, 100);
+  std::string csv = "# T_obj_grasp, row-major\n";
+  std::string json = "[";
+  for (int g = 0; g < 3; ++g) {
+    csv += "1,0,0,0.01,0,1,0,0.02,0,0,1,0.03,0,0,0,1\n";
+    json += std::string(g ? "," : "") + "[[1,0,0,0.01],[0,1,0,0],[0,0,1,0.1],[0,0,0,1]]";
+  }
+  WriteFileAtomically(dir + "/grasps.csv", csv);
+  WriteFileAtomically(dir + "/grasps.json", json + "]");
+  for (const std::string seed : {"grasps.csv", "grasps.json"}) {
+    const std::string mutated = dir + "/mutated_grasps." + LowerExtension(seed);
+    testing::RunMutations(
+        dir + "/" + seed, mutated, 200, [](const std::string& p) { ReadInitialGrasps(p); });
+  }
 }
 
 }  // namespace
