@@ -237,7 +237,7 @@ study-ablations:
 # The tests of the file readers and the importer (core, datasets) built with AddressSanitizer and
 # UndefinedBehaviorSanitizer in their own folder and run; any report fails the target, and so does
 # an allocation above 1 GiB. Suppressions: third-party code only, each with its reason
-# (scripts/sanitize/ubsan.supp). CGAL's templates make this build slow (README, Development).
+# (scripts/sanitize/asan.supp, lsan.supp, ubsan.supp). CGAL's templates make this build slow (README, Development).
 SANITIZE_BUILD ?= build-sanitize
 SANITIZE_FLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
 SANITIZE_TESTS ?= core/gf_core_tests datasets/gf_datasets_tests
@@ -249,7 +249,8 @@ sanitize: deps
 	cmake --build $(SANITIZE_BUILD) -j$(JOBS) --target $(notdir $(SANITIZE_TESTS))
 	set -e; for t in $(SANITIZE_TESTS); do \
 	  echo "== $$t under ASan+UBSan"; \
-	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:max_allocation_size_mb=1024 \
+	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:max_allocation_size_mb=1024:suppressions=$(CURDIR)/scripts/sanitize/asan.supp \
+	  LSAN_OPTIONS=suppressions=$(CURDIR)/scripts/sanitize/lsan.supp \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:suppressions=$(CURDIR)/scripts/sanitize/ubsan.supp \
 	    $(SANITIZE_BUILD)/tests/$$t; \
 	done
