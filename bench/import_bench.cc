@@ -23,6 +23,7 @@
 #include <fstream>
 #include <map>
 #include <stdexcept>
+#include <vector>
 
 namespace gf {
 namespace {
@@ -31,7 +32,7 @@ namespace fs = std::filesystem;
 struct BenchOptions {
   std::string input_dir = "/usr/share/assimp/models";
   // Folders below input_dir skipped by name (assimp's deliberately broken files, images, sources).
-  std::string exclude = "invalid,ReferenceImages,SourceFiles,ParsingFiles";
+  std::vector<std::string> exclude = {"invalid", "ReferenceImages", "SourceFiles", "ParsingFiles"};
   std::string csv;  // per-file results; empty: none
   double max_border_share = 0.1;
   double min_thickness = 0.02;
@@ -70,18 +71,13 @@ double Now() {
 }
 
 std::vector<std::string> MeshFiles(const BenchOptions& options) {
-  std::vector<std::string> excluded;
-  for (size_t start = 0; start <= options.exclude.size();) {
-    const size_t comma = std::min(options.exclude.find(',', start), options.exclude.size());
-    if (comma > start) excluded.push_back(options.exclude.substr(start, comma - start));
-    start = comma + 1;
-  }
   std::vector<std::string> files;
   for (auto it = fs::recursive_directory_iterator(options.input_dir);
        it != fs::recursive_directory_iterator();
        ++it) {
     const std::string name = it->path().filename().string();
-    if (it->is_directory() && std::find(excluded.begin(), excluded.end(), name) != excluded.end()) {
+    if (it->is_directory() &&
+        std::find(options.exclude.begin(), options.exclude.end(), name) != options.exclude.end()) {
       it.disable_recursion_pending();
       continue;
     }

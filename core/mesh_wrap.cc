@@ -22,7 +22,7 @@ using SurfaceMesh = CGAL::Surface_mesh<Point>;
 
 // The Hausdorff estimates sample a surface on a grid of α/2 per triangle (CGAL's grid sampling):
 // within about α/4 of the true distance, and deterministic — the same mesh, the same verdict.
-// (CGAL's random sampling is not: its edge sampler ignores the seed.)
+// (CGAL's random sampling, seeded, still gave other distances on the same wrap from run to run.)
 auto GridSampling(double alpha) {
   return CGAL::parameters::use_grid_sampling(true).grid_spacing(0.5 * alpha);
 }

@@ -143,6 +143,10 @@ void CheckPlyHeader(const std::string& path, const std::string& bytes) {
   if (!vertex) throw InputError(path + ": PLY header: expected an 'element vertex <count>'");
 }
 
+// PCL runs in a child process stopped after this long, as LoadMesh's assimp (a reader that hangs
+// on a corrupt file must not hang gf-refine).
+constexpr double kReaderTimeoutSeconds = 300.0;
+
 // PCL's part of LoadPclCloud; runs in a child process (PCL's readers crash on some corrupt files).
 // Returns the points as bytes: a label flag, the count, x y z floats, then the labels.
 std::string ReadPclPoints(const std::string& path, const std::string& extension) {
