@@ -101,27 +101,29 @@ void ExecutionJudgeOptions::Register(OptionRegistry* r) {
 struct ExecutionJudge::Impl {
   ExecutionJudgeOptions options;
   Scene scene;
-  std::unique_ptr<UrdfArm> arm;
+  std::unique_ptr<UrdfArm> arm;  // the model; a judging thread works on its own copy (urdf_arm.h)
   Eigen::Isometry3d T_world_base = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d T_world_obj = Eigen::Isometry3d::Identity();
   std::shared_ptr<fcl::Halfspaced> table;
   std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> object;
 
-  // Solves T_base_tip from `seed`; nullopt unless FK confirms it within the limits.
-  bool Solve(const Eigen::Isometry3d& T_base_tip,
+  // Solves T_base_tip from `seed`; false unless FK confirms it within the limits.
+  bool Solve(const UrdfArm& arm,
+             const Eigen::Isometry3d& T_base_tip,
              const Eigen::VectorXd& seed,
              Eigen::VectorXd* q) const;
   // Collisions of the configuration: arm links with table and object, the hand with the table and,
   // when `hand_vs_object`, with the object.
   // Returns the first contact found as "<link>/<shape> vs table|object", "" when there is none.
-  std::string Contact(const Eigen::VectorXd& q, bool hand_vs_object) const;
+  std::string Contact(const UrdfArm& arm, const Eigen::VectorXd& q, bool hand_vs_object) const;
 };
 
-bool ExecutionJudge::Impl::Solve(const Eigen::Isometry3d& T_base_tip,
+bool ExecutionJudge::Impl::Solve(const UrdfArm& arm,
+                                 const Eigen::Isometry3d& T_base_tip,
                                  const Eigen::VectorXd& seed,
                                  Eigen::VectorXd* q) const {
-  KDL::ChainIkSolverPos_LMA solver(arm->chain(), 1e-6, 300);
-  KDL::JntArray start(arm->joints()), out(arm->joints());
+  KDL::ChainIkSolverPos_LMA solver(arm.chain(), 1e-6, 300);
+  KDL::JntArray start(arm.joints()), out(arm.joints());
   start.data = seed;
   KDL::Frame goal;
   for (int r = 0; r < 3; ++r) {
@@ -132,13 +134,13 @@ bool ExecutionJudge::Impl::Solve(const Eigen::Isometry3d& T_base_tip,
   Eigen::VectorXd solution = out.data;
   // A revolute joint's angle is known modulo 2π: bring it into its limits when a turn does.
   for (int j = 0; j < solution.size(); ++j) {
-    while (solution(j) > arm->upper()(j) && solution(j) - 2 * kPi >= arm->lower()(j))
+    while (solution(j) > arm.upper()(j) && solution(j) - 2 * kPi >= arm.lower()(j))
       solution(j) -= 2 * kPi;
-    while (solution(j) < arm->lower()(j) && solution(j) + 2 * kPi <= arm->upper()(j))
+    while (solution(j) < arm.lower()(j) && solution(j) + 2 * kPi <= arm.upper()(j))
       solution(j) += 2 * kPi;
   }
-  if (!solution.allFinite() || !arm->WithinLimits(solution)) return false;
-  const Eigen::Isometry3d reached = arm->TipPose(solution);
+  if (!solution.allFinite() || !arm.WithinLimits(solution)) return false;
+  const Eigen::Isometry3d reached = arm.TipPose(solution);
   const double position_error = (reached.translation() - T_base_tip.translation()).norm();
   const double rotation_error =
       Eigen::AngleAxisd(reached.linear().transpose() * T_base_tip.linear()).angle();
@@ -149,12 +151,14 @@ bool ExecutionJudge::Impl::Solve(const Eigen::Isometry3d& T_base_tip,
   return true;
 }
 
-std::string ExecutionJudge::Impl::Contact(const Eigen::VectorXd& q, bool hand_vs_object) const {
-  const std::vector<Eigen::Isometry3d> T_base_segment = arm->SegmentPoses(q);
+std::string ExecutionJudge::Impl::Contact(const UrdfArm& arm,
+                                          const Eigen::VectorXd& q,
+                                          bool hand_vs_object) const {
+  const std::vector<Eigen::Isometry3d> T_base_segment = arm.SegmentPoses(q);
   const fcl::Transform3d identity = fcl::Transform3d::Identity();
   const fcl::Transform3d T_obj = ToFcl(T_world_obj);
   fcl::CollisionRequestd request;
-  for (const ArmCollisionShape& shape : arm->shapes()) {
+  for (const ArmCollisionShape& shape : arm.shapes()) {
     const Eigen::Isometry3d T_base_link =
         shape.segment < 0 ? Eigen::Isometry3d::Identity() : T_base_segment[shape.segment];
     const fcl::Transform3d T_shape = ToFcl(T_world_base * T_base_link * shape.T_link_shape);
@@ -208,13 +212,14 @@ ExecutionJudgement ExecutionJudge::Judge(const Eigen::Matrix4d& T_obj_grasp) con
   T_obj_g.matrix() = T_obj_grasp;
   const Eigen::Isometry3d T_base_grasp = T_base_world * m.T_world_obj * T_obj_g;
   const Eigen::Vector3d approach = T_base_grasp.linear().col(2);
+  const UrdfArm arm(*m.arm);
 
   std::vector<Eigen::VectorXd> seeds = FixedSeeds(
-      std::atan2(T_base_grasp.translation().y(), T_base_grasp.translation().x()), m.arm->joints());
+      std::atan2(T_base_grasp.translation().y(), T_base_grasp.translation().x()), arm.joints());
   Rng rng(HashPose(T_obj_grasp), HashString("judge/ik_seeds"));
   while (static_cast<int>(seeds.size()) < m.options.ik_seeds) {
-    Eigen::VectorXd q(m.arm->joints());
-    for (int j = 0; j < q.size(); ++j) q(j) = rng.Uniform(m.arm->lower()(j), m.arm->upper()(j));
+    Eigen::VectorXd q(arm.joints());
+    for (int j = 0; j < q.size(); ++j) q(j) = rng.Uniform(arm.lower()(j), arm.upper()(j));
     seeds.push_back(q);
   }
   seeds.resize(m.options.ik_seeds);
@@ -232,9 +237,9 @@ ExecutionJudgement ExecutionJudge::Judge(const Eigen::Matrix4d& T_obj_grasp) con
   const int steps = m.options.approach_poses + 1;
   for (const Eigen::VectorXd& seed : seeds) {
     Eigen::VectorXd q;
-    if (!m.Solve(T_base_grasp, seed, &q)) continue;
-    const double manipulability = m.arm->Manipulability(q);
-    std::string contact = m.Contact(q, false);
+    if (!m.Solve(arm, T_base_grasp, seed, &q)) continue;
+    const double manipulability = arm.Manipulability(q);
+    std::string contact = m.Contact(arm, q, false);
     if (!contact.empty()) {
       note(JudgeVerdict::kGraspCollision, manipulability, contact);
       continue;
@@ -245,10 +250,10 @@ ExecutionJudgement ExecutionJudge::Judge(const Eigen::Matrix4d& T_obj_grasp) con
       Eigen::Isometry3d T_base_pose = T_base_grasp;
       T_base_pose.translation() -= (m.options.pregrasp_distance * k / steps) * approach;
       Eigen::VectorXd next;
-      if (!m.Solve(T_base_pose, q, &next) ||
+      if (!m.Solve(arm, T_base_pose, q, &next) ||
           (next - q).cwiseAbs().maxCoeff() > m.options.max_joint_step) {
         failure = JudgeVerdict::kNoApproach;
-      } else if (!(contact = m.Contact(next, true)).empty()) {
+      } else if (!(contact = m.Contact(arm, next, true)).empty()) {
         failure = JudgeVerdict::kApproachCollision;
       }
       q = next;
@@ -268,6 +273,7 @@ ExecutionJudgement ExecutionJudge::Judge(const Eigen::Matrix4d& T_obj_grasp) con
 bool ExecutionJudge::Reaches(const Eigen::Vector3d& p_world) const {
   const Impl& m = *impl_;
   const Eigen::Isometry3d T_base_world = m.T_world_base.inverse();
+  const UrdfArm arm(*m.arm);
   for (int turn = 0; turn < 8; ++turn) {
     Eigen::Isometry3d T_world_tip = Eigen::Isometry3d::Identity();
     // Pointing down: the approach axis z along −z of the world.
@@ -278,9 +284,9 @@ bool ExecutionJudge::Reaches(const Eigen::Vector3d& p_world) const {
     const Eigen::Isometry3d T_base_tip = T_base_world * T_world_tip;
     for (const Eigen::VectorXd& seed :
          FixedSeeds(std::atan2(T_base_tip.translation().y(), T_base_tip.translation().x()),
-                    m.arm->joints())) {
+                    arm.joints())) {
       Eigen::VectorXd q;
-      if (m.Solve(T_base_tip, seed, &q)) return true;
+      if (m.Solve(arm, T_base_tip, seed, &q)) return true;
     }
   }
   return false;

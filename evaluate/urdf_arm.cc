@@ -133,6 +133,13 @@ UrdfArm::UrdfArm(const std::string& path, const std::string& base_link, const st
 
 UrdfArm::~UrdfArm() = default;
 
+UrdfArm::UrdfArm(const UrdfArm& other)
+    : path_(other.path_),
+      chain_(std::make_unique<KDL::Chain>(*other.chain_)),
+      lower_(other.lower_),
+      upper_(other.upper_),
+      shapes_(other.shapes_) {}
+
 std::vector<Eigen::Isometry3d> UrdfArm::SegmentPoses(const Eigen::VectorXd& q) const {
   std::vector<Eigen::Isometry3d> poses;
   poses.reserve(chain_->getNrOfSegments());

@@ -42,7 +42,10 @@ class UrdfArm {
   // joint that is neither revolute nor fixed, a mesh collision, a joint without limits).
   UrdfArm(const std::string& path, const std::string& base_link, const std::string& tip_link);
   ~UrdfArm();
-  UrdfArm(const UrdfArm&) = delete;
+  // A copy owns its own KDL chain; the FCL shapes are shared (FCL only reads them). KDL's joints
+  // memoise their last pose in mutable members (orocos_kinematics_dynamics issue #373), so one arm
+  // must not be used by two threads at once, even through its const methods: a thread takes a copy.
+  UrdfArm(const UrdfArm& other);
   UrdfArm& operator=(const UrdfArm&) = delete;
 
   int joints() const { return static_cast<int>(lower_.size()); }
@@ -52,7 +55,7 @@ class UrdfArm {
   const std::vector<ArmCollisionShape>& shapes() const { return shapes_; }
   const std::string& source_file() const { return path_; }
 
-  // T_base_<segment tip> of every chain segment for the joint angles q (thread-safe).
+  // T_base_<segment tip> of every chain segment for the joint angles q.
   std::vector<Eigen::Isometry3d> SegmentPoses(const Eigen::VectorXd& q) const;
   // T_base_tip.
   Eigen::Isometry3d TipPose(const Eigen::VectorXd& q) const;

@@ -1,5 +1,7 @@
 #include "evaluate/execution_judge.h"
 
+#include "core/parallel.h"
+#include "core/rng.h"
 #include "core/transform.h"
 #include "datagen/test_objects.h"
 
@@ -71,6 +73,40 @@ TEST(ExecutionJudge, FindsTheReasonAGraspFails) {
   const ExecutionJudgement through = judge.Judge(testing::TopDownGrasp(panda, {0, 0, 0.04}));
   EXPECT_FALSE(through.executable);
   EXPECT_EQ(through.verdict, JudgeVerdict::kApproachCollision) << JudgeVerdictName(through.verdict);
+}
+
+// KDL's joints memoise their last pose in mutable members, so two threads on one chain get each
+// other's poses; the judge gives every call its own copy. The same grasps judged by 4 threads and
+// by one must agree to the bit (before the copy, about 1 in 100 verdicts of gf-evaluate changed).
+TEST(ExecutionJudge, ThreadsGiveTheSameVerdictsAsOne) {
+  const TableSetup s = BoxOnTable({0.05, 0.05, 0.12}, 0.5);
+  const ExecutionJudge judge(s.scene, s.mesh, ExecutionJudgeOptions{});
+  const GripperModel panda = testing::Panda();
+  Rng rng(7, 0);
+  std::vector<Eigen::Matrix4d> grasps;
+  for (int i = 0; i < 96; ++i) {
+    // Grasps around the box's top, tilted up to 144° from top-down: a mix of verdicts.
+    Eigen::Matrix4d g = testing::TopDownGrasp(panda, {rng.Uniform(-0.02, 0.02), 0, 0.1});
+    const Eigen::Matrix3d tilt =
+        (Eigen::AngleAxisd(rng.Uniform(-kPi, kPi), Eigen::Vector3d::UnitZ()) *
+         Eigen::AngleAxisd(rng.Uniform(0, 0.8 * kPi), Eigen::Vector3d::UnitX()))
+            .toRotationMatrix();
+    g.topLeftCorner<3, 3>() = tilt * g.topLeftCorner<3, 3>();
+    g.topRightCorner<3, 1>() = Eigen::Vector3d(0, 0, 0.1) - panda.tcp_depth * g.block<3, 1>(0, 2);
+    grasps.push_back(g);
+  }
+  std::vector<ExecutionJudgement> one(grasps.size()), four(grasps.size());
+  for (size_t i = 0; i < grasps.size(); ++i) one[i] = judge.Judge(grasps[i]);
+  ParallelFor(grasps.size(), 4, [&](size_t i, int) { four[i] = judge.Judge(grasps[i]); });
+  int executable = 0;
+  for (size_t i = 0; i < grasps.size(); ++i) {
+    EXPECT_EQ(four[i].verdict, one[i].verdict) << i;
+    EXPECT_EQ(four[i].manipulability, one[i].manipulability) << i;
+    EXPECT_EQ(four[i].contact, one[i].contact) << i;
+    executable += one[i].executable;
+  }
+  EXPECT_GT(executable, 0);
+  EXPECT_LT(executable, static_cast<int>(grasps.size()));
 }
 
 }  // namespace
