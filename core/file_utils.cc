@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cctype>
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -53,10 +55,15 @@ void AtomicFile::Commit() {
 void WriteFileAtomically(const std::string& path, const std::string& content) {
   AtomicFile file(path);
   {
+    errno = 0;
     std::ofstream out(file.temp_path(), std::ios::binary);
     out << content;
     out.close();
-    if (!out) throw std::runtime_error(path + ": write failed");
+    // The stream keeps no reason; errno still holds the failing call's (ENOSPC on a full disk).
+    if (!out) {
+      throw std::runtime_error(path + ": write failed" +
+                               (errno != 0 ? " (" + std::string(std::strerror(errno)) + ")" : ""));
+    }
   }
   file.Commit();
 }

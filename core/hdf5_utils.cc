@@ -261,7 +261,16 @@ H5Dataset H5Reader::Open(const std::string& name) const {
   d.type_class = H5Tget_class(d.type.get());
   d.shape.resize(rank);
   H5Sget_simple_extent_dims(space.get(), d.shape.data(), nullptr);
-  for (const hsize_t n : d.shape) d.count *= n;
+  // A damaged or hostile header can declare any shape on a few bytes of disk (chunks never
+  // written): refuse what could not be read into memory rather than try to allocate it.
+  for (const hsize_t n : d.shape) {
+    if (n != 0 && d.count > kH5MaxReadEntries / n) {
+      Fail(name,
+           "declares " + H5ShapeText(d.shape) + " entries, more than the " +
+               std::to_string(kH5MaxReadEntries) + " (1 GiB as float64) a dataset may hold here");
+    }
+    d.count *= n;
+  }
   return d;
 }
 

@@ -165,6 +165,9 @@ struct H5Dataset {
   hsize_t count = 1;           // number of elements
 };
 
+// The most entries H5Reader reads from one dataset: 2^27, 1 GiB as float64 (8 million grasp poses).
+inline constexpr hsize_t kH5MaxReadEntries = hsize_t{1} << 27;
+
 // Reads an existing file. Errors throw InputError "<file>: dataset '<name>': <what was expected>".
 class H5Reader {
  public:

@@ -124,7 +124,11 @@ ObservationSet ReadAll(const H5Reader& r) {
       cloud.T_obj_camera.push_back(T);
     }
   }
-  set.seed = static_cast<uint64_t>(r.Integers(Name("seed"), &shape).at(0));
+  const std::vector<int64_t> seed = r.Integers(Name("seed"), &shape);
+  if (seed.size() != 1 || shape.size() > 1) {
+    r.Fail(Name("seed"), "expected one integer, found shape " + H5ShapeText(shape));
+  }
+  set.seed = static_cast<uint64_t>(seed[0]);
   set.options_json = r.String(Name("options"));
   set.producer = r.String(Name("producer"));
   return set;

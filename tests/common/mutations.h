@@ -73,28 +73,23 @@ inline std::string MutateBytes(const std::string& original, int index) {
 }
 
 struct MutationTally {
-  int accepted = 0;  // read without error
-  int refused = 0;   // a std::exception whose message names the file
+  int accepted = 0;   // read without error
+  int refused = 0;    // a std::exception whose message names the file
   int contained = 0;  // of those: the third-party reader crashed or hung in its child process
 };
 
-// Writes `count` mutations of the file `original` to `path` and calls `read(path)` on each. A
-// refusal must be a std::exception naming `path`; anything else fails the test. A crash or hang
-// ends the test binary (and so fails it).
-inline MutationTally RunMutations(const std::string& original,
-                                  const std::string& path,
-                                  int count,
-                                  const std::function<void(const std::string&)>& read) {
-  const std::string bytes = ReadBytes(original);
-  EXPECT_FALSE(bytes.empty()) << original;
+// Calls write(i, path) then read(path) for i in [0, count). A refusal must be a std::exception
+// naming `path`; anything else fails the test. A crash or hang ends the test binary (and so fails
+// it). `what` names the inputs in the printed tally.
+inline MutationTally RunReaderOn(const std::string& what,
+                                 const std::string& path,
+                                 int count,
+                                 const std::function<void(int, const std::string&)>& write,
+                                 const std::function<void(const std::string&)>& read) {
   MutationTally tally;
   int unnamed = 0;
   for (int i = 0; i < count; ++i) {
-    {
-      std::ofstream out(path, std::ios::binary | std::ios::trunc);
-      const std::string mutated = MutateBytes(bytes, i);
-      out.write(mutated.data(), static_cast<std::streamsize>(mutated.size()));
-    }
+    write(i, path);
     try {
       read(path);
       ++tally.accepted;
@@ -104,19 +99,34 @@ inline MutationTally RunMutations(const std::string& original,
       if (message.find("the reader crashed") != std::string::npos ||
           message.find("did not finish within") != std::string::npos)
         ++tally.contained;
-      if (std::string(e.what()).find(path) == std::string::npos && ++unnamed <= 3) {
-        ADD_FAILURE() << original << " mutation " << i
-                      << ": the error does not name the file: " << e.what();
+      if (message.find(path) == std::string::npos && ++unnamed <= 3) {
+        ADD_FAILURE() << what << " mutation " << i
+                      << ": the error does not name the file: " << message;
       }
     }
   }
-  EXPECT_EQ(unnamed, 0) << original << ": errors that do not name the file";
-  std::printf("mutations of %s: %d read, %d refused (%d of them crashes or hangs contained)\n",
-              original.c_str(),
+  EXPECT_EQ(unnamed, 0) << what << ": errors that do not name the file";
+  std::printf("%s: %d read, %d refused (%d of them crashes or hangs contained)\n",
+              what.c_str(),
               tally.accepted,
               tally.refused,
               tally.contained);
   return tally;
+}
+
+// `count` byte mutations of the file `original` (MutateBytes), each read as RunReaderOn says.
+inline MutationTally RunMutations(const std::string& original,
+                                  const std::string& path,
+                                  int count,
+                                  const std::function<void(const std::string&)>& read) {
+  const std::string bytes = ReadBytes(original);
+  EXPECT_FALSE(bytes.empty()) << original;
+  const auto write = [&](int i, const std::string& to) {
+    std::ofstream out(to, std::ios::binary | std::ios::trunc);
+    const std::string mutated = MutateBytes(bytes, i);
+    out.write(mutated.data(), static_cast<std::streamsize>(mutated.size()));
+  };
+  return RunReaderOn("mutations of " + original, path, count, write, read);
 }
 
 }  // namespace testing

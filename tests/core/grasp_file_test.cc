@@ -6,6 +6,7 @@
 #include "core/rng.h"
 #include "core/transform.h"
 
+#include "common/h5_mutations.h"
 #include "common/mutations.h"
 #include <gtest/gtest.h>
 
@@ -487,6 +488,31 @@ TEST(GraspFile, MutatedFilesEndInASetOrAClearError) {
   const testing::MutationTally tally = testing::RunMutations(
       dir + "/seed.h5", dir + "/mutated.h5", 300, [](const std::string& p) { ReadGraspFile(p); });
   EXPECT_GT(tally.refused, 30);
+}
+
+// Structural mutations (issue 19): valid HDF5 whose datasets are missing, retyped, reshaped,
+// resized or declared with 2^32 unwritten rows — in our layout and in ACRONYM's (h5py's defaults,
+// no graspflow group). Each ends in a set or an error naming the file, with no huge allocation.
+TEST(GraspFile, StructurallyMutatedFilesEndInASetOrAClearError) {
+  const std::string dir = TempDir("structural");
+  WriteGraspFile(dir + "/ours.h5", MakeSet(40));
+  WriteAcronymStyle(dir + "/acronym.h5", AcronymStyle{});
+  for (const char* seed : {"ours.h5", "acronym.h5"}) {
+    const testing::MutationTally tally = testing::RunH5Mutations(
+        dir + "/" + seed, dir + "/mutated.h5", [](const std::string& p) { ReadGraspFile(p); });
+    EXPECT_GT(tally.refused, tally.accepted) << seed;
+    EXPECT_GT(tally.accepted, 0) << seed;  // optional datasets may go
+  }
+  // 2^32 rows declared on a few bytes: refused before anything is allocated.
+  testing::WriteH5Mutation(
+      dir + "/ours.h5", dir + "/huge.h5", "grasps/transforms", testing::H5Mutation::kHugeUnwritten);
+  try {
+    ReadGraspFile(dir + "/huge.h5");
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("declares 4294967296x4x4 entries"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include "core/rng.h"
 #include "core/transform.h"
 
+#include "common/h5_mutations.h"
 #include "common/mutations.h"
 #include <gtest/gtest.h>
 
@@ -118,6 +119,16 @@ TEST(ObservationFile, MutatedFilesEndInASetOrAClearError) {
         ReadObservationFile(p);
       });
   EXPECT_GT(tally.refused, 30);
+}
+
+// Structural mutations (issue 19): every dataset missing, retyped, reshaped, resized or declared
+// with 2^32 unwritten rows; a set or an error naming the file, with no huge allocation.
+TEST(ObservationFile, StructurallyMutatedFilesEndInASetOrAClearError) {
+  const std::string dir = TempDir("structural");
+  WriteObservationFile(dir + "/seed.h5", MakeSet(2, 50, 4));
+  const testing::MutationTally tally = testing::RunH5Mutations(
+      dir + "/seed.h5", dir + "/mutated.h5", [](const std::string& p) { ReadObservationFile(p); });
+  EXPECT_GT(tally.refused, tally.accepted);
 }
 
 }  // namespace

@@ -4,7 +4,9 @@
 #include "core/file_utils.h"
 #include "core/rng.h"
 
+#include "common/mutations.h"
 #include "common/temp_dir.h"
+#include "synthetic_data.h"
 #include <gtest/gtest.h>
 
 namespace gf {
@@ -30,6 +32,17 @@ TEST(ReadModelFile, NotAModelIsOneLine) {
       EXPECT_EQ(message.find("frame #"), std::string::npos) << message;
     }
   }
+}
+
+// Mutated model files (issue 19): a tiny model's archive cut short, bits flipped, counts made huge,
+// chunks cut or repeated; each ends in a model or an error naming the file, never a crash.
+TEST(ReadModelFile, MutatedFilesEndInAModelOrAClearError) {
+  const std::string dir = FreshTempDir("model_file_mutations");
+  GraspEvaluatorNet net(testing::TinyNetwork());
+  WriteModelFile(dir + "/model.pt", net, "{}", "franka_panda", std::vector<Eigen::Vector3d>(6));
+  const testing::MutationTally tally = testing::RunMutations(
+      dir + "/model.pt", dir + "/mutated.pt", 100, [](const std::string& p) { ReadModelFile(p); });
+  EXPECT_GT(tally.refused, 10);
 }
 
 }  // namespace
