@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cctype>
 #include <cerrno>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -52,25 +53,35 @@ void AtomicFile::Commit() {
   committed_ = true;
 }
 
+void WriteWholeFile(const std::string& path,
+                    const std::string& content,
+                    const std::string& display_path) {
+  const auto fail = [&](const char* what) {
+    throw std::runtime_error(display_path + ": " + what + " (" + std::strerror(errno) + ")");
+  };
+  std::FILE* out = std::fopen(path.c_str(), "wb");
+  if (out == nullptr) fail("cannot create the file");
+  const size_t written = std::fwrite(content.data(), 1, content.size(), out);
+  const int write_errno = errno;
+  // fclose flushes what fwrite buffered: a full disk may only show here.
+  if (std::fclose(out) != 0 || written != content.size()) {
+    if (written != content.size()) errno = write_errno;
+    fail("write failed");
+  }
+}
+
 void WriteFileAtomically(const std::string& path, const std::string& content) {
   AtomicFile file(path);
-  {
-    errno = 0;
-    std::ofstream out(file.temp_path(), std::ios::binary);
-    out << content;
-    out.close();
-    // The stream keeps no reason; errno still holds the failing call's (ENOSPC on a full disk).
-    if (!out) {
-      throw std::runtime_error(path + ": write failed" +
-                               (errno != 0 ? " (" + std::string(std::strerror(errno)) + ")" : ""));
-    }
-  }
+  WriteWholeFile(file.temp_path(), content, path);
   file.Commit();
 }
 
 std::string ReadFileToString(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open file for reading");
+  if (!in) {
+    throw std::runtime_error(path + ": cannot open file for reading (" + std::strerror(errno) +
+                             ")");
+  }
   std::ostringstream buffer;
   buffer << in.rdbuf();
   return buffer.str();

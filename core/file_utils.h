@@ -32,6 +32,12 @@ class AtomicFile {
 
 // Writes `content` to `path` atomically (creating parent folders).
 void WriteFileAtomically(const std::string& path, const std::string& content);
+// Writes `content` to `path` (created or truncated), not atomically: for an AtomicFile's temporary.
+// Throws std::runtime_error naming `display_path` and the system's reason (a full disk: "No space
+// left on device").
+void WriteWholeFile(const std::string& path,
+                    const std::string& content,
+                    const std::string& display_path);
 std::string ReadFileToString(const std::string& path);
 
 // Creates the folder and its parents; throws naming the path on failure.

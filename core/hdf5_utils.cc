@@ -58,7 +58,7 @@ std::string H5ShapeText(const std::vector<hsize_t>& shape) {
 // ------------------------------------------------------------------------------------------------
 
 H5Writer::H5Writer(const std::string& path, std::string display_path)
-    : path_(std::move(display_path)) {
+    : path_(std::move(display_path)), disk_path_(path) {
   H5Handle fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
   H5Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
   // No timestamp in the root group's header either; STRONG close so that H5Fclose really closes
@@ -68,11 +68,10 @@ H5Writer::H5Writer(const std::string& path, std::string display_path)
       H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_EARLIEST, H5F_LIBVER_V18) < 0) {
     Fail("", "cannot set up file properties");
   }
-#if H5_VERSION_GE(1, 10, 7)
-  // The file is a private temporary until it is renamed: no lock, which also spares us HDF5's
-  // "unable to lock file" on cluster filesystems without flock.
-  H5Pset_file_locking(fapl.get(), false, true);
-#endif
+  // Built in memory (the core driver, nothing written to disk), then written in one piece by
+  // Close(). libhdf5 keeps a file it could not flush open and crashes closing it at exit (seen on
+  // a full disk: H5F__close_cb from H5_term_library); in memory, a full disk is our write's error.
+  if (H5Pset_fapl_core(fapl.get(), 1 << 20, false) < 0) Fail("", "cannot set up file properties");
   file_ = H5Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get()), H5Fclose);
   if (!file_.valid()) Fail("", "cannot create the file");
 }
@@ -217,7 +216,15 @@ void H5Writer::Matrices(const std::string& name,
 }
 
 void H5Writer::Close() {
+  if (H5Fflush(file_.get(), H5F_SCOPE_GLOBAL) < 0) Fail("", "cannot finish the file");
+  const ssize_t size = H5Fget_file_image(file_.get(), nullptr, 0);
+  if (size < 0) Fail("", "cannot finish the file");
+  std::string image(static_cast<size_t>(size), '\0');
+  if (H5Fget_file_image(file_.get(), image.data(), image.size()) != size) {
+    Fail("", "cannot finish the file");
+  }
   if (!file_.Close()) Fail("", "cannot finish the file");
+  WriteWholeFile(disk_path_, image, path_);
 }
 
 // ------------------------------------------------------------------------------------------------

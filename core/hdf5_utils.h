@@ -89,7 +89,8 @@ struct H5Chunking {
 // the same bytes. Errors throw std::runtime_error naming `display_path` and the dataset.
 class H5Writer {
  public:
-  // Creates (truncates) `path`; messages name `display_path` (an AtomicFile's final path).
+  // Starts the file `path` (in memory until Close()); messages name `display_path` (an
+  // AtomicFile's final path).
   H5Writer(const std::string& path, std::string display_path);
 
   void Group(const std::string& name);
@@ -128,7 +129,7 @@ class H5Writer {
                 const std::vector<Eigen::Matrix4d>& matrices,
                 const H5Chunking& chunking);
 
-  // Closes the file (flushing it); throws if that fails.
+  // Writes the file to disk (it is built in memory until then); throws if that fails.
   void Close();
 
   [[noreturn]] void Fail(const std::string& name, const std::string& message) const;
@@ -152,7 +153,8 @@ class H5Writer {
              const void* data,
              hid_t dxpl = H5P_DEFAULT);
 
-  std::string path_;
+  std::string path_;       // named in messages
+  std::string disk_path_;  // written by Close()
   H5Handle file_;
 };
 

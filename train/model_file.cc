@@ -5,6 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <sstream>
+
 namespace gf {
 
 namespace {
@@ -23,8 +25,12 @@ std::string ReadString(torch::serialize::InputArchive& archive, const std::strin
 void WriteArchive(const std::string& path, torch::serialize::OutputArchive& archive) {
   const size_t slash = path.find_last_of('/');
   if (slash != std::string::npos) CreateDirectories(path.substr(0, slash));
+  // Serialised in memory, then written by us: libtorch's file writer throws from a destructor when
+  // the disk is full, which ends the process (std::terminate) instead of naming the file.
+  std::ostringstream bytes;
+  archive.save_to(bytes);
   AtomicFile file(path);
-  archive.save_to(file.temp_path());
+  WriteWholeFile(file.temp_path(), bytes.str(), path);
   file.Commit();
 }
 

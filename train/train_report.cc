@@ -196,6 +196,13 @@ void WriteTrainSummary(const std::string& path,
   WriteFileAtomically(path, j.dump(2) + "\n");
 }
 
+std::string ModelOptionsJson(const TrainOptions& options) {
+  TrainOptions model = options;
+  model.resume = false;
+  model.progress = true;
+  return OptionsToJson(model);
+}
+
 std::string ResumeKey(const TrainOptions& options) {
   TrainOptions key = options;
   key.data.objects_dir = key.data.grasps_dir = key.data.observations_dir = "";

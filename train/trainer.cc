@@ -615,8 +615,8 @@ TrainSummary Train(const TrainingData& data,
 
   CreateDirectories(options.output_dir + "/checkpoints");
   const RunOutputs outputs{
-      options.output_dir + "/model.pt", OptionsToJson(options), ResumeKey(options), gripper};
-  WriteFileAtomically(options.output_dir + "/train_options.json", outputs.options_json);
+      options.output_dir + "/model.pt", ModelOptionsJson(options), ResumeKey(options), gripper};
+  WriteFileAtomically(options.output_dir + "/train_options.json", OptionsToJson(options));
 
   torch::manual_seed(options.seed);
   GraspEvaluatorNet net(options.network);

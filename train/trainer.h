@@ -146,5 +146,9 @@ std::vector<EpochMetrics> HistoryFromJson(const std::string& json, const std::st
 // Options that change what a run computes (not folders, threads, device, epochs or display), as
 // JSON: a checkpoint is resumed only when these match.
 std::string ResumeKey(const TrainOptions& options);
+// The options embedded in model.pt: the run's, less the flags that drive the run rather than the
+// training (resume, progress), so that a resumed run writes the model file of an uninterrupted one
+// byte for byte. train_options.json keeps them as they were.
+std::string ModelOptionsJson(const TrainOptions& options);
 
 }  // namespace gf

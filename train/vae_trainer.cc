@@ -460,9 +460,9 @@ VaeTrainSummary TrainVae(const TrainingData& data,
 
   CreateDirectories(options.output_dir + "/checkpoints");
   const std::string model_path = options.output_dir + "/model.pt";
-  const std::string options_json = OptionsToJson(options);
+  const std::string options_json = ModelOptionsJson(options);
   const std::string resume_key = ResumeKey(options);
-  WriteFileAtomically(options.output_dir + "/train_options.json", options_json);
+  WriteFileAtomically(options.output_dir + "/train_options.json", OptionsToJson(options));
 
   torch::manual_seed(options.seed);
   GraspVaeNet net(options.network,
