@@ -12,6 +12,8 @@ endif()
 
 option(GF_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(GF_WERROR "Treat warnings in project code as errors" OFF)
+# make fuzz: only gf_core and the libFuzzer targets (tests/fuzz), built by clang.
+option(GF_FUZZ "Build the libFuzzer targets of the file readers instead of the toolchain" OFF)
 # Stages left out of the build, e.g. -DGF_SKIP_STAGES="train;refine" on a machine without libtorch.
 set(GF_SKIP_STAGES "" CACHE STRING "Stages (augment, train, refine, evaluate) not to build")
 
@@ -37,6 +39,10 @@ endif()
 set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE)
 
 add_subdirectory(core)
+if(GF_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 add_subdirectory(datasets)
 add_subdirectory(datagen)
 # Later stages, added as they land.

@@ -7,12 +7,12 @@ JOBS ?= $(shell nproc)
 RUNS ?= runs/demo
 BIN := $(BUILD)/bin
 
-.PHONY: all deps configure build test sanitize demo study objects grasps observations mined models report real-report ablations study-ablations clean help
+.PHONY: all deps configure build test sanitize fuzz faults demo study objects grasps observations mined models report real-report ablations study-ablations clean help
 
 all: build
 
 help:
-	@echo "make test | make demo | make build | make sanitize | make clean   (BUILD=$(BUILD) RUNS=$(RUNS) JOBS=$(JOBS))"
+	@echo "make test | make demo | make build | make sanitize | make fuzz | make faults | make clean   (BUILD=$(BUILD) RUNS=$(RUNS) JOBS=$(JOBS))"
 
 deps:
 	bash scripts/install-deps.sh
@@ -254,6 +254,28 @@ sanitize: deps
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:suppressions=$(CURDIR)/scripts/sanitize/ubsan.supp \
 	    $(SANITIZE_BUILD)/tests/$$t; \
 	done
+
+# libFuzzer targets of every reader of outside data (tests/fuzz/readers_fuzz.cc), built by clang with
+# ASan+UBSan in build-fuzz/ and each run for FUZZ_SECONDS from seeds made by the toolchain itself
+# (scripts/fuzz.sh; findings in FUZZ_WORK/findings). Not part of .ci/run: docs/reliability.md.
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 60
+FUZZ_WORK ?= /tmp/gf-fuzz
+FUZZ_FLAGS := -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+
+fuzz: build
+	bash scripts/install-deps.sh --fuzz
+	cmake -S . -B $(FUZZ_BUILD) -DGF_FUZZ=ON -DGF_BUILD_TESTS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+	  -DCMAKE_CXX_FLAGS="$(FUZZ_FLAGS)" -DCMAKE_C_FLAGS="$(FUZZ_FLAGS)"
+	cmake --build $(FUZZ_BUILD) -j$(JOBS)
+	bash scripts/fuzz.sh --seconds $(FUZZ_SECONDS) --fuzz_bin $(FUZZ_BUILD)/fuzz --bin $(BIN) \
+	  --work $(FUZZ_WORK)
+
+# Faults injected into datagen, augment, render, train and evaluate (scripts/faults.sh; needs root).
+FAULTS_WORK ?= /tmp/gf-faults
+faults: build
+	bash scripts/faults.sh --bin $(BIN) --work $(FAULTS_WORK)
 
 clean:
 	rm -rf $(BUILD) $(RUNS)

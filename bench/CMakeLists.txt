@@ -3,6 +3,7 @@ gf_add_executable(NAME gf-bench-grasp-sim SRCS grasp_sim_bench.cc LINK gf_datage
 gf_add_executable(NAME gf-bench-datagen SRCS datagen_bench.cc LINK gf_datagen gf_datasets)
 gf_add_executable(NAME gf-bench-render SRCS render_bench.cc LINK gf_datasets)
 gf_add_executable(NAME gf-bench-import SRCS import_bench.cc LINK gf_datasets)
+gf_add_executable(NAME gf-bench-read SRCS read_bench.cc LINK gf_core)
 gf_add_executable(
   NAME gf-bench-sim-convergence SRCS sim_convergence_bench.cc LINK gf_datagen gf_datasets)
 

@@ -55,6 +55,11 @@ std::string H5ShapeText(const std::vector<hsize_t>& shape) {
   return text;
 }
 
+std::mutex& H5ProcessLock() {
+  static std::mutex lock;
+  return lock;
+}
+
 // ------------------------------------------------------------------------------------------------
 
 H5Writer::H5Writer(const std::string& path, std::string display_path)

@@ -5,6 +5,7 @@
 // Include this only from .cc files: it pulls in <hdf5.h>, which gf_core keeps private.
 #pragma once
 
+#include "core/child_process.h"
 #include "core/errors.h"
 #include "core/file_utils.h"
 
@@ -13,6 +14,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <mutex>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -241,11 +243,22 @@ class H5Reader {
   H5Handle file_;
 };
 
+// Every use of libhdf5 in the toolchain holds this lock (the two functions below). Its thread-safe
+// build serialises calls anyway; the lock is for fork(): a child forked while another thread is
+// inside libhdf5 would inherit its lock held and hang (ReadH5FileChecked forks).
+std::mutex& H5ProcessLock();
+
+// The longest a checked read may take in its child process (ReadH5FileChecked): damaged files can
+// send libhdf5 into loops. A good file of make demo reads in under 1 ms (gf-bench-read); the
+// largest a reader takes (kH5MaxReadEntries, 1 GiB) in seconds.
+inline constexpr double kH5ReaderTimeoutSeconds = 60.0;
+
 // Writes a set to `path` atomically: set.Check() first (std::invalid_argument), then
 // write_all(set, writer) into a temporary in the same folder, renamed when the file is closed.
 template <typename Set, typename WriteAll>
 void WriteH5FileAtomically(const std::string& path, const Set& set, WriteAll&& write_all) {
   set.Check();
+  const std::lock_guard<std::mutex> lock(H5ProcessLock());
   const H5QuietErrors quiet;
   AtomicFile atomic(path);
   {
@@ -258,16 +271,32 @@ void WriteH5FileAtomically(const std::string& path, const Set& set, WriteAll&& w
 
 // Reads a set with read_all(reader) and checks it; a failed Check() — a safety net, since the
 // reader's own checks name the dataset — becomes an InputError naming the file.
+//
+// libhdf5 crashes (a segmentation fault in H5HG_read), overflows a buffer (H5VM_memcpyvv) and
+// loops on some damaged files (make fuzz found all three within seconds; docs/reliability.md). So
+// the file is first read in a forked child process (core/child_process.h): a crash or a hang there
+// becomes an InputError naming the file, and only a file the child read through is read here.
 template <typename ReadAll>
 auto ReadH5FileChecked(const std::string& path, ReadAll&& read_all) {
-  const H5QuietErrors quiet;
-  auto set = read_all(H5Reader(path));
-  try {
-    set.Check();
-  } catch (const std::invalid_argument& e) {
-    throw InputError(path + ": " + e.what());
-  }
-  return set;
+  const std::lock_guard<std::mutex> lock(H5ProcessLock());
+  const auto read_and_check = [&] {
+    const H5QuietErrors quiet;
+    auto set = read_all(H5Reader(path));
+    try {
+      set.Check();
+    } catch (const std::invalid_argument& e) {
+      throw InputError(path + ": " + e.what());
+    }
+    return set;
+  };
+  RunInChildProcess(
+      [&] {
+        read_and_check();
+        return std::string();
+      },
+      kH5ReaderTimeoutSeconds,
+      path);
+  return read_and_check();
 }
 
 }  // namespace gf

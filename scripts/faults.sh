@@ -2,15 +2,18 @@
 # Faults injected into the stages (issue 19; docs/reliability.md): for gf-datagen, gf-augment,
 # gf-datasets render, gf-train and gf-evaluate, on a small fixture of their own making,
 #   kill     KILLS trials: kill -9 at a random moment, then the same command again to the end: the
-#            final files must be byte-identical to an uninterrupted run's (train: model, checkpoints
-#            and metrics without the timing columns);
-#   full     the output on a tmpfs too small for it: a non-zero exit naming the lack of space, no
-#            file under a final name that differs from the uninterrupted run's, and the same command,
-#            once the space is freed (the tmpfs grown), completes identical to it;
-#   readonly an output folder the user may not write (the stage run as user nobody): a clear error;
-#   deleted  an input file deleted while the stage runs: success with the files of an uninterrupted
-#            run, or a clear error naming the file (never a crash or a hang).
-# Needs root (mount, setpriv). Usage: scripts/faults.sh [--stages datagen,augment,...] [--kills N]
+#            final files must be byte-identical to an uninterrupted run's, less what records the
+#            run rather than its result (timings, the thread count and resume flag; see normalised;
+#            gf-train's checkpoints are not compared, its model.pt and metrics are);
+#   full     the output on a tmpfs too small for it: a non-zero exit naming the lack of space, every
+#            file under a final name the uninterrupted run's (or, for one rewritten as the stage
+#            goes, whole), and the same command, once the tmpfs is grown, completes identical to it;
+#   readonly an output folder the user may not write (as root, the stage runs as user nobody);
+#   deleted  an input file deleted while the stage runs (one thread, 30 % into its time): success
+#            with the uninterrupted run's files, a warning naming it and the rest done, or an error
+#            naming it — never a crash or a hang.
+# The full-disk test needs root (a tmpfs mount) and is skipped without it.
+# Usage: scripts/faults.sh [--stages datagen,augment,...] [--kills N]
 #   [--seed S] [--work DIR] [--bin DIR]. Prints a table and writes it to <work>/faults.md.
 set -euo pipefail
 
@@ -26,11 +29,10 @@ while [[ $# -gt 0 ]]; do
     --kills) KILLS=$2; shift 2 ;;
     --seed) SEED=$2; shift 2 ;;
     --stages) STAGES=$2; shift 2 ;;
-    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
     *) echo "faults.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
-[[ $(id -u) == 0 ]] || { echo "faults.sh: needs root (tmpfs mounts, running a stage as nobody)" >&2; exit 2; }
 for tool in gf-datasets gf-datagen gf-augment gf-train gf-evaluate; do
   [[ -x $BIN/$tool ]] || { echo "faults.sh: $BIN/$tool not found (make build first)" >&2; exit 2; }
 done
@@ -44,6 +46,15 @@ chmod 755 "$WORK"
 LOG=$WORK/log
 mkdir -p "$LOG"
 
+# A full disk needs a tmpfs mount (root with CAP_SYS_ADMIN); without one that test is skipped, and
+# said so. An unwritable folder: as root, the stage runs as user nobody (root writes anywhere).
+mkdir -p "$WORK/probe"
+CAN_MOUNT=0
+if mount -t tmpfs -o size=64k tmpfs "$WORK/probe" 2>/dev/null; then
+  CAN_MOUNT=1
+  umount "$WORK/probe"
+fi
+rmdir "$WORK/probe"
 cleanup() { for m in "$WORK"/*/run; do mountpoint -q "$m" 2>/dev/null && umount "$m"; done; true; }
 trap cleanup EXIT
 
@@ -183,6 +194,10 @@ fault_kill() {
 
 fault_full() {
   local stage=$1 ref=$WORK/$1/ref mnt=$WORK/$1/run
+  if [[ $CAN_MOUNT == 0 ]]; then
+    note "$stage" full "skipped: no tmpfs mount on this machine (needs root with CAP_SYS_ADMIN)"
+    return
+  fi
   local bytes
   bytes=$(du -sb "$ref" | cut -f1)
   local size=$((bytes / 2 / 4096 * 4096))
@@ -226,9 +241,13 @@ fault_readonly() {
   chmod 555 "$dir"
   local rc=0
   # As user nobody (root writes anywhere): the folder exists and may not be written.
-  ( export -f "run_$stage"; export BIN FIX CONFIGS
-    setpriv --reuid=nobody --regid=nogroup --clear-groups env HOME=/tmp bash -c "run_$stage '$dir/out'" ) \
-    > "$LOG/$stage.readonly.out" 2>&1 || rc=$?
+  if [[ $(id -u) == 0 ]]; then
+    ( export -f "run_$stage"; export BIN FIX CONFIGS
+      setpriv --reuid=nobody --regid=nogroup --clear-groups env HOME=/tmp bash -c "run_$stage '$dir/out'" ) \
+      > "$LOG/$stage.readonly.out" 2>&1 || rc=$?
+  else
+    "run_$stage" "$dir/out" > "$LOG/$stage.readonly.out" 2>&1 || rc=$?
+  fi
   local msg
   msg=$(grep -m1 -i 'permission denied\|cannot create\|read-only' "$LOG/$stage.readonly.out" || true)
   if crashed $rc; then

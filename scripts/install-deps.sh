@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages GraspFlow needs, only those that are missing. Idempotent.
-# Works as root or through sudo. Prints what it does.
+# Works as root or through sudo. Prints what it does. --fuzz adds what `make fuzz` needs.
 set -euo pipefail
 
 PACKAGES=(
@@ -25,6 +25,10 @@ PACKAGES=(
   # tests: GoogleTest, and assimp's sample and broken meshes for the importer tests
   libgtest-dev assimp-testmodels
 )
+# make fuzz: clang and its runtimes (libFuzzer, ASan, UBSan).
+if [[ ${1:-} == --fuzz ]]; then
+  PACKAGES+=(clang libclang-rt-14-dev)
+fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do
