@@ -237,6 +237,10 @@ fault_full() {
 
 fault_readonly() {
   local stage=$1 dir=$WORK/$1/readonly
+  if [[ $CAN_DROP == 0 ]]; then
+    note "$stage" readonly "skipped: user nobody cannot read the binaries or configs here"
+    return
+  fi
   mkdir -p "$dir"
   chmod 555 "$dir"
   local rc=0
@@ -249,7 +253,8 @@ fault_readonly() {
     "run_$stage" "$dir/out" > "$LOG/$stage.readonly.out" 2>&1 || rc=$?
   fi
   local msg
-  msg=$(grep -m1 -i 'permission denied\|cannot create\|read-only' "$LOG/$stage.readonly.out" || true)
+  # The error must name the folder (a binary nobody may not run would say "permission denied" too).
+  msg=$(grep -m1 "$dir/out.*\(Permission denied\|Read-only\)" "$LOG/$stage.readonly.out" || true)
   if crashed $rc; then
     note "$stage" readonly "FAIL: crashed (exit $rc)"
   elif [[ $rc == 0 || -z $msg ]]; then
@@ -292,6 +297,13 @@ fault_deleted() {
     note "$stage" deleted "FAIL: exit $rc without naming $name ($(tail -1 "$LOG/$stage.deleted.out"))"
   fi
 }
+
+# As root, the unwritable-folder test runs the stage as nobody, who must be able to run it.
+CAN_DROP=1
+if [[ $(id -u) == 0 ]] && ! setpriv --reuid=nobody --regid=nogroup --clear-groups \
+  test -x "$BIN/gf-datagen" -a -r "$CONFIGS/grippers/franka_panda.json" 2>/dev/null; then
+  CAN_DROP=0
+fi
 
 # ---- the fixture: three objects, their grasps, clouds and a model ----
 echo "faults: fixture in $FIX"

@@ -2,7 +2,7 @@
 # Runs the libFuzzer targets of `make fuzz` (tests/fuzz/readers_fuzz.cc; docs/reliability.md): each
 # for a fixed time from seeds the toolchain writes itself (a small object set, its grasp and
 # observation files, the shipped gripper, scene and training configs, assimp's sample meshes, a PCD
-# and grasp lists), with an allocation cap of 1 GiB and a 30 s timeout per input. Prints a table
+# and grasp lists), with an allocation cap of 1 GiB and a 90 s timeout per input. Prints a table
 # (reader, inputs run, corpus, finding) and writes it to <work>/fuzz.md; a finding's input is kept
 # in <work>/findings/. Exit status 1 when any target found something.
 # Usage: scripts/fuzz.sh [--seconds N] [--readers a,b] [--fuzz_bin DIR] [--bin DIR] [--work DIR]

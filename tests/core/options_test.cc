@@ -1,5 +1,6 @@
 #include "core/options.h"
 
+#include "common/mutations.h"
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -116,6 +117,28 @@ TEST(OptionRegistry, HelpListsEveryOptionWithDefault) {
   EXPECT_NE(help.find("--names [a,b]"), std::string::npos);
   const char* args[] = {"prog", "--help"};
   EXPECT_EQ(registry.Parse(2, args), OptionRegistry::ParseResult::kHelp);
+}
+
+// Mutated option files (issue 19): a stage's --config JSON cut short, bits flipped, numbers made
+// huge, negative, non-finite or non-numeric; each parses or gives an error naming the file.
+TEST(OptionRegistry, MutatedConfigFilesParseOrNameTheFile) {
+  const std::string dir = ::testing::TempDir() + "/options_mutations";
+  std::filesystem::create_directories(dir);
+  {
+    ExampleOptions options;
+    OptionRegistry registry("prog");
+    options.Register(&registry);
+    std::ofstream(dir + "/seed.json") << registry.ToJsonString();
+  }
+  const testing::MutationTally tally = testing::RunMutations(
+      dir + "/seed.json", dir + "/mutated.json", 300, [](const std::string& p) {
+        ExampleOptions options;
+        OptionRegistry registry("prog");
+        options.Register(&registry);
+        registry.LoadJsonFile(p);
+      });
+  EXPECT_GT(tally.refused, 30);
+  EXPECT_GT(tally.accepted, 10);
 }
 
 }  // namespace

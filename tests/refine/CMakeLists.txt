@@ -7,6 +7,7 @@ set(GF_REFINE_TEST_SRCS
     part_segmentation_test.cc
     refine_test.cc
     sampler_scene_test.cc
+    scene_test.cc
     scan_input_test.cc
     samplers_test.cc)
 # The S adapter is tested only when the train stage is built (it needs libtorch to write a model).
