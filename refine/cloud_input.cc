@@ -192,8 +192,8 @@ ObjectCloud LoadPclCloud(const std::string& path,
                          const std::vector<std::string>& part_names) {
   const std::string bytes = ReadFileToString(path);
   extension == "pcd" ? CheckPcdHeader(path, bytes) : CheckPlyHeader(path, bytes);
-  const std::string read =
-      RunInChildProcess([&] { return ReadPclPoints(path, extension); }, 600.0, path);
+  const std::string read = RunInChildProcess(
+      [&] { return ReadPclPoints(path, extension); }, kReaderTimeoutSeconds, path);
   uint64_t count = 0;
   const bool has_label = !read.empty() && read[0] == 'L';
   if (read.size() >= 1 + sizeof(count)) std::memcpy(&count, read.data() + 1, sizeof(count));

@@ -109,6 +109,7 @@ last_object() { ls "$FIX/objects/meshes" | grep '\.ply$' | sort | tail -1 | sed 
 # gf-train's checkpoints are left out: they hold the run's timings and libtorch's optimizer state
 # keyed by memory addresses; the weights are compared in model.pt, the losses in metrics.csv.
 comparable_files() {
+  [[ -d $1 ]] || return 0  # killed before it made its folder
   (cd "$1" && find . -type f ! -name '.*' ! -path '*/.*' ! -name '*.log' ! -path './checkpoints/*' |
     sort)
 }
@@ -165,16 +166,22 @@ note() { RESULT[$1,$2]=$3; echo "  $1 $2: $3"; }
 # uninterrupted duration (5 %..95 %, from the script's seed), then run again to the end.
 fault_kill() {
   local stage=$1 ref=$WORK/$1/ref ms_total=$2
-  local i ms landed=0 failures=""
+  local i ms landed=0 interrupted=0 failures=""
   for ((i = 0; i < KILLS; ++i)); do
     local out=$WORK/$stage/run
     rm -rf "$out"
     ms=$(((RANDOM * 32768 + RANDOM) % (ms_total * 9 / 10 + 1) + ms_total / 20))
+    # The stage runs in a process group of its own (job control on), so that kill -9 reaches the
+    # stage binary and its reader children, not only the subshell that runs the function.
+    set -m
     "run_$stage" "$out" > "$LOG/$stage.kill$i.out" 2>&1 &
     local pid=$!
+    set +m
     sleep "$(printf '%d.%03d' $((ms / 1000)) $((ms % 1000)))"
-    if kill -9 "$pid" 2>/dev/null; then landed=$((landed + 1)); fi
+    if kill -9 -- "-$pid" 2>/dev/null; then landed=$((landed + 1)); fi
     wait "$pid" 2>/dev/null || true
+    while pgrep -g "$pid" > /dev/null; do sleep 0.05; done  # every process of the group gone
+    same_files "$ref" "$out" > /dev/null || interrupted=$((interrupted + 1))  # work was left
     local rc=0 why
     "run_$stage" "$out" > "$LOG/$stage.kill$i.restart.out" 2>&1 || rc=$?
     if [[ $rc != 0 ]]; then
@@ -187,7 +194,7 @@ fault_kill() {
   if [[ -n $failures ]]; then
     note "$stage" kill "FAIL:$failures"
   else
-    note "$stage" kill "ok: $landed of $KILLS kills landed mid-run; every restart identical ($(comparable_files "$ref" | wc -l) files; ${stale} stale temporaries left)"
+    note "$stage" kill "ok: $landed of $KILLS kills landed mid-run, $interrupted left work undone; every restart identical ($(comparable_files "$ref" | wc -l) files; ${stale} stale temporaries left)"
   fi
   stale=0
 }

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Runs the libFuzzer targets of `make fuzz` (tests/fuzz/readers_fuzz.cc; docs/reliability.md): each
 # for a fixed time from seeds the toolchain writes itself (a small object set, its grasp and
-# observation files, the shipped gripper, scene and training configs, assimp's sample meshes, a PCD
+# observation files, the shipped gripper and scene configs, an option file, assimp's sample meshes, a PCD
 # and grasp lists), with an allocation cap of 1 GiB and a 90 s timeout per input. Prints a table
-# (reader, inputs run, corpus, finding) and writes it to <work>/fuzz.md; a finding's input is kept
-# in <work>/findings/. Exit status 1 when any target found something.
+# (reader, inputs run, corpus, contained crashes and hangs, finding) and writes it to
+# <work>/fuzz.md; a finding's input is kept in <work>/findings/. Exit status 1 when any target
+# found something.
 # Usage: scripts/fuzz.sh [--seconds N] [--readers a,b] [--fuzz_bin DIR] [--bin DIR] [--work DIR]
 set -euo pipefail
 
@@ -20,7 +21,7 @@ while [[ $# -gt 0 ]]; do
     --fuzz_bin) FUZZ_BIN=$2; shift 2 ;;
     --bin) BIN=$2; shift 2 ;;
     --work) WORK=$2; shift 2 ;;
-    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
     *) echo "fuzz.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -83,8 +84,8 @@ export LSAN_OPTIONS=suppressions=$ROOT/scripts/sanitize/lsan.supp
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:suppressions=$ROOT/scripts/sanitize/ubsan.supp
 found=0
 {
-  echo "| reader | seeds | inputs run in ${SECONDS_EACH} s | corpus at the end | finding |"
-  echo "|---|---|---|---|---|"
+  echo "| reader | seeds | inputs run in ${SECONDS_EACH} s | corpus at the end | contained crashes / hangs of a third-party reader | finding |"
+  echo "|---|---|---|---|---|---|"
 } > "$WORK/fuzz.md"
 IFS=, read -r -a readers <<< "$READERS"
 for reader in "${readers[@]}"; do
@@ -107,7 +108,10 @@ for reader in "${readers[@]}"; do
     finding="exit $rc: $(grep -m1 -E 'ERROR: (AddressSanitizer|libFuzzer|LeakSanitizer)|runtime error|SUMMARY' \
       "$WORK/$reader.log" | cut -c1-120) ($(ls "$WORK/findings" | grep "^$reader-" | head -1))"
   fi
-  echo "| $reader | $seeds | ${runs:-?} | $(ls "$corpus" | wc -l) | $finding |" >> "$WORK/fuzz.md"
+  crashes=$(grep -c 'gf-fuzz contained: .*the reader crashed' "$WORK/$reader.log" || true)
+  hangs=$(grep -c 'gf-fuzz contained: .*did not finish within' "$WORK/$reader.log" || true)
+  echo "| $reader | $seeds | ${runs:-?} | $(ls "$corpus" | wc -l) | $crashes / $hangs | $finding |" \
+    >> "$WORK/fuzz.md"
 done
 cat "$WORK/fuzz.md"
 exit $found

@@ -20,6 +20,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <exception>
 #include <fstream>
@@ -98,16 +99,23 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     ++data;
     --size;
   }
-  const std::string path =
-      "/tmp/gf_fuzz_" + std::to_string(getpid()) + reader.extensions[choice];
+  const std::string path = "/tmp/gf_fuzz_" + std::to_string(getpid()) + reader.extensions[choice];
   {
     std::ofstream out(path, std::ios::binary | std::ios::trunc);
     out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
   }
   try {
     reader.read(path);
-  } catch (const std::exception&) {
-    // A refusal: what a reader should do with a bad file.
+  } catch (const std::exception& e) {
+    // A refusal: what a reader should do with a bad file. A third-party reader that crashed or
+    // hung in its child process is reported (scripts/fuzz.sh counts these lines).
+    // Matched at the start of the message, which the input cannot write (a reader's message may
+    // quote the input, and libFuzzer learns the strings compared here).
+    const std::string message = e.what();
+    if (message.rfind(path + ": the reader crashed on this file", 0) == 0 ||
+        message.rfind(path + ": the reader did not finish within", 0) == 0) {
+      std::fprintf(stderr, "gf-fuzz contained: %s\n", message.substr(0, 300).c_str());
+    }
   }
   return 0;
 }
