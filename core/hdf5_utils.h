@@ -249,8 +249,8 @@ class H5Reader {
 std::mutex& H5ProcessLock();
 
 // The longest a checked read may take in its child process (ReadH5FileChecked): damaged files can
-// send libhdf5 into loops. A good file of make demo reads in under 1 ms (gf-bench-read); the
-// largest a reader takes (kH5MaxReadEntries, 1 GiB) in seconds.
+// send libhdf5 into loops. A good file of make demo reads in under 1 ms (gf-bench-read), and one
+// of the largest size a reader takes (kH5MaxReadEntries, 1 GiB) in seconds.
 inline constexpr double kH5ReaderTimeoutSeconds = 60.0;
 
 // Writes a set to `path` atomically: set.Check() first (std::invalid_argument), then
@@ -273,7 +273,8 @@ void WriteH5FileAtomically(const std::string& path, const Set& set, WriteAll&& w
 // reader's own checks name the dataset — becomes an InputError naming the file.
 //
 // libhdf5 crashes (a segmentation fault in H5HG_read), overflows a buffer (H5VM_memcpyvv) and
-// loops on some damaged files (make fuzz found all three within seconds; docs/reliability.md). So
+// loops on some damaged files (the fuzzer and the sanitized mutation tests found them;
+// docs/reliability.md). So
 // the file is first read in a forked child process (core/child_process.h): a crash or a hang there
 // becomes an InputError naming the file, and only a file the child read through is read here.
 template <typename ReadAll>
