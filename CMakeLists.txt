@@ -40,6 +40,7 @@ set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE)
 
 add_subdirectory(core)
 if(GF_FUZZ)
+  add_subdirectory(train)  # the model files' target
   add_subdirectory(tests/fuzz)
   return()
 endif()

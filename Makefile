@@ -234,28 +234,39 @@ study-ablations:
 	$(MAKE) ablations $(STUDY_VARS)
 
 # ---- sanitizers (issue 19, part 1; not in make test) ----
-# The tests of the file readers and the importer (core, datasets) built with AddressSanitizer and
-# UndefinedBehaviorSanitizer in their own folder and run; any report fails the target, and so does
-# an allocation above 1 GiB. Suppressions: third-party code only, each with its reason
-# (scripts/sanitize/asan.supp, lsan.supp, ubsan.supp). CGAL's templates make this build slow (README, Development).
+# Every test suite (readers, importer, the stages' drivers) built with AddressSanitizer and
+# UndefinedBehaviorSanitizer in its own folder and run; any report fails the target, and so does
+# an allocation above 1 GiB; every suite runs, the failed ones are named at the end. Suppressions:
+# third-party code only, each with its reason (scripts/sanitize/asan.supp, lsan.supp, ubsan.supp).
 SANITIZE_BUILD ?= build-sanitize
 SANITIZE_FLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
-SANITIZE_TESTS ?= core/gf_core_tests datasets/gf_datasets_tests
+# -Og -g1 (line tables) rather than -O2 -g: CGAL's templates compile 2.8 times faster (65 s
+# against 181 s for core/mesh_repair.cc), which is what lets every suite fit in CI.
+# EIGEN_MALLOC_ALREADY_ALIGNED: Eigen turns to its own over-aligned allocations when it sees ASan,
+# while Debian's PCL (no ASan) frees with plain free(); the executable's copy of Eigen's inline
+# allocator interposes PCL's, and ASan reported PCL's RANSAC freeing a pointer that our
+# handmade_aligned_malloc had offset. ASan's malloc is 16-byte aligned on x86-64, what Eigen needs.
+SANITIZE_OPT := -Og -g1 -DNDEBUG -DEIGEN_MALLOC_ALREADY_ALIGNED=1
+SANITIZE_TESTS ?= core/gf_core_tests datasets/gf_datasets_tests datagen/gf_datagen_tests \
+  augment/gf_augment_tests train/gf_train_tests refine/gf_refine_tests evaluate/gf_evaluate_tests
 
 sanitize: deps
 	cmake -S . -B $(SANITIZE_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$(SANITIZE_OPT)" -DCMAKE_C_FLAGS_RELWITHDEBINFO="$(SANITIZE_OPT)" \
 	  -DCMAKE_CXX_FLAGS="$(SANITIZE_FLAGS)" -DCMAKE_C_FLAGS="$(SANITIZE_FLAGS)" \
 	  -DCMAKE_EXE_LINKER_FLAGS="$(SANITIZE_FLAGS)"
 	cmake --build $(SANITIZE_BUILD) -j$(JOBS) --target $(notdir $(SANITIZE_TESTS))
-	set -e; for t in $(SANITIZE_TESTS); do \
-	  echo "== $$t under ASan+UBSan"; \
+	failed=""; for t in $(SANITIZE_TESTS); do \
+	  echo "== $$t under ASan+UBSan"; start=$$(date +%s); \
 	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:max_allocation_size_mb=1024:suppressions=$(CURDIR)/scripts/sanitize/asan.supp \
 	  LSAN_OPTIONS=suppressions=$(CURDIR)/scripts/sanitize/lsan.supp \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:suppressions=$(CURDIR)/scripts/sanitize/ubsan.supp \
-	    $(SANITIZE_BUILD)/tests/$$t; \
-	done
+	    $(SANITIZE_BUILD)/tests/$$t || failed="$$failed $$t"; \
+	  echo "== $$t: $$(( $$(date +%s) - start )) s"; \
+	done; \
+	if [ -n "$$failed" ]; then echo "make sanitize: failed:$$failed"; exit 1; fi
 
-# libFuzzer targets of every reader of outside data (tests/fuzz/readers_fuzz.cc), built by clang with
+# libFuzzer targets of every reader of outside data (tests/fuzz/readers_fuzz.cc, model_file_fuzz.cc), built by clang with
 # ASan+UBSan in build-fuzz/ and each run for FUZZ_SECONDS from seeds made by the toolchain itself
 # (scripts/fuzz.sh; findings in FUZZ_WORK/findings). Not part of .ci/run: docs/reliability.md.
 FUZZ_BUILD ?= build-fuzz

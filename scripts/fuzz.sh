@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Runs the libFuzzer targets of `make fuzz` (tests/fuzz/readers_fuzz.cc; docs/reliability.md): each
-# for a fixed time from seeds the toolchain writes itself (a small object set, its grasp and
-# observation files, the shipped gripper and scene configs, an option file, assimp's sample meshes, a PCD
-# and grasp lists), with an allocation cap of 1 GiB and a 90 s timeout per input. Prints a table
+# Runs the libFuzzer targets of `make fuzz` (tests/fuzz/readers_fuzz.cc, model_file_fuzz.cc;
+# docs/reliability.md): each for a fixed time from seeds the toolchain writes itself (a small object
+# set, its grasp and observation files, an ACRONYM-layout grasp file written by h5py, the shipped
+# gripper and scene configs, an option file, assimp's sample meshes, a PCD, grasp lists, and model,
+# VAE and checkpoint files), with an allocation cap of 1 GiB and a 90 s timeout per input. Prints a table
 # (reader, inputs run, corpus, contained crashes and hangs, finding) and writes it to
 # <work>/fuzz.md; a finding's input is kept in <work>/findings/. Exit status 1 when any target
 # found something.
@@ -13,7 +14,7 @@ SECONDS_EACH=60
 FUZZ_BIN=build-fuzz/fuzz
 BIN=build/bin
 WORK=/tmp/gf-fuzz
-READERS=grasp_file,observation_file,manifest,gripper,scene,options,object_ply,grasp_list,mesh,cloud
+READERS=grasp_file,observation_file,manifest,gripper,scene,options,object_ply,grasp_list,mesh,cloud,model_file
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --seconds) SECONDS_EACH=$2; shift 2 ;;
@@ -49,6 +50,23 @@ seed() {  # seed READER FILE [SELECTOR]: a seed file, after a selector byte for 
   fi
 }
 for f in "$data"/grasps/*.h5; do seed grasp_file "$f"; done
+# An ACRONYM-layout file as ACRONYM's tools write theirs (h5py's types: a str is variable-length, a
+# numpy bool an int8 enum): ACRONYM's fields of our box file, the labels as bools, 32 grasps.
+/usr/bin/python3 - "$data/grasps" "$data/acronym_box.h5" <<'PY'
+import glob, sys
+import h5py, numpy as np
+src = h5py.File(sorted(glob.glob(sys.argv[1] + "/box*.h5"))[0], "r")
+with h5py.File(sys.argv[2], "w") as out:
+    for name in ("object/com", "object/density", "object/friction", "object/inertia", "object/mass",
+                 "object/scale", "object/volume", "gripper/configuration"):
+        out[name] = src[name][()]
+    out["object/file"] = "meshes/Box/acronym_box.obj"
+    out["gripper/type"] = "panda"
+    out["grasps/transforms"] = src["grasps/transforms"][:32]
+    out["grasps/qualities/flex/object_in_gripper"] = \
+        src["grasps/qualities/flex/object_in_gripper"][:32].astype(bool)
+PY
+seed grasp_file "$data/acronym_box.h5"
 for f in "$data"/observations/*.h5; do seed observation_file "$f"; done
 seed manifest "$data/objects/manifest.json"
 for f in "$data"/objects/meshes/*.ply; do seed object_ply "$f"; done
@@ -77,6 +95,12 @@ seed mesh "$MODELS/glTF2/BoxTextured-glTF-Binary/BoxTextured.glb" 4
 } > "$data/cloud.pcd"
 seed cloud "$data/cloud.pcd" 0
 seed cloud "$MODELS/PLY/cube.ply" 1
+# Model files (stability, VAE, checkpoint, each after its selector byte), written by the target
+# with the project's own writers for a network it knows (model_file_fuzz.cc).
+if [[ ",$READERS," == *,model_file,* ]]; then
+  mkdir -p "$WORK/seeds/model_file"
+  GF_FUZZ_WRITE_SEEDS=$WORK/seeds/model_file "$FUZZ_BIN/gf_fuzz_model_file" >> "$WORK/seeds.log" 2>&1
+fi
 
 # ---- the runs ----
 export ASAN_OPTIONS=detect_leaks=1:suppressions=$ROOT/scripts/sanitize/asan.supp
@@ -108,7 +132,8 @@ for reader in "${readers[@]}"; do
     finding="exit $rc: $(grep -m1 -E 'ERROR: (AddressSanitizer|libFuzzer|LeakSanitizer)|runtime error|SUMMARY' \
       "$WORK/$reader.log" | cut -c1-120) ($(ls "$WORK/findings" | grep "^$reader-" | head -1))"
   fi
-  crashes=$(grep -c 'gf-fuzz contained: .*the reader crashed' "$WORK/$reader.log" || true)
+  crashes=$(grep -c -E 'gf-fuzz contained: .*(the reader crashed|ended without a result)' \
+    "$WORK/$reader.log" || true)
   hangs=$(grep -c 'gf-fuzz contained: .*did not finish within' "$WORK/$reader.log" || true)
   echo "| $reader | $seeds | ${runs:-?} | $(ls "$corpus" | wc -l) | $crashes / $hangs | $finding |" \
     >> "$WORK/fuzz.md"

@@ -25,9 +25,10 @@ PACKAGES=(
   # tests: GoogleTest, and assimp's sample and broken meshes for the importer tests
   libgtest-dev assimp-testmodels
 )
-# make fuzz: clang and its runtimes (libFuzzer, ASan, UBSan).
+# make fuzz: clang and its runtimes (libFuzzer, ASan, UBSan); h5py writes the ACRONYM-layout seed
+# as ACRONYM's own tools write their files.
 if [[ ${1:-} == --fuzz ]]; then
-  PACKAGES+=(clang libclang-rt-14-dev)
+  PACKAGES+=(clang libclang-rt-14-dev python3-h5py)
 fi
 
 missing=()

@@ -1,5 +1,6 @@
 #include "train/model_file.h"
 
+#include "core/child_process.h"
 #include "core/errors.h"
 #include "core/file_utils.h"
 
@@ -102,26 +103,49 @@ Header ReadHeader(torch::serialize::InputArchive& archive,
   return h;
 }
 
-// Runs `read` on the loaded archive; libtorch's and other failures become one-line InputErrors.
+// The longest the child's read of a model file may take (ReadModelArchive). The paper-size model
+// (configs/train/*_paper.json) reads in well under a second.
+constexpr double kModelReaderTimeoutSeconds = 120.0;
+
+// Runs `read` on the loaded archive; libtorch's and other failures become one-line InputErrors
+// "<path>: not a readable gf-train <kind> (...)".
+//
+// libtorch itself crashes on some damaged archives (a segmentation fault in its TorchScript type
+// parser, torch::jit::ScriptTypeParser, found by make fuzz's model_file target within 300 inputs),
+// so the file is read first in a forked child process (core/child_process.h), as the HDF5, assimp
+// and PCL readers are: a crash or a hang there becomes an InputError naming the file, and only a
+// file the child read through is read here. The child computes on one thread: OpenMP's pool is not
+// carried across fork().
 template <typename Read>
-void ReadModelArchive(const std::string& path, const Read& read) {
-  if (!FileExists(path)) throw InputError(path + ": no such model file");
-  try {
-    torch::serialize::InputArchive archive;
-    archive.load_from(path, torch::Device(torch::kCPU));
-    read(archive);
-  } catch (const InputError&) {
-    throw;
-  } catch (const c10::Error& e) {
-    // libtorch's message carries its C++ backtrace: keep the first line of the message alone.
-    const std::string message = e.what_without_backtrace();
-    throw InputError(path + ": not a readable gf-train model file (libtorch: " +
-                     message.substr(0, message.find('\n')) + ")");
-  } catch (const std::exception& e) {
-    const std::string message = e.what();
-    throw InputError(path + ": not a readable gf-train model file (" +
-                     message.substr(0, std::min<size_t>(message.find('\n'), 300)) + ")");
-  }
+void ReadModelArchive(const std::string& path, const std::string& kind, const Read& read) {
+  if (!FileExists(path)) throw InputError(path + ": no such " + kind);
+  const auto read_once = [&] {
+    try {
+      torch::serialize::InputArchive archive;
+      archive.load_from(path, torch::Device(torch::kCPU));
+      read(archive);
+    } catch (const InputError&) {
+      throw;
+    } catch (const c10::Error& e) {
+      // libtorch's message carries its C++ backtrace: keep the first line of the message alone.
+      const std::string message = e.what_without_backtrace();
+      throw InputError(path + ": not a readable gf-train " + kind +
+                       " (libtorch: " + message.substr(0, message.find('\n')) + ")");
+    } catch (const std::exception& e) {
+      const std::string message = e.what();
+      throw InputError(path + ": not a readable gf-train " + kind + " (" +
+                       message.substr(0, std::min<size_t>(message.find('\n'), 300)) + ")");
+    }
+  };
+  RunInChildProcess(
+      [&] {
+        torch::set_num_threads(1);
+        read_once();
+        return std::string();
+      },
+      kModelReaderTimeoutSeconds,
+      path);
+  read_once();
 }
 
 }  // namespace
@@ -162,7 +186,7 @@ void WriteModelFile(const std::string& path,
 
 ModelFile ReadModelFile(const std::string& path) {
   ModelFile out;
-  ReadModelArchive(path, [&](torch::serialize::InputArchive& archive) {
+  ReadModelArchive(path, "model file", [&](torch::serialize::InputArchive& archive) {
     Header h = ReadHeader(archive, path, kFormat);
     out.network = h.network;
     out.options_json = std::move(h.options_json);
@@ -193,7 +217,7 @@ void WriteVaeModelFile(const std::string& path,
 
 VaeModelFile ReadVaeModelFile(const std::string& path) {
   VaeModelFile out;
-  ReadModelArchive(path, [&](torch::serialize::InputArchive& archive) {
+  ReadModelArchive(path, "model file", [&](torch::serialize::InputArchive& archive) {
     Header h = ReadHeader(archive, path, kVaeFormat);
     out.network = h.network;
     out.options_json = std::move(h.options_json);
@@ -238,11 +262,12 @@ CheckpointInfo ReadCheckpoint(const std::string& path,
                               torch::nn::Module& net,
                               torch::optim::Adam& optimizer) {
   CheckpointInfo info;
-  try {
-    torch::serialize::InputArchive archive;
-    archive.load_from(path, torch::Device(torch::kCPU));
+  ReadModelArchive(path, "checkpoint", [&](torch::serialize::InputArchive& archive) {
     c10::IValue epoch;
     archive.read("epoch", epoch);
+    if (!epoch.isInt() || epoch.toInt() < 0 || epoch.toInt() > 1000000) {
+      throw InputError(path + ": field 'epoch': expected an integer in [0, 1000000]");
+    }
     info.epoch = static_cast<int>(epoch.toInt());
     info.history_json = ReadString(archive, "history");
     info.resume_key = ReadString(archive, "resume_key");
@@ -251,10 +276,7 @@ CheckpointInfo ReadCheckpoint(const std::string& path,
     archive.read("optimizer", adam);
     net.load(model);
     optimizer.load(adam);
-  } catch (const std::exception& e) {
-    throw InputError(path + ": not a readable gf-train checkpoint (" +
-                     std::string(e.what()).substr(0, 300) + ")");
-  }
+  });
   return info;
 }
 

@@ -36,7 +36,8 @@ void WriteModelFile(const std::string& path,
                     const std::string& options_json,
                     const std::string& gripper_name,
                     const std::vector<Eigen::Vector3d>& control_points);
-// Throws InputError naming the file when it is missing or not a gf-train model.
+// Throws InputError naming the file when it is missing or not a gf-train model. Every reader here
+// reads the file in a child process first (libtorch crashes on some damaged archives; model_file.cc).
 ModelFile ReadModelFile(const std::string& path);
 
 struct CheckpointInfo {

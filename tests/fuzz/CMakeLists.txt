@@ -21,3 +21,12 @@ foreach(reader ${GF_FUZZ_READERS})
   set_target_properties(gf_fuzz_${reader} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/fuzz)
   gf_set_warnings(gf_fuzz_${reader})
 endforeach()
+
+# gf-train's model files: a target of its own, the one that needs libtorch (model_file_fuzz.cc).
+find_package(Torch REQUIRED)
+add_executable(gf_fuzz_model_file model_file_fuzz.cc)
+target_link_libraries(gf_fuzz_model_file PRIVATE gf_train ${TORCH_LIBRARIES})
+target_include_directories(gf_fuzz_model_file SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_link_options(gf_fuzz_model_file PRIVATE -fsanitize=fuzzer)
+set_target_properties(gf_fuzz_model_file PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/fuzz)
+gf_set_warnings(gf_fuzz_model_file)

@@ -16,6 +16,7 @@
 #include "refine/cloud_input.h"
 #include "refine/scene.h"
 
+#include "tests/fuzz/contained.h"
 #include <unistd.h>
 
 #include <cstddef>
@@ -108,14 +109,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     reader.read(path);
   } catch (const std::exception& e) {
     // A refusal: what a reader should do with a bad file. A third-party reader that crashed or
-    // hung in its child process is reported (scripts/fuzz.sh counts these lines).
-    // Matched at the start of the message, which the input cannot write (a reader's message may
-    // quote the input, and libFuzzer learns the strings compared here).
-    const std::string message = e.what();
-    if (message.rfind(path + ": the reader crashed on this file", 0) == 0 ||
-        message.rfind(path + ": the reader did not finish within", 0) == 0) {
-      std::fprintf(stderr, "gf-fuzz contained: %s\n", message.substr(0, 300).c_str());
-    }
+    // hung in its child process is reported (tests/fuzz/contained.h).
+    gf::ReportIfContained(path, e.what());
   }
   return 0;
 }

@@ -13,3 +13,5 @@ gf_add_test(
     training_data_test.cc
   LINK gf_train ${TORCH_LIBRARIES})
 target_include_directories(gf_train_tests SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+# Inputs the fuzzer found (tests/train/data/README.md).
+target_compile_definitions(gf_train_tests PRIVATE GF_TRAIN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
