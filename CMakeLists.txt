@@ -40,7 +40,8 @@ set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE)
 
 add_subdirectory(core)
 if(GF_FUZZ)
-  add_subdirectory(train)  # the model files' target
+  add_subdirectory(train)  # the model files' target needs gf_train; gf-train itself is not built
+  set_target_properties(gf-train PROPERTIES EXCLUDE_FROM_ALL TRUE)
   add_subdirectory(tests/fuzz)
   return()
 endif()

@@ -2,8 +2,10 @@
 
 #include "core/errors.h"
 
+#include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -11,8 +13,11 @@
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <new>
+#include <string>
 
 namespace gf {
 namespace {
@@ -38,11 +43,36 @@ int Reap(pid_t child, bool kill_it) {
   return status;
 }
 
+// The process's address-space size in bytes (/proc/self/statm), 0 if unknown. Plain syscalls:
+// it runs in a child forked from a threaded process.
+size_t AddressSpaceBytes() {
+  const int fd = ::open("/proc/self/statm", O_RDONLY);
+  if (fd < 0) return 0;
+  char text[64] = {};
+  const ssize_t n = ::read(fd, text, sizeof(text) - 1);
+  ::close(fd);
+  if (n <= 0) return 0;
+  return static_cast<size_t>(std::strtoull(text, nullptr, 10)) *
+         static_cast<size_t>(::sysconf(_SC_PAGESIZE));
+}
+
+// Caps the address space at its current size plus `headroom` bytes (or the hard limit the process
+// already has, if lower); false if it could not.
+bool LimitAddressSpace(size_t headroom) {
+  const size_t now = AddressSpaceBytes();
+  rlimit limit{};
+  if (now == 0 || ::getrlimit(RLIMIT_AS, &limit) != 0) return false;
+  const rlim_t wanted = static_cast<rlim_t>(now + headroom);
+  limit.rlim_cur = limit.rlim_max == RLIM_INFINITY ? wanted : std::min(wanted, limit.rlim_max);
+  return ::setrlimit(RLIMIT_AS, &limit) == 0;
+}
+
 }  // namespace
 
 std::string RunInChildProcess(const std::function<std::string()>& work,
                               double timeout_seconds,
-                              const std::string& what) {
+                              const std::string& what,
+                              size_t memory_headroom_bytes) {
   int fds[2];
   if (::pipe(fds) != 0) throw InputError(what + ": cannot create a pipe: " + std::strerror(errno));
   // Unwritten stdio buffers would be written twice: by us, and by a child that aborts.
@@ -58,7 +88,16 @@ std::string RunInChildProcess(const std::function<std::string()>& work,
     // First byte: 'K' and the result, or 'E' and the error message.
     std::string message;
     try {
+      if (memory_headroom_bytes > 0 && !LimitAddressSpace(memory_headroom_bytes)) {
+        throw InputError(what + ": cannot limit the reader process's memory");
+      }
       message = "K" + work();
+    } catch (const std::bad_alloc&) {
+      message =
+          "E" + what + ": the reader needed more memory than it may use" +
+          (memory_headroom_bytes > 0 ? " (" + std::to_string(memory_headroom_bytes >> 20) + " MB)"
+                                     : std::string()) +
+          "; the file is probably corrupt";
     } catch (const std::exception& e) {
       message = std::string("E") + e.what();
     } catch (...) {

@@ -276,7 +276,9 @@ void WriteH5FileAtomically(const std::string& path, const Set& set, WriteAll&& w
 // loops on some damaged files (the fuzzer and the sanitized mutation tests found them;
 // docs/reliability.md). So
 // the file is first read in a forked child process (core/child_process.h): a crash or a hang there
-// becomes an InputError naming the file, and only a file the child read through is read here.
+// becomes an InputError naming the file, and only a file the child read through is read here. The
+// child may allocate at most kReaderMemoryHeadroomBytes (libhdf5 allocated 4 GB for a damaged
+// ACRONYM-layout file the fuzzer made), so the parent never repeats such an allocation.
 template <typename ReadAll>
 auto ReadH5FileChecked(const std::string& path, ReadAll&& read_all) {
   const std::lock_guard<std::mutex> lock(H5ProcessLock());
@@ -296,7 +298,8 @@ auto ReadH5FileChecked(const std::string& path, ReadAll&& read_all) {
         return std::string();
       },
       kH5ReaderTimeoutSeconds,
-      path);
+      path,
+      kReaderMemoryHeadroomBytes);
   return read_and_check();
 }
 

@@ -3,10 +3,10 @@
 # docs/reliability.md): each for a fixed time from seeds the toolchain writes itself (a small object
 # set, its grasp and observation files, an ACRONYM-layout grasp file written by h5py, the shipped
 # gripper and scene configs, an option file, assimp's sample meshes, a PCD, grasp lists, and model,
-# VAE and checkpoint files), with an allocation cap of 1 GiB and a 90 s timeout per input. Prints a table
-# (reader, inputs run, corpus, contained crashes and hangs, finding) and writes it to
-# <work>/fuzz.md; a finding's input is kept in <work>/findings/. Exit status 1 when any target
-# found something.
+# VAE and checkpoint files), with an allocation cap of 1 GiB and a 90 s timeout per input. Prints
+# a table (reader, inputs run, corpus, contained crashes and hangs, finding) and writes it to
+# <work>/fuzz.md; a finding's input is kept in <work>/findings/, a contained one in
+# <work>/contained/. Exit status 1 when any target found something.
 # Usage: scripts/fuzz.sh [--seconds N] [--readers a,b] [--fuzz_bin DIR] [--bin DIR] [--work DIR]
 set -euo pipefail
 
@@ -22,7 +22,7 @@ while [[ $# -gt 0 ]]; do
     --fuzz_bin) FUZZ_BIN=$2; shift 2 ;;
     --bin) BIN=$2; shift 2 ;;
     --work) WORK=$2; shift 2 ;;
-    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
     *) echo "fuzz.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -108,7 +108,7 @@ export LSAN_OPTIONS=suppressions=$ROOT/scripts/sanitize/lsan.supp
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:suppressions=$ROOT/scripts/sanitize/ubsan.supp
 found=0
 {
-  echo "| reader | seeds | inputs run in ${SECONDS_EACH} s | corpus at the end | contained crashes / hangs of a third-party reader | finding |"
+  echo "| reader | seeds | inputs run in ${SECONDS_EACH} s | corpus at the end | contained in the child: crashes, sanitizer reports, allocations above 1 GiB / hangs | finding |"
   echo "|---|---|---|---|---|---|"
 } > "$WORK/fuzz.md"
 IFS=, read -r -a readers <<< "$READERS"
@@ -121,6 +121,9 @@ for reader in "${readers[@]}"; do
   seeds=$(ls "$WORK/seeds/$reader" | wc -l)
   echo "fuzz: $reader for ${SECONDS_EACH} s"
   rc=0
+  # Inputs a child process contained are kept too (tests/fuzz/contained.h), to rerun in a normal build.
+  mkdir -p "$WORK/contained/$reader"
+  export GF_FUZZ_KEEP_CONTAINED=$WORK/contained/$reader
   # -timeout above the HDF5 readers' own 60 s child-process limit, which contains their hangs.
   "$target" "$corpus" -max_total_time="$SECONDS_EACH" -timeout=90 -rss_limit_mb=2048 \
     -malloc_limit_mb=1024 -print_final_stats=1 -artifact_prefix="$WORK/findings/$reader-" \

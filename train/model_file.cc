@@ -114,8 +114,9 @@ constexpr double kModelReaderTimeoutSeconds = 120.0;
 // parser, torch::jit::ScriptTypeParser, found by make fuzz's model_file target within 300 inputs),
 // so the file is read first in a forked child process (core/child_process.h), as the HDF5, assimp
 // and PCL readers are: a crash or a hang there becomes an InputError naming the file, and only a
-// file the child read through is read here. The child computes on one thread: OpenMP's pool is not
-// carried across fork().
+// file the child read through is read here. The child computes on one thread (OpenMP's pool is not
+// carried across fork()) and may allocate at most kReaderMemoryHeadroomBytes (the fuzzer made
+// libtorch ask for 2.4 GB).
 template <typename Read>
 void ReadModelArchive(const std::string& path, const std::string& kind, const Read& read) {
   if (!FileExists(path)) throw InputError(path + ": no such " + kind);
@@ -144,7 +145,8 @@ void ReadModelArchive(const std::string& path, const std::string& kind, const Re
         return std::string();
       },
       kModelReaderTimeoutSeconds,
-      path);
+      path,
+      kReaderMemoryHeadroomBytes);
   read_once();
 }
 

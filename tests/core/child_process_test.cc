@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cstdlib>
+#include <new>
 #include <stdexcept>
 
 namespace gf {
@@ -25,6 +26,32 @@ TEST(RunInChildProcess, ReturnsTheChildsBytesLargeOnesIncluded) {
   const std::string big(20 << 20, 'x');  // larger than any pipe buffer
   EXPECT_EQ(RunInChildProcess([&] { return big; }, 30.0, "a"), big);
   EXPECT_EQ(RunInChildProcess([] { return std::string(); }, 30.0, "a"), "");
+}
+
+// With a memory headroom the child cannot allocate beyond it (3 GiB against 1 GiB here), and the
+// failure is an error naming the file; without one the same allocation succeeds.
+TEST(RunInChildProcess, MemoryHeadroomStopsAHugeAllocation) {
+  const auto allocate = []() -> std::string {
+    void* block = std::malloc(size_t(3) << 30);  // untouched: no memory used if it succeeds
+    if (block == nullptr) throw std::bad_alloc();
+    std::free(block);
+    return "allocated";
+  };
+  try {
+    RunInChildProcess(allocate, 30.0, "thing.h5", kReaderMemoryHeadroomBytes);
+    ADD_FAILURE() << "the child allocated 3 GiB with 1 GiB of headroom";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("thing.h5", 0), 0u) << e.what();
+  }
+#if !defined(__SANITIZE_ADDRESS__)  // ASan refuses allocations above 1 GiB (make sanitize)
+  EXPECT_EQ(RunInChildProcess(allocate, 30.0, "thing.h5"), "allocated");
+#endif
+  // A small read is unaffected.
+  EXPECT_EQ(
+      RunInChildProcess(
+          [] { return std::string(1 << 20, 'x'); }, 30.0, "thing.h5", kReaderMemoryHeadroomBytes)
+          .size(),
+      size_t(1) << 20);
 }
 
 TEST(RunInChildProcess, TurnsErrorsCrashesAndHangsIntoInputErrors) {
