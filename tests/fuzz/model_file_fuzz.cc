@@ -131,9 +131,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   try {
     reader.read(path);
+    if (std::getenv("GF_FUZZ_VERBOSE")) std::fprintf(stderr, "read\n");
   } catch (const std::exception& e) {
     // A refusal: what a reader should do with a bad file. libtorch's crashes and hangs in the
-    // child process are reported (tests/fuzz/contained.h); GF_FUZZ_VERBOSE=1 prints every refusal.
+    // child process are reported (tests/fuzz/contained.h); GF_FUZZ_VERBOSE=1 prints every refusal
+    // and every success.
     if (!gf::ReportIfContained(path, e.what()) && std::getenv("GF_FUZZ_VERBOSE")) {
       std::fprintf(stderr, "refused: %.300s\n", e.what());
     }

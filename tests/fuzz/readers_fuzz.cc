@@ -22,6 +22,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <fstream>
@@ -107,10 +108,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   try {
     reader.read(path);
+    if (std::getenv("GF_FUZZ_VERBOSE")) std::fprintf(stderr, "read\n");
   } catch (const std::exception& e) {
     // A refusal: what a reader should do with a bad file. A third-party reader that crashed or
-    // hung in its child process is reported (tests/fuzz/contained.h).
-    gf::ReportIfContained(path, e.what());
+    // hung in its child process is reported (tests/fuzz/contained.h); GF_FUZZ_VERBOSE=1 prints
+    // every refusal and every success.
+    if (!gf::ReportIfContained(path, e.what()) && std::getenv("GF_FUZZ_VERBOSE")) {
+      std::fprintf(stderr, "refused: %.300s\n", e.what());
+    }
   }
   return 0;
 }
