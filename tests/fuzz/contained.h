@@ -1,13 +1,19 @@
-// What the fuzz targets print when a third-party reader crashed or hung in its child process
-// (core/child_process.h): scripts/fuzz.sh counts these lines. Under ASan a crashing child prints
+// One fuzz input's run, shared by the targets (readers_fuzz.cc, model_file_fuzz.cc), and what they
+// print when a third-party reader crashed or hung in its child process (core/child_process.h):
+// scripts/fuzz.sh counts these lines. Under ASan a crashing child prints
 // its report and exits with status 1 instead of dying of the signal, hence the third message.
 // Matched at the start of the message, which the input cannot write (a reader's message may quote
 // the input, and libFuzzer learns the strings compared here).
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <filesystem>
+#include <fstream>
+#include <functional>
 #include <string>
 
 namespace gf {
@@ -34,6 +40,26 @@ inline bool ReportIfContained(const std::string& path, const std::string& messag
     }
   }
   return false;
+}
+
+// Writes the input to `path` and reads it with `read`. A refusal (a std::exception) is what a
+// reader should do with a bad file; GF_FUZZ_VERBOSE=1 prints every refusal and every success.
+inline void ReadFuzzInput(const std::string& path,
+                          const uint8_t* data,
+                          size_t size,
+                          const std::function<void(const std::string&)>& read) {
+  {
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
+  }
+  try {
+    read(path);
+    if (std::getenv("GF_FUZZ_VERBOSE")) std::fprintf(stderr, "read\n");
+  } catch (const std::exception& e) {
+    if (!ReportIfContained(path, e.what()) && std::getenv("GF_FUZZ_VERBOSE")) {
+      std::fprintf(stderr, "refused: %.300s\n", e.what());
+    }
+  }
 }
 
 }  // namespace gf

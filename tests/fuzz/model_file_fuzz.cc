@@ -3,11 +3,13 @@
 // from readers_fuzz.cc because it needs libtorch (and gf_train), which the other targets do not.
 //
 // The seeds are written by the project's own writers: with GF_FUZZ_WRITE_SEEDS=<folder> the binary
-// writes one file of each kind (selector byte first) for a small network and exits, so the seeds
-// always match the network the checkpoint reader is given here (scripts/fuzz.sh does this).
+// writes one file of each kind (selector byte first) for the train tests' tiny network and exits,
+// so the seeds always match the network the checkpoint reader is given here (scripts/fuzz.sh does
+// this).
 #include "train/model_file.h"
 
 #include "tests/fuzz/contained.h"
+#include "tests/train/synthetic_data.h"
 #include <Eigen/Core>
 #include <torch/torch.h>
 #include <unistd.h>
@@ -25,23 +27,6 @@
 namespace gf {
 namespace {
 
-// Small enough that a read takes milliseconds; the readers take any size the options allow.
-NetworkOptions SeedNetwork() {
-  NetworkOptions o;
-  o.cloud_points = 32;
-  o.sa1_centroids = 8;
-  o.sa1_samples = 8;
-  o.sa1_mlp = "8,16";
-  o.sa2_centroids = 4;
-  o.sa2_samples = 4;
-  o.sa2_mlp = "16,16";
-  o.sa3_mlp = "32";
-  o.fc = 16;
-  o.head_mlp = "8";
-  o.pose_hidden = 8;
-  return o;
-}
-
 constexpr int kVaeLatent = 2;
 
 std::vector<Eigen::Vector3d> ControlPoints() {
@@ -56,7 +41,7 @@ std::vector<Eigen::Vector3d> ControlPoints() {
 // The checkpoint reader loads into a network and optimizer built from the options the run has;
 // here, the seeds' own.
 void ReadSeedCheckpoint(const std::string& path) {
-  GraspEvaluatorNet net(SeedNetwork());
+  GraspEvaluatorNet net(testing::TinyNetwork());
   torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(1e-3));
   ReadCheckpoint(path, *net, optimizer);
 }
@@ -79,13 +64,13 @@ void WriteSeeds(const std::string& folder) {
   for (size_t i = 0; i < kReaderCount; ++i) {
     const std::string kind = kModelReaders[i].kind;
     if (kind == "stability") {
-      GraspEvaluatorNet net(SeedNetwork());
+      GraspEvaluatorNet net(testing::TinyNetwork());
       WriteModelFile(tmp, net, "{}", "franka_panda", ControlPoints());
     } else if (kind == "vae") {
-      GraspVaeNet net(SeedNetwork(), kVaeLatent, Eigen::Vector3d(0, 0, 0.1), 6);
+      GraspVaeNet net(testing::TinyNetwork(), kVaeLatent, Eigen::Vector3d(0, 0, 0.1), 6);
       WriteVaeModelFile(tmp, net, "{}", "franka_panda", ControlPoints());
     } else {
-      GraspEvaluatorNet net(SeedNetwork());
+      GraspEvaluatorNet net(testing::TinyNetwork());
       torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(1e-3));
       // One step, so the Adam state the reader loads is not empty.
       optimizer.zero_grad();
@@ -125,20 +110,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;
   const gf::ModelReader& reader = gf::kModelReaders[data[0] % gf::kReaderCount];
   const std::string path = "/tmp/gf_fuzz_" + std::to_string(getpid()) + ".pt";
-  {
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(data + 1), static_cast<std::streamsize>(size - 1));
-  }
-  try {
-    reader.read(path);
-    if (std::getenv("GF_FUZZ_VERBOSE")) std::fprintf(stderr, "read\n");
-  } catch (const std::exception& e) {
-    // A refusal: what a reader should do with a bad file. libtorch's crashes and hangs in the
-    // child process are reported (tests/fuzz/contained.h); GF_FUZZ_VERBOSE=1 prints every refusal
-    // and every success.
-    if (!gf::ReportIfContained(path, e.what()) && std::getenv("GF_FUZZ_VERBOSE")) {
-      std::fprintf(stderr, "refused: %.300s\n", e.what());
-    }
-  }
+  gf::ReadFuzzInput(path, data + 1, size - 1, reader.read);
   return 0;
 }

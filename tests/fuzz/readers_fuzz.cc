@@ -17,15 +17,13 @@
 #include "refine/scene.h"
 
 #include "tests/fuzz/contained.h"
+
 #include <unistd.h>
 
 #include <cstddef>
 #include <cstdint>
-#include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <exception>
-#include <fstream>
 #include <string>
 #include <vector>
 
@@ -102,20 +100,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     --size;
   }
   const std::string path = "/tmp/gf_fuzz_" + std::to_string(getpid()) + reader.extensions[choice];
-  {
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
-  }
-  try {
-    reader.read(path);
-    if (std::getenv("GF_FUZZ_VERBOSE")) std::fprintf(stderr, "read\n");
-  } catch (const std::exception& e) {
-    // A refusal: what a reader should do with a bad file. A third-party reader that crashed or
-    // hung in its child process is reported (tests/fuzz/contained.h); GF_FUZZ_VERBOSE=1 prints
-    // every refusal and every success.
-    if (!gf::ReportIfContained(path, e.what()) && std::getenv("GF_FUZZ_VERBOSE")) {
-      std::fprintf(stderr, "refused: %.300s\n", e.what());
-    }
-  }
+  gf::ReadFuzzInput(path, data, size, reader.read);
   return 0;
 }
