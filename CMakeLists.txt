@@ -12,7 +12,7 @@ endif()
 
 option(GF_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(GF_WERROR "Treat warnings in project code as errors" OFF)
-# make fuzz: only gf_core and the libFuzzer targets (tests/fuzz), built by clang.
+# make fuzz: only gf_core, gf_train and the libFuzzer targets (tests/fuzz), built by clang.
 option(GF_FUZZ "Build the libFuzzer targets of the file readers instead of the toolchain" OFF)
 # Stages left out of the build, e.g. -DGF_SKIP_STAGES="train;refine" on a machine without libtorch.
 set(GF_SKIP_STAGES "" CACHE STRING "Stages (augment, train, refine, evaluate) not to build")
