@@ -3,6 +3,7 @@
 #include "core/errors.h"
 #include "core/file_utils.h"
 #include "core/grasp_file.h"
+#include "core/gripper.h"
 #include "core/json_utils.h"
 #include "core/mesh_io.h"
 #include "core/object_batch.h"
@@ -17,6 +18,7 @@
 #include "evaluate/grasp_judge.h"
 #include "evaluate/grasp_render.h"
 #include "evaluate/onpolicy_grasps.h"
+#include "refine/stability_classifier.h"
 
 #include <spdlog/spdlog.h>
 
@@ -272,6 +274,7 @@ void EvaluateObject(const ObjectRecord& record,
 RefineOptions MethodRefineOptions(const std::string& method, const EvaluateOptions& options) {
   RefineOptions r;
   r.model = options.model;
+  if (!options.gripper.empty()) r.gripper = options.gripper;
   r.flow = options.flow;
   r.sampler = options.sampler;
   r.sampler.count = options.grasps;
@@ -374,6 +377,7 @@ void EvaluateOptions::Register(OptionRegistry* r) {
   r->Add("observations", &observations_dir, "folder of observation files (gf-datasets render)");
   r->Add("model", &model, "the robust stability model (gf-train output folder or model.pt)");
   r->Add("standard_model", &standard_model, "the standard model, for S-standard ('' : skip it)");
+  r->Add("gripper", &gripper, "gripper config name or .json path ('' : the model's own)");
   r->Add("output", &output_dir, "report folder");
   r->Add("split", &split, "objects evaluated: test, train or '' (all)");
   r->Add("object_ids", &object_ids, "only these objects (empty: the whole split)");
@@ -424,12 +428,37 @@ EvaluateOptions WithResolvedSamplers(EvaluateOptions options) {
   return options;
 }
 
+// The gripper is the one the stability model was trained for; a --gripper or a standard model for
+// another one is refused before any object is evaluated.
+EvaluateOptions WithModelGripper(EvaluateOptions options) {
+  if (!StabilityClassifierAvailable()) {
+    if (options.gripper.empty()) options.gripper = "franka_panda";
+    return options;
+  }
+  const std::string trained_for = StabilityModelGripper(options.model);
+  if (!options.gripper.empty() &&
+      LoadGripper(ResolveGripperPath(options.gripper)).name != trained_for) {
+    throw InputError(options.model + ": the model was trained for gripper '" + trained_for +
+                     "', but --gripper is '" + options.gripper + "'");
+  }
+  if (!options.standard_model.empty()) {
+    const std::string standard_for = StabilityModelGripper(options.standard_model);
+    if (standard_for != trained_for) {
+      throw InputError(options.standard_model + ": the standard model was trained for gripper '" +
+                       standard_for + "', but --model (" + options.model + ") for '" + trained_for +
+                       "'");
+    }
+  }
+  if (options.gripper.empty()) options.gripper = trained_for;
+  return options;
+}
+
 }  // namespace
 
 EvaluateSummary RunEvaluate(const EvaluateOptions& given) {
   given.Check();
-  const EvaluateOptions options = WithResolvedSamplers(given);
-  const GripperModel gripper = LoadGripper(ResolveGripperPath("franka_panda"));
+  const EvaluateOptions options = WithModelGripper(WithResolvedSamplers(given));
+  const GripperModel gripper = LoadGripper(ResolveGripperPath(options.gripper));
   ObjectBatchSpec spec;
   spec.stage = "evaluate";
   spec.objects_dir = options.objects_dir;

@@ -38,6 +38,8 @@ struct EvaluateOptions {
   std::string observations_dir = "observations";
   std::string model = "models/robust";  // the robust stability classifier
   std::string standard_model;           // for S-standard ("" : S-standard is skipped)
+  // The gripper ("" : the one `model` was trained for; a named one must be the model's).
+  std::string gripper;
   std::string output_dir = "report";
   std::string split = "test";           // objects evaluated ("" : all)
   std::vector<std::string> object_ids;  // only these (empty: the whole split)

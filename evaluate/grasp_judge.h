@@ -70,8 +70,9 @@ class GraspJudge {
              const std::string& avoid_part);
   ~GraspJudge();
 
-  // Puts the object on the table of `scene` (with scene.place_on_table, the mesh's lowest point on
-  // the table; refine rests the observed cloud's: a few mm apart) for the judgements that follow.
+  // Puts the object on the table of `scene` for the judgements that follow (with
+  // scene.place_on_table, the mesh's lowest point on the table; gf-evaluate's placements are
+  // already so placed and say place_on_table false, so refine's E sees the same scene).
   // Throws InputError for an unreadable robot file or when the robot cannot reach the object.
   void Place(const Scene& scene);
 

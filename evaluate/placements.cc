@@ -10,6 +10,10 @@
 #include "datasets/observation_renderer.h"
 #include "evaluate/resting_poses.h"
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
 namespace gf {
 
 void PlacementOptions::Check() const {
@@ -114,12 +118,21 @@ Placement MakePlacement(const PlacementOptions& options,
                                       index));
     placement.cloud_path = cloud;
   }
-  nlohmann::json json = ReadJsonFile(ResolveScenePath(base_scene));
+  // The object rests on its lowest mesh vertex, and the scene file says so with place_on_table
+  // false: the judge and E (in gf-refine) then see one and the same scene. E resting the object on
+  // the lowest observed point instead would lift it by what the cameras did not see of its bottom.
+  const std::string base_path = ResolveScenePath(base_scene);
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& v : mesh.vertices) lowest = std::min(lowest, (R_world_obj * v).z());
+  if (!std::isfinite(lowest)) throw InputError(record.id + ": placement: the mesh has no vertex");
+  const double z = LoadScene(base_path).table_height - lowest;
+  nlohmann::json json = ReadJsonFile(base_path);
   const Eigen::Vector3d rpy = RotationToRpy(R_world_obj);
   json["name"] = json.value("name", std::string("scene")) + "/" + record.id + "/" + protocol +
                  "/p" + std::to_string(index);
   json["object"] = {
-      {"frame", "T_world_obj"}, {"translation", {x, y, 0.0}}, {"rpy", {rpy.x(), rpy.y(), rpy.z()}}};
+      {"frame", "T_world_obj"}, {"translation", {x, y, z}}, {"rpy", {rpy.x(), rpy.y(), rpy.z()}}};
+  json["place_on_table"] = false;
   placement.scene_path =
       output_dir + "/scenes/" + record.id + "_" + protocol + "_p" + std::to_string(index) + ".json";
   CreateDirectories(output_dir + "/scenes");

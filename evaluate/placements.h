@@ -3,10 +3,12 @@
 // Placement k of an object (keyed by seed, object id and k): a position uniform in the table area,
 // a yaw uniform in [-π, π) and — with resting poses on — a stable resting pose drawn by its
 // quasi-static probability (evaluate/resting_poses.h; lying poses included), else the mesh's own
-// frame. The scene is written as <output>/scenes/<id>_<protocol>_p<k>.json, so that refine (through
-// --scene) and the judge see the same table. A placement in a resting pose gets its own cloud,
-// rendered by the dataset's renderer with the object so turned (cameras above the table) and
-// written as <output>/observations/<id>_p<k>.h5, in the object frame like every observation.
+// frame, resting on its lowest mesh vertex. The scene is written as
+// <output>/scenes/<id>_<protocol>_p<k>.json with that height and place_on_table false, so that
+// refine (through --scene) and the judge see the same table and the same object pose. A placement
+// in a resting pose gets its own cloud, rendered by the dataset's renderer with the object so
+// turned (cameras above the table) and written as <output>/observations/<id>_p<k>.h5, in the object
+// frame like every observation.
 #pragma once
 
 #include "core/manifest.h"
@@ -32,7 +34,7 @@ struct PlacementOptions {
 
 struct Placement {
   int index = 0;
-  Scene scene;            // T_world_obj: the turn and the position (refine and the judge lower it)
+  Scene scene;            // T_world_obj: the turn and the position, resting on the table
   int resting_pose = -1;  // among the object's stable poses, most probable first (-1: none)
   double resting_probability = 1.0;
   std::string scene_path;  // the scene written

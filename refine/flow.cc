@@ -267,7 +267,6 @@ FlowResult RunMetropolis(const std::vector<const GraspClassifier*>& classifiers,
   std::vector<double> log_p(n);
   for (size_t i = 0; i < n; ++i) log_p[i] = Combine(current, i).log_p;
   int64_t accepted = 0;
-  const double log_floor = std::log(1e-4);
   const int iterations = options.mh_steps;
   for (int step = 0; step < iterations; ++step) {
     std::vector<Vector6d> proposal = result.grasps;
@@ -281,8 +280,10 @@ FlowResult RunMetropolis(const std::vector<const GraspClassifier*>& classifiers,
     const ScoreBatch scores = ScoreGrasps(classifiers, proposal, false);
     ++result.forward_evaluations;
     for (size_t i = 0; i < n; ++i) {
+      // The Metropolis rule, accept with probability min(1, P'/P), in log space so that products of
+      // tiny probabilities neither underflow nor need a floor (a floor on P biases the chain).
       const double proposed = Combine(scores, i).log_p;
-      if (log_u[i] <= proposed - std::max(log_p[i], log_floor)) {
+      if (log_u[i] <= proposed - log_p[i]) {
         result.grasps[i] = proposal[i];
         log_p[i] = proposed;
         ++accepted;

@@ -37,6 +37,10 @@ void StabilityOptions::Register(OptionRegistry* r) {
 
 bool StabilityClassifierAvailable() { return true; }
 
+std::string StabilityModelGripper(const std::string& model_path) {
+  return StabilityEvaluator::Load(model_path)->gripper_name();
+}
+
 StabilityClassifier::StabilityClassifier(const std::string& model_path,
                                          const std::string& gripper_name,
                                          std::vector<Eigen::Vector3f> cloud_obj,
@@ -94,6 +98,11 @@ void StabilityClassifier::Evaluate(const std::vector<Vector6d>& grasps,
 #else  // no train stage in this build
 
 bool StabilityClassifierAvailable() { return false; }
+
+std::string StabilityModelGripper(const std::string& model_path) {
+  throw std::runtime_error("classifier S (" + model_path +
+                           "): this build has no train stage (gf_train); rebuild with train/");
+}
 
 StabilityClassifier::StabilityClassifier(const std::string& model_path,
                                          const std::string&,

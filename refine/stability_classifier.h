@@ -41,6 +41,9 @@ struct StabilityOptions {
 
 // True when this build has the train stage (and so the S classifier).
 bool StabilityClassifierAvailable();
+// The name of the gripper the stability model at `model_path` was trained for (throws InputError
+// naming the file when it is not a stability model; std::runtime_error without the train stage).
+std::string StabilityModelGripper(const std::string& model_path);
 
 class StabilityClassifier : public GraspClassifier {
  public:

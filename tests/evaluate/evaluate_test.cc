@@ -1,9 +1,12 @@
 // RunEvaluate end to end on two procedural objects, with a tiny stability model trained here.
 #include "evaluate/evaluate.h"
 
+#include "core/errors.h"
 #include "core/file_utils.h"
 #include "core/grasp_file.h"
 #include "core/gripper.h"
+#include "core/manifest.h"
+#include "core/mesh_io.h"
 #include "datasets/object_set.h"
 #include "datasets/render_observations.h"
 #include "train/synthetic_data.h"
@@ -106,6 +109,19 @@ TEST(RunEvaluate, BothProtocolsRefineTheSameBaseGraspsAndJudgeEveryOne) {
     const std::string out = options.output_dir;
     EXPECT_TRUE(FileExists(out + "/scenes/" + id + "_sim_p0.json"));
     EXPECT_TRUE(FileExists(out + "/scenes/" + id + "_robot_p0.json"));
+    // One scene for the judge and E: the object rests on its lowest mesh vertex, and the scene
+    // says so, so that refine does not put the lowest observed point on the table instead.
+    const ObjectManifest manifest = ReadManifest(options.objects_dir + "/manifest.json");
+    const TriangleMesh mesh = ReadObjectPly(options.objects_dir + "/" + manifest.Find(id)->mesh);
+    for (const char* protocol : {"sim", "robot"}) {
+      const Scene scene = LoadScene(out + "/scenes/" + id + "_" + protocol + "_p0.json");
+      EXPECT_FALSE(scene.place_on_table) << id << " " << protocol;
+      double lowest = 1e9;
+      for (const Eigen::Vector3d& v : mesh.vertices) {
+        lowest = std::min(lowest, (scene.T_world_obj * v.homogeneous()).z());
+      }
+      EXPECT_NEAR(lowest, scene.table_height, 1e-6) << id << " " << protocol;
+    }
     EXPECT_TRUE(
         FileExists(out + "/observations/" + id + "_robot_p0.h5"));  // seen in its resting pose
     EXPECT_TRUE(FileExists(out + "/refined/sim/gpd_uniform/p0/S+E/" + id + ".h5"));
@@ -153,6 +169,22 @@ TEST(RunEvaluate, ReportsAnObjectWithoutObservations) {
   const EvaluateSummary summary = RunEvaluate(options);
   ASSERT_EQ(summary.objects.failed.size(), 1u);
   EXPECT_NE(summary.objects.failed[0].second.find("box_000.h5"), std::string::npos);
+}
+
+// The gripper comes from the model; asking for another one is refused before any object runs.
+TEST(RunEvaluate, RefusesAGripperTheModelWasNotTrainedFor) {
+  EvaluateOptions options = SmallEvaluation("report_other_gripper");
+  options.gripper = "robotiq_2f85";  // shipped, but not what the model was trained for
+  try {
+    RunEvaluate(options);
+    FAIL() << "a gripper the model was not trained for was accepted";
+  } catch (const InputError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find(options.model), std::string::npos) << message;
+    EXPECT_NE(message.find("'franka_panda'"), std::string::npos) << message;
+    EXPECT_NE(message.find("robotiq_2f85"), std::string::npos) << message;
+  }
+  EXPECT_FALSE(fs::exists(options.output_dir + "/outcomes.csv"));
 }
 
 TEST(EvaluateOptions, RejectsUnknownMethods) {

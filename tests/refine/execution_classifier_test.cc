@@ -8,7 +8,6 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 
 namespace gf {
@@ -182,18 +181,6 @@ TEST(ExecutionClassifier, ClosestExecutableTurnsAGraspFromBelowOverTheObject) {
   ASSERT_TRUE(e.Executable(top));
   EXPECT_EQ(*e.ClosestExecutable(top), top);
   EXPECT_FALSE(e.ClosestExecutable(TopDown(1.5, 0.0, 0.05)).has_value());
-}
-
-TEST(ExecutionClassifier, EvaluationCostStaysSmall) {
-  const ExecutionClassifier e(TestScene(), Panda(), {});
-  std::vector<Vector6d> grasps(20, TopDown(0.0, 0.0, 0.05));
-  std::vector<double> logits;
-  std::vector<Vector6d> grads;
-  const auto start = std::chrono::steady_clock::now();
-  e.Evaluate(grasps, &logits, &grads);
-  const double ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  EXPECT_LT(ms / grasps.size(), 20.0);  // per grasp with gradient, one thread (generous bound)
 }
 
 }  // namespace

@@ -283,6 +283,29 @@ TEST(Combine, ProductOfClassifiersAndBoundedWeights) {
   EXPECT_NEAR(Combine(one, 0).grad_d[0], 1.0, 1e-6);
 }
 
+// Metropolis–Hastings with its symmetric proposal samples the density ∝ P(g). With a logit far
+// below 0, σ(l) = e^l to 1e-5, so l = −12 − ½ Σ ((g − μ)/σ)² makes P ∝ N(μ, σ²): the chains'
+// last states (one sample per independent chain) must follow it. A floor on P in the acceptance
+// ratio (the rule before) left chains whose P is under the floor nearly frozen at their start.
+TEST(Baselines, MetropolisSamplesAKnownDensity) {
+  LogisticField field;
+  field.offset = -12.0;
+  field.mean << 0.10, -0.05, 0.20, 0.3, -0.2, 1.0;
+  field.sigma << 0.02, 0.01, 0.02, 0.02, 0.03, 0.02;
+  const AnalyticClassifier c(field);
+  FlowOptions options;
+  options.mh_steps = 400;
+  options.seed = 11;
+  const int n = 2000;
+  const FlowResult mh = RunMetropolis({&c}, Start(n, field.mean), options);
+  for (int k = 0; k < 6; ++k) {
+    std::vector<double> x;
+    for (const Vector6d& g : mh.grasps) x.push_back(g[k]);
+    EXPECT_LT(KsDistance(x, field.mean[k], field.sigma[k]), 0.05) << "coordinate " << k;
+  }
+  EXPECT_GT(mh.acceptance, 0.2);
+}
+
 TEST(Baselines, GradientAscentAndMetropolisImproveTheAnalyticScore) {
   LogisticField field;
   field.offset = 2.0;
