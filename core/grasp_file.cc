@@ -3,6 +3,8 @@
 #include "core/errors.h"
 #include "core/file_utils.h"
 #include "core/hdf5_utils.h"
+#include "core/manifest.h"
+#include "core/mesh.h"
 
 #include <algorithm>
 #include <cmath>
@@ -264,6 +266,19 @@ const char* ToString(GraspSource source) {
       return "on_policy";
   }
   return "unknown";
+}
+
+GraspObjectInfo ObjectInfoFor(const ObjectRecord& record, const MassProperties& props) {
+  GraspObjectInfo info;
+  info.file = record.mesh;
+  info.scale = 1.0;  // the stored mesh is already in metres
+  info.mass = record.mass;
+  info.friction = record.friction;
+  info.volume = props.volume;
+  info.density = props.volume > 0 ? record.mass / props.volume : 0.0;
+  info.com = props.centroid;
+  info.inertia = props.inertia_unit_density * info.density;
+  return info;
 }
 
 bool GraspObjectInfo::operator==(const GraspObjectInfo& other) const {

@@ -62,6 +62,12 @@ struct GraspObjectInfo {
   bool operator!=(const GraspObjectInfo& other) const { return !(*this == other); }
 };
 
+struct ObjectRecord;    // core/manifest.h
+struct MassProperties;  // core/mesh.h
+// The object/ group of a stored object: its manifest record (mesh path, mass, friction) and the
+// mass properties of its mesh (already in metres: scale 1); density = mass / volume.
+GraspObjectInfo ObjectInfoFor(const ObjectRecord& record, const MassProperties& props);
+
 // All grasps of one object. Per-grasp arrays are parallel: entry i of each belongs to
 // T_obj_grasp[i]. Optional per-grasp arrays are either empty (not recorded) or have size() entries.
 struct GraspSet {

@@ -48,14 +48,7 @@ int ObjectLabeler::threads() const { return static_cast<int>(workers_.size()); }
 GraspSet ObjectLabeler::Header() const {
   const MassProperties& props = query_->properties();
   GraspSet h;
-  h.object.file = record_.mesh;
-  h.object.scale = 1.0;  // the stored mesh is already in metres
-  h.object.mass = record_.mass;
-  h.object.friction = record_.friction;
-  h.object.volume = props.volume;
-  h.object.density = props.volume > 0 ? record_.mass / props.volume : 0.0;
-  h.object.com = props.centroid;
-  h.object.inertia = props.inertia_unit_density * h.object.density;
+  h.object = ObjectInfoFor(record_, props);
   h.gripper_type = gripper_.name;
   h.gripper_configuration = {gripper_.max_opening};
   return h;

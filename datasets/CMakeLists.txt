@@ -5,6 +5,7 @@ gf_add_library(
   NAME gf_datasets
   SRCS
     generate_objects.cc
+    import_acronym.cc
     import_objects.cc
     observation_renderer.cc
     object_writer.cc

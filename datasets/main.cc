@@ -1,5 +1,6 @@
 // gf-datasets: build object sets (procedural or imported) for the rest of the toolchain.
 #include "core/cli.h"
+#include "datasets/import_acronym.h"
 #include "datasets/object_set.h"
 #include "datasets/render_observations.h"
 
@@ -19,9 +20,14 @@ const char* kUsage =
     "cylinder,\n"
     "             scissors, spatula, fork, pan, bowl) with part labels\n"
     "  import     a folder of mesh files in any format assimp reads, validated and repaired\n"
+    "  import-acronym\n"
+    "             ACRONYM grasp files and their ShapeNetSem meshes: objects at each file's scale,\n"
+    "             repaired, and the labelled grasps in this project's layout (for gf-train)\n"
     "  render     partial point clouds of an object set from virtual depth cameras (views fused)\n"
     "\n"
-    "generate and import write <output>/manifest.json and <output>/meshes/<id>.ply; render writes\n"
+    "generate and import write <output>/manifest.json and <output>/meshes/<id>.ply;\n"
+    "import-acronym writes <output>/objects/ (the same) and <output>/grasps/<id>.h5; render "
+    "writes\n"
     "<output>/<id>.h5. 'gf-datasets <command> --help' lists a command's options.\n";
 
 // Exit 1 when any item failed: the others are written, but a script must notice.
@@ -56,6 +62,17 @@ int main(int argc, char** argv) {
         2,
         [&](gf::OptionRegistry* r) { options.Register(r); },
         [&] { return ExitCode(gf::RunImportObjects(options)); });
+  }
+  if (command == "import-acronym") {
+    gf::ImportAcronymOptions options;
+    return gf::RunCommandLine(
+        "gf-datasets import-acronym",
+        "Imports ACRONYM grasp files with their meshes: objects/ and grasps/ for gf-train.",
+        argc,
+        argv,
+        2,
+        [&](gf::OptionRegistry* r) { options.Register(r); },
+        [&] { return ExitCode(gf::RunImportAcronym(options).objects); });
   }
   if (command == "render") {
     gf::RenderObservationsOptions options;
