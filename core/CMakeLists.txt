@@ -8,6 +8,7 @@ gf_add_library(
     child_process.cc
     cli.cc
     file_utils.cc
+    gltf_scene.cc
     grasp_file.cc
     gripper.cc
     hdf5_utils.cc

@@ -108,6 +108,11 @@ std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
   std::replace(r.sampler.sampler.begin(), r.sampler.sampler.end(), '+', ',');
   r.sampler.count = setting.base_count;
   r.out = folder + "/" + method + "/" + id + ".h5";
+  if (setting.options.export_scenes) {
+    r.export_scene.path = folder + "/" + method + "/" + id + ".glb";
+    r.export_scene.frame = setting.options.export_frame;
+    r.export_scene.mesh = setting.options.objects_dir + "/" + record.mesh;
+  }
   if (method == "Base") {
     r.top = setting.top;
     r.flow.trace = false;
@@ -361,6 +366,7 @@ void EvaluateOptions::Check() const {
   CheckOption(robot_steps >= 1, "robot_steps", "at least 1 flow step");
   CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
   CheckOption(render_grasps >= 0, "render_grasps", "a count >= 0 (0: no renders)");
+  CheckOption(export_frame == "obj" || export_frame == "robot", "export_frame", "obj or robot");
   CheckOption(training_round >= 0, "training_round", "a round number >= 0");
   placement.Check();
   judge.Check();
@@ -394,6 +400,10 @@ void EvaluateOptions::Register(OptionRegistry* r) {
   r->Add("robot_methods", &robot_methods, "robot: methods compared with Base");
   r->Add("threads", &threads, "worker threads (0: all cores)");
   r->Add("render_grasps", &render_grasps, "top grasps drawn per method in renders/<id>.png");
+  r->Add("export_scenes",
+         &export_scenes,
+         "also write every refinement as a glTF scene <method>/<id>.glb beside its grasps");
+  r->Add("export_frame", &export_frame, "--export_scenes frame: robot (the arm's base) | obj");
   r->Add("training_output",
          &training_output,
          "write every judged grasp of an object as labelled training data <dir>/<id>.h5 (on-policy "

@@ -59,6 +59,11 @@ struct EvaluateOptions {
   std::vector<std::string> robot_methods = {"S", "S+E", "S+E+H"};
   int threads = 0;        // 0: all cores
   int render_grasps = 5;  // top grasps drawn per panel in renders/<id>.png (0: no renders)
+  // Every refinement also as a glTF scene beside its grasps, <refined …>/<method>/<id>.glb
+  // (refine/scene_export.h: cloud, mesh, table, base and refined grippers), in export_frame
+  // ("robot": the arm's base; "obj": the object's frame).
+  bool export_scenes = false;
+  std::string export_frame = "robot";
   // On-policy training data (evaluate/onpolicy_grasps.h): every judged grasp of an object, labelled
   // by the judge, as <training_output>/<id>.h5 ("" : none); training_round is stored with them.
   std::string training_output;

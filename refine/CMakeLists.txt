@@ -17,6 +17,7 @@ gf_add_library(
     samplers.cc
     scan_input.cc
     scene.cc
+    scene_export.cc
     stability_classifier.cc
   PUBLIC_LINK gf_core
   PRIVATE_LINK ${GF_REFINE_PRIVATE_LINK})

@@ -14,6 +14,7 @@
 #include "refine/part_segmentation.h"
 #include "refine/refine_output.h"
 #include "refine/scan_input.h"
+#include "refine/scene_export.h"
 #include "refine/stability_classifier.h"
 #include "train/compute_threads.h"
 
@@ -119,12 +120,7 @@ std::vector<double> Probabilities(const ScoreBatch& scores, size_t grasp) {
 ObjectCloud LoadLabelledCloud(const RefineOptions& options) {
   ObjectCloud cloud = LoadObjectCloud(options.cloud, options.cloud_index, options.part_names);
   if (options.mesh.empty() || cloud.HasLabels()) return cloud;
-  TriangleMesh mesh;
-  try {
-    mesh = ReadObjectPly(options.mesh);  // ours, with part labels
-  } catch (const InputError&) {
-    mesh = LoadMesh(options.mesh);  // any other mesh file (assimp), unlabelled
-  }
+  TriangleMesh mesh = LoadObjectMesh(options.mesh);
   if (!mesh.HasParts()) {
     SdfSegmentationOptions sdf;
     sdf.clusters = options.sdf_clusters;
@@ -296,6 +292,15 @@ void RefineOptions::Check() const {
   stability.Check();
   execution.Check();
   handover.Check();
+  export_scene.Check(!objects.empty());
+}
+
+void SceneExportOptions::Check(bool batch) const {
+  CheckOption(path.empty() || batch || LowerExtension(path) == "glb",
+              "export_scene",
+              "a .glb path (in batch mode, a folder for <id>.glb), got '" + path + "'");
+  CheckOption(frame == "obj" || frame == "robot", "export_frame", "obj or robot");
+  CheckOption(top >= 1, "export_top", "an integer >= 1");
 }
 
 void RefineOptions::Register(OptionRegistry* r) {
@@ -328,6 +333,13 @@ void RefineOptions::Register(OptionRegistry* r) {
   execution.Register(r);
   handover.Register(r);
   scan.Register(r);
+  r->Add("export_scene",
+         &export_scene.path,
+         "also write the result as a glTF 2.0 binary (.glb; batch mode: a folder/ for <id>.glb)");
+  r->Add("export_frame", &export_scene.frame, "--export_scene frame: obj | robot (the arm's base)");
+  r->Add(
+      "export_top", &export_scene.top, "--export_scene: refined grasps drawn (with their bases)");
+  r->Add("export_mesh", &export_scene.mesh, "--export_scene: the object's mesh ('' : --mesh)");
 }
 
 RefineSummary RunRefine(const RefineOptions& options_in) {
@@ -413,6 +425,17 @@ RefineSummary RunRefine(const RefineOptions& options_in) {
   RankRefined(result, initial_scores, log_p0, order, &summary);
 
   WriteRefinedGrasps(options, summary, cloud.object_id);
+  if (!options.export_scene.path.empty()) {
+    const std::string& mesh_path =
+        options.export_scene.mesh.empty() ? options.mesh : options.export_scene.mesh;
+    std::optional<TriangleMesh> mesh;
+    if (!mesh_path.empty()) mesh = LoadObjectMesh(mesh_path);
+    WriteGltfScene(
+        options.export_scene.path,
+        RefinedScene(options.export_scene, summary, initial, cloud, scene, mesh ? &*mesh : nullptr),
+        gripper);
+    if (!options.quiet) spdlog::info("3D scene: {}", options.export_scene.path);
+  }
   if (options.flow.trajectories) {
     WriteTrajectoryCsv(TrajectoryPath(options.out), result.trajectory, order);
   }
@@ -453,6 +476,9 @@ RefineSetSummary RunRefineObjects(const RefineOptions& options) {
         one.cloud = cloud_path(record);
         one.category = record.category;
         one.out = batch.OutputPath(record);
+        if (!options.export_scene.path.empty()) {
+          one.export_scene.path = options.export_scene.path + "/" + record.id + ".glb";
+        }
         if (!options.quiet) spdlog::info("== {} ({})", record.id, record.category);
         summary.refined.emplace_back(record.id, RunRefine(one));
       },

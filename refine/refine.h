@@ -24,6 +24,16 @@ namespace gf {
 
 class OptionRegistry;
 
+// --export_scene: the refinement as a glTF 2.0 binary (refine/scene_export.h).
+struct SceneExportOptions {
+  std::string path;           // "" : none; else a .glb path
+  std::string frame = "obj";  // obj: the cloud's object frame; robot: the robot base's frame
+  int top = 10;               // refined grasps drawn, each with its initial grasp
+  std::string mesh;           // the object's mesh in the cloud's frame ("" : RefineOptions::mesh)
+  // `batch`: path is a folder for <id>.glb (gf-refine --objects).
+  void Check(bool batch) const;
+};
+
 struct RefineOptions {
   std::string cloud;                    // observations/<id>.h5, or a .pcd / .ply cloud
   int cloud_index = 0;                  // which fused cloud of an observation file
@@ -59,6 +69,7 @@ struct RefineOptions {
   ExecutionOptions execution;
   HandoverOptions handover;
   ScanOptions scan;  // with --scene scan.pcd (refine/scan_input.h)
+  SceneExportOptions export_scene;
   void Check() const;
   void Register(OptionRegistry* registry);
 };

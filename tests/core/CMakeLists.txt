@@ -3,6 +3,7 @@ gf_add_test(
   SRCS
     child_process_test.cc
     cli_test.cc
+    gltf_scene_test.cc
     grasp_file_test.cc
     gripper_test.cc
     manifest_test.cc
@@ -19,4 +20,4 @@ gf_add_test(
     progress_test.cc
     rng_test.cc
     transform_test.cc
-  LINK gf_core nlohmann_json::nlohmann_json hdf5::hdf5)
+  LINK gf_core nlohmann_json::nlohmann_json hdf5::hdf5 assimp::assimp)

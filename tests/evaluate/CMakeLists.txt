@@ -9,4 +9,4 @@ gf_add_test(
     report_test.cc
     resting_poses_test.cc
     urdf_arm_test.cc
-  LINK gf_evaluate gf_datagen gf_train gf_datasets)
+  LINK gf_evaluate gf_datagen gf_train gf_datasets assimp::assimp)

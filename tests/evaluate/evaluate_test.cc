@@ -12,6 +12,8 @@
 #include "train/synthetic_data.h"
 #include "train/trainer.h"
 
+#include <assimp/Importer.hpp>
+#include <assimp/scene.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -157,6 +159,31 @@ TEST(RunEvaluate, BothProtocolsRefineTheSameBaseGraspsAndJudgeEveryOne) {
     EXPECT_EQ(again.rows[i].hold_fraction, summary.rows[i].hold_fraction) << i;
     EXPECT_EQ(again.rows[i].executable, summary.rows[i].executable) << i;
     EXPECT_EQ(again.rows[i].p, summary.rows[i].p) << i;
+  }
+}
+
+// --export_scenes: each refinement's glTF scene beside its grasps, with the object's mesh.
+TEST(RunEvaluate, ExportsEveryRefinementAsAGltfScene) {
+  EvaluateOptions options = SmallEvaluation("report_scenes");
+  options.object_ids = {"box_000"};
+  options.protocols = {"robot"};
+  options.robot_methods = {"S"};
+  options.render_grasps = 0;
+  options.export_scenes = true;
+  const EvaluateSummary summary = RunEvaluate(options);
+  ASSERT_TRUE(summary.objects.failed.empty()) << summary.objects.failed[0].second;
+  for (const char* method : {"Base", "S"}) {
+    const std::string path =
+        options.output_dir + "/refined/robot/gpd_uniform/p0/" + method + "/box_000.glb";
+    Assimp::Importer importer;
+    const aiScene* read = importer.ReadFile(path, 0);
+    ASSERT_NE(read, nullptr) << path << ": " << importer.GetErrorString();
+    const aiNode* root = read->mRootNode->FindNode("graspflow_scene");
+    ASSERT_NE(root, nullptr) << path;
+    for (const char* node : {"cloud", "mesh", "table", "base", "refined"}) {
+      EXPECT_NE(root->FindNode(node), nullptr) << path << " " << node;
+    }
+    EXPECT_EQ(root->FindNode("refined")->mNumChildren, 3u) << path;  // robot_top
   }
 }
 

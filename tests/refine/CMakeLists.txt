@@ -14,7 +14,7 @@ set(GF_REFINE_TEST_SRCS
 if(TARGET gf_train)
   list(APPEND GF_REFINE_TEST_SRCS stability_classifier_test.cc vae_sampler_test.cc)
 endif()
-gf_add_test(NAME gf_refine_tests SRCS ${GF_REFINE_TEST_SRCS} LINK gf_refine gf_datasets)
+gf_add_test(NAME gf_refine_tests SRCS ${GF_REFINE_TEST_SRCS} LINK gf_refine gf_datasets assimp::assimp)
 if(TARGET gf_train)
   find_package(Torch REQUIRED)
   target_link_libraries(gf_refine_tests PRIVATE gf_train ${TORCH_LIBRARIES})

@@ -2,6 +2,7 @@
 
 #include "core/errors.h"
 #include "core/file_utils.h"
+#include "core/gltf_scene.h"
 #include "core/grasp_file.h"
 #include "core/manifest.h"
 #include "core/mesh_io.h"
@@ -11,6 +12,8 @@
 #include "refine/cloud_input.h"
 #include "refine/refine_output.h"
 
+#include <assimp/Importer.hpp>
+#include <assimp/scene.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -114,6 +117,48 @@ TEST(RunRefine, RefinesRanksAndWritesReadableFiles) {
   EXPECT_TRUE(FileExists(TrajectoryPath(options.out)));
   // The refined grasps read back as initial grasps (h5 and CSV) for another run.
   EXPECT_EQ(ReadInitialGrasps(options.out).size(), 8u);
+  fs::remove_all(dir);
+}
+
+// --export_scene: the cloud, the table and the top grasps before and after, named by rank and
+// score, in the object's or the robot's frame (the same scene, moved as a whole).
+TEST(RunRefine, ExportsTheResultAsAGltfScene) {
+  const std::string dir = TempDir("export");
+  RefineOptions options = BaseOptions(dir);
+  options.export_scene.path = dir + "/out/scene_obj.glb";
+  options.export_scene.top = 5;
+  const RefineSummary summary = RunRefine(options);
+  options.export_scene.path = dir + "/out/scene_robot.glb";
+  options.export_scene.frame = "robot";
+  RunRefine(options);
+  double max_initial_p = 0.0;
+  for (int k = 0; k < 5; ++k) max_initial_p = std::max(max_initial_p, summary.ranked[k].initial_p);
+  std::vector<double> distances;  // best refined grasp to the cloud's first point, per frame
+  for (const char* name : {"scene_obj.glb", "scene_robot.glb"}) {
+    Assimp::Importer importer;
+    const aiScene* read = importer.ReadFile(dir + "/out/" + name, 0);
+    ASSERT_NE(read, nullptr) << importer.GetErrorString();
+    EXPECT_EQ(read->mNumMeshes, 12u) << name;  // cloud, table, 5 base and 5 refined grippers
+    const aiNode* root = read->mRootNode->FindNode("graspflow_scene");
+    ASSERT_NE(root, nullptr);
+    const aiNode* best = root->FindNode(GripperNodeName("refined", 1, summary.ranked[0].p).c_str());
+    ASSERT_NE(best, nullptr) << name;
+    EXPECT_EQ(best->mParent->mName, aiString("refined"));
+    ASSERT_NE(root->FindNode(GripperNodeName("base", 1, max_initial_p).c_str()), nullptr);
+    EXPECT_EQ(root->FindNode("base")->mNumChildren, 5u);
+    const aiMesh* cloud = read->mMeshes[root->FindNode("cloud")->mMeshes[0]];
+    EXPECT_EQ(cloud->mNumVertices, HammerObservation().clouds[0].points_obj.size());
+    const aiVector3D p = cloud->mVertices[0];
+    const Eigen::Vector3d t(
+        best->mTransformation.a4, best->mTransformation.b4, best->mTransformation.c4);
+    distances.push_back((t - Eigen::Vector3d(p.x, p.y, p.z)).norm());
+    if (std::string(name) == "scene_obj.glb") {
+      EXPECT_LT((t - summary.ranked[0].T_obj_grasp.topRightCorner<3, 1>()).norm(), 1e-6);
+    }
+  }
+  EXPECT_NEAR(distances[0], distances[1], 1e-5);
+  options.export_scene.path = dir + "/out/scene.png";
+  EXPECT_THROW(options.Check(), OptionError);
   fs::remove_all(dir);
 }
 
