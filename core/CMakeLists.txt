@@ -1,5 +1,5 @@
-# libpng writes the plots (core/png_plot.cc).
-find_package(PNG REQUIRED)
+# Plots and renders (core/png_plot.cc): OpenCV's drawing and PNG codec only.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 
 gf_add_library(
   NAME gf_core
@@ -29,5 +29,5 @@ gf_add_library(
     transform.cc
   # nlohmann_json is public for json_fwd.hpp in options.h (header-only).
   PUBLIC_LINK Eigen3::Eigen Threads::Threads nlohmann_json::nlohmann_json
-  PRIVATE_LINK spdlog::spdlog assimp::assimp CGAL::CGAL hdf5::hdf5 PNG::PNG)
+  PRIVATE_LINK spdlog::spdlog assimp::assimp CGAL::CGAL hdf5::hdf5 ${OpenCV_LIBS})
 target_compile_definitions(gf_core PRIVATE GF_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")

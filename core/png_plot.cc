@@ -2,7 +2,9 @@
 
 #include "core/file_utils.h"
 
-#include <png.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -13,102 +15,105 @@ namespace gf {
 
 namespace {
 
-// 5×7 glyphs, 7 rows of 5 pixels each ('#' set), drawn for this file.
-struct Glyph {
-  char c;
-  const char* rows;  // 35 characters
-};
-constexpr Glyph kFont[] = {
-    {'0', ".###.#...##..###.#.###..##...#.###."}, {'1', "..#...##....#....#....#....#...###."},
-    {'2', ".###.#...#....#...#...#...#...#####"}, {'3', "####.....#....#.###.....#....#####."},
-    {'4', "...#...##..#.#.#..#.#####...#....#."}, {'5', "######....####.....#....#....#####."},
-    {'6', "..##..#...#....####.#...##...#.###."}, {'7', "#####....#...#...#...#....#....#..."},
-    {'8', ".###.#...##...#.###.#...##...#.###."}, {'9', ".###.#...##...#.####....#...#..##.."},
-    {'A', ".###.#...##...#######...##...##...#"}, {'B', "####.#...##...#####.#...##...#####."},
-    {'C', ".###.#...##....#....#....#...#.###."}, {'D', "###..#..#.#...##...##...##..#.###.."},
-    {'E', "######....#....####.#....#....#####"}, {'F', "######....#....####.#....#....#...."},
-    {'G', ".###.#...##....#.####...##...#.####"}, {'H', "#...##...##...#######...##...##...#"},
-    {'I', ".###...#....#....#....#....#...###."}, {'J', "..###...#....#....#....##..#..##..."},
-    {'K', "#...##..#.#.#..##...#.#..#..#.#...#"}, {'L', "#....#....#....#....#....#....#####"},
-    {'M', "#...###.###.#.##.#.##...##...##...#"}, {'N', "#...##...###..##.#.##..###...##...#"},
-    {'O', ".###.#...##...##...##...##...#.###."}, {'P', "####.#...##...#####.#....#....#...."},
-    {'Q', ".###.#...##...##...##.#.##..#..##.#"}, {'R', "####.#...##...#####.#.#..#..#.#...#"},
-    {'S', ".####.....#.....###.....#....#####."}, {'T', "#####..#....#....#....#....#....#.."},
-    {'U', "#...##...##...##...##...##...#.###."}, {'V', "#...##...##...##...##...#.#.#...#.."},
-    {'W', "#...##...##...##.#.##.#.##.#.#.#.#."}, {'X', "#...##...#.#.#...#...#.#.#...##...#"},
-    {'Y', "#...##...#.#.#...#....#....#....#.."}, {'Z', "#####....#...#...#...#...#....#####"},
-    {'.', "...............................##.."}, {'-', "................###................"},
-    {'_', "..............................#####"}, {':', ".......##........##................"},
-    {'/', "....#...#....#...#...#....#...#...."}, {'(', "...#...#...#....#....#.....#.....#."},
-    {')', ".#.....#.....#....#....#...#...#..."}, {'%', "##...##..#...#...#...#...#..##...##"},
-    {'=', "..........#####.....#####.........."}, {',', "...........................#...#..."},
-    {'+', ".......#....#..#####..#....#......."}, {'*', ".......#..#.#.#.###.#.#.#..#......."},
-    {'<', "...#...#...#...#.....#.....#.....#."}, {'>', ".#.....#.....#.....#...#...#...#..."},
-};
+constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
 
-const char* GlyphRows(char c) {
-  if (c >= 'a' && c <= 'z') c = static_cast<char>(c - 'a' + 'A');
-  for (const Glyph& g : kFont)
-    if (g.c == c) return g.rows;
-  return nullptr;
+// The image's pixels as an OpenCV matrix, shared, not copied. Its channels are R, G, B (OpenCV's
+// own order is B, G, R: colours are given as (r, g, b) here and swapped only for the encoder).
+cv::Mat View(RgbImage* image) {
+  return cv::Mat(image->height, image->width, CV_8UC3, image->pixels.data());
 }
 
+cv::Scalar Colour(uint32_t rgb) {
+  return cv::Scalar((rgb >> 16) & 0xff, (rgb >> 8) & 0xff, rgb & 0xff);
+}
+
+double FontScale(int scale) { return 0.4 * scale; }
+int FontThickness(int scale) { return scale > 1 ? 2 : 1; }
+
+// Drawing on one image, clipped to it: the plots' pen.
 class Canvas {
  public:
-  explicit Canvas(RgbImage* image) : image_(image) {}
+  explicit Canvas(RgbImage* image) : image_(image), mat_(View(image)) {}
 
-  void Pixel(int x, int y, uint32_t rgb) {
-    if (x < 0 || y < 0 || x >= image_->width || y >= image_->height) return;
-    uint8_t* p = &image_->pixels[(static_cast<size_t>(y) * image_->width + x) * 3];
-    p[0] = static_cast<uint8_t>(rgb >> 16);
-    p[1] = static_cast<uint8_t>(rgb >> 8);
-    p[2] = static_cast<uint8_t>(rgb);
-  }
   void Rect(int x0, int y0, int x1, int y1, uint32_t rgb) {
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) Pixel(x, y, rgb);
+    cv::rectangle(mat_, cv::Point(x0, y0), cv::Point(x1, y1), Colour(rgb), cv::FILLED);
   }
-  // A line `thickness` pixels wide (square brush).
   void Line(double x0, double y0, double x1, double y1, uint32_t rgb, int thickness) {
-    const int steps = static_cast<int>(std::ceil(std::max(std::abs(x1 - x0), std::abs(y1 - y0))));
-    const int lo = -(thickness - 1) / 2, hi = thickness / 2;
-    for (int s = 0; s <= steps; ++s) {
-      const double t = steps ? double(s) / steps : 0.0;
-      const int x = static_cast<int>(std::lround(x0 + t * (x1 - x0)));
-      const int y = static_cast<int>(std::lround(y0 + t * (y1 - y0)));
-      Rect(x + lo, y + lo, x + hi, y + hi, rgb);
-    }
+    // Sub-pixel end points (4 fractional bits), anti-aliased.
+    constexpr int kShift = 4;
+    const auto fixed = [](double v) { return static_cast<int>(std::lround(v * (1 << kShift))); };
+    cv::line(mat_,
+             cv::Point(fixed(x0), fixed(y0)),
+             cv::Point(fixed(x1), fixed(y1)),
+             Colour(rgb),
+             std::max(thickness, 1),
+             cv::LINE_AA,
+             kShift);
   }
-  // Text at (x, y) = top-left, `scale` pixels per font pixel; returns the width drawn.
+  void Disc(double x, double y, double radius, uint32_t rgb) {
+    cv::circle(mat_,
+               cv::Point(static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y))),
+               std::max(1, static_cast<int>(std::lround(radius))),
+               Colour(rgb),
+               cv::FILLED,
+               cv::LINE_AA);
+  }
+  // Text with its top-left corner at (x, y); returns the width drawn. Vertical text reads upwards,
+  // (x, y) then being the top-left of its turned box's lower end.
   int Text(
       int x, int y, const std::string& text, uint32_t rgb, int scale = 1, bool vertical = false) {
-    int advance = 0;
-    for (char c : text) {
-      const char* rows = GlyphRows(c);
-      if (rows != nullptr) {
-        for (int r = 0; r < 7; ++r)
-          for (int k = 0; k < 5; ++k) {
-            if (rows[r * 5 + k] != '#') continue;
-            const int u = advance + k * scale, v = r * scale;
-            if (vertical) {
-              Rect(x + v, y - u - scale + 1, x + v + scale - 1, y - u, rgb);
-            } else {
-              Rect(x + u, y + v, x + u + scale - 1, y + v + scale - 1, rgb);
-            }
-          }
-      }
-      advance += 6 * scale;
+    int baseline = 0;
+    const cv::Size size =
+        cv::getTextSize(text, kFont, FontScale(scale), FontThickness(scale), &baseline);
+    if (text.empty()) return 0;
+    if (!vertical) {
+      cv::putText(mat_,
+                  text,
+                  cv::Point(x, y + size.height),
+                  kFont,
+                  FontScale(scale),
+                  Colour(rgb),
+                  FontThickness(scale),
+                  cv::LINE_AA);
+      return size.width;
     }
-    return advance;
+    // Drawn on white, turned a quarter left, and laid over the image keeping the darker pixel
+    // (the plots' backgrounds are white).
+    cv::Mat label(size.height + baseline + 2, size.width + 2, CV_8UC3, cv::Scalar(255, 255, 255));
+    cv::putText(label,
+                text,
+                cv::Point(1, size.height + 1),
+                kFont,
+                FontScale(scale),
+                Colour(rgb),
+                FontThickness(scale),
+                cv::LINE_AA);
+    cv::Mat turned;
+    cv::rotate(label, turned, cv::ROTATE_90_COUNTERCLOCKWISE);
+    const cv::Rect target = cv::Rect(x, y - turned.rows, turned.cols, turned.rows) &
+                            cv::Rect(0, 0, mat_.cols, mat_.rows);
+    if (target.area() > 0) {
+      const cv::Rect source(
+          target.x - x, target.y - (y - turned.rows), target.width, target.height);
+      cv::Mat region = mat_(target);
+      cv::min(region, turned(source), region);
+    }
+    return size.width;
   }
 
  private:
   RgbImage* image_;
+  cv::Mat mat_;
 };
 
-int TextWidth(const std::string& text, int scale = 1) {
-  return static_cast<int>(text.size()) * 6 * scale;
+}  // namespace
+
+int TextWidth(const std::string& text, int scale) {
+  int baseline = 0;
+  return cv::getTextSize(text, kFont, FontScale(scale), FontThickness(scale), &baseline).width;
 }
+
+namespace {
 
 // A "nice" tick step (1, 2 or 5 × 10^k) giving about `target` ticks over [lo, hi].
 double TickStep(double lo, double hi, int target) {
@@ -187,7 +192,7 @@ RgbImage RenderLinePlot(const LinePlot& plot) {
     const int v = static_cast<int>(std::lround(py(y)));
     canvas.Rect(left, v, right, v, kGrid);
     const std::string label = TickLabel(y, y_step);
-    canvas.Text(left - 6 - TextWidth(label), v - 3, label, kInk);
+    canvas.Text(left - 6 - TextWidth(label), v - 5, label, kInk);
   }
   canvas.Rect(left, top, left, bottom, kInk);
   canvas.Rect(left, bottom, right, bottom, kInk);
@@ -218,20 +223,20 @@ RgbImage RenderLinePlot(const LinePlot& plot) {
   canvas.Text((image.width - TextWidth(plot.title, 2)) / 2, 10, plot.title, kInk, 2);
   canvas.Text((left + right - TextWidth(plot.x_label)) / 2, bottom + 24, plot.x_label, kInk);
   canvas.Text(12, (top + bottom + TextWidth(plot.y_label)) / 2, plot.y_label, kInk, 1, true);
-  // Legend in the lower right corner, on a white box.
-  const int legend_top = bottom - 10 - 12 * static_cast<int>(plot.series.size());
-  int legend_y = legend_top + 4;
-  size_t widest = 0;
-  for (const PlotSeries& s : plot.series) widest = std::max(widest, s.name.size());
+  // Legend in the lower right corner, on a white box with a thin border.
+  constexpr int kRow = 17;
+  int widest = 0;
+  for (const PlotSeries& s : plot.series) widest = std::max(widest, TextWidth(s.name));
   if (!plot.series.empty()) {
-    const int x0 = right - 16 - TextWidth(std::string(widest, ' ')) - 30;
-    canvas.Rect(x0, legend_top, right - 4, bottom - 4, 0xffffff);
-  }
-  for (const PlotSeries& s : plot.series) {
-    const int x = right - 16 - TextWidth(s.name) - 24;
-    canvas.Rect(x, legend_y + 2, x + 16, legend_y + 4, s.rgb);
-    canvas.Text(x + 22, legend_y, s.name, kInk);
-    legend_y += 12;
+    const int box_top = bottom - 8 - kRow * static_cast<int>(plot.series.size());
+    const int box_left = right - 16 - widest - 34;
+    canvas.Rect(box_left, box_top, right - 6, bottom - 4, 0xffffff);
+    int legend_y = box_top + 5;
+    for (const PlotSeries& s : plot.series) {
+      canvas.Rect(box_left + 6, legend_y + 4, box_left + 24, legend_y + 6, s.rgb);
+      canvas.Text(box_left + 30, legend_y, s.name, kInk);
+      legend_y += kRow;
+    }
   }
   return image;
 }
@@ -263,7 +268,7 @@ CategoryFrame DrawCategoryFrame(Canvas& canvas,
     const int v = static_cast<int>(std::lround(f.Y(y)));
     canvas.Rect(f.left, v, f.right, v, kGrid);
     const std::string label = TickLabel(y, step);
-    canvas.Text(f.left - 6 - TextWidth(label), v - 3, label, kInk);
+    canvas.Text(f.left - 6 - TextWidth(label), v - 5, label, kInk);
   }
   canvas.Rect(f.left, f.top, f.left, f.bottom, kInk);
   canvas.Rect(f.left, f.bottom, f.right, f.bottom, kInk);
@@ -384,8 +389,44 @@ void DrawLine(
   Canvas(image).Line(x0, y0, x1, y1, rgb, thickness);
 }
 
-void DrawText(RgbImage* image, int x, int y, const std::string& text, uint32_t rgb, int scale) {
-  Canvas(image).Text(x, y, text, rgb, scale);
+int DrawText(RgbImage* image, int x, int y, const std::string& text, uint32_t rgb, int scale) {
+  return Canvas(image).Text(x, y, text, rgb, scale);
+}
+
+void FillPolygon(RgbImage* image,
+                 const std::vector<std::pair<double, double>>& points,
+                 uint32_t rgb,
+                 double opacity,
+                 uint32_t outline) {
+  if (points.size() < 3) return;
+  constexpr int kShift = 4;
+  std::vector<cv::Point> polygon;
+  for (const auto& [x, y] : points) {
+    polygon.emplace_back(static_cast<int>(std::lround(x * (1 << kShift))),
+                         static_cast<int>(std::lround(y * (1 << kShift))));
+  }
+  cv::Mat mat = View(image);
+  const cv::Rect box = cv::boundingRect(polygon);
+  const cv::Rect area =
+      cv::Rect(
+          box.x >> kShift, box.y >> kShift, (box.width >> kShift) + 2, (box.height >> kShift) + 2) &
+      cv::Rect(0, 0, mat.cols, mat.rows);
+  if (area.area() == 0) return;
+  // Blend only the polygon's bounding box: the fill is drawn on a copy of it.
+  cv::Mat region = mat(area);
+  cv::Mat filled = region.clone();
+  std::vector<cv::Point> local;
+  for (const cv::Point& p : polygon) {
+    local.emplace_back(p.x - (area.x << kShift), p.y - (area.y << kShift));
+  }
+  cv::fillConvexPoly(filled, local, Colour(rgb), cv::LINE_AA, kShift);
+  const double a = std::clamp(opacity, 0.0, 1.0);
+  cv::addWeighted(filled, a, region, 1.0 - a, 0.0, region);
+  cv::polylines(region, local, true, Colour(outline), 1, cv::LINE_AA, kShift);
+}
+
+void FillCircle(RgbImage* image, double x, double y, double radius, uint32_t rgb) {
+  Canvas(image).Disc(x, y, radius, rgb);
 }
 
 void WritePng(const std::string& path, const RgbImage& image) {
@@ -393,36 +434,14 @@ void WritePng(const std::string& path, const RgbImage& image) {
       image.pixels.size() != static_cast<size_t>(image.width) * image.height * 3) {
     throw std::runtime_error(path + ": image size does not match its pixels");
   }
-  size_t slash = path.find_last_of('/');
-  if (slash != std::string::npos) CreateDirectories(path.substr(0, slash));
-  AtomicFile file(path);
-  FILE* out = std::fopen(file.temp_path().c_str(), "wb");
-  if (out == nullptr) throw std::runtime_error(path + ": cannot open for writing");
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-  png_infop info = png ? png_create_info_struct(png) : nullptr;
-  if (png == nullptr || info == nullptr || setjmp(png_jmpbuf(png))) {
-    png_destroy_write_struct(&png, &info);
-    std::fclose(out);
-    throw std::runtime_error(path + ": libpng failed to write the image");
+  const cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.pixels.data()));
+  cv::Mat bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);  // the encoder's channel order
+  std::vector<uchar> encoded;
+  if (!cv::imencode(".png", bgr, encoded)) {
+    throw std::runtime_error(path + ": OpenCV could not encode the image as PNG");
   }
-  png_init_io(png, out);
-  png_set_IHDR(png,
-               info,
-               image.width,
-               image.height,
-               8,
-               PNG_COLOR_TYPE_RGB,
-               PNG_INTERLACE_NONE,
-               PNG_COMPRESSION_TYPE_DEFAULT,
-               PNG_FILTER_TYPE_DEFAULT);
-  png_write_info(png, info);
-  for (int y = 0; y < image.height; ++y) {
-    png_write_row(png, image.pixels.data() + static_cast<size_t>(y) * image.width * 3);
-  }
-  png_write_end(png, nullptr);
-  png_destroy_write_struct(&png, &info);
-  if (std::fclose(out) != 0) throw std::runtime_error(path + ": write failed");
-  file.Commit();
+  WriteFileAtomically(path, std::string(encoded.begin(), encoded.end()));
 }
 
 void WriteLinePlotPng(const std::string& path, const LinePlot& plot) {

@@ -1,13 +1,15 @@
-// Small PNG line plots (learning curves, evaluation figures) without a plotting library.
+// PNG plots (learning curves, evaluation figures) and the drawing primitives of the renders, drawn
+// with OpenCV (imgproc: anti-aliased lines and Hershey text, mixed case; imgcodecs: PNG).
 //
-// Renders axes with numbered ticks, one polyline (with point markers) per series, a title, axis
-// labels and a legend, using a built-in 5×7 pixel font (upper-case letters, digits and a few
-// symbols; lower-case text is drawn in capitals). Written with libpng, atomically.
+// Line plots have axes with numbered ticks, one polyline with point markers per series, a title,
+// axis labels and a legend; bar charts and box plots share their frame. Images stay a plain RGB
+// buffer (RgbImage), so that callers need no OpenCV header. Files are written atomically.
 #pragma once
 
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace gf {
@@ -75,8 +77,20 @@ RgbImage BlankImage(int width, int height, uint32_t rgb = 0xffffff);
 void FillRect(RgbImage* image, int x0, int y0, int x1, int y1, uint32_t rgb);
 void DrawLine(
     RgbImage* image, double x0, double y0, double x1, double y1, uint32_t rgb, int thickness = 1);
-// The built-in 5×7 font, `scale` pixels per font pixel, (x, y) the top-left corner.
-void DrawText(RgbImage* image, int x, int y, const std::string& text, uint32_t rgb, int scale = 1);
+// Text in OpenCV's sans-serif Hershey font, anti-aliased; `scale` 1 is 11 px capitals, 2 is
+// twice that; (x, y) the top-left corner. Returns the width drawn, in pixels.
+int DrawText(RgbImage* image, int x, int y, const std::string& text, uint32_t rgb, int scale = 1);
+// The width DrawText would draw `text` with.
+int TextWidth(const std::string& text, int scale = 1);
+// A filled convex polygon blended over the image with `opacity` in [0, 1], then outlined
+// (anti-aliased, `outline` colour, 1 px).
+void FillPolygon(RgbImage* image,
+                 const std::vector<std::pair<double, double>>& points,
+                 uint32_t rgb,
+                 double opacity,
+                 uint32_t outline);
+// A filled disc.
+void FillCircle(RgbImage* image, double x, double y, double radius, uint32_t rgb);
 RgbImage RenderBoxPlot(const BoxPlot& plot);
 // Writes an 8-bit RGB PNG atomically; throws std::runtime_error naming the file on failure.
 void WritePng(const std::string& path, const RgbImage& image);

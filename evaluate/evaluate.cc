@@ -25,6 +25,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 namespace gf {
@@ -34,7 +35,7 @@ namespace {
 std::string RenderObject(const EvaluateOptions& options,
                          const std::string& cloud_path,
                          const GripperModel& gripper,
-                         const std::map<std::string, std::vector<Eigen::Matrix4d>>& ranked,
+                         const std::map<std::string, std::vector<GraspDrawing>>& ranked,
                          const std::string& id) {
   std::string best;
   for (const char* m : {"S+E+H", "S+E", "S"}) {
@@ -47,9 +48,10 @@ std::string RenderObject(const EvaluateOptions& options,
   const auto top = [&](const std::string& method, uint32_t rgb) {
     GraspPanel panel;
     panel.title = method;
-    const std::vector<Eigen::Matrix4d>& poses = ranked.at(method);
-    for (size_t k = 0; k < poses.size() && k < static_cast<size_t>(options.render_grasps); ++k) {
-      panel.grasps.push_back({poses[k], rgb});
+    const std::vector<GraspDrawing>& grasps = ranked.at(method);
+    for (size_t k = 0; k < grasps.size() && k < static_cast<size_t>(options.render_grasps); ++k) {
+      panel.grasps.push_back(grasps[k]);
+      panel.grasps.back().rgb = rgb;
     }
     return panel;
   };
@@ -60,6 +62,24 @@ std::string RenderObject(const EvaluateOptions& options,
            RenderGraspPanels(
                observations.clouds.at(0), gripper, {top("Base", 0xd62728), top(best, 0x2ca02c)}));
   return relative;
+}
+
+// The ranked grasps of one method with their labels: rank, ∏pᵢ and the judge's verdict.
+std::vector<GraspDrawing> Drawings(const std::vector<Eigen::Matrix4d>& poses,
+                                   std::vector<OutcomeRow>::const_iterator rows,
+                                   std::vector<OutcomeRow>::const_iterator rows_end) {
+  std::vector<GraspDrawing> drawings;
+  for (size_t k = 0; k < poses.size() && rows != rows_end; ++k, ++rows) {
+    char label[64];
+    std::snprintf(label,
+                  sizeof(label),
+                  "p %.2f  %s%s",
+                  rows->p,
+                  rows->stable ? "held" : "dropped",
+                  rows->executable ? "" : ", unexecutable");
+    drawings.push_back({poses[k], 0xd62728, label});
+  }
+  return drawings;
 }
 
 const std::vector<std::string>& KnownMethods() {
@@ -200,7 +220,7 @@ void EvaluateObject(const ObjectRecord& record,
   std::vector<OutcomeRow> object_rows;
   std::vector<Eigen::Matrix4d> object_poses;  // parallel to object_rows
   std::vector<TracedGrasp> object_traces;
-  std::map<std::string, std::vector<Eigen::Matrix4d>> shown;  // the first sim setting's grasps
+  std::map<std::string, std::vector<GraspDrawing>> shown;  // the first sim setting's grasps
   if (has("sim")) {
     PlacementOptions upright = options.placement;
     upright.resting_poses = false;  // the object in its own frame, the dataset's cloud
@@ -225,7 +245,9 @@ void EvaluateObject(const ObjectRecord& record,
         std::vector<Eigen::Matrix4d> poses = RefineAndJudge(
             method, record, setting, part, &judge, &base_indices, &object_rows, &object_traces);
         object_poses.insert(object_poses.end(), poses.begin(), poses.end());
-        if (sampler == options.samplers.front()) shown[method] = std::move(poses);
+        if (sampler == options.samplers.front()) {
+          shown[method] = Drawings(poses, object_rows.end() - poses.size(), object_rows.end());
+        }
         progress->Advance();
       }
     }

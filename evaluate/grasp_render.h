@@ -1,6 +1,9 @@
 // Pictures of grasps on an observed cloud, for the report: the cloud seen along its first camera
 // view (orthographic, points coloured by part and shaded by depth, far points drawn first) with
-// each grasp drawn as the gripper's control-point skeleton (palm stem, palm bar, two fingers).
+// each grasp drawn as the gripper's collision boxes at full opening — translucent, shaded by depth
+// and outlined, drawn far to near together with the points — its rank beside it, and the ranks with
+// their labels (score, verdict) listed in the panel's lower left. Drawn with OpenCV through
+// core/png_plot.
 #pragma once
 
 #include "core/gripper.h"
@@ -17,6 +20,7 @@ namespace gf {
 struct GraspDrawing {
   Eigen::Matrix4d T_obj_grasp;
   uint32_t rgb = 0xd62728;
+  std::string label;  // listed after the grasp's rank ("" : not listed), e.g. "p 0.83  held"
 };
 
 struct GraspPanel {

@@ -20,8 +20,8 @@ PACKAGES=(
   libtorch-dev libopenblas0-pthread
   # evaluate: the execution judge's robot model (URDF), IK and collisions
   liburdfdom-dev liborocos-kdl-dev libfcl-dev
-  # plots (learning curves, report figures)
-  libpng-dev
+  # plots, renders and depth images (OpenCV's imgproc drawing and imgcodecs PNG)
+  libopencv-dev
   # tests: GoogleTest, and assimp's sample and broken meshes for the importer tests
   libgtest-dev assimp-testmodels
 )

@@ -1,3 +1,4 @@
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 gf_add_test(
   NAME gf_core_tests
   SRCS
@@ -20,4 +21,4 @@ gf_add_test(
     progress_test.cc
     rng_test.cc
     transform_test.cc
-  LINK gf_core nlohmann_json::nlohmann_json hdf5::hdf5 assimp::assimp)
+  LINK gf_core nlohmann_json::nlohmann_json hdf5::hdf5 assimp::assimp ${OpenCV_LIBS})

@@ -3,6 +3,7 @@
 #include "core/file_utils.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 
 namespace gf {
@@ -70,6 +71,47 @@ TEST(PngPlot, BoxPlotDrawsOneBoxPerGroupAndMarksOutliers) {
   no_outliers.groups.pop_back();
   no_outliers.groups[1].values.back() = 1.4;
   EXPECT_EQ(CountColor(RenderBoxPlot(no_outliers), 0xd62728), 0u);
+}
+
+// The file holds the image's own colours (OpenCV's encoder takes B, G, R; the image is R, G, B).
+TEST(PngPlot, WritesThePixelsItWasGiven) {
+  RgbImage image = BlankImage(40, 30, 0xffffff);
+  FillRect(&image, 5, 5, 14, 14, 0xff0000);
+  FillRect(&image, 20, 5, 29, 14, 0x0000ff);
+  const std::string path =
+      ::testing::TempDir() + "/gf_png_plot_" + std::to_string(getpid()) + "/pixels.png";
+  WritePng(path, image);
+  const cv::Mat read = cv::imread(path, cv::IMREAD_COLOR);  // B, G, R
+  ASSERT_EQ(read.cols, 40);
+  ASSERT_EQ(read.rows, 30);
+  EXPECT_EQ(read.at<cv::Vec3b>(10, 10), cv::Vec3b(0, 0, 255));  // red
+  EXPECT_EQ(read.at<cv::Vec3b>(10, 25), cv::Vec3b(255, 0, 0));  // blue
+  EXPECT_EQ(read.at<cv::Vec3b>(25, 35), cv::Vec3b(255, 255, 255));
+}
+
+// Labels keep their case (the old 5×7 font drew everything in capitals), and text is measured.
+TEST(PngPlot, TextIsMixedCaseAndMeasured) {
+  const auto ink = [](const std::string& text) {
+    RgbImage image = BlankImage(200, 40, 0xffffff);
+    const int width = DrawText(&image, 5, 5, text, 0x000000);
+    EXPECT_EQ(width, TextWidth(text));
+    std::vector<uint8_t> dark;
+    for (size_t i = 0; i < image.pixels.size(); i += 3) dark.push_back(image.pixels[i] < 128);
+    return dark;
+  };
+  EXPECT_NE(ink("epoch"), ink("EPOCH"));
+  EXPECT_GT(TextWidth("held-out accuracy"), TextWidth("acc"));
+  EXPECT_GT(TextWidth("Title", 2), TextWidth("Title", 1));
+}
+
+// A half-transparent polygon mixes its colour with what is under it.
+TEST(PngPlot, FillPolygonBlendsByOpacity) {
+  RgbImage image = BlankImage(50, 50, 0xffffff);
+  FillPolygon(&image, {{10, 10}, {40, 10}, {40, 40}, {10, 40}}, 0x000000, 0.5, 0x000000);
+  const uint8_t* centre = &image.pixels[(25 * 50 + 25) * 3];
+  EXPECT_NEAR(centre[0], 128, 2);
+  const uint8_t* outside = &image.pixels[(45 * 50 + 45) * 3];
+  EXPECT_EQ(outside[0], 255);
 }
 
 TEST(PngPlot, RejectsInconsistentImage) {
