@@ -6,6 +6,7 @@ gf_add_library(
   SRCS
     batch_report.cc
     child_process.cc
+    depth_image.cc
     cli.cc
     file_utils.cc
     gltf_scene.cc

@@ -222,8 +222,10 @@ ObservedCloud RenderFusedCloud(const MeshQuery& mesh,
                                const RenderOptions& options,
                                uint64_t seed,
                                const std::string& object_id,
-                               int cloud_index) {
+                               int cloud_index,
+                               std::vector<DepthView>* views) {
   ObservedCloud cloud;
+  if (views != nullptr) views->clear();
   cloud.T_obj_camera = DrawViewPoses(mesh, options, seed, object_id, cloud_index);
   for (size_t k = 0; k < cloud.T_obj_camera.size(); ++k) {
     Rng noise_rng(seed,
@@ -237,6 +239,7 @@ ObservedCloud RenderFusedCloud(const MeshQuery& mesh,
       cloud.points_obj.push_back(R * view.points_camera[i] + t);
       cloud.part_labels.push_back(view.part_labels[i]);
     }
+    if (views != nullptr) views->push_back(view);
   }
   if (cloud.points_obj.empty()) {
     throw std::runtime_error("object " + object_id + ": cloud " + std::to_string(cloud_index) +

@@ -88,12 +88,14 @@ std::vector<Eigen::Matrix4d> DrawViewPoses(const MeshQuery& mesh,
                                            int cloud_index);
 
 // Renders cloud `cloud_index`: its views, fused in the object frame, voxel-downsampled and
-// resampled. Throws std::runtime_error when no view sees the object.
+// resampled; the views themselves are kept in *views when it is not null. Throws
+// std::runtime_error when no view sees the object.
 ObservedCloud RenderFusedCloud(const MeshQuery& mesh,
                                const RenderOptions& options,
                                uint64_t seed,
                                const std::string& object_id,
-                               int cloud_index);
+                               int cloud_index,
+                               std::vector<DepthView>* views = nullptr);
 
 // Voxel-grid downsampling (PCL): one point per occupied voxel at the centroid of its points, with
 // the most frequent part label among them (ties: the lower label). Output sorted by voxel.

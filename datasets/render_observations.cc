@@ -1,5 +1,7 @@
 #include "datasets/render_observations.h"
 
+#include "core/depth_image.h"
+#include "core/file_utils.h"
 #include "core/mesh_io.h"
 #include "core/object_batch.h"
 #include "core/parallel.h"
@@ -13,6 +15,24 @@ namespace gf {
 namespace {
 
 constexpr const char* kProducer = "gf-datasets render 0.1.0";
+
+// View v of cloud c as a depth camera's driver writes it. The renderer casts the ray of pixel u
+// through u + 0.5; the standard pinhole convention (core/depth_image.h) has pixel centres at whole
+// coordinates, so the principal point moves by half a pixel to describe the same rays.
+void WriteDepthView(const RenderObservationsOptions& options,
+                    const std::string& object_id,
+                    int cloud,
+                    int view,
+                    const DepthView& depth) {
+  CameraIntrinsics camera = options.render.camera;
+  camera.cx -= 0.5;
+  camera.cy -= 0.5;
+  const std::string stem = options.output_dir + "/depth/" + object_id + "_c" +
+                           std::to_string(cloud) + "_v" + std::to_string(view);
+  CreateDirectories(options.output_dir + "/depth");
+  WriteDepthPng(stem + ".png", camera, depth.points_camera);
+  WriteCameraJson(stem + ".json", camera, depth.T_obj_camera);
+}
 
 }  // namespace
 
@@ -32,6 +52,10 @@ void RenderObservationsOptions::Register(OptionRegistry* r) {
   r->Add("object_ids", &object_ids, "comma-separated object ids (empty: all)");
   r->Add("threads", &threads, "worker threads (0: all cores)");
   r->Add("progress", &progress, "show a progress bar");
+  r->Add(
+      "depth_png",
+      &depth_png,
+      "also write each view as a 16-bit depth PNG (mm) with its camera JSON under <output>/depth/");
   render.Register(r);
 }
 
@@ -50,6 +74,7 @@ RenderObservationsSummary RunRenderObservations(const RenderObservationsOptions&
   portable.object_ids.clear();
   portable.threads = 0;
   portable.progress = true;
+  portable.depth_png = false;  // the clouds do not depend on it
   const std::string options_json = OptionsToJson(portable);
 
   RenderObservationsSummary summary;
@@ -76,8 +101,16 @@ RenderObservationsSummary RunRenderObservations(const RenderObservationsOptions&
     ParallelFor(set.clouds.size(), threads, [&](size_t c, int thread) {
       const auto t0 = std::chrono::steady_clock::now();
       try {
-        set.clouds[c] =
-            RenderFusedCloud(query, options.render, options.seed, record.id, static_cast<int>(c));
+        std::vector<DepthView> views;
+        set.clouds[c] = RenderFusedCloud(query,
+                                         options.render,
+                                         options.seed,
+                                         record.id,
+                                         static_cast<int>(c),
+                                         options.depth_png ? &views : nullptr);
+        for (size_t v = 0; v < views.size(); ++v) {
+          WriteDepthView(options, record.id, static_cast<int>(c), static_cast<int>(v), views[v]);
+        }
       } catch (const std::exception& e) {
         errors[c] = e.what();
       }

@@ -1,5 +1,6 @@
 #include "refine/scan_input.h"
 
+#include "core/depth_image.h"
 #include "core/errors.h"
 #include "core/file_utils.h"
 #include "core/json_utils.h"
@@ -100,6 +101,9 @@ void ScanOptions::Check() const {
 void ScanOptions::Register(OptionRegistry* r) {
   r->Add("camera_pose", &camera_pose, "scan: camera pose JSON (T_base_camera, or translation+rpy)");
   r->Add("T_base_camera", &T_base_camera, "scan: camera pose, 16 numbers row-major");
+  r->Add("camera_intrinsics",
+         &camera_intrinsics,
+         "depth-image scan (.png, 16-bit mm): the camera JSON (width, height, fx, fy, cx, cy)");
   r->Add("plane_distance", &plane_distance, "scan: RANSAC table-plane inlier distance, m");
   r->Add("plane_iterations", &plane_iterations, "scan: RANSAC iterations");
   r->Add("plane_max_tilt", &plane_max_tilt, "scan: the table's largest tilt off the base z, rad");
@@ -112,7 +116,7 @@ void ScanOptions::Register(OptionRegistry* r) {
 
 bool IsScanFile(const std::string& path) {
   const std::string extension = LowerExtension(path);
-  return extension == "pcd" || extension == "ply";
+  return extension == "pcd" || extension == "ply" || extension == "png";
 }
 
 Eigen::Matrix4d ReadCameraPose(const ScanOptions& options) {
@@ -151,7 +155,20 @@ SegmentedScan SegmentScan(const std::string& path, const ScanOptions& options) {
   options.Check();
   SegmentedScan out;
   out.T_base_camera = ReadCameraPose(options);
-  const ObjectCloud scan = LoadObjectCloud(path, 0);  // NaN / inf pixels removed and counted
+  ObjectCloud scan;
+  if (LowerExtension(path) == "png") {
+    if (options.camera_intrinsics.empty()) {
+      throw InputError(path +
+                       ": a depth image needs its camera: pass --camera_intrinsics "
+                       "camera.json (width, height, fx, fy, cx, cy)");
+    }
+    scan.source = path;
+    scan.points =
+        ReadDepthPng(path, ReadCameraJson(options.camera_intrinsics), &scan.removed_non_finite);
+    if (scan.points.empty()) throw InputError(path + ": no pixel has a depth");
+  } else {
+    scan = LoadObjectCloud(path, 0);  // NaN / inf pixels removed and counted
+  }
   std::vector<Eigen::Vector3f> points_base;
   points_base.reserve(scan.points.size());
   const Eigen::Matrix4f T = out.T_base_camera.cast<float>();

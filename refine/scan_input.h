@@ -1,5 +1,7 @@
-// A raw depth-camera scan as gf-refine's input (`--scene scan.pcd --camera_pose pose.json`): the
-// scan in the camera frame (organised or not; NaN / inf pixels removed and counted), the camera in
+// A raw depth-camera scan as gf-refine's input (`--scene scan.pcd --camera_pose pose.json`, or a
+// depth image: `--scene depth.png --camera_intrinsics camera.json --camera_pose pose.json`): the
+// scan in the camera frame (organised or not; NaN / inf pixels, or pixels without depth, removed
+// and counted), the camera in
 // the robot's base frame, the table found by PCL's RANSAC plane fit (SACSegmentation, a plane
 // within `plane_max_tilt` of horizontal in the base frame), what stands on it clustered
 // (EuclideanClusterExtraction), one cluster chosen as the object.
@@ -25,6 +27,8 @@ class OptionRegistry;
 struct ScanOptions {
   std::string camera_pose;    // JSON: {"T_base_camera": 4x4} or {"translation", "rpy"|"quaternion"}
   std::string T_base_camera;  // or 16 numbers, row-major (spaces or commas)
+  // A depth-image scan (.png, 16-bit mm): its camera's intrinsics (core/depth_image.h's JSON).
+  std::string camera_intrinsics;
   double plane_distance = 0.008;  // m, RANSAC inlier distance
   int plane_iterations = 2000;
   double plane_max_tilt = 0.35;      // rad (20°) off the base's z
@@ -48,7 +52,8 @@ struct SegmentedScan {
   Scene scene;                     // world = the table frame; the object placed
 };
 
-// Whether `path` names a scan (.pcd / .ply) rather than a scene config.
+// Whether `path` names a scan (.pcd / .ply cloud in the camera frame, or a .png depth image with
+// --camera_intrinsics) rather than a scene config.
 bool IsScanFile(const std::string& path);
 
 // The camera pose of `options` (one of camera_pose, T_base_camera). Throws InputError naming the

@@ -1,5 +1,9 @@
 #include "datasets/render_observations.h"
 
+#include "core/depth_image.h"
+#include "core/json_utils.h"
+#include "core/mesh_io.h"
+#include "core/mesh_query.h"
 #include "core/observation_file.h"
 #include "datasets/object_set.h"
 
@@ -41,6 +45,46 @@ RenderObservationsOptions SmallRun(const std::string& dir, const std::string& ou
   options.threads = threads;
   options.progress = false;
   return options;
+}
+
+// --depth_png: every view as a 16-bit depth PNG in millimetres with its camera JSON. Read back with
+// those intrinsics and turned by T_obj_camera, each pixel lies on the mesh (noise off: only the
+// millimetre rounding is left); the observation files do not change.
+TEST(RunRenderObservations, DepthPngsHoldEachViewAsADepthCameraWritesIt) {
+  const std::string dir = MakeObjects("depth");
+  RenderObservationsOptions options = SmallRun(dir, "with_depth", 2);
+  options.clouds_per_object = 1;
+  options.object_ids = {"mug_000"};
+  options.render.noise.enabled = false;
+  options.depth_png = true;
+  RunRenderObservations(options);
+  RenderObservationsOptions plain = options;
+  plain.output_dir = dir + "/without_depth";
+  plain.depth_png = false;
+  RunRenderObservations(plain);
+  EXPECT_EQ(Bytes(options.output_dir + "/mug_000.h5"), Bytes(plain.output_dir + "/mug_000.h5"));
+  EXPECT_FALSE(fs::exists(plain.output_dir + "/depth"));
+
+  const MeshQuery mesh(ReadObjectPly(dir + "/objects/meshes/mug_000.ply"));
+  for (int v = 0; v < 4; ++v) {
+    const std::string stem = options.output_dir + "/depth/mug_000_c0_v" + std::to_string(v);
+    const CameraIntrinsics camera = ReadCameraJson(stem + ".json");
+    EXPECT_EQ(camera.width, 160);
+    const nlohmann::json json = ReadJsonFile(stem + ".json");
+    Eigen::Matrix4d T_obj_camera;
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) T_obj_camera(r, c) = json.at("T_obj_camera")[r][c].get<double>();
+    int64_t missing = 0;
+    const std::vector<Eigen::Vector3f> points = ReadDepthPng(stem + ".png", camera, &missing);
+    ASSERT_GT(points.size(), 100u) << stem;
+    EXPECT_EQ(static_cast<int64_t>(points.size()) + missing, 160 * 120);
+    double worst = 0.0;
+    for (const Eigen::Vector3f& p : points) {
+      const Eigen::Vector3d p_obj = (T_obj_camera * p.cast<double>().homogeneous()).head<3>();
+      worst = std::max(worst, mesh.Nearest(p_obj).first);
+    }
+    EXPECT_LT(worst, 0.0012) << stem;  // ≤ 0.5 mm of depth rounding, along a slanted ray
+  }
 }
 
 TEST(RunRenderObservations, WritesLabelledCloudsIdenticalForAnyThreadCount) {

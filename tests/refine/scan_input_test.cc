@@ -1,11 +1,13 @@
 #include "refine/scan_input.h"
 
+#include "core/depth_image.h"
 #include "core/errors.h"
 #include "core/file_utils.h"
 #include "core/gripper.h"
 #include "core/json_utils.h"
 #include "core/mesh.h"
 #include "core/mesh_query.h"
+#include "core/png_plot.h"
 #include "core/rng.h"
 #include "datasets/observation_renderer.h"
 #include "refine/refine.h"
@@ -26,6 +28,8 @@ struct SyntheticScan {
   std::string scan;
   std::string camera_pose;
   Eigen::Matrix4d T_base_camera;
+  std::string depth_png;    // the same view as a 16-bit depth image (mm)
+  std::string camera_json;  // and its intrinsics
 };
 
 SyntheticScan RenderScan(const std::string& dir, bool with_table, bool with_objects) {
@@ -49,6 +53,15 @@ SyntheticScan RenderScan(const std::string& dir, bool with_table, bool with_obje
   const DepthView view =
       RenderDepthView(MeshQuery(scene), camera, out.T_base_camera, DepthNoiseOptions{}, &rng);
   std::vector<Eigen::Vector3f> points = view.points_camera;
+  // The renderer casts pixel u's ray through u + 0.5: the standard convention's principal point is
+  // half a pixel less (core/depth_image.h).
+  CameraIntrinsics standard = camera;
+  standard.cx -= 0.5;
+  standard.cy -= 0.5;
+  out.depth_png = dir + "/depth.png";
+  out.camera_json = dir + "/camera.json";
+  WriteDepthPng(out.depth_png, standard, points);
+  WriteCameraJson(out.camera_json, standard);
   // Dropout pixels, as a depth camera writes them: NaN and inf between the valid ones.
   const float nan = std::numeric_limits<float>::quiet_NaN();
   for (size_t i = 0; i < points.size(); i += 7) {
@@ -67,6 +80,43 @@ SyntheticScan RenderScan(const std::string& dir, bool with_table, bool with_obje
   out.camera_pose = dir + "/pose.json";
   WriteJsonFile(out.camera_pose, pose);
   return out;
+}
+
+std::string ErrorOf(const std::function<void()>& f);
+
+// A depth image of the same view finds the same table and objects as the cloud, within the
+// millimetre rounding of its depths; pixels without depth are counted like NaN points.
+TEST(SegmentScan, ReadsADepthImageWithItsIntrinsics) {
+  const std::string dir = FreshTempDir("scan_depth_png");
+  const SyntheticScan scan = RenderScan(dir, true, true);
+  ScanOptions options;
+  options.camera_pose = scan.camera_pose;
+  const SegmentedScan from_cloud = SegmentScan(scan.scan, options);
+  EXPECT_NE(ErrorOf([&] { SegmentScan(scan.depth_png, options); }).find("--camera_intrinsics"),
+            std::string::npos);
+  options.camera_intrinsics = scan.camera_json;
+  const SegmentedScan from_image = SegmentScan(scan.depth_png, options);
+  ASSERT_EQ(from_image.cluster_sizes.size(), 2u);
+  EXPECT_GT(from_image.object.removed_non_finite, 1000);  // the background has no depth
+  EXPECT_NEAR(from_image.plane_base.w(), from_cloud.plane_base.w(), 1e-3);
+  EXPECT_LT(
+      (from_image.T_base_obj.topRightCorner<3, 1>() - from_cloud.T_base_obj.topRightCorner<3, 1>())
+          .norm(),
+      2e-3);
+  EXPECT_NEAR(
+      from_image.cluster_sizes[0], from_cloud.cluster_sizes[0], 0.05 * from_cloud.cluster_sizes[0]);
+  // An 8-bit image, or one of another size than the camera's, is refused naming the file.
+  RgbImage rgb = BlankImage(320, 240);
+  WritePng(dir + "/colour.png", rgb);
+  EXPECT_NE(ErrorOf([&] { SegmentScan(dir + "/colour.png", options); }).find("16-bit"),
+            std::string::npos);
+  CameraIntrinsics small;
+  small.width = 100;
+  small.height = 80;
+  WriteCameraJson(dir + "/small.json", small);
+  options.camera_intrinsics = dir + "/small.json";
+  EXPECT_NE(ErrorOf([&] { SegmentScan(scan.depth_png, options); }).find("320x240"),
+            std::string::npos);
 }
 
 std::string ErrorOf(const std::function<void()>& f) {
