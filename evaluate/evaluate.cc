@@ -77,7 +77,7 @@ std::vector<GraspDrawing> Drawings(const std::vector<Eigen::Matrix4d>& poses,
                   rows->p,
                   rows->stable ? "held" : "dropped",
                   rows->executable ? "" : ", unexecutable");
-    drawings.push_back({poses[k], 0xd62728, label});
+    drawings.push_back({poses[k], 0xd62728, rows->p, label});
   }
   return drawings;
 }

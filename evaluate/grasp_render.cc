@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 
 namespace gf {
@@ -152,11 +153,15 @@ RgbImage RenderGraspPanels(const ObservedCloud& cloud,
     for (size_t k = 0; k < panels[p].grasps.size(); ++k) {
       const GraspDrawing& g = panels[p].grasps[k];
       const std::string rank = std::to_string(k + 1);
+      char beside[32];
+      std::snprintf(beside, sizeof(beside), "%s %.2f", rank.c_str(), g.score);
       const Eigen::Vector2d palm =
           project(g.T_obj_grasp.topRightCorner<3, 1>(), static_cast<int>(p));
-      const int x = std::clamp(static_cast<int>(palm.x()) - 4, left + 2, left + panel_size - 12);
+      const std::string text = g.score >= 0.0 ? beside : rank;
+      const int x = std::clamp(
+          static_cast<int>(palm.x()) - 4, left + 2, left + panel_size - TextWidth(text) - 2);
       const int y = std::clamp(static_cast<int>(palm.y()) - 6, 30, panel_size - 14);
-      DrawText(&image, x, y, rank, Shade(g.rgb, 0.5));
+      DrawText(&image, x, y, text, Shade(g.rgb, 0.5));
       if (g.label.empty()) continue;
       FillRect(&image, left + 8, list_y + 2, left + 16, list_y + 10, g.rgb);
       DrawText(&image, left + 22, list_y, rank + "  " + g.label, 0x202020);

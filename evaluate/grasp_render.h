@@ -1,9 +1,9 @@
 // Pictures of grasps on an observed cloud, for the report: the cloud seen along its first camera
 // view (orthographic, points coloured by part and shaded by depth, far points drawn first) with
 // each grasp drawn as the gripper's collision boxes at full opening — translucent, shaded by depth
-// and outlined, drawn far to near together with the points — its rank beside it, and the ranks with
-// their labels (score, verdict) listed in the panel's lower left. Drawn with OpenCV through
-// core/png_plot.
+// and outlined, drawn far to near together with the points — its rank and score beside it, and the
+// ranks with their labels (score, verdict) listed in the panel's lower left. Drawn with OpenCV
+// through core/png_plot.
 #pragma once
 
 #include "core/gripper.h"
@@ -20,7 +20,8 @@ namespace gf {
 struct GraspDrawing {
   Eigen::Matrix4d T_obj_grasp;
   uint32_t rgb = 0xd62728;
-  std::string label;  // listed after the grasp's rank ("" : not listed), e.g. "p 0.83  held"
+  double score = -1.0;  // ∏pᵢ, drawn beside the gripper after its rank (< 0: rank only)
+  std::string label;    // listed after the grasp's rank ("" : not listed), e.g. "p 0.83  held"
 };
 
 struct GraspPanel {
