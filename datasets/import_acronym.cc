@@ -135,7 +135,14 @@ void ImportAcronymOptions::Register(OptionRegistry* r) {
   r->Add("repair",
          &mesh.repair_mode,
          "basic (merge, orient, stitch, fill holes) | wrap (alpha wrap) | auto (basic, then wrap)");
-  mesh.defaults.Register(r);
+  // The object's mass and friction come from each file (ACRONYM's FleX values); the split options
+  // are the object sets' own.
+  r->Add("mass", &mesh.defaults.mass, "object mass for a file whose object/mass is 0, kg");
+  r->Add("test_fraction", &mesh.defaults.test_fraction, "share of each category held out as test");
+  r->Add("split_seed", &mesh.defaults.split_seed, "seed of the train/test split");
+  r->Add("split",
+         &mesh.defaults.split,
+         "train | test: the split of every object written (empty: by test_fraction)");
 }
 
 AcronymImportSummary RunImportAcronym(const ImportAcronymOptions& options) {

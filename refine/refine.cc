@@ -371,10 +371,14 @@ RefineSummary RunRefine(const RefineOptions& options_in) {
     scene = SceneOfCloud(options, cloud);
   }
   if (cloud.removed_non_finite > 0 && !options.quiet) {
-    spdlog::warn("{}: removed {} NaN/inf points (invalid depth pixels); {} points left",
-                 cloud.source,
-                 cloud.removed_non_finite,
-                 cloud.points.size());
+    // A scan's cloud is the chosen object's cluster, not what is left of the scan.
+    spdlog::warn(
+        "{}: removed {} points or pixels without a valid depth (NaN, inf, 0); the {} has {} "
+        "points",
+        cloud.source,
+        cloud.removed_non_finite,
+        summary.T_base_obj ? "object's cluster" : "cloud",
+        cloud.points.size());
   }
   const ClassifierStack stack = BuildClassifiers(options, cloud, gripper, scene);
 
