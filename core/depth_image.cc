@@ -7,11 +7,48 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <stdexcept>
 
 namespace gf {
+namespace {
+
+uint32_t BigEndian32(const unsigned char* p) {
+  return (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) | uint32_t{p[3]};
+}
+
+// The PNG signature and its IHDR chunk (size, 16-bit greyscale) checked against the camera, so that
+// a damaged or foreign file is refused with a reason before OpenCV decodes it.
+void CheckDepthPngHeader(const std::string& path, const CameraIntrinsics& camera) {
+  std::string head(33, '\0');
+  std::ifstream in(path, std::ios::binary);
+  in.read(&head[0], static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<size_t>(std::max<std::streamsize>(in.gcount(), 0)));
+  static const char kSignature[] = "\x89PNG\r\n\x1a\n";
+  if (head.size() < 33 || head.compare(0, 8, kSignature, 8) != 0 ||
+      head.compare(12, 4, "IHDR") != 0) {
+    throw InputError(path + ": not a PNG file (no PNG signature and IHDR header)");
+  }
+  const auto* bytes = reinterpret_cast<const unsigned char*>(head.data());
+  const uint32_t width = BigEndian32(bytes + 16), height = BigEndian32(bytes + 20);
+  const int bit_depth = bytes[24], colour_type = bytes[25];
+  if (bit_depth != 16 || colour_type != 0) {
+    throw InputError(path + ": expected a 16-bit single-channel depth PNG in millimetres, got " +
+                     std::to_string(bit_depth) + "-bit PNG colour type " +
+                     std::to_string(colour_type));
+  }
+  if (width != static_cast<uint32_t>(camera.width) ||
+      height != static_cast<uint32_t>(camera.height)) {
+    throw InputError(path + ": the image is " + std::to_string(width) + "x" +
+                     std::to_string(height) + " pixels, the camera's intrinsics " +
+                     std::to_string(camera.width) + "x" + std::to_string(camera.height));
+  }
+}
+
+}  // namespace
 
 void WriteDepthPng(const std::string& path,
                    const CameraIntrinsics& camera,
@@ -37,6 +74,7 @@ std::vector<Eigen::Vector3f> ReadDepthPng(const std::string& path,
                                           const CameraIntrinsics& camera,
                                           int64_t* missing) {
   if (!FileExists(path)) throw InputError(path + ": no such depth image");
+  CheckDepthPngHeader(path, camera);  // before the decoder allocates what the header claims
   const cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
   if (image.empty()) throw InputError(path + ": not an image OpenCV can read");
   if (image.type() != CV_16UC1) {

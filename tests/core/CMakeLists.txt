@@ -4,6 +4,7 @@ gf_add_test(
   SRCS
     child_process_test.cc
     cli_test.cc
+    depth_image_test.cc
     gltf_scene_test.cc
     grasp_file_test.cc
     gripper_test.cc
