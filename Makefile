@@ -7,7 +7,7 @@ JOBS ?= $(shell nproc)
 RUNS ?= runs/demo
 BIN := $(BUILD)/bin
 
-.PHONY: all deps configure build test sanitize fuzz faults demo study objects grasps observations mined models report real-report ablations study-ablations clean help
+.PHONY: all deps configure build test sanitize fuzz faults demo study objects grasps observations mined models report real-report ablations study-ablations test-slurm clean help
 
 all: build
 
@@ -287,6 +287,14 @@ fuzz: build
 FAULTS_WORK ?= /tmp/gf-faults
 faults: build
 	bash scripts/faults.sh --bin $(BIN) --work $(FAULTS_WORK)
+
+# A one-node Slurm cluster of its own (munged, slurmctld, slurmd; every file in a temporary folder,
+# stopped at the end) runs the datagen and augment arrays of scripts/slurm/; their files must be
+# byte-identical to one process's (scripts/slurm/local-cluster.sh). Needs root and slurm-wlm, munge.
+# SLURM_TEST_FLAGS=--with-train adds a 2-process gf-train job (train.sbatch); --keep keeps the folder.
+SLURM_TEST_FLAGS ?=
+test-slurm: build
+	bash scripts/slurm/local-cluster.sh --build $(BUILD) $(SLURM_TEST_FLAGS)
 
 clean:
 	rm -rf $(BUILD) $(RUNS)
