@@ -18,6 +18,8 @@ PACKAGES=(
   # train/refine: libtorch (CPU); its matrix products run on the reference BLAS without
   # libopenblas0-pthread (10-25x slower)
   libtorch-dev libopenblas0-pthread
+  # train: gf-train --distributed (libtorch's c10d ProcessGroupGloo needs Gloo's headers)
+  libgloo-dev
   # evaluate: the execution judge's robot model (URDF), IK and collisions
   liburdfdom-dev liborocos-kdl-dev libfcl-dev
   # plots, renders and depth images (OpenCV's imgproc drawing and imgcodecs PNG)

@@ -5,6 +5,7 @@ gf_add_library(
   NAME gf_train
   SRCS
     compute_threads.cc
+    distributed.cc
     fused_ops.cc
     grasp_vae.cc
     grasp_vae_sampler.cc
@@ -25,7 +26,7 @@ gf_add_library(
     vae_report.cc
     vae_trainer.cc
   PUBLIC_LINK gf_core
-  PRIVATE_LINK ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json spdlog::spdlog)
+  PRIVATE_LINK ${TORCH_LIBRARIES} gloo nlohmann_json::nlohmann_json spdlog::spdlog)
 # Torch's headers warn about their own code; include them as system headers.
 target_include_directories(gf_train SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 

@@ -200,6 +200,7 @@ std::string ModelOptionsJson(const TrainOptions& options) {
   TrainOptions model = options;
   model.resume = false;
   model.progress = true;
+  model.distributed = DistributedOptions();
   return OptionsToJson(model);
 }
 
@@ -215,6 +216,7 @@ std::string ResumeKey(const TrainOptions& options) {
   key.epochs = 0;
   key.resume = false;
   key.progress = true;
+  key.distributed = DistributedOptions();  // N ranks compute what one process does
   return OptionsToJson(key);
 }
 

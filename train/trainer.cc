@@ -101,7 +101,9 @@ std::vector<double> PredictHeldout(GraspEvaluatorNet& net,
 }
 
 // Cumulative-average batch-norm statistics over `count` samples of the epoch's plan (train-mode
-// forward passes without gradients; the momentum of pass k is 1/(k+1)).
+// forward passes without gradients; the momentum of pass k is 1/(k+1)). With `with_pose` the pose
+// head's are re-estimated too, so that none of them is a running average of the training passes
+// (which, in a group, differ between the ranks).
 void RecalibrateBatchNorm(GraspEvaluatorNet& net,
                           const TrainingData& data,
                           const std::vector<SampleRef>& plan,
@@ -109,6 +111,7 @@ void RecalibrateBatchNorm(GraspEvaluatorNet& net,
                           const TrainOptions& options,
                           int epoch,
                           int threads,
+                          bool with_pose,
                           const torch::Device& device) {
   const int64_t count = std::min<int64_t>(options.bn_recalibration_samples, plan.size());
   if (count < 2) return;
@@ -134,7 +137,7 @@ void RecalibrateBatchNorm(GraspEvaluatorNet& net,
                  threads,
                  &samples);
     BatchTensors t = ToTensors(samples, options.network, threads, device);
-    net->Forward(t.xyz, t.features, t.grouping, false);
+    net->Forward(t.xyz, t.features, t.grouping, with_pose);
   }
   for (auto* bn : norms) bn->options.momentum(0.1);
 }
@@ -173,7 +176,8 @@ struct RunSettings {
   SampleOptions sample_options;  // of the training draws (jitter, augmentation)
   int threads;
   torch::Device device;
-  bool with_pose;  // a pose loss term is on: the pose head is evaluated
+  bool with_pose;        // a pose loss term is on: the pose head is evaluated
+  TrainingGroup& group;  // one process by default; rank 0 evaluates and writes the files
 };
 
 // What every epoch's files need besides the model and optimizer: where model.pt goes, the
@@ -242,11 +246,14 @@ TrainSummary CheckTrainingData(const TrainingData& data, const std::string& eval
 // that change results is refused.
 std::vector<EpochMetrics> ResumeFromCheckpoint(const TrainOptions& options,
                                                const std::string& resume_key,
+                                               TrainingGroup& group,
                                                GraspEvaluatorNet& net,
                                                torch::optim::Adam& optimizer,
                                                TrainSummary* summary) {
   if (!options.resume) return {};
-  const int last = LastCheckpoint(options.output_dir);
+  // Rank 0's folder decides, so that a rank that sees an older copy of it fails rather than
+  // training other epochs.
+  const int last = static_cast<int>(group.Broadcast(LastCheckpoint(options.output_dir)));
   if (last <= 0) return {};
   const std::string path = CheckpointPath(options.output_dir, last);
   const CheckpointInfo info = ReadCheckpoint(path, *net, optimizer);
@@ -399,6 +406,9 @@ void TrainOnPlan(const RunSettings& run,
       options.progress);
   EpochSums sums;
   const size_t total = plan.size();
+  // In a group, micro-batch k of every batch is this rank's when k mod size is its rank.
+  const size_t ranks = static_cast<size_t>(run.group.size());
+  const size_t rank = static_cast<size_t>(run.group.rank());
   for (size_t begin = 0; begin < total; begin += options.batch_size) {
     const size_t batch_count = std::min<size_t>(options.batch_size, total - begin);
     if (batch_count < 2) break;  // batch-norm needs two samples
@@ -406,12 +416,31 @@ void TrainOnPlan(const RunSettings& run,
     const std::vector<size_t> cuts = MicroBatchCuts(batch_count, options.micro_batch);
     for (size_t k = 0; k + 1 < cuts.size(); ++k) {
       const size_t count = cuts[k + 1] - cuts[k];
-      TrainMicroBatch(run, net, plan, epoch, begin + cuts[k], count, batch_count, &sums);
+      if (k % ranks == rank) {
+        TrainMicroBatch(run, net, plan, epoch, begin + cuts[k], count, batch_count, &sums);
+        run.group.KeepPassGradients(*net);
+      }
       bar.Advance(count);
     }
+    run.group.SumGradients(*net, static_cast<int>(cuts.size()) - 1);
     optimizer.step();
   }
   bar.Finish();
+  std::vector<double> totals{sums.bce,
+                             sums.rot,
+                             sums.trans,
+                             sums.correct,
+                             sums.rank,
+                             static_cast<double>(sums.samples),
+                             static_cast<double>(sums.pairs)};
+  run.group.SumDoubles(&totals);
+  sums = EpochSums{totals[0],
+                   totals[1],
+                   totals[2],
+                   totals[3],
+                   totals[4],
+                   static_cast<int64_t>(totals[5]),
+                   static_cast<int64_t>(totals[6])};
   m->samples = sums.samples;
   m->seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
@@ -484,9 +513,17 @@ EpochMetrics RunEpoch(const RunSettings& run,
   const std::vector<SampleRef> plan =
       PlanEpoch(run.data, mix, options.epoch_samples, options.seed, epoch);
   TrainOnPlan(run, net, optimizer, plan, epoch, &m);
-  RecalibrateBatchNorm(
-      net, run.data, plan, run.sample_options, options, epoch, run.threads, run.device);
-  EvaluateHeldout(run, net, heldout, &m);
+  // Every rank recalibrates (the same passes, so the same statistics); rank 0 evaluates.
+  RecalibrateBatchNorm(net,
+                       run.data,
+                       plan,
+                       run.sample_options,
+                       options,
+                       epoch,
+                       run.threads,
+                       run.with_pose,
+                       run.device);
+  if (run.group.is_root()) EvaluateHeldout(run, net, heldout, &m);
   return m;
 }
 
@@ -519,6 +556,10 @@ void TrainOptions::Check() const {
   data.Check();
   network.Check();
   augmentation.Check();
+  distributed.Check();
+  CheckOption(!distributed.enabled || model == "stability",
+              "distributed",
+              "false with --model vae (the VAE trains in one process)");
   CheckOption(!output_dir.empty(), "output", "an output folder");
   CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
   CheckOption(device == "cpu" || device == "cuda", "device", "cpu or cuda");
@@ -593,12 +634,24 @@ void TrainOptions::Register(OptionRegistry* r) {
   r->Add("progress", &progress, "show a progress bar");
   network.Register(r);
   augmentation.Register(r);
+  distributed.Register(r);
 }
 
 TrainSummary Train(const TrainingData& data,
-                   const TrainOptions& options,
+                   const TrainOptions& run_options,
                    const GripperModel& gripper) {
-  options.Check();
+  run_options.Check();
+  TrainingGroup group;
+  if (run_options.distributed.enabled) {
+    group = TrainingGroup::Join(ResolveGroupAddress(GroupEnvironment()), run_options.distributed);
+    spdlog::info("train: rank {} of {} joined", group.rank(), group.size());
+    group.CheckSameOnAllRanks(ResumeKey(run_options) + std::to_string(run_options.epochs) +
+                                  std::to_string(run_options.resume),
+                              "training options");
+  }
+  // Ranks other than 0 train quietly and write nothing.
+  TrainOptions options = run_options;
+  if (!group.is_root()) options.progress = false;
   if (options.model != "stability") {
     throw OptionError("option 'model': Train trains the stability classifier; got '" +
                       options.model + "' (TrainVae trains the VAE)");
@@ -613,10 +666,14 @@ TrainSummary Train(const TrainingData& data,
   const std::string eval_role = options.data.eval_split;
   TrainSummary summary = CheckTrainingData(data, eval_role);
 
-  CreateDirectories(options.output_dir + "/checkpoints");
-  const RunOutputs outputs{
-      options.output_dir + "/model.pt", ModelOptionsJson(options), ResumeKey(options), gripper};
-  WriteFileAtomically(options.output_dir + "/train_options.json", OptionsToJson(options));
+  const RunOutputs outputs{options.output_dir + "/model.pt",
+                           ModelOptionsJson(run_options),
+                           ResumeKey(run_options),
+                           gripper};
+  if (group.is_root()) {
+    CreateDirectories(options.output_dir + "/checkpoints");
+    WriteFileAtomically(options.output_dir + "/train_options.json", OptionsToJson(run_options));
+  }
 
   torch::manual_seed(options.seed);
   GraspEvaluatorNet net(options.network);
@@ -624,19 +681,25 @@ TrainSummary Train(const TrainingData& data,
   torch::optim::Adam optimizer(
       net->parameters(), torch::optim::AdamOptions(options.lr).weight_decay(options.weight_decay));
   std::vector<EpochMetrics> history =
-      ResumeFromCheckpoint(options, outputs.resume_key, net, optimizer, &summary);
+      ResumeFromCheckpoint(options, outputs.resume_key, group, net, optimizer, &summary);
+  group.BroadcastModule(*net);  // the same start on every rank, whatever each one read
 
   const bool with_pose = options.rotation_weight > 0 || options.translation_weight > 0;
   const RunSettings run{
-      data, options, TrainingSampleOptions(options, gripper), threads, device, with_pose};
-  const HeldoutSet heldout = PrepareHeldout(run, eval_role, &summary);
+      data, options, TrainingSampleOptions(options, gripper), threads, device, with_pose, group};
+  const HeldoutSet heldout =
+      group.is_root() ? PrepareHeldout(run, eval_role, &summary) : HeldoutSet();
   for (int epoch = static_cast<int>(history.size()); epoch < options.epochs; ++epoch) {
     history.push_back(RunEpoch(run, net, optimizer, heldout, epoch));
+    if (!group.is_root()) continue;
     LogEpoch(history.back(), options.epochs);
     WriteEpochFiles(options, outputs, net, optimizer, history);
   }
+  // The others end when rank 0 has written the last epoch's files, so a job's tasks end together.
+  group.Barrier();
   summary.history = history;
   summary.model_path = outputs.model_path;
+  summary.rank = group.rank();
   summary.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
   return summary;
@@ -650,6 +713,7 @@ TrainSummary RunTrain(const TrainOptions& options) {
   for (const std::string& s : skipped) spdlog::warn("skipped {}", s);
   TrainSummary summary = Train(data, options, gripper);
   summary.skipped_objects = skipped;
+  if (summary.rank != 0) return summary;  // rank 0 reports for the group
   WriteTrainSummary(options.output_dir + "/train_summary.json", summary, options.data.eval_split);
   if (!summary.history.empty()) {
     const EpochMetrics& last = summary.history.back();

@@ -17,6 +17,7 @@
 #pragma once
 
 #include "core/options.h"
+#include "train/distributed.h"
 #include "train/metrics.h"
 #include "train/network_options.h"
 #include "train/rigid_augmentation.h"
@@ -74,6 +75,9 @@ struct TrainOptions {
   int64_t bn_recalibration_samples = 1024;
   bool resume = false;
   bool progress = true;
+  // Several processes (train/distributed.h): micro-batches dealt to the ranks, gradients summed;
+  // rank 0 evaluates and writes every file.
+  DistributedOptions distributed;
   NetworkOptions network;
   RigidAugmentationOptions augmentation;
   void Check() const;
@@ -115,6 +119,7 @@ struct TrainSummary {
   int64_t train_negatives = 0;
   int64_t heldout_grasps = 0;
   int resumed_from_epoch = 0;  // 0: fresh start
+  int rank = 0;                // of this process in its training group (only rank 0 evaluates)
   std::vector<std::string> skipped_objects;
   double seconds = 0.0;
 };

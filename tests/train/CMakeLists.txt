@@ -2,6 +2,7 @@ find_package(Torch REQUIRED)
 gf_add_test(
   NAME gf_train_tests
   SRCS
+    distributed_test.cc
     grasp_vae_test.cc
     grouped_mlp_test.cc
     metrics_test.cc
