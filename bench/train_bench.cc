@@ -1,6 +1,7 @@
 // gf-bench-train: training samples/s and inference grasps/s of the stability network (demo and
 // paper sizes), the time per phase, and the achieved FLOP rate as a fraction of a float GEMM
-// measured in the same run.
+// measured in the same run. `--group N`: instead, gf-train's samples/s in one process with N
+// threads against N processes (gf-train --distributed, both reductions) with one thread each.
 #include "core/cli.h"
 #include "core/file_utils.h"
 #include "core/gripper.h"
@@ -15,12 +16,15 @@
 #include "train/stability_evaluator.h"
 #include "train/trainer.h"
 
+#include <sys/wait.h>
 #include <torch/csrc/autograd/profiler_legacy.h>
 #include <torch/torch.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 
 namespace gf {
 namespace {
@@ -33,8 +37,16 @@ struct BenchOptions {
   int micro_batch = 0;       // 0: the trainer's default (16) for demo, 4 for paper
   int eval_micro_batch = 0;  // 0: the evaluator's default
   int gemm_size = 1024;
-  std::string profile;  // chrome-trace JSON of the first training steps
+  std::string profile;       // chrome-trace JSON of the first training steps
+  int group = 0;             // > 0: the group comparison with this many processes
+  int group_samples = 0;     // samples per measured epoch (0: 4096 demo, 512 paper)
+  std::string group_worker;  // internal: run one rank, writing its samples/s to this file
   void Register(OptionRegistry* r) {
+    r->Add("group",
+           &group,
+           "compare 1 process x N threads with N processes x 1 thread (gf-train --distributed)");
+    r->Add("group_samples", &group_samples, "samples per measured epoch (0: 4096 demo, 512 paper)");
+    r->Add("group_worker", &group_worker, "internal: one rank of --group, its figure to this file");
     r->Add("profile", &profile, "write a libtorch profiler trace of 2 training steps to this file");
     r->Add("threads", &threads, "threads (0: all cores)");
     r->Add("seconds", &seconds, "seconds per measurement");
@@ -227,10 +239,114 @@ void BenchSize(const std::string& name,
   std::remove(path.c_str());
 }
 
+// The training run --group measures: one epoch of `samples` on the random data, held-out metrics
+// kept small (samples/s counts the training part only).
+TrainOptions GroupRunOptions(const std::string& size, const BenchOptions& bench) {
+  TrainOptions o;
+  o.network = size == "paper" ? PaperNetworkOptions() : NetworkOptions();
+  o.output_dir = "/tmp/gf_bench_group_" + std::to_string(getpid()) + "_" + size;
+  o.epochs = 1;
+  o.batch_size = bench.batch_size;
+  o.micro_batch = bench.micro_batch > 0 ? bench.micro_batch : (size == "paper" ? 4 : 16);
+  o.epoch_samples = bench.group_samples > 0 ? bench.group_samples : (size == "paper" ? 512 : 4096);
+  o.eval_grasps = 64;
+  o.local_sets = 0;
+  o.bn_recalibration_samples = 0;
+  o.rank_weight = 0.0;
+  o.progress = false;
+  return o;
+}
+
+double TrainingRate(const TrainOptions& options, const GripperModel& gripper) {
+  const TrainSummary summary = Train(RandomData(options.network, 4096), options, gripper);
+  std::filesystem::remove_all(options.output_dir);
+  return summary.history.back().samples_per_second;
+}
+
+// One rank of a --group measurement (started by RunGroupBench with the group's variables).
+int RunGroupWorker(const BenchOptions& bench) {
+  const GripperModel gripper = LoadGripper(ResolveGripperPath("franka_panda"));
+  const auto split = bench.group_worker.find(':');
+  const std::string size = bench.group_worker.substr(0, split);
+  const std::string reduction_and_file = bench.group_worker.substr(split + 1);
+  const auto split2 = reduction_and_file.find(':');
+  TrainOptions options = GroupRunOptions(size, bench);
+  options.output_dir += "_group";
+  options.threads = 1;
+  options.distributed.enabled = true;
+  options.distributed.reduction = reduction_and_file.substr(0, split2);
+  const double rate = TrainingRate(options, gripper);
+  if (std::getenv("RANK") && std::string(std::getenv("RANK")) == "0")
+    WriteFileAtomically(reduction_and_file.substr(split2 + 1), std::to_string(rate));
+  return 0;
+}
+
+// N ranks of this program on localhost; returns rank 0's samples/s (0 when a rank failed).
+double MeasureGroup(const std::string& size,
+                    const std::string& reduction,
+                    const BenchOptions& bench) {
+  const std::string result = "/tmp/gf_bench_group_" + std::to_string(getpid()) + ".rate";
+  std::remove(result.c_str());
+  const std::string exe = std::filesystem::read_symlink("/proc/self/exe").string();
+  const int port = 29000 + static_cast<int>(getpid() % 1000);
+  std::vector<pid_t> ranks;
+  for (int r = 0; r < bench.group; ++r) {
+    const std::string command =
+        "RANK=" + std::to_string(r) + " WORLD_SIZE=" + std::to_string(bench.group) +
+        " MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) + " exec '" + exe +
+        "' --batch_size " + std::to_string(bench.batch_size) + " --micro_batch " +
+        std::to_string(bench.micro_batch) + " --group_samples " +
+        std::to_string(bench.group_samples) + " --group_worker '" + size + ":" + reduction + ":" +
+        result + "'";
+    const pid_t pid = fork();
+    if (pid == 0) {
+      execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    ranks.push_back(pid);
+  }
+  bool ok = true;
+  for (pid_t pid : ranks) {
+    int status = 0;
+    waitpid(pid, &status, 0);
+    ok = ok && WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  }
+  if (!ok || !FileExists(result)) return 0.0;
+  const double rate = std::stod(ReadFileToString(result));
+  std::remove(result.c_str());
+  return rate;
+}
+
+int RunGroupBench(const BenchOptions& bench, const GripperModel& gripper) {
+  for (const std::string size : {"demo", "paper"}) {
+    if (bench.sizes.find(size) == std::string::npos) continue;
+    TrainOptions single = GroupRunOptions(size, bench);
+    single.threads = bench.group;
+    const double one = TrainingRate(single, gripper);
+    std::printf("\n== %s network, %lld samples, batch %d, micro-batch %d ==\n",
+                size.c_str(),
+                static_cast<long long>(single.epoch_samples),
+                single.batch_size,
+                single.micro_batch);
+    std::printf("1 process x %d threads:            %.0f samples/s\n", bench.group, one);
+    for (const std::string reduction : {"ordered", "sum"}) {
+      const double rate = MeasureGroup(size, reduction, bench);
+      std::printf("%d processes x 1 thread (%-7s): %.0f samples/s = %.2f x\n",
+                  bench.group,
+                  reduction.c_str(),
+                  rate,
+                  one > 0 ? rate / one : 0.0);
+    }
+  }
+  return 0;
+}
+
 int RunBench(const BenchOptions& bench) {
+  if (!bench.group_worker.empty()) return RunGroupWorker(bench);
   const int threads = SetComputeThreads(bench.threads);
   KeepFreedMemoryInProcess();  // as Train and StabilityEvaluator::Load do
   const GripperModel gripper = LoadGripper(ResolveGripperPath("franka_panda"));
+  if (bench.group > 0) return RunGroupBench(bench, gripper);
   const double gemm = MeasureGemm(bench.gemm_size, bench.seconds);
   std::printf("threads %d; float GEMM %dx%dx%d (torch::mm): %.1f GFLOP/s\n",
               threads,
