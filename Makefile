@@ -7,7 +7,7 @@ JOBS ?= $(shell nproc)
 RUNS ?= runs/demo
 BIN := $(BUILD)/bin
 
-.PHONY: all deps configure build test sanitize fuzz faults demo study objects grasps observations mined models report real-report ablations study-ablations test-slurm clean help
+.PHONY: all deps configure build test sanitize fuzz faults demo study objects grasps observations mined models report real-report ablations study-ablations test-slurm million clean help
 
 all: build
 
@@ -293,7 +293,15 @@ faults: build
 # byte-identical to one process's (scripts/slurm/local-cluster.sh). Needs root and slurm-wlm, munge.
 # SLURM_TEST_FLAGS=--with-train adds a 2-process gf-train job (train.sbatch); --keep keeps the folder.
 SLURM_TEST_FLAGS ?=
+# A million labelled candidates (400 objects x 2,500) with time, rate, peak memory and file sizes, and a
+# run killed with -9 halfway that must end byte-identical (scripts/million.sh; README, "make million").
+MILLION_FLAGS ?=
+million: build
+	bash scripts/million.sh --bin $(BIN) --runs runs/million $(MILLION_FLAGS)
+
+SLURM_TEST_FLAGS ?= --with-train
 test-slurm: build
+	bash scripts/install-deps.sh --slurm
 	bash scripts/slurm/local-cluster.sh --build $(BUILD) $(SLURM_TEST_FLAGS)
 
 clean:

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages GraspFlow needs, only those that are missing. Idempotent.
-# Works as root or through sudo. Prints what it does. --fuzz adds what `make fuzz` needs.
+# Works as root or through sudo. Prints what it does. --fuzz adds what `make fuzz` needs, --slurm what
+# `make test-slurm` needs.
 set -euo pipefail
 
 PACKAGES=(
@@ -31,6 +32,10 @@ PACKAGES=(
 # as ACRONYM's own tools write their files.
 if [[ ${1:-} == --fuzz ]]; then
   PACKAGES+=(clang libclang-rt-14-dev python3-h5py)
+fi
+# make test-slurm: a one-node Slurm cluster of its own (scripts/slurm/local-cluster.sh).
+if [[ ${1:-} == --slurm ]]; then
+  PACKAGES+=(slurm-wlm munge)
 fi
 
 missing=()

@@ -368,6 +368,23 @@ if [[ $WITH_TRAIN -eq 1 ]]; then
     grep -q "^ *$rank: " "$TRAIN_LOG" || { show_log "$TRAIN_LOG"; die "train: no output of rank $rank"; }
   done
   say "train: 2 processes trained $W/slurm/model/model.pt ($(grep -m1 -o 'rendezvous .*' "$TRAIN_LOG"))"
+  # The same training in one process: with the default ordered reduction the two runs' weights are
+  # bit for bit the same, so every loss and held-out figure of metrics.csv must be too (the time and
+  # rate columns are not compared).
+  nice -n 19 "$BIN/gf-train" --config "$REPO/configs/train/robust.json" \
+    --objects "$W/objects" --grasps "$W/single/grasps" --observations "$W/observations" \
+    --mined "$W/single/mined" --output "$W/single/model" --seed 0 --epochs 1 --epoch_samples 64 \
+    --threads 1 --progress=false > "$T/log/train-single.log" 2>&1 ||
+    { show_log "$T/log/train-single.log"; die "single-process gf-train"; }
+  figures() {  # metrics.csv without its train_seconds and samples_per_s columns
+    awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) skip[i] = ($i == "train_seconds" || $i == "samples_per_s") }
+      { line = ""; for (i = 1; i <= NF; ++i) if (!skip[i]) line = line $i ","; print line }' "$1"
+  }
+  if ! diff <(figures "$W/single/model/metrics.csv") <(figures "$W/slurm/model/metrics.csv") > "$T/log/train-diff.txt"; then
+    show_log "$T/log/train-diff.txt"
+    die "train: the 2-process run's metrics.csv differs from the single process's"
+  fi
+  say "train: metrics.csv (losses, held-out figures) identical to a single-process run"
 fi
 
 say "passed: $DATAGEN_TASKS-task datagen and $AUGMENT_TASKS-task augment arrays byte-identical to one process, in $(($(date +%s) - START)) s"
