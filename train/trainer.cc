@@ -200,6 +200,22 @@ struct HeldoutSet {
   int local_set_count = 0;
 };
 
+// What identifies the data every rank must have read alike: the objects, their grasps and labels.
+std::string DataFingerprint(const TrainingData& data) {
+  std::string key;
+  for (const TrainingObject& o : data.objects) {
+    int64_t positives = 0, hard = 0;
+    for (size_t g = 0; g < o.label.size(); ++g) {
+      positives += o.label[g];
+      hard += o.hard[g];
+    }
+    key += o.id + "/" + o.role + "/" + std::to_string(o.T_obj_grasp.size()) + "/" +
+           std::to_string(positives) + "/" + std::to_string(hard) + "/" +
+           std::to_string(o.clouds.size()) + ";";
+  }
+  return key;
+}
+
 // Sums over an epoch's training passes (losses weighted by each pass's samples).
 struct EpochSums {
   double bce = 0, rot = 0, trans = 0, correct = 0, rank = 0;
@@ -648,6 +664,19 @@ TrainSummary Train(const TrainingData& data,
     group.CheckSameOnAllRanks(ResumeKey(run_options) + std::to_string(run_options.epochs) +
                                   std::to_string(run_options.resume),
                               "training options");
+    // Each rank read the files itself: a node that sees other files would plan other epochs.
+    group.CheckSameOnAllRanks(DataFingerprint(data), "training data (objects, grasps, labels)");
+    const size_t passes =
+        MicroBatchCuts(run_options.batch_size, run_options.micro_batch).size() - 1;
+    if (group.is_root() && passes < static_cast<size_t>(group.size())) {
+      spdlog::warn(
+          "train: {} micro-batches per step for {} ranks: ranks {}..{} wait idle (raise "
+          "--batch_size or lower --micro_batch)",
+          passes,
+          group.size(),
+          passes,
+          group.size() - 1);
+    }
   }
   // Ranks other than 0 train quietly and write nothing.
   TrainOptions options = run_options;

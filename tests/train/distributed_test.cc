@@ -44,7 +44,9 @@ const GripperModel& Panda() {
   return gripper;
 }
 
-TrainingData Data() { return testing::SyntheticData(6, 2, 40, 64); }
+TrainingData Data(int grasps_per_label = 40) {
+  return testing::SyntheticData(6, 2, grasps_per_label, 64);
+}
 
 TrainOptions Options(const std::string& output, int epochs) {
   TrainOptions o;
@@ -190,7 +192,8 @@ TEST(DistributedWorker, DISABLED_Rank) {
   if (const char* r = std::getenv("GF_TEST_REDUCTION")) options.distributed.reduction = r;
   if (const char* n = std::getenv("GF_TEST_EPOCH_SAMPLES")) options.epoch_samples = std::atoi(n);
   try {
-    Train(Data(), options, Panda());
+    const char* grasps = std::getenv("GF_TEST_GRASPS");
+    Train(Data(grasps ? std::atoi(grasps) : 40), options, Panda());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "worker error: %s\n", e.what());
     std::fflush(stderr);
@@ -335,7 +338,8 @@ TEST(Distributed, AKilledRankEndsTheOthersWithAnError) {
   EXPECT_NE(log.find("another rank has exited"), std::string::npos) << log;
 }
 
-// Ranks started with different options stop together with an error instead of training apart.
+// Ranks started with different options, or that read different data, stop together with an error
+// instead of training apart.
 TEST(Distributed, RanksWithOtherOptionsAreRefused) {
   const std::string out = TempDir("mismatch");
   RunGroup(2,
@@ -344,6 +348,15 @@ TEST(Distributed, RanksWithOtherOptionsAreRefused) {
            kWorkerError,
            {{"GF_TEST_LR", "0.01"}});
   EXPECT_NE(ReadFileToString(out + "_rank0.log").find("have other training options than rank 0"),
+            std::string::npos);
+  EXPECT_FALSE(FileExists(out + "/model.pt"));
+  // The same options, but rank 1 read other grasp files.
+  RunGroup(2,
+           {{"GF_TEST_OUTPUT", out}, {"GF_TEST_EPOCHS", "1"}},
+           out + "_data_rank",
+           kWorkerError,
+           {{"GF_TEST_GRASPS", "41"}});
+  EXPECT_NE(ReadFileToString(out + "_data_rank0.log").find("have other training data"),
             std::string::npos);
   EXPECT_FALSE(FileExists(out + "/model.pt"));
 }
