@@ -11,6 +11,13 @@
 // label that flips under a 0.1 mm shift is decided by the chaos of stick and slip at the pads, not
 // by the step size, so no default agrees with one reference run more often than the reference
 // agrees with itself.
+//
+// The well-posed reference is therefore a vote (--reference_votes 5): the fine setting at the grasp
+// moved by --jitter in a random direction and turned by --jitter_deg about a random axis through
+// the TCP, once per vote (datagen/label_votes.h, keyed by --reference_seed). A grasp is decided
+// when at least --decided of the votes agree; the vote fidelity is the agreement of the default's
+// single trial (and of its own --votes K majorities, at jitters keyed by --seed) with the
+// reference's majority on decided grasps.
 #include "core/cli.h"
 #include "core/manifest.h"
 #include "core/mesh_io.h"
@@ -22,6 +29,7 @@
 #include "datagen/datagen.h"
 #include "datagen/geometric_labels.h"
 #include "datagen/grasp_sim.h"
+#include "datagen/label_votes.h"
 #include "datasets/object_set.h"
 
 #include <sys/resource.h>
@@ -40,11 +48,29 @@ struct BenchOptions {
   int fidelity_trials = 1000;
   int threads = 2;
   uint64_t seed = 1;
-  double jitter = 1e-4;  // m
+  double jitter = 1e-4;     // m
+  double jitter_deg = 0.1;  // of the vote reference's trials
+  int reference_votes = 5;  // fine trials per grasp in the vote reference
+  int decided = 4;          // a grasp is decided when this many of them agree
+  uint64_t reference_seed = 1001;
+  std::vector<std::string> votes = {"3", "5"};  // the default's --votes K compared as well
+  // What-if: the measured setting at dt / divisor and this many iterations (0: the default's); the
+  // references stay those of the default setting.
+  int dt_divisor = 1;
+  int iterations = 0;
+  bool full_run = true;
   void Register(OptionRegistry* r) {
-    r->Add("jitter",
-           &jitter,
-           "pose shift (m) of the reproducibility check: the reference against itself");
+    r->Add(
+        "jitter", &jitter, "pose shift (m) of the reproducibility check and of every vote's trial");
+    r->Add("jitter_deg", &jitter_deg, "turn (deg, about a random axis through the TCP) of a vote");
+    r->Add(
+        "reference_votes", &reference_votes, "fine trials per grasp in the vote reference (odd)");
+    r->Add("decided", &decided, "a grasp is decided when at least this many reference votes agree");
+    r->Add("reference_seed", &reference_seed, "seed of the reference votes' jitters");
+    r->Add("votes", &votes, "the default's --votes K (odd) compared with the vote reference");
+    r->Add("dt_divisor", &dt_divisor, "what-if: measure the setting dt / this (references fixed)");
+    r->Add("iterations", &iterations, "what-if: and this many solver iterations (0: default)");
+    r->Add("full_run", &full_run, "also time a full 2-thread RunDatagen");
     r->Add("objects", &objects_dir, "object set folder (empty: generate the demo set)");
     r->Add(
         "fidelity_trials", &fidelity_trials, "grasps reaching physics compared with the reference");
@@ -52,6 +78,28 @@ struct BenchOptions {
     r->Add("seed", &seed, "candidate seed");
   }
 };
+
+// One --votes K of the default setting against the vote reference: agreement on decided grasps and
+// the cost of the labels (one thread).
+struct VoteTally {
+  VoteOptions options;
+  int64_t agree = 0;
+  int64_t trials = 0;
+  int64_t grasps = 0;
+  double seconds = 0.0;
+};
+
+// Percentage and its binomial standard error.
+std::string Share(int64_t part, int64_t whole) {
+  const double p = whole > 0 ? double(part) / whole : 0.0;
+  char text[64];
+  std::snprintf(text,
+                sizeof text,
+                "%.1f %% (+- %.1f)",
+                100 * p,
+                whole > 0 ? 100 * std::sqrt(p * (1 - p) / whole) : 0.0);
+  return text;
+}
 
 double Now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -77,11 +125,30 @@ int Run(const BenchOptions& options) {
   const ObjectManifest manifest = ReadManifest(objects + "/manifest.json");
   const GripperModel gripper = LoadGripper(ResolveGripperPath("franka_panda"));
   CandidateOptions candidate_options;  // the defaults: 2000 antipodal, 500 random, 50 far
-  GraspSimOptions fast;
-  GraspSimOptions reference = fast;
-  reference.time_step = fast.time_step / 4;
-  reference.solver_iterations = fast.solver_iterations * 4;
+  const GraspSimOptions defaults;
+  GraspSimOptions reference = defaults;
+  reference.time_step = defaults.time_step / 4;
+  reference.solver_iterations = defaults.solver_iterations * 4;
+  GraspSimOptions fast = defaults;
+  fast.time_step = defaults.time_step / options.dt_divisor;
+  if (options.iterations > 0) fast.solver_iterations = options.iterations;
   ConvexDecompositionOptions decomposition;
+  VoteOptions reference_votes;
+  reference_votes.votes = options.reference_votes;
+  reference_votes.jitter_m = options.jitter;
+  reference_votes.jitter_deg = options.jitter_deg;
+  reference_votes.Check();
+  std::vector<VoteTally> tallies;
+  for (const std::string& k : options.votes) {
+    VoteTally tally;
+    tally.options = reference_votes;
+    tally.options.votes = std::stoi(k);
+    tally.options.Check();
+    tallies.push_back(tally);
+  }
+  // Against the vote reference: decided grasps, and on them the default's and the fine setting's
+  // single (unmoved) trial in agreement with the reference's majority.
+  int64_t decided = 0, vote_agree_default = 0, vote_agree_fine = 0;
 
   int64_t prefiltered = 0, survivors = 0, trials = 0, agree = 0, compared = 0, positives = 0;
   int64_t reference_repeats = 0, default_repeats = 0;
@@ -124,12 +191,33 @@ int Run(const BenchOptions& options) {
         agree += reference_held == result.held;
         reference_repeats += ref.Run(T_obj_shifted).held == reference_held;
         default_repeats += sim.Run(T_obj_shifted).held == result.held;
+        const VotedTrial vote =
+            RunVotes(&ref, c.T_obj_grasp, reference_votes, options.reference_seed, record.id);
+        const bool is_decided =
+            std::max(vote.held_votes, vote.votes - vote.held_votes) >= options.decided;
+        decided += is_decided;
+        vote_agree_default += is_decided && result.held == vote.held();
+        vote_agree_fine += is_decided && reference_held == vote.held();
+        for (VoteTally& tally : tallies) {
+          t = Now();
+          const VotedTrial mine =
+              RunVotes(&sim, c.T_obj_grasp, tally.options, options.seed, record.id);
+          tally.seconds += Now() - t;
+          tally.trials += mine.votes;
+          ++tally.grasps;
+          tally.agree += is_decided && mine.held() == vote.held();
+        }
         ++compared;
         ++object_compared;
       }
     }
   }
   std::printf("objects: %zu from %s\n", manifest.objects.size(), objects.c_str());
+  std::printf("measured setting: dt %.6f s, %d solver iterations (reference: dt %.6f s, %d)\n",
+              fast.time_step,
+              fast.solver_iterations,
+              reference.time_step,
+              reference.solver_iterations);
   std::printf("convex decomposition: %.1f ms/object\n",
               1000 * decompose_seconds / manifest.objects.size());
   std::printf("prefilter: %lld candidates, %.0f candidates/s/core, %.1f %% reach physics\n",
@@ -152,7 +240,34 @@ int Run(const BenchOptions& options) {
       1000 * options.jitter,
       100.0 * reference_repeats / compared,
       100.0 * default_repeats / compared);
+  std::printf(
+      "vote reference: %d fine trials per grasp at %.2f mm / %.2f deg (seed %llu); decided (>= %d "
+      "agree): %lld of %lld, %.1f %% undecided\n",
+      options.reference_votes,
+      1000 * options.jitter,
+      options.jitter_deg,
+      static_cast<unsigned long long>(options.reference_seed),
+      options.decided,
+      static_cast<long long>(decided),
+      static_cast<long long>(compared),
+      100.0 * (compared - decided) / compared);
+  std::printf("vote fidelity on decided grasps: default single trial %s; fine single trial %s\n",
+              Share(vote_agree_default, decided).c_str(),
+              Share(vote_agree_fine, decided).c_str());
+  for (const VoteTally& tally : tallies) {
+    std::printf(
+        "vote fidelity on decided grasps: default --votes %d %s at %.0f trials/s/core, %.0f "
+        "labelled grasps/s/core\n",
+        tally.options.votes,
+        Share(tally.agree, decided).c_str(),
+        tally.trials / tally.seconds,
+        tally.grasps / tally.seconds);
+  }
 
+  if (!options.full_run) {
+    std::printf("peak RSS: %.0f MiB\n", PeakRssMiB());
+    return 0;
+  }
   DatagenOptions run;
   run.objects_dir = objects;
   run.output_dir = scratch + "/grasps";

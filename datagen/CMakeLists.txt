@@ -19,6 +19,7 @@ gf_add_library(
     grasp_labeler.cc
     grasp_sim.cc
     grasp_sim_trial.cc
+    label_votes.cc
     hull_cache.cc
   PUBLIC_LINK gf_core
   PRIVATE_LINK PkgConfig::GF_BULLET ${GF_HACD_LIBRARY} CGAL::CGAL spdlog::spdlog)

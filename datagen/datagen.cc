@@ -61,8 +61,13 @@ GraspSet LabelChunk(ObjectLabeler* labeler,
 }
 
 // The labels by reason, after the batch line.
-void LogDatagenCounts(const DatagenSummary& summary) {
+void LogDatagenCounts(const DatagenSummary& summary, int votes) {
   if (summary.candidates == 0) return;
+  if (votes > 1) {
+    spdlog::info("  {} votes per simulated grasp: {} Bullet trials, labels by majority",
+                 votes,
+                 summary.simulated * votes);
+  }
   spdlog::info(
       "  {} candidates, {} simulated, {} positive ({:.1f} % of all, {:.1f} % of simulated)",
       summary.candidates,
@@ -91,25 +96,44 @@ void DatagenOptions::Check() const {
   candidates.Check();
   sim.Check();
   decomposition.Check();
+  votes.Check();
 }
 
-void DatagenOptions::Register(OptionRegistry* r) {
-  r->Add("objects", &objects_dir, "object set folder (manifest.json from gf-datasets)");
-  r->Add("output", &output_dir, "folder of the grasp files <id>.h5");
-  r->Add("gripper", &gripper, "gripper config: a name in configs/grippers/ or a .json path");
-  r->Add("seed", &seed, "seed of the candidates: (seed, object id, index) keys every draw");
+namespace {
+
+// Every option but the vote options, which ToJson leaves out for single-trial runs.
+void RegisterAllButVotes(DatagenOptions* o, OptionRegistry* r) {
+  r->Add("objects", &o->objects_dir, "object set folder (manifest.json from gf-datasets)");
+  r->Add("output", &o->output_dir, "folder of the grasp files <id>.h5");
+  r->Add("gripper", &o->gripper, "gripper config: a name in configs/grippers/ or a .json path");
+  r->Add("seed", &o->seed, "seed of the candidates: (seed, object id, index) keys every draw");
   r->Add("shard",
-         &shard,
+         &o->shard,
          "K/N: this process labels objects K, K+N, ... (default: Slurm array variables)");
-  r->Add("object_ids", &object_ids, "comma-separated object ids (empty: all)");
-  r->Add("split", &split, "only train or test objects (empty: both)");
-  r->Add("threads", &threads, "worker threads (0: all cores)");
-  r->Add("chunk_size", &chunk_size, "candidates per checkpoint chunk");
-  r->Add("max_object_extent", &max_object_extent, "objects larger than this are skipped, m");
-  r->Add("progress", &progress, "show a progress bar");
-  candidates.Register(r);
-  sim.Register(r);
-  decomposition.Register(r);
+  r->Add("object_ids", &o->object_ids, "comma-separated object ids (empty: all)");
+  r->Add("split", &o->split, "only train or test objects (empty: both)");
+  r->Add("threads", &o->threads, "worker threads (0: all cores)");
+  r->Add("chunk_size", &o->chunk_size, "candidates per checkpoint chunk");
+  r->Add("max_object_extent", &o->max_object_extent, "objects larger than this are skipped, m");
+  r->Add("progress", &o->progress, "show a progress bar");
+  o->candidates.Register(r);
+  o->sim.Register(r);
+  o->decomposition.Register(r);
+}
+
+}  // namespace
+
+void DatagenOptions::Register(OptionRegistry* r) {
+  RegisterAllButVotes(this, r);
+  votes.Register(r);
+}
+
+std::string DatagenOptions::ToJson() const {
+  DatagenOptions copy = *this;
+  OptionRegistry registry;
+  RegisterAllButVotes(&copy, &registry);
+  if (votes.votes != 1) copy.votes.Register(&registry);
+  return registry.ToJsonString();
 }
 
 DatagenSummary RunDatagen(const DatagenOptions& options) {
@@ -122,7 +146,7 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
   spec.split = options.split;
   spec.shard = ShardSpec::Parse(options.shard);
   spec.output_dir = options.output_dir;
-  spec.options_json = OptionsToJson(options);
+  spec.options_json = options.ToJson();
   const ObjectBatch batch(spec);
   // The copy inside every grasp file leaves out where and how the run was executed (folders, shard,
   // threads), so the same labels give the same bytes wherever and however they were computed.
@@ -130,7 +154,7 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
   portable.objects_dir = portable.output_dir = portable.shard = "";
   portable.threads = 0;
   portable.progress = true;
-  const std::string options_json = OptionsToJson(portable);
+  const std::string options_json = portable.ToJson();
 
   DatagenSummary summary;
   const int threads = ResolveThreadCount(options.threads);
@@ -151,6 +175,8 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
     labeler_options.max_object_extent = options.max_object_extent;
     labeler_options.hull_cache_dir = options.output_dir + "/.cache";
     labeler_options.threads = threads;
+    labeler_options.votes = options.votes;
+    labeler_options.vote_seed = options.seed;
     ObjectLabeler labeler(record, options.objects_dir, gripper, labeler_options);
     const CandidateSampler sampler(
         labeler.query(), gripper, options.candidates, options.seed, record.id);
@@ -180,7 +206,7 @@ DatagenSummary RunDatagen(const DatagenOptions& options) {
   };
   summary.objects = batch.Run(label_object, &progress);
   summary.seconds = batch.Seconds();
-  batch.LogSummary(summary.objects, [&] { LogDatagenCounts(summary); });
+  batch.LogSummary(summary.objects, [&] { LogDatagenCounts(summary, options.votes.votes); });
   return summary;
 }
 

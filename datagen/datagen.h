@@ -17,6 +17,7 @@
 #include "datagen/candidates.h"
 #include "datagen/convex_decomposition.h"
 #include "datagen/grasp_sim.h"
+#include "datagen/label_votes.h"
 
 #include <array>
 #include <cstdint>
@@ -40,8 +41,13 @@ struct DatagenOptions {
   CandidateOptions candidates;
   GraspSimOptions sim;
   ConvexDecompositionOptions decomposition;
+  // --votes K: K jittered trials per simulated grasp, labelled by majority (keyed by `seed`).
+  VoteOptions votes;
   void Check() const;
   void Register(OptionRegistry* registry);
+  // The options as JSON, as stored in the grasp files and datagen_options.json. With votes = 1 the
+  // vote options are left out, so single-trial runs give the bytes they gave before --votes.
+  std::string ToJson() const;
 };
 
 struct DatagenSummary {

@@ -23,6 +23,7 @@ ObjectLabeler::ObjectLabeler(const ObjectRecord& record,
                              const GripperModel& gripper,
                              const ObjectLabelerOptions& options)
     : record_(record), gripper_(gripper), options_(options) {
+  options.votes.Check();
   const std::string mesh_path = objects_dir + "/" + record.mesh;
   const TriangleMesh mesh = ReadObjectPly(mesh_path);
   if (!ComputeTopology(mesh).IsWatertight()) {
@@ -56,6 +57,12 @@ GraspSet ObjectLabeler::Header() const {
 
 GraspSet ObjectLabeler::Label(const std::vector<Eigen::Matrix4d>& T_obj_grasp,
                               ProgressBar* progress) {
+  return Label(T_obj_grasp, progress, nullptr);
+}
+
+GraspSet ObjectLabeler::Label(const std::vector<Eigen::Matrix4d>& T_obj_grasp,
+                              ProgressBar* progress,
+                              std::vector<double>* hold_fraction) {
   const size_t n = T_obj_grasp.size();
   GraspSet out = Header();
   out.T_obj_grasp = T_obj_grasp;
@@ -67,6 +74,7 @@ GraspSet ObjectLabeler::Label(const std::vector<Eigen::Matrix4d>& T_obj_grasp,
   out.reason.assign(n, 0);
   out.final_width.assign(n, 0.0);
   out.contact_count.assign(n, 0);
+  if (hold_fraction != nullptr) hold_fraction->assign(n, 0.0);
   ParallelFor(n, threads(), [&](size_t k, int thread) {
     Worker& worker = workers_[thread];
     const auto t0 = std::chrono::steady_clock::now();
@@ -84,8 +92,11 @@ GraspSet ObjectLabeler::Label(const std::vector<Eigen::Matrix4d>& T_obj_grasp,
         worker.sim = std::make_unique<GraspSimulator>(gripper_, options_.sim);
         worker.sim->SetObject(hulls_, query_->properties(), record_.mass, record_.friction);
       }
-      const GraspTrialResult result = worker.sim->Run(T_obj_grasp[k]);
-      out.object_in_gripper[k] = result.held ? 1 : 0;
+      const VotedTrial voted = RunVotes(
+          worker.sim.get(), T_obj_grasp[k], options_.votes, options_.vote_seed, record_.id);
+      const GraspTrialResult& result = voted.result;
+      if (hold_fraction != nullptr) (*hold_fraction)[k] = voted.hold_fraction();
+      out.object_in_gripper[k] = voted.held() ? 1 : 0;
       out.reason[k] = result.reason;
       out.closing_linear[k] = result.closing_linear;
       out.closing_angular[k] = result.closing_angular;

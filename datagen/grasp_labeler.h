@@ -12,6 +12,7 @@
 #include "core/mesh_query.h"
 #include "datagen/convex_decomposition.h"
 #include "datagen/grasp_sim.h"
+#include "datagen/label_votes.h"
 
 #include <Eigen/Core>
 
@@ -29,6 +30,9 @@ struct ObjectLabelerOptions {
   double max_object_extent = 0.6;  // m; larger objects are refused
   std::string hull_cache_dir;      // convex hulls cached here as <id>.hulls ("" : not cached)
   int threads = 0;                 // 0: all cores
+  // Trials per simulated grasp and their jitter (datagen/label_votes.h); 1: one trial, no jitter.
+  VoteOptions votes;
+  uint64_t vote_seed = 0;  // keys the jitters with the object id, the grasp's pose and the vote
 };
 
 class ObjectLabeler {
@@ -55,6 +59,12 @@ class ObjectLabeler {
   // candidate_index are left for the caller). The result for a pose never depends on the other
   // poses or on the thread count. Advances `progress` (may be null) once per pose.
   GraspSet Label(const std::vector<Eigen::Matrix4d>& T_obj_grasp, ProgressBar* progress);
+  // The same, and the share of the votes that held per pose in `hold_fraction` (may be null): k /
+  // votes for a simulated pose, 0 for one rejected by its geometric label. The label is the
+  // majority; the other fields come from the first trial that agrees with it (RunVotes).
+  GraspSet Label(const std::vector<Eigen::Matrix4d>& T_obj_grasp,
+                 ProgressBar* progress,
+                 std::vector<double>* hold_fraction);
 
   // Thread-seconds spent so far on geometric labels and on Bullet trials.
   double prefilter_seconds() const;

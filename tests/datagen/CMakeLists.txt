@@ -6,4 +6,5 @@ gf_add_test(
     datagen_test.cc
     geometric_labels_test.cc
     grasp_sim_test.cc
+    label_votes_test.cc
   LINK gf_datagen gf_datasets)
