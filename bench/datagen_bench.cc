@@ -87,6 +87,8 @@ struct VoteTally {
   int64_t trials = 0;
   int64_t grasps = 0;
   double seconds = 0.0;
+  int64_t repeats =
+      0;  // a second, independent draw of the K jitters (seed + 1) gives the same label
 };
 
 // Percentage and its binomial standard error.
@@ -149,6 +151,9 @@ int Run(const BenchOptions& options) {
   // Against the vote reference: decided grasps, and on them the default's and the fine setting's
   // single (unmoved) trial in agreement with the reference's majority.
   int64_t decided = 0, vote_agree_default = 0, vote_agree_fine = 0;
+  // On decided grasps: how the default's single trial disagrees (held where the reference lost,
+  // lost where it held), i.e. whether the gap is noise or a bias of the coarser step.
+  int64_t default_only_held = 0, reference_only_held = 0;
 
   int64_t prefiltered = 0, survivors = 0, trials = 0, agree = 0, compared = 0, positives = 0;
   int64_t reference_repeats = 0, default_repeats = 0;
@@ -198,6 +203,8 @@ int Run(const BenchOptions& options) {
         decided += is_decided;
         vote_agree_default += is_decided && result.held == vote.held();
         vote_agree_fine += is_decided && reference_held == vote.held();
+        default_only_held += is_decided && result.held && !vote.held();
+        reference_only_held += is_decided && !result.held && vote.held();
         for (VoteTally& tally : tallies) {
           t = Now();
           const VotedTrial mine =
@@ -206,6 +213,9 @@ int Run(const BenchOptions& options) {
           tally.trials += mine.votes;
           ++tally.grasps;
           tally.agree += is_decided && mine.held() == vote.held();
+          tally.repeats +=
+              RunVotes(&sim, c.T_obj_grasp, tally.options, options.seed + 1, record.id).held() ==
+              mine.held();
         }
         ++compared;
         ++object_compared;
@@ -254,14 +264,20 @@ int Run(const BenchOptions& options) {
   std::printf("vote fidelity on decided grasps: default single trial %s; fine single trial %s\n",
               Share(vote_agree_default, decided).c_str(),
               Share(vote_agree_fine, decided).c_str());
+  std::printf(
+      "  disagreements of the default single trial: held where the reference lost %.1f %%, lost "
+      "where it held %.1f %% (of decided grasps)\n",
+      100.0 * default_only_held / decided,
+      100.0 * reference_only_held / decided);
   for (const VoteTally& tally : tallies) {
     std::printf(
         "vote fidelity on decided grasps: default --votes %d %s at %.0f trials/s/core, %.0f "
-        "labelled grasps/s/core\n",
+        "labelled grasps/s/core; two independent draws of its jitters agree on %.1f %%\n",
         tally.options.votes,
         Share(tally.agree, decided).c_str(),
         tally.trials / tally.seconds,
-        tally.grasps / tally.seconds);
+        tally.grasps / tally.seconds,
+        100.0 * tally.repeats / tally.grasps);
   }
 
   if (!options.full_run) {
