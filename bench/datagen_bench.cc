@@ -77,6 +77,18 @@ struct BenchOptions {
     r->Add("threads", &threads, "threads of the full-run part");
     r->Add("seed", &seed, "candidate seed");
   }
+  void Check() const {
+    CheckOption(fidelity_trials >= 1, "fidelity_trials", "a positive count");
+    CheckOption(jitter >= 0 && jitter_deg >= 0, "jitter", "a distance and an angle >= 0");
+    CheckOption(
+        reference_votes >= 1 && reference_votes % 2 == 1, "reference_votes", "an odd count");
+    // More than half: a decided grasp's majority is then unambiguous.
+    CheckOption(2 * decided > reference_votes && decided <= reference_votes,
+                "decided",
+                "a count above half of reference_votes and at most all of them");
+    CheckOption(dt_divisor >= 1, "dt_divisor", "a positive divisor");
+    CheckOption(iterations >= 0, "iterations", "0 (the default's) or a positive count");
+  }
 };
 
 // One --votes K of the default setting against the vote reference: agreement on decided grasps and
@@ -114,6 +126,7 @@ double PeakRssMiB() {
 }
 
 int Run(const BenchOptions& options) {
+  options.Check();
   std::string objects = options.objects_dir;
   const std::string scratch = std::filesystem::temp_directory_path() / "gf-bench-datagen";
   if (objects.empty()) {
