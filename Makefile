@@ -293,7 +293,7 @@ faults: build
 # byte-identical to one process's (scripts/slurm/local-cluster.sh). Needs root and slurm-wlm, munge.
 # SLURM_TEST_FLAGS=--with-train adds a 2-process gf-train job (train.sbatch); --keep keeps the folder.
 SLURM_TEST_FLAGS ?=
-# A million labelled candidates (400 objects x 2,500) with time, rate, peak memory and file sizes, and a
+# A million labelled candidates (410 objects generated, x 2,500) with time, rate, peak memory and file sizes, and a
 # run killed with -9 halfway that must end byte-identical (scripts/million.sh; README, "make million").
 MILLION_FLAGS ?=
 million: build

@@ -41,6 +41,9 @@ ObjectLabelerOptions ParentLabelerOptions(const GraspSet& parent, const std::str
   labeler.sim = datagen.sim;
   labeler.decomposition = datagen.decomposition;
   labeler.max_object_extent = datagen.max_object_extent;
+  // A parent labelled by votes (gf-datagen --votes K): its perturbations are voted on alike.
+  labeler.votes = datagen.votes;
+  labeler.vote_seed = datagen.seed;
   return labeler;
 }
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # make million: a million labelled grasp candidates on this machine, and a kill -9 in the middle.
 #
-# 1. gf-datasets generate: --per_category objects of each of the 10 categories (40: 400 objects).
+# 1. gf-datasets generate: --per_category objects of each of the 10 categories (41: 410, of which a
+#    few may fail the watertightness check; the rest go on).
 # 2. gf-datagen over them (antipodal + random + far candidates per object: 2,500 by default, so
 #    1,000,000 in all), timed, its peak resident memory read from /proc (VmHWM), the files' sizes.
 # 3. Unless --no_restart: the same gf-datagen into a second folder, killed with SIGKILL after half of
@@ -11,7 +12,7 @@ set -euo pipefail
 
 usage() {
   cat <<'EOF'
-usage: scripts/million.sh [--bin build/bin] [--runs runs/million] [--per_category 40]
+usage: scripts/million.sh [--bin build/bin] [--runs runs/million] [--per_category 41]
                           [--antipodal 2000] [--random 450] [--far 50] [--threads 0] [--no_restart]
 Labels (per_category x 10) objects x (antipodal + random + far) candidates with gf-datagen, reports
 time, rate, peak memory and file sizes, then checks that a run killed with -9 halfway and restarted
@@ -19,7 +20,7 @@ ends byte-identical (skip with --no_restart). Existing output folders are remove
 EOF
 }
 
-BIN=build/bin RUNS=runs/million PER_CATEGORY=40 ANTIPODAL=2000 RANDOM_N=450 FAR=50 THREADS=0
+BIN=build/bin RUNS=runs/million PER_CATEGORY=41 ANTIPODAL=2000 RANDOM_N=450 FAR=50 THREADS=0
 RESTART=1
 while [[ $# -gt 0 ]]; do
   case $1 in
@@ -68,11 +69,14 @@ run_measured() {
 }
 
 say "generating $((PER_CATEGORY * 10)) objects"
+# gf-datasets exits 1 when an object fails (and lists it) but writes the others: go on with those.
 run_measured "$RUNS/generate.log" "$BIN/gf-datasets" generate --output "$RUNS/objects" \
-  --per_category "$PER_CATEGORY" --seed 0 || { cat "$RUNS/generate.log" >&2; exit 1; }
+  --per_category "$PER_CATEGORY" --seed 0 || true
+[[ -f $RUNS/objects/manifest.json ]] || { cat "$RUNS/generate.log" >&2; exit 1; }
 GEN_S=$SECONDS_TAKEN
 OBJECTS=$(ls "$RUNS/objects/meshes" | wc -l)
-say "generated $OBJECTS objects in ${GEN_S%.*} s"
+GEN_FAILED=$(grep -c "failed: " "$RUNS/generate.log" || true)
+say "generated $OBJECTS objects in ${GEN_S%.*} s ($GEN_FAILED failed: see $RUNS/generate.log)"
 
 say "labelling $OBJECTS x $((ANTIPODAL + RANDOM_N + FAR)) candidates"
 run_measured "$RUNS/datagen.log" "$BIN/gf-datagen" "${DATAGEN[@]}" --output "$RUNS/grasps" ||
@@ -111,7 +115,7 @@ fi
 
 {
   echo "# make million ($(date -u +%Y-%m-%d), $(nproc) cores, load average before: $LOAD_BEFORE)"
-  echo "- objects: $OBJECTS ($PER_CATEGORY per category), generated in ${GEN_S%.*} s"
+  echo "- objects: $OBJECTS ($PER_CATEGORY per category, $GEN_FAILED failed to generate), in ${GEN_S%.*} s"
   echo "- candidates per object: $ANTIPODAL antipodal + $RANDOM_N random + $FAR far"
   echo "- gf-datagen: ${DATAGEN_S%.*} s, peak RSS $((DATAGEN_PEAK_KB / 1024)) MB"
   echo "- $SUMMARY_LINE"

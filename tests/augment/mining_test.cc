@@ -16,28 +16,32 @@ namespace gf {
 namespace {
 namespace fs = std::filesystem;
 
-// A box and a cylinder with labelled grasps, made once per test process.
+// A box and a cylinder with labelled grasps (by `votes` trials each), made once per test process.
+std::string MakeLabelled(int votes) {
+  const std::string d = ::testing::TempDir() + "/mining_test_" + std::to_string(getpid()) +
+                        "_votes" + std::to_string(votes);
+  fs::remove_all(d);
+  GenerateObjectsOptions objects;
+  objects.output_dir = d + "/objects";
+  objects.categories = {"box", "cylinder"};
+  objects.objects_per_category = 1;
+  objects.seed = 5;
+  RunGenerateObjects(objects);
+  DatagenOptions datagen;
+  datagen.objects_dir = d + "/objects";
+  datagen.output_dir = d + "/grasps";
+  datagen.seed = 2;
+  datagen.candidates.antipodal_per_object = 120;
+  datagen.candidates.random_per_object = 20;
+  datagen.candidates.far_per_object = 2;
+  datagen.progress = false;
+  datagen.votes.votes = votes;
+  RunDatagen(datagen);
+  return d;
+}
+
 const std::string& Labelled() {
-  static const std::string dir = [] {
-    const std::string d = ::testing::TempDir() + "/mining_test_" + std::to_string(getpid());
-    fs::remove_all(d);
-    GenerateObjectsOptions objects;
-    objects.output_dir = d + "/objects";
-    objects.categories = {"box", "cylinder"};
-    objects.objects_per_category = 1;
-    objects.seed = 5;
-    RunGenerateObjects(objects);
-    DatagenOptions datagen;
-    datagen.objects_dir = d + "/objects";
-    datagen.output_dir = d + "/grasps";
-    datagen.seed = 2;
-    datagen.candidates.antipodal_per_object = 120;
-    datagen.candidates.random_per_object = 20;
-    datagen.candidates.far_per_object = 2;
-    datagen.progress = false;
-    RunDatagen(datagen);
-    return d;
-  }();
+  static const std::string dir = MakeLabelled(1);
   return dir;
 }
 
@@ -126,6 +130,34 @@ TEST(RunMining, MinedPositivesResimulatePositive) {
     checked += static_cast<int>(again.size());
   }
   EXPECT_GT(checked, 5);
+}
+
+// Parents labelled by 3 votes (gf-datagen --votes 3): their perturbations are labelled by the same
+// 3 votes, so a labeler with the parents' options gives every mined grasp its stored label.
+TEST(RunMining, VotesOfTheParentsLabelTheMinedGrasps) {
+  const std::string voted = MakeLabelled(3);
+  MiningOptions options = SmallMining("unused");
+  options.objects_dir = voted + "/objects";
+  options.grasps_dir = voted + "/grasps";
+  options.output_dir = voted + "/mined";
+  RunMining(options);
+  const ObjectManifest manifest = ReadManifest(options.objects_dir + "/manifest.json");
+  const GripperModel panda = LoadGripper(ResolveGripperPath("franka_panda"));
+  ObjectLabelerOptions parents;
+  parents.votes.votes = 3;
+  parents.vote_seed = 2;  // the datagen seed
+  int simulated = 0;
+  for (const std::string& id : kIds) {
+    const GraspSet mined = ReadGraspFile(options.output_dir + "/" + id + ".h5");
+    ObjectLabeler labeler(*manifest.Find(id), options.objects_dir, panda, parents);
+    const GraspSet again = labeler.Label(mined.T_obj_grasp, nullptr);
+    ASSERT_EQ(again.size(), mined.size());
+    for (size_t i = 0; i < mined.size(); ++i) {
+      EXPECT_EQ(again.object_in_gripper[i], mined.object_in_gripper[i]) << id << " " << i;
+      simulated += again.reason[i] != static_cast<uint8_t>(GraspReason::kCollision);
+    }
+  }
+  EXPECT_GT(simulated, 20);
 }
 
 TEST(RunMining, SameSeedSameBytesForAnyThreadCountAndRerunKeepsFiles) {
