@@ -12,7 +12,7 @@ BIN := $(BUILD)/bin
 all: build
 
 help:
-	@echo "make test | make demo | make build | make sanitize | make fuzz | make faults | make clean   (BUILD=$(BUILD) RUNS=$(RUNS) JOBS=$(JOBS))"
+	@echo "make test | make demo | make build | make sanitize | make fuzz | make faults | make test-slurm | make million | make clean   (BUILD=$(BUILD) RUNS=$(RUNS) JOBS=$(JOBS))"
 
 deps:
 	bash scripts/install-deps.sh
