@@ -329,6 +329,9 @@ int RunGroupBench(const BenchOptions& bench, const GripperModel& gripper) {
                 single.batch_size,
                 single.micro_batch);
     std::printf("1 process x %d threads:            %.0f samples/s\n", bench.group, one);
+    single.threads = 1;
+    std::printf("1 process x 1 thread:             %.0f samples/s\n",
+                TrainingRate(single, gripper));
     for (const std::string reduction : {"ordered", "sum"}) {
       const double rate = MeasureGroup(size, reduction, bench);
       std::printf("%d processes x 1 thread (%-7s): %.0f samples/s = %.2f x\n",

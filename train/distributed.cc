@@ -237,16 +237,20 @@ void TrainingGroup::KeepPassGradients(torch::nn::Module& module) {
   impl_->kept.push_back(torch::cat(flat));
 }
 
-void TrainingGroup::SumGradients(torch::nn::Module& module, int passes) {
+void TrainingGroup::SumGradients(torch::nn::Module& module) {
   if (!impl_) return;
   if (ordered_) {
-    GatherOrderedGradients(module, passes);
+    ChainOrderedGradients(module);
   } else {
     AllReduceGradients(module);
   }
 }
 
-void TrainingGroup::GatherOrderedGradients(torch::nn::Module& module, int passes) {
+std::pair<int, int> TrainingGroup::PassRange(int passes) const {
+  return {passes * rank_ / size_, passes * (rank_ + 1) / size_};
+}
+
+void TrainingGroup::ChainOrderedGradients(torch::nn::Module& module) {
   torch::NoGradGuard no_grad;
   std::vector<torch::Tensor> params = module.parameters();
   int64_t total = 0;
@@ -255,38 +259,51 @@ void TrainingGroup::GatherOrderedGradients(torch::nn::Module& module, int passes
   std::vector<double> defined = impl_->defined;
   defined.resize(params.size(), 0.0);
   SumDoubles(&defined);
-  // Every rank sends the same number of slots (its passes, zero-padded) and receives all.
-  const int slots = (passes + size_ - 1) / size_;
-  torch::Tensor mine = torch::zeros({std::max(slots, 1), total});
-  for (size_t s = 0; s < impl_->kept.size() && static_cast<int>(s) < slots; ++s)
-    mine[static_cast<int64_t>(s)].copy_(impl_->kept[s]);
-  impl_->kept.clear();
-  std::vector<torch::Tensor> input{mine};
-  std::vector<std::vector<torch::Tensor>> output(1);
-  for (int r = 0; r < size_; ++r) output[0].push_back(torch::empty_like(mine));
-  impl_->Run("the gradient gather", [&] { return impl_->group->allgather(output, input); });
-  // Pass k ran on rank k mod size, in its slot k / size; added in pass order, as autograd adds
-  // the passes of one process into the gradients.
+  // The running sum goes from rank to rank; each adds its block of passes in order, so the sum is
+  // ((g0 + g1) + g2) + ..., the additions autograd makes in one process. Rank 0 starts from its
+  // first pass (a rank with no passes relays the sum as it came).
   torch::Tensor sum;
-  for (int k = 0; k < passes; ++k) {
-    const torch::Tensor pass = output[0][static_cast<size_t>(k % size_)][k / size_];
-    if (k == 0) {
-      sum = pass.clone();
+  size_t first = 0;
+  if (rank_ == 0) {
+    if (impl_->kept.empty()) {
+      sum = torch::zeros({total});
     } else {
-      sum.add_(pass);
+      sum = impl_->kept[0];
+      first = 1;
     }
+  } else {
+    sum = torch::empty({total});
+    std::vector<torch::Tensor> in{sum};
+    impl_->Run("receiving the gradient sum from rank " + std::to_string(rank_ - 1),
+               [&] { return impl_->group->recv(in, rank_ - 1, 0); });
   }
+  for (size_t k = first; k < impl_->kept.size(); ++k) sum.add_(impl_->kept[k]);
+  impl_->kept.clear();
+  std::vector<torch::Tensor> out{sum};
+  if (rank_ + 1 < size_) {
+    impl_->Run("sending the gradient sum to rank " + std::to_string(rank_ + 1),
+               [&] { return impl_->group->send(out, rank_ + 1, 0); });
+  }
+  // The last rank holds the step's sum: every rank takes it.
+  BroadcastFrom(size_ - 1, &out);
   int64_t offset = 0;
   for (size_t i = 0; i < params.size(); ++i) {
     const int64_t n = params[i].numel();
     torch::Tensor& grad = params[i].mutable_grad();
-    if (defined[i] > 0 && sum.defined()) {
-      grad = sum.narrow(0, offset, n).view_as(params[i]).clone();
+    if (defined[i] > 0) {
+      grad = out[0].narrow(0, offset, n).view_as(params[i]).clone();
     } else {
       grad = torch::Tensor();
     }
     offset += n;
   }
+}
+
+void TrainingGroup::BroadcastFrom(int root, std::vector<torch::Tensor>* tensors) {
+  c10d::BroadcastOptions options;
+  options.rootRank = root;
+  impl_->Run("the broadcast of the gradient sum",
+             [&] { return impl_->group->broadcast(*tensors, options); });
 }
 
 void TrainingGroup::AllReduceGradients(torch::nn::Module& module) {

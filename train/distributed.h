@@ -1,15 +1,17 @@
 // Training in several processes: a group of ranks over libtorch's c10d with Gloo (TCP, CPU).
 //
 // Every rank holds the whole model and optimizer and builds the same epoch plan (keyed by the
-// seed); the micro-batches of each batch are dealt to the ranks round-robin, and every rank takes
+// seed); the micro-batches of each batch are dealt to the ranks in contiguous blocks (rank 0 the
+// first), and every rank takes
 // the same Adam step with the batch's gradient. A sample's input is keyed by (seed, epoch, sample)
 // and batch-norm statistics are per micro-batch, so each pass's gradient is the one a single
 // process computes. How they are added up (DistributedOptions::reduction):
-// - "ordered" (default): every rank gathers every pass's gradient and adds them in pass order, the
-//   additions one process makes: the weights are bit for bit those of one process, for any number
-//   of ranks. It moves (passes per rank) × the gradient per rank and step.
-// - "sum": each rank's passes are added locally and the ranks' sums all-reduced in buckets (one
-//   gradient's worth per step). The sum is the same up to the order of float additions, which
+// - "ordered" (default): the running sum goes from rank 0 to rank N−1, each adding its block of
+//   passes in order — the additions one process makes — and the last rank broadcasts it: the
+//   weights are bit for bit those of one process, for any number of ranks. One gradient is sent
+//   and one broadcast per rank and step, but the N hops run one after the other.
+// - "sum": each rank's passes are added locally and the ranks' sums all-reduced in buckets (no
+//   chain: for many ranks). The sum is the same up to the order of float additions, which
 //   Adam's first steps amplify (a gradient that is zero but for rounding, e.g. of a bias that
 //   batch-norm cancels, is normalised to a full step): the weights drift apart within a few steps.
 //
@@ -27,8 +29,12 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
+namespace at {
+class Tensor;
+}  // namespace at
 namespace torch {
 namespace nn {
 class Module;
@@ -73,13 +79,14 @@ class TrainingGroup {
   int size() const { return size_; }
   bool is_root() const { return rank_ == 0; }
 
+  // The passes [first, second) of a step's `passes` that this rank runs.
+  std::pair<int, int> PassRange(int passes) const;
   // Call after each of this rank's backward passes of a step ("ordered": moves the pass's
   // gradients aside and clears them; otherwise nothing).
   void KeepPassGradients(torch::nn::Module& module);
-  // Sets the gradients to the step's sum over the group's `passes` passes (pass k ran on rank
-  // k mod size). A parameter that no pass has a gradient for keeps none (the optimizer then skips
-  // it, as in one process).
-  void SumGradients(torch::nn::Module& module, int passes);
+  // Sets the gradients to the step's sum over every rank's passes (PassRange). A parameter that no
+  // pass has a gradient for keeps none (the optimizer then skips it, as in one process).
+  void SumGradients(torch::nn::Module& module);
   // Sets every rank's parameters and buffers to rank 0's.
   void BroadcastModule(torch::nn::Module& module);
   // Element-wise sums over the group.
@@ -93,7 +100,8 @@ class TrainingGroup {
  private:
   struct Impl;
   void AllReduceGradients(torch::nn::Module& module);
-  void GatherOrderedGradients(torch::nn::Module& module, int passes);
+  void ChainOrderedGradients(torch::nn::Module& module);
+  void BroadcastFrom(int root, std::vector<at::Tensor>* tensors);
 
   std::shared_ptr<Impl> impl_;  // null for one process
   int rank_ = 0;

@@ -422,23 +422,22 @@ void TrainOnPlan(const RunSettings& run,
       options.progress);
   EpochSums sums;
   const size_t total = plan.size();
-  // In a group, micro-batch k of every batch is this rank's when k mod size is its rank.
-  const size_t ranks = static_cast<size_t>(run.group.size());
-  const size_t rank = static_cast<size_t>(run.group.rank());
   for (size_t begin = 0; begin < total; begin += options.batch_size) {
     const size_t batch_count = std::min<size_t>(options.batch_size, total - begin);
     if (batch_count < 2) break;  // batch-norm needs two samples
     optimizer.zero_grad();
     const std::vector<size_t> cuts = MicroBatchCuts(batch_count, options.micro_batch);
+    // In a group, this rank runs a contiguous block of the step's micro-batches.
+    const auto [mine_begin, mine_end] = run.group.PassRange(static_cast<int>(cuts.size()) - 1);
     for (size_t k = 0; k + 1 < cuts.size(); ++k) {
       const size_t count = cuts[k + 1] - cuts[k];
-      if (k % ranks == rank) {
+      if (static_cast<int>(k) >= mine_begin && static_cast<int>(k) < mine_end) {
         TrainMicroBatch(run, net, plan, epoch, begin + cuts[k], count, batch_count, &sums);
         run.group.KeepPassGradients(*net);
       }
       bar.Advance(count);
     }
-    run.group.SumGradients(*net, static_cast<int>(cuts.size()) - 1);
+    run.group.SumGradients(*net);
     optimizer.step();
   }
   bar.Finish();
