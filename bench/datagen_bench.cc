@@ -19,6 +19,7 @@
 // single trial (and of its own --votes K majorities, at jitters keyed by --seed) with the
 // reference's majority on decided grasps.
 #include "core/cli.h"
+#include "core/errors.h"
 #include "core/manifest.h"
 #include "core/mesh_io.h"
 #include "core/mesh_query.h"
@@ -38,7 +39,10 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <map>
 #include <memory>
+#include <sstream>
 
 namespace gf {
 namespace {
@@ -58,8 +62,19 @@ struct BenchOptions {
   // references stay those of the default setting.
   int dt_divisor = 1;
   int iterations = 0;
+  // The measured setting before dt_divisor and iterations apply (--sim_*; the references are
+  // always built from GraspSimOptions' defaults).
+  GraspSimOptions measured;
+  // The reference's trials of the compared grasps, read from this file when it exists and was made
+  // with the same reference settings, else computed and written to it: what-if runs then cost only
+  // the measured setting's trials.
+  std::string reference_cache;
   bool full_run = true;
   void Register(OptionRegistry* r) {
+    measured.Register(r);
+    r->Add("reference_cache",
+           &reference_cache,
+           "CSV of the reference's trials: read when it matches, else written (empty: none)");
     r->Add(
         "jitter", &jitter, "pose shift (m) of the reproducibility check and of every vote's trial");
     r->Add("jitter_deg", &jitter_deg, "turn (deg, about a random axis through the TCP) of a vote");
@@ -87,6 +102,7 @@ struct BenchOptions {
                 "decided",
                 "a count above half of reference_votes and at most all of them");
     CheckOption(dt_divisor >= 1, "dt_divisor", "a positive divisor");
+    measured.Check();
     CheckOption(iterations >= 0, "iterations", "0 (the default's) or a positive count");
   }
 };
@@ -125,6 +141,80 @@ double PeakRssMiB() {
   return usage.ru_maxrss / 1024.0;
 }
 
+// The reference's trials of one compared grasp: one fine trial at the grasp, one at the grasp
+// shifted by --jitter, and the held count of the fine votes.
+struct ReferenceTrials {
+  bool held = false;
+  bool shifted_held = false;
+  int held_votes = 0;
+};
+
+// What makes two caches interchangeable: every setting the reference trials depend on.
+std::string ReferenceKey(const BenchOptions& options,
+                         const GraspSimOptions& reference,
+                         const std::string& objects) {
+  char text[512];
+  std::snprintf(text,
+                sizeof text,
+                "# reference dt %.17g iterations %d votes %d jitter %.17g jitter_deg %.17g "
+                "reference_seed %llu seed %llu fidelity_trials %d objects %s",
+                reference.time_step,
+                reference.solver_iterations,
+                options.reference_votes,
+                options.jitter,
+                options.jitter_deg,
+                static_cast<unsigned long long>(options.reference_seed),
+                static_cast<unsigned long long>(options.seed),
+                options.fidelity_trials,
+                std::filesystem::absolute(objects).lexically_normal().c_str());
+  return text;
+}
+
+// Reads the cache; empty when the file does not exist. Throws InputError for a file of other
+// settings or a malformed row.
+std::map<std::string, ReferenceTrials> ReadReferenceCache(const std::string& path,
+                                                          const std::string& key) {
+  std::map<std::string, ReferenceTrials> rows;
+  std::ifstream in(path);
+  if (!in) return rows;
+  std::string line;
+  if (!std::getline(in, line) || line != key) {
+    throw InputError(path + ": a reference cache of other settings (first line: expected '" + key +
+                     "'); remove it or name another --reference_cache");
+  }
+  int number = 1;
+  while (std::getline(in, line)) {
+    ++number;
+    std::istringstream fields(line);
+    std::string grasp;
+    ReferenceTrials t;
+    int held = 0, shifted = 0;
+    if (!(fields >> grasp >> held >> shifted >> t.held_votes) || (held | shifted) > 1) {
+      throw InputError(path + ": line " + std::to_string(number) +
+                       ": expected 'object/candidate held shifted_held held_votes'");
+    }
+    t.held = held == 1;
+    t.shifted_held = shifted == 1;
+    rows[grasp] = t;
+  }
+  return rows;
+}
+
+void WriteReferenceCache(const std::string& path,
+                         const std::string& key,
+                         const std::map<std::string, ReferenceTrials>& rows) {
+  const std::string temp = path + ".tmp";
+  {
+    std::ofstream out(temp);
+    out << key << '\n';
+    for (const auto& [grasp, t] : rows) {
+      out << grasp << ' ' << t.held << ' ' << t.shifted_held << ' ' << t.held_votes << '\n';
+    }
+    if (!out) throw InputError(temp + ": cannot write");
+  }
+  std::filesystem::rename(temp, path);
+}
+
 int Run(const BenchOptions& options) {
   options.Check();
   std::string objects = options.objects_dir;
@@ -144,9 +234,15 @@ int Run(const BenchOptions& options) {
   GraspSimOptions reference = defaults;
   reference.time_step = defaults.time_step / 4;
   reference.solver_iterations = defaults.solver_iterations * 4;
-  GraspSimOptions fast = defaults;
-  fast.time_step = defaults.time_step / options.dt_divisor;
+  GraspSimOptions fast = options.measured;
+  fast.time_step = options.measured.time_step / options.dt_divisor;
   if (options.iterations > 0) fast.solver_iterations = options.iterations;
+  const std::string cache_key = ReferenceKey(options, reference, objects);
+  std::map<std::string, ReferenceTrials> cache;
+  if (!options.reference_cache.empty()) {
+    cache = ReadReferenceCache(options.reference_cache, cache_key);
+  }
+  const bool cache_hit = !cache.empty();
   ConvexDecompositionOptions decomposition;
   VoteOptions reference_votes;
   reference_votes.votes = options.reference_votes;
@@ -204,20 +300,36 @@ int Run(const BenchOptions& options) {
       steps += result.steps;
       positives += result.held;
       if (object_compared < per_object_fidelity) {
-        const bool reference_held = ref.Run(c.T_obj_grasp).held;
+        const std::string grasp_key = record.id + "/" + std::to_string(i);
         const Eigen::Matrix4d T_obj_shifted = c.T_obj_grasp * T_grasp_shifted;
+        ReferenceTrials fine;
+        if (cache_hit) {
+          const auto found = cache.find(grasp_key);
+          if (found == cache.end()) {
+            throw InputError(options.reference_cache + ": no row for " + grasp_key +
+                             " (the object set changed?)");
+          }
+          fine = found->second;
+        } else {
+          fine.held = ref.Run(c.T_obj_grasp).held;
+          fine.shifted_held = ref.Run(T_obj_shifted).held;
+          fine.held_votes =
+              RunVotes(&ref, c.T_obj_grasp, reference_votes, options.reference_seed, record.id)
+                  .held_votes;
+          cache[grasp_key] = fine;
+        }
+        const bool reference_held = fine.held;
+        const bool vote_held = 2 * fine.held_votes > options.reference_votes;
         agree += reference_held == result.held;
-        reference_repeats += ref.Run(T_obj_shifted).held == reference_held;
+        reference_repeats += fine.shifted_held == reference_held;
         default_repeats += sim.Run(T_obj_shifted).held == result.held;
-        const VotedTrial vote =
-            RunVotes(&ref, c.T_obj_grasp, reference_votes, options.reference_seed, record.id);
         const bool is_decided =
-            std::max(vote.held_votes, vote.votes - vote.held_votes) >= options.decided;
+            std::max(fine.held_votes, options.reference_votes - fine.held_votes) >= options.decided;
         decided += is_decided;
-        vote_agree_default += is_decided && result.held == vote.held();
-        vote_agree_fine += is_decided && reference_held == vote.held();
-        default_only_held += is_decided && result.held && !vote.held();
-        reference_only_held += is_decided && !result.held && vote.held();
+        vote_agree_default += is_decided && result.held == vote_held;
+        vote_agree_fine += is_decided && reference_held == vote_held;
+        default_only_held += is_decided && result.held && !vote_held;
+        reference_only_held += is_decided && !result.held && vote_held;
         for (VoteTally& tally : tallies) {
           t = Now();
           const VotedTrial mine =
@@ -225,7 +337,7 @@ int Run(const BenchOptions& options) {
           tally.seconds += Now() - t;
           tally.trials += mine.votes;
           ++tally.grasps;
-          tally.agree += is_decided && mine.held() == vote.held();
+          tally.agree += is_decided && mine.held() == vote_held;
           tally.repeats +=
               RunVotes(&sim, c.T_obj_grasp, tally.options, options.seed + 1, record.id).held() ==
               mine.held();
@@ -235,12 +347,23 @@ int Run(const BenchOptions& options) {
       }
     }
   }
+  if (!options.reference_cache.empty() && !cache_hit) {
+    WriteReferenceCache(options.reference_cache, cache_key, cache);
+  }
   std::printf("objects: %zu from %s\n", manifest.objects.size(), objects.c_str());
-  std::printf("measured setting: dt %.6f s, %d solver iterations (reference: dt %.6f s, %d)\n",
-              fast.time_step,
-              fast.solver_iterations,
-              reference.time_step,
-              reference.solver_iterations);
+  if (!options.reference_cache.empty()) {
+    std::printf("reference trials: %s %s\n",
+                cache_hit ? "read from" : "written to",
+                options.reference_cache.c_str());
+  }
+  std::printf(
+      "measured setting: dt %.6f s, %d solver iterations, solver tolerance %g m/s (reference: dt "
+      "%.6f s, %d)\n",
+      fast.time_step,
+      fast.solver_iterations,
+      fast.solver_tolerance,
+      reference.time_step,
+      reference.solver_iterations);
   std::printf("convex decomposition: %.1f ms/object\n",
               1000 * decompose_seconds / manifest.objects.size());
   std::printf("prefilter: %lld candidates, %.0f candidates/s/core, %.1f %% reach physics\n",

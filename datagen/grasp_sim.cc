@@ -128,9 +128,15 @@ using grasp_sim_internal::SimulatorImpl;
 void GraspSimOptions::Check() const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   CheckOption(positive(time_step) && time_step <= 0.02, "sim_time_step", "a step in (0, 0.02] s");
+  CheckOption(close_time_step == 0.0 || (positive(close_time_step) && close_time_step <= 0.02),
+              "sim_close_time_step",
+              "0 (time_step) or a step in (0, 0.02] s");
   CheckOption(solver_iterations >= 1 && solver_iterations <= 1000,
               "sim_solver_iterations",
               "an integer in [1, 1000]");
+  CheckOption(std::isfinite(solver_tolerance) && solver_tolerance >= 0.0 && solver_tolerance < 10.0,
+              "sim_solver_tolerance",
+              "a speed in [0, 10) m/s (0: every iteration)");
   CheckOption(closing_speed >= 0.0 && closing_speed < 10.0,
               "sim_closing_speed",
               "a speed in [0, 10) m/s (0: the gripper's finger_speed)");
@@ -146,9 +152,7 @@ void GraspSimOptions::Check() const {
   CheckOption(shake_distance >= 0.0 && shake_distance < 1.0,
               "sim_shake_distance",
               "a distance in [0, 1) m");
-  CheckOption(shake_angle >= 0.0 && shake_angle <= kPi,
-              "sim_shake_angle",
-              "an angle in [0, pi]");
+  CheckOption(shake_angle >= 0.0 && shake_angle <= kPi, "sim_shake_angle", "an angle in [0, pi]");
   CheckOption(
       positive(shake_period) && shake_period < 60.0, "sim_shake_period", "a duration in (0, 60) s");
   CheckOption(positive(shake_rotation_period) && shake_rotation_period < 60.0,
@@ -183,7 +187,13 @@ void GraspSimOptions::Check() const {
 
 void GraspSimOptions::Register(OptionRegistry* r) {
   r->Add("sim_time_step", &time_step, "physics step, s");
+  r->Add("sim_close_time_step",
+         &close_time_step,
+         "physics step of the closing and squeeze, s (0: sim_time_step)");
   r->Add("sim_solver_iterations", &solver_iterations, "constraint solver iterations per step");
+  r->Add("sim_solver_tolerance",
+         &solver_tolerance,
+         "stop a step's solver iterations once one changes the velocities by less, m/s (0: never)");
   r->Add("sim_closing_speed", &closing_speed, "finger closing speed, m/s (0: the gripper's)");
   r->Add("sim_close_time", &close_time, "longest closing phase, s (0: automatic)");
   r->Add("sim_stall_speed_fraction",

@@ -47,10 +47,16 @@ struct SimulatorImpl;
 
 struct GraspSimOptions {
   double time_step = 1.0 / 240.0;  // s, one Bullet step, no substeps
+  // Step of the closing and the squeeze before the shake (s); 0: time_step.
+  double close_time_step = 0.0;
   // Sequential-impulse iterations per step. 40, not 20: with 20 the friction at the pads is under-
   // resolved (held rate 57 % vs 63 % at 40 or more) and labels agree with a dt/4, 80-iteration
   // reference on 81 % of grasps, with 40 on 88 % (gf-bench-sim-convergence), at ~25 % more time.
   int solver_iterations = 40;
+  // The solver stops a step's iterations early once an iteration changed the constraint rows'
+  // velocities by less than this (m/s, root of the sum of squares; Bullet's least-squares residual
+  // threshold); 0: always all solver_iterations.
+  double solver_tolerance = 0.0;
   // Closing speed of each finger (m/s); 0 uses the gripper's finger_speed.
   double closing_speed = 0.0;
   // Longest closing phase (s); 0: long enough to close fully from max_opening, plus 20 %.

@@ -122,11 +122,15 @@ struct OverlapCounter : btCollisionWorld::ContactResultCallback {
   }
 };
 
+double CloseTimeStep(const GraspSimOptions& options) {
+  return options.close_time_step > 0.0 ? options.close_time_step : options.time_step;
+}
+
 // One trial under way: its world, the result it fills in, and the measurements and the stepping
 // that all phases share. Measurements are all in metres in the hand frame.
 struct Trial {
   const SimulatorImpl& sim;
-  const double dt;  // s
+  double dt;  // s, of the phase under way
   TrialWorld w;
   GraspTrialResult result;
   // The fingers' mimic gear, emulated: both motors push with finger_force, shifted by a critically
@@ -137,11 +141,13 @@ struct Trial {
   double centring_c = 0.0;
   double previous_asymmetry = 0.0;  // m, at the last step
 
-  explicit Trial(const SimulatorImpl& simulator) : sim(simulator), dt(simulator.options.time_step) {
+  explicit Trial(const SimulatorImpl& simulator)
+      : sim(simulator), dt(CloseTimeStep(simulator.options)) {
     // 10 Hz for the chain the spring moves (two fingers and the object), slower if the step is so
     // long that the explicit spring would be unstable.
     const double chain_mass = 2.0 * sim.finger_mass + sim.object_mass;
-    const double omega = std::min(2.0 * kPi * 10.0, 0.3 / dt);
+    const double longest_step = std::max(dt, sim.options.time_step);
+    const double omega = std::min(2.0 * kPi * 10.0, 0.3 / longest_step);
     centring_k = chain_mass * omega * omega;
     centring_c = 2.0 * chain_mass * omega;
   }
@@ -230,6 +236,9 @@ void AddObject(Trial* trial, const Eigen::Isometry3d& T_obj_grasp) {
   const SimulatorImpl& sim = trial->sim;
   TrialWorld& w = trial->w;
   w.world->getSolverInfo().m_numIterations = sim.options.solver_iterations;
+  // Bullet sums the squared velocity changes of the rows, in its units (kScale per metre).
+  const double tolerance = sim.options.solver_tolerance * kScale;
+  w.world->getSolverInfo().m_leastSquaresResidualThreshold = btScalar(tolerance * tolerance);
   // Bullet's default constrains friction only along the current sliding direction of each contact
   // point, so a held object creeps sideways: with it a box slipped 3 cm and turned 40° in the shake
   // that it now survives with < 1 mm and < 1°.
@@ -461,6 +470,7 @@ GraspTrialResult SimulatorImpl::Run(const Eigen::Isometry3d& T_obj_grasp) const 
 
   // Shake, and measure what the shaking did. Held: not lost, the opening still above min_width, and
   // both pads touched the object during the last held_contact_time.
+  trial.dt = options.time_step;
   const ShakeOutcome shaken = Shake(&trial, T_hand_obj_closed, contacts);
   RelativeMotion(
       T_hand_obj_closed, trial.ObjectInHand(), &result.shaking_linear, &result.shaking_angular);

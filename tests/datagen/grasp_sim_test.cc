@@ -161,6 +161,51 @@ TEST(GraspSim, PadSpinningFrictionResistsTurningInTheHand) {
   EXPECT_LT(torsional.shaking_angular, 0.5 * patch_only.shaking_angular);
 }
 
+TEST(GraspSim, CloseTimeStepRefinesOnlyTheClosingAndSqueeze) {
+  const GripperModel gripper = Gripper("franka_panda");
+  const Object box = MakeObject(Box(Eigen::Vector3d(0.04, 0.05, 0.08)));
+  const Eigen::Matrix4d T_obj_grasp = TopGrasp(gripper, Eigen::Vector3d(0, 0, 0.025));
+  const GraspSimOptions defaults;
+  const GraspTrialResult coarse = RunOnce(gripper, box, T_obj_grasp);
+  GraspSimOptions same = defaults;
+  same.close_time_step = defaults.time_step;
+  EXPECT_EQ(RunOnce(gripper, box, T_obj_grasp, same), coarse);
+
+  GraspSimOptions fine_close = defaults;
+  fine_close.close_time_step = defaults.time_step / 4;
+  const GraspTrialResult fine = RunOnce(gripper, box, T_obj_grasp, fine_close);
+  SCOPED_TRACE(ToString(coarse) + " | " + ToString(fine));
+  EXPECT_TRUE(coarse.held);
+  EXPECT_TRUE(fine.held);
+  // The shake keeps its steps; the closing and the squeeze take about 4x as many.
+  const int shake_steps = static_cast<int>(std::ceil(defaults.shake_period / defaults.time_step));
+  const int coarse_close = coarse.steps - shake_steps;
+  const int fine_close_steps = fine.steps - shake_steps;
+  ASSERT_GT(coarse_close, 2);
+  EXPECT_GE(fine_close_steps, 3 * coarse_close);
+  EXPECT_LE(fine_close_steps, 5 * coarse_close);
+}
+
+TEST(GraspSim, SolverResidualThresholdKeepsTheVerdictsOfClearGrasps) {
+  const GripperModel gripper = Gripper("franka_panda");
+  const Object box = MakeObject(Box(Eigen::Vector3d(0.04, 0.05, 0.08)));
+  const Object stick = MakeObject(Box(Eigen::Vector3d(0.03, 0.25, 0.03)));
+  GraspSimOptions early_stop;
+  early_stop.solver_iterations = 160;
+  early_stop.solver_tolerance = 0.03;
+  const GraspTrialResult centred =
+      RunOnce(gripper, box, TopGrasp(gripper, Eigen::Vector3d(0, 0, 0.025)), early_stop);
+  const GraspTrialResult tip =
+      RunOnce(gripper, stick, TopGrasp(gripper, Eigen::Vector3d(0.0, 0.125, 0.005)), early_stop);
+  SCOPED_TRACE(ToString(centred) + " | " + ToString(tip));
+  EXPECT_TRUE(centred.held);
+  EXPECT_LT(centred.shaking_linear, 0.01);
+  EXPECT_FALSE(tip.held);
+  // Deterministic like every other setting.
+  EXPECT_EQ(RunOnce(gripper, box, TopGrasp(gripper, Eigen::Vector3d(0, 0, 0.025)), early_stop),
+            centred);
+}
+
 // Grasps of one box: centred, off-centre, tilted, beside it, and the tip of a stick.
 std::vector<Eigen::Matrix4d> MixedGrasps(const GripperModel& gripper) {
   std::vector<Eigen::Matrix4d> grasps;
@@ -277,6 +322,12 @@ TEST(GraspSim, BadInputsAreRejected) {
   EXPECT_THROW(GraspSimulator(gripper, options), OptionError);
   options = GraspSimOptions();
   options.shake_period = -1.0;
+  EXPECT_THROW(options.Check(), OptionError);
+  options = GraspSimOptions();
+  options.close_time_step = 0.05;
+  EXPECT_THROW(options.Check(), OptionError);
+  options = GraspSimOptions();
+  options.solver_tolerance = -1.0;
   EXPECT_THROW(options.Check(), OptionError);
 
   GraspSimulator sim(gripper, GraspSimOptions());
