@@ -106,6 +106,9 @@ void WriteAll(const GraspSet& set, H5Writer& w) {
   if (!set.candidate_index.empty()) {
     w.Array(g + "candidate_index", set.candidate_index, H5T_STD_I64LE, kIntegerChunks);
   }
+  if (!set.hold_fraction.empty()) {
+    w.Array(g + "hold_fraction", set.hold_fraction, H5T_IEEE_F64LE, kFloatChunks);
+  }
   if (!set.parent_index.empty()) {
     w.Array(g + "parent_index", set.parent_index, H5T_STD_I64LE, kIntegerChunks);
   }
@@ -194,6 +197,7 @@ GraspSet ReadAll(const H5Reader& r) {
   ReadOptional(r, g + "final_width", n, &set.final_width);
   ReadOptional(r, g + "contact_count", n, &set.contact_count);
   ReadOptional(r, g + "candidate_index", n, &set.candidate_index);
+  ReadOptional(r, g + "hold_fraction", n, &set.hold_fraction);
   ReadOptional(r, g + "parent_index", n, &set.parent_index);
   ReadEnum(r, g + "mining", n, 2, &set.mining);
   if (r.Has(g + "perturbation")) {
@@ -348,6 +352,18 @@ void GraspSet::Check() const {
   check_size("source", source.size(), true);
   check_size("contact_count", contact_count.size(), true);
   check_size("candidate_index", candidate_index.size(), true);
+  check_size("hold_fraction", hold_fraction.size(), true);
+  for (size_t i = 0; i < hold_fraction.size(); ++i) {
+    const double f = hold_fraction[i];
+    if (!(f >= 0.0 && f <= 1.0)) {
+      fail("hold_fraction", "entry " + std::to_string(i) + " is not a fraction in [0, 1]");
+    }
+    if ((f > 0.5) != (object_in_gripper[i] == 1)) {
+      fail("hold_fraction",
+           "entry " + std::to_string(i) + " (" + std::to_string(f) +
+               ") disagrees with object_in_gripper (label 1 iff the fraction > 0.5)");
+    }
+  }
   check_size("parent_index", parent_index.size(), true);
   check_size("mining", mining.size(), true);
   check_size("perturbation", perturbation.size(), true);
@@ -397,6 +413,7 @@ void GraspSet::Append(const GraspSet& other) {
     action("final_width", final_width, other.final_width);
     action("contact_count", contact_count, other.contact_count);
     action("candidate_index", candidate_index, other.candidate_index);
+    action("hold_fraction", hold_fraction, other.hold_fraction);
     action("parent_index", parent_index, other.parent_index);
     action("mining", mining, other.mining);
     action("perturbation", perturbation, other.perturbation);

@@ -98,6 +98,11 @@ struct GraspSet {
   // Index of the grasp in the object's candidate stream, so merged and filtered sets can be traced
   // back to (seed, object, index) and deduplicated.
   std::vector<int64_t> candidate_index;
+  // grasps/graspflow/hold_fraction, float64: the share of a grasp's K vote trials that held
+  // (gf-datagen --votes K > 1; 0 for grasps never simulated), whose majority object_in_gripper is
+  // (label 1 iff the fraction > 0.5). Kept out of object_in_gripper, which ACRONYM's readers take
+  // as a 0/1 success, so that a fraction never reads as a success there.
+  std::vector<double> hold_fraction;
   // Provenance of mined grasps (gf-augment), grasps/graspflow/…; each optional.
   // Index of the grasp this one perturbs, in the grasp file of the same object that was mined.
   std::vector<int64_t> parent_index;

@@ -57,12 +57,6 @@ GraspSet ObjectLabeler::Header() const {
 
 GraspSet ObjectLabeler::Label(const std::vector<Eigen::Matrix4d>& T_obj_grasp,
                               ProgressBar* progress) {
-  return Label(T_obj_grasp, progress, nullptr);
-}
-
-GraspSet ObjectLabeler::Label(const std::vector<Eigen::Matrix4d>& T_obj_grasp,
-                              ProgressBar* progress,
-                              std::vector<double>* hold_fraction) {
   const size_t n = T_obj_grasp.size();
   GraspSet out = Header();
   out.T_obj_grasp = T_obj_grasp;
@@ -74,7 +68,10 @@ GraspSet ObjectLabeler::Label(const std::vector<Eigen::Matrix4d>& T_obj_grasp,
   out.reason.assign(n, 0);
   out.final_width.assign(n, 0.0);
   out.contact_count.assign(n, 0);
-  if (hold_fraction != nullptr) hold_fraction->assign(n, 0.0);
+  // A single trial's fraction is its label: recorded only for votes, so that single-trial files
+  // stay as they were.
+  const bool record_fractions = options_.votes.votes > 1;
+  if (record_fractions) out.hold_fraction.assign(n, 0.0);
   ParallelFor(n, threads(), [&](size_t k, int thread) {
     Worker& worker = workers_[thread];
     const auto t0 = std::chrono::steady_clock::now();
@@ -95,7 +92,7 @@ GraspSet ObjectLabeler::Label(const std::vector<Eigen::Matrix4d>& T_obj_grasp,
       const VotedTrial voted = RunVotes(
           worker.sim.get(), T_obj_grasp[k], options_.votes, options_.vote_seed, record_.id);
       const GraspTrialResult& result = voted.result;
-      if (hold_fraction != nullptr) (*hold_fraction)[k] = voted.hold_fraction();
+      if (record_fractions) out.hold_fraction[k] = voted.hold_fraction();
       out.object_in_gripper[k] = voted.held() ? 1 : 0;
       out.reason[k] = result.reason;
       out.closing_linear[k] = result.closing_linear;

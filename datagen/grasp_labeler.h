@@ -56,15 +56,12 @@ class ObjectLabeler {
 
   // Labels every pose, in parallel; entry i of the result belongs to T_obj_grasp[i]. Fills the
   // transforms, labels, motions, reasons, final widths and contact counts (source and
-  // candidate_index are left for the caller). The result for a pose never depends on the other
-  // poses or on the thread count. Advances `progress` (may be null) once per pose.
+  // candidate_index are left for the caller), and with votes > 1 the hold fractions: k / votes for
+  // a simulated pose, 0 for one rejected by its geometric label. The label is the majority; the
+  // other fields come from the first trial that agrees with it (RunVotes). The result for a pose
+  // never depends on the other poses or on the thread count. Advances `progress` (may be null) once
+  // per pose.
   GraspSet Label(const std::vector<Eigen::Matrix4d>& T_obj_grasp, ProgressBar* progress);
-  // The same, and the share of the votes that held per pose in `hold_fraction` (may be null): k /
-  // votes for a simulated pose, 0 for one rejected by its geometric label. The label is the
-  // majority; the other fields come from the first trial that agrees with it (RunVotes).
-  GraspSet Label(const std::vector<Eigen::Matrix4d>& T_obj_grasp,
-                 ProgressBar* progress,
-                 std::vector<double>* hold_fraction);
 
   // Thread-seconds spent so far on geometric labels and on Bullet trials.
   double prefilter_seconds() const;

@@ -112,11 +112,9 @@ TEST(ObjectLabeler, OneVoteIsOneTrialAtTheGrasp) {
   options.threads = 2;
   ObjectLabeler labeler(Record("mug_000"), ObjectSet(), gripper, options);
   const std::vector<Eigen::Matrix4d> poses = Poses(labeler, gripper);
-  std::vector<double> fraction;
-  const GraspSet set = labeler.Label(poses, nullptr, &fraction);
-  const GraspSet plain = labeler.Label(poses, nullptr);
-  EXPECT_EQ(set.object_in_gripper, plain.object_in_gripper);
-  EXPECT_EQ(set.shaking_linear, plain.shaking_linear);
+  const GraspSet set = labeler.Label(poses, nullptr);
+  // A single trial's fraction would be its label: none recorded, so the file keeps its bytes.
+  EXPECT_TRUE(set.hold_fraction.empty());
   GraspSimulator sim(gripper, options.sim);
   const MeshQuery& query = labeler.query();
   sim.SetObject(DecomposeConvex(query.mesh(), options.decomposition),
@@ -125,7 +123,6 @@ TEST(ObjectLabeler, OneVoteIsOneTrialAtTheGrasp) {
                 labeler.record().friction);
   int simulated = 0;
   for (size_t i = 0; i < poses.size(); ++i) {
-    EXPECT_EQ(fraction[i], set.object_in_gripper[i]) << i;
     if (!Simulated(set.reason[i])) continue;
     ++simulated;
     const GraspTrialResult trial = sim.Run(poses[i]);
@@ -153,8 +150,8 @@ TEST(ObjectLabeler, VotesStoreFractionsAndLabelByMajority) {
   options.vote_seed = 11;
   ObjectLabeler labeler(Record("box_000"), ObjectSet(), gripper, options);
   const std::vector<Eigen::Matrix4d> poses = Poses(labeler, gripper);
-  std::vector<double> fraction;
-  const GraspSet set = labeler.Label(poses, nullptr, &fraction);
+  const GraspSet set = labeler.Label(poses, nullptr);
+  const std::vector<double>& fraction = set.hold_fraction;
   ASSERT_EQ(fraction.size(), poses.size());
   GraspSimulator sim(gripper, options.sim);
   const MeshQuery& query = labeler.query();
@@ -182,6 +179,20 @@ TEST(ObjectLabeler, VotesStoreFractionsAndLabelByMajority) {
   // Both kinds of split vote, so a label that is not the majority (any held, all held) fails.
   EXPECT_GT(one_of_three, 0) << "no 1-of-3 vote: the majority was not exercised";
   EXPECT_GT(split - one_of_three, 0) << "no 2-of-3 vote: the majority was not exercised";
+
+  // The fractions survive a grasp file, and a fraction that contradicts its label is refused.
+  const std::string path = ::testing::TempDir() + "/votes_fraction.h5";
+  WriteGraspFile(path, set);
+  EXPECT_EQ(ReadGraspFile(path).hold_fraction, set.hold_fraction);
+  GraspSet contradicting = set;
+  size_t held_one = 0;
+  while (held_one < fraction.size() && fraction[held_one] != 1.0 / 3.0) ++held_one;
+  ASSERT_LT(held_one, fraction.size());
+  contradicting.object_in_gripper[held_one] = 1;
+  EXPECT_THROW(contradicting.Check(), std::invalid_argument);
+  contradicting = set;
+  contradicting.hold_fraction[held_one] = 1.5;
+  EXPECT_THROW(contradicting.Check(), std::invalid_argument);
 }
 
 DatagenOptions VotedRun(const std::string& output, int threads, int chunk_size) {
@@ -211,9 +222,12 @@ TEST(RunDatagen, ThreeVotesGiveIdenticalFilesForAnyThreadCount) {
     EXPECT_TRUE(ReadFileToString(one.output_dir + "/" + id + ".h5") ==
                 ReadFileToString(two.output_dir + "/" + id + ".h5"))
         << id;
-    EXPECT_EQ(ReadGraspFile(one.output_dir + "/" + id + ".h5").object_in_gripper,
-              ReadGraspFile(chunks.output_dir + "/" + id + ".h5").object_in_gripper)
-        << id;
+    const GraspSet whole = ReadGraspFile(one.output_dir + "/" + id + ".h5");
+    const GraspSet chunked = ReadGraspFile(chunks.output_dir + "/" + id + ".h5");
+    EXPECT_EQ(whole.object_in_gripper, chunked.object_in_gripper) << id;
+    // Every grasp's fraction is in the file, through chunks and the merge.
+    EXPECT_EQ(whole.hold_fraction.size(), whole.size()) << id;
+    EXPECT_EQ(whole.hold_fraction, chunked.hold_fraction) << id;
   }
 }
 
