@@ -152,6 +152,9 @@ TEST(RunMining, VotesOfTheParentsLabelTheMinedGrasps) {
     ObjectLabeler labeler(*manifest.Find(id), options.objects_dir, panda, parents);
     const GraspSet again = labeler.Label(mined.T_obj_grasp, nullptr);
     ASSERT_EQ(again.size(), mined.size());
+    // The votes' fractions come along into the mined file.
+    EXPECT_EQ(mined.hold_fraction, again.hold_fraction) << id;
+    ASSERT_EQ(mined.hold_fraction.size(), mined.size()) << id;
     for (size_t i = 0; i < mined.size(); ++i) {
       EXPECT_EQ(again.object_in_gripper[i], mined.object_in_gripper[i]) << id << " " << i;
       simulated += again.reason[i] != static_cast<uint8_t>(GraspReason::kCollision);
