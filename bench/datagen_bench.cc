@@ -18,6 +18,9 @@
 // when at least --decided of the votes agree; the vote fidelity is the agreement of the default's
 // single trial (and of its own --votes K majorities, at jitters keyed by --seed) with the
 // reference's majority on decided grasps.
+//
+// What-ifs: --sim_* (and --dt_divisor, --iterations) change only the measured setting. The
+// reference's trials cost ~3 minutes; --reference_cache FILE keeps them between runs.
 #include "core/cli.h"
 #include "core/errors.h"
 #include "core/manifest.h"
