@@ -23,6 +23,7 @@
 // reference's trials cost ~3 minutes; --reference_cache FILE keeps them between runs.
 #include "core/cli.h"
 #include "core/errors.h"
+#include "core/file_utils.h"
 #include "core/manifest.h"
 #include "core/mesh_io.h"
 #include "core/mesh_query.h"
@@ -206,16 +207,12 @@ std::map<std::string, ReferenceTrials> ReadReferenceCache(const std::string& pat
 void WriteReferenceCache(const std::string& path,
                          const std::string& key,
                          const std::map<std::string, ReferenceTrials>& rows) {
-  const std::string temp = path + ".tmp";
-  {
-    std::ofstream out(temp);
-    out << key << '\n';
-    for (const auto& [grasp, t] : rows) {
-      out << grasp << ' ' << t.held << ' ' << t.shifted_held << ' ' << t.held_votes << '\n';
-    }
-    if (!out) throw InputError(temp + ": cannot write");
+  std::ostringstream out;
+  out << key << '\n';
+  for (const auto& [grasp, t] : rows) {
+    out << grasp << ' ' << t.held << ' ' << t.shifted_held << ' ' << t.held_votes << '\n';
   }
-  std::filesystem::rename(temp, path);
+  WriteFileAtomically(path, out.str());
 }
 
 int Run(const BenchOptions& options) {

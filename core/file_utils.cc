@@ -19,12 +19,25 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Unique per process and per call, so concurrent writers of one path never share a temporary.
+// This machine's name, reduced to characters safe in a file name ("host" if it has none).
+std::string HostTag() {
+  char name[256] = {};
+  if (gethostname(name, sizeof name - 1) != 0 || name[0] == '\0') return "host";
+  std::string tag;
+  for (const char* c = name; *c != '\0'; ++c) {
+    tag += std::isalnum(static_cast<unsigned char>(*c)) || *c == '-' ? *c : '_';
+  }
+  return tag;
+}
+
+// Unique per machine, process and call, so concurrent writers of one path never share a
+// temporary: the tasks of a Slurm array on several nodes of a shared file system can have the same
+// pid, and each writes its stage's options file into the same output folder.
 std::string MakeTempPath(const std::string& final_path) {
   static std::atomic<unsigned> counter{0};
   const fs::path p(final_path);
-  return (p.parent_path() / ("." + p.filename().string() + ".tmp." + std::to_string(getpid()) +
-                             "." + std::to_string(counter++)))
+  return (p.parent_path() / ("." + p.filename().string() + ".tmp." + HostTag() + "." +
+                             std::to_string(getpid()) + "." + std::to_string(counter++)))
       .string();
 }
 

@@ -3,10 +3,14 @@
 #include "core/file_utils.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
+#include <cctype>
 #include <cstdio>
+#include <filesystem>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace gf {
@@ -46,6 +50,22 @@ TEST(AtomicFile, LeavesNothingWithoutCommit) {
   EXPECT_EQ(ReadFileToString(path), "done");
   EXPECT_EQ(LowerExtension("a/b.OBJ"), "obj");
   EXPECT_EQ(LowerExtension("a/b"), "");
+}
+
+// Tasks of a Slurm array on several nodes can share a pid and an output folder: the temporary
+// names the host as well as the process, and two writers in one process differ too.
+TEST(AtomicFile, TemporaryNamesHostProcessAndCall) {
+  const std::string path = ::testing::TempDir() + "/atomic_file_test/options.json";
+  const AtomicFile a(path), b(path);
+  EXPECT_NE(a.temp_path(), b.temp_path());
+  char host[256] = {};
+  ASSERT_EQ(gethostname(host, sizeof host - 1), 0);
+  const std::string name = std::filesystem::path(a.temp_path()).filename().string();
+  EXPECT_EQ(name.rfind(".options.json.tmp.", 0), 0u) << name;
+  EXPECT_NE(name.find(std::to_string(getpid())), std::string::npos) << name;
+  std::string tag;
+  for (const char* c = host; *c != '\0'; ++c) tag += std::isalnum(*c) || *c == '-' ? *c : '_';
+  EXPECT_NE(name.find("." + tag + "."), std::string::npos) << name;
 }
 
 }  // namespace
