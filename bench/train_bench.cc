@@ -5,6 +5,7 @@
 #include "core/cli.h"
 #include "core/file_utils.h"
 #include "core/gripper.h"
+#include "core/local_ranks.h"
 #include "core/options.h"
 #include "core/parallel.h"
 #include "core/rng.h"
@@ -16,7 +17,6 @@
 #include "train/stability_evaluator.h"
 #include "train/trainer.h"
 
-#include <sys/wait.h>
 #include <torch/csrc/autograd/profiler_legacy.h>
 #include <torch/torch.h>
 #include <unistd.h>
@@ -37,16 +37,24 @@ struct BenchOptions {
   int micro_batch = 0;       // 0: the trainer's default (16) for demo, 4 for paper
   int eval_micro_batch = 0;  // 0: the evaluator's default
   int gemm_size = 1024;
-  std::string profile;       // chrome-trace JSON of the first training steps
-  int group = 0;             // > 0: the group comparison with this many processes
-  int group_samples = 0;     // samples per measured epoch (0: 4096 demo, 512 paper)
-  std::string group_worker;  // internal: run one rank, writing its samples/s to this file
+  std::string profile;    // chrome-trace JSON of the first training steps
+  int group = 0;          // > 0: the group comparison with this many processes
+  int group_samples = 0;  // samples per measured epoch (0: 4096 demo, 512 paper)
+  // Internal, for the ranks RunGroupBench starts: run one rank of the --group_size network with
+  // --group_reduction, rank 0 writing its samples/s to --group_result.
+  bool group_worker = false;
+  std::string group_size;
+  std::string group_reduction;
+  std::string group_result;
   void Register(OptionRegistry* r) {
     r->Add("group",
            &group,
            "compare 1 process x N threads with N processes x 1 thread (gf-train --distributed)");
     r->Add("group_samples", &group_samples, "samples per measured epoch (0: 4096 demo, 512 paper)");
-    r->Add("group_worker", &group_worker, "internal: one rank of --group, its figure to this file");
+    r->Add("group_worker", &group_worker, "internal: run one rank of --group");
+    r->Add("group_size", &group_size, "internal: the rank's network, demo or paper");
+    r->Add("group_reduction", &group_reduction, "internal: the rank's --distributed_reduction");
+    r->Add("group_result", &group_result, "internal: where rank 0 writes its samples/s");
     r->Add("profile", &profile, "write a libtorch profiler trace of 2 training steps to this file");
     r->Add("threads", &threads, "threads (0: all cores)");
     r->Add("seconds", &seconds, "seconds per measurement");
@@ -263,21 +271,17 @@ double TrainingRate(const TrainOptions& options, const GripperModel& gripper) {
   return summary.history.back().samples_per_second;
 }
 
-// One rank of a --group measurement (started by RunGroupBench with the group's variables).
+// One rank of a --group measurement (started by MeasureGroup with the group's variables).
 int RunGroupWorker(const BenchOptions& bench) {
   const GripperModel gripper = LoadGripper(ResolveGripperPath("franka_panda"));
-  const auto split = bench.group_worker.find(':');
-  const std::string size = bench.group_worker.substr(0, split);
-  const std::string reduction_and_file = bench.group_worker.substr(split + 1);
-  const auto split2 = reduction_and_file.find(':');
-  TrainOptions options = GroupRunOptions(size, bench);
+  TrainOptions options = GroupRunOptions(bench.group_size, bench);
   options.output_dir += "_group";
   options.threads = 1;
   options.distributed.enabled = true;
-  options.distributed.reduction = reduction_and_file.substr(0, split2);
+  options.distributed.reduction = bench.group_reduction;
   const double rate = TrainingRate(options, gripper);
   if (std::getenv("RANK") && std::string(std::getenv("RANK")) == "0")
-    WriteFileAtomically(reduction_and_file.substr(split2 + 1), std::to_string(rate));
+    WriteFileAtomically(bench.group_result, std::to_string(rate));
   return 0;
 }
 
@@ -285,32 +289,32 @@ int RunGroupWorker(const BenchOptions& bench) {
 double MeasureGroup(const std::string& size,
                     const std::string& reduction,
                     const BenchOptions& bench) {
-  const std::string result = "/tmp/gf_bench_group_" + std::to_string(getpid()) + ".rate";
+  const std::string result = (std::filesystem::temp_directory_path() /
+                              ("gf_bench_group_" + std::to_string(getpid()) + ".rate"))
+                                 .string();
   std::remove(result.c_str());
-  const std::string exe = std::filesystem::read_symlink("/proc/self/exe").string();
-  const int port = 29000 + static_cast<int>(getpid() % 1000);
+  const int port = FreeLocalPort();
+  const std::vector<std::string> args = {"--batch_size",
+                                         std::to_string(bench.batch_size),
+                                         "--micro_batch",
+                                         std::to_string(bench.micro_batch),
+                                         "--group_samples",
+                                         std::to_string(bench.group_samples),
+                                         "--group_worker",
+                                         "true",
+                                         "--group_size",
+                                         size,
+                                         "--group_reduction",
+                                         reduction,
+                                         "--group_result",
+                                         result};
   std::vector<pid_t> ranks;
   for (int r = 0; r < bench.group; ++r) {
-    const std::string command =
-        "RANK=" + std::to_string(r) + " WORLD_SIZE=" + std::to_string(bench.group) +
-        " MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) + " exec '" + exe +
-        "' --batch_size " + std::to_string(bench.batch_size) + " --micro_batch " +
-        std::to_string(bench.micro_batch) + " --group_samples " +
-        std::to_string(bench.group_samples) + " --group_worker '" + size + ":" + reduction + ":" +
-        result + "'";
-    const pid_t pid = fork();
-    if (pid == 0) {
-      execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
-      _exit(127);
-    }
-    ranks.push_back(pid);
+    ranks.push_back(
+        StartLocalRank(SelfExecutable(), args, LocalRank{r, bench.group, port}, {}, ""));
   }
   bool ok = true;
-  for (pid_t pid : ranks) {
-    int status = 0;
-    waitpid(pid, &status, 0);
-    ok = ok && WIFEXITED(status) && WEXITSTATUS(status) == 0;
-  }
+  for (pid_t pid : ranks) ok = WaitForProcess(pid, 3600.0) == 0 && ok;
   if (!ok || !FileExists(result)) return 0.0;
   const double rate = std::stod(ReadFileToString(result));
   std::remove(result.c_str());
@@ -345,7 +349,7 @@ int RunGroupBench(const BenchOptions& bench, const GripperModel& gripper) {
 }
 
 int RunBench(const BenchOptions& bench) {
-  if (!bench.group_worker.empty()) return RunGroupWorker(bench);
+  if (bench.group_worker) return RunGroupWorker(bench);
   const int threads = SetComputeThreads(bench.threads);
   KeepFreedMemoryInProcess();  // as Train and StabilityEvaluator::Load do
   const GripperModel gripper = LoadGripper(ResolveGripperPath("franka_panda"));

@@ -14,6 +14,7 @@ gf_add_library(
     gripper.cc
     hdf5_utils.cc
     json_utils.cc
+    local_ranks.cc
     manifest.cc
     mesh.cc
     mesh_io.cc

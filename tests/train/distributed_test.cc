@@ -8,17 +8,14 @@
 
 #include "core/file_utils.h"
 #include "core/gripper.h"
+#include "core/local_ranks.h"
 #include "core/options.h"
 #include "train/model_file.h"
 #include "train/trainer.h"
 
 #include "synthetic_data.h"
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
 #include <signal.h>
-#include <spawn.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -27,8 +24,6 @@
 #include <filesystem>
 #include <sstream>
 #include <thread>
-
-extern char** environ;
 
 namespace gf {
 namespace {
@@ -68,20 +63,6 @@ std::string TempDir(const std::string& name) {
   return dir;
 }
 
-// A port nobody listens on now (the kernel's pick for port 0).
-int FreePort() {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  a.sin_port = 0;
-  EXPECT_EQ(bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)), 0);
-  socklen_t size = sizeof(a);
-  getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size);
-  close(fd);
-  return ntohs(a.sin_port);
-}
-
 // Starts one rank: this binary on DistributedWorker.DISABLED_Rank with the group's variables and
 // the worker's settings in its environment; its output goes to `log`.
 pid_t StartRank(int rank,
@@ -89,43 +70,12 @@ pid_t StartRank(int rank,
                 int port,
                 const std::map<std::string, std::string>& settings,
                 const std::string& log) {
-  std::vector<std::string> env;
-  for (char** e = environ; *e; ++e) env.emplace_back(*e);
-  std::map<std::string, std::string> vars = settings;
-  vars["RANK"] = std::to_string(rank);
-  vars["WORLD_SIZE"] = std::to_string(world);
-  vars["MASTER_ADDR"] = "127.0.0.1";
-  vars["MASTER_PORT"] = std::to_string(port);
-  for (const auto& [k, v] : vars) env.push_back(k + "=" + v);
-  std::vector<char*> envp;
-  for (std::string& e : env) envp.push_back(e.data());
-  envp.push_back(nullptr);
-  std::string exe = fs::read_symlink("/proc/self/exe").string();
-  std::string filter = "--gtest_filter=DistributedWorker.DISABLED_Rank";
-  std::string disabled = "--gtest_also_run_disabled_tests";
-  char* argv[] = {exe.data(), filter.data(), disabled.data(), nullptr};
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  pid_t pid = -1;
-  const int error = posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv, envp.data());
-  posix_spawn_file_actions_destroy(&actions);
-  EXPECT_EQ(error, 0);
-  return pid;
-}
-
-// The exit code of `pid`, or -1 (after killing it) when it has not ended within `seconds`.
-int WaitFor(pid_t pid, double seconds) {
-  const auto deadline = Clock::now() + std::chrono::duration<double>(seconds);
-  int status = 0;
-  while (Clock::now() < deadline) {
-    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : -2;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  kill(pid, SIGKILL);
-  waitpid(pid, &status, 0);
-  return -1;
+  return StartLocalRank(
+      SelfExecutable(),
+      {"--gtest_filter=DistributedWorker.DISABLED_Rank", "--gtest_also_run_disabled_tests"},
+      LocalRank{rank, world, port},
+      settings,
+      log);
 }
 
 // Runs `world` ranks to the end; every rank must exit with `expected`.
@@ -134,7 +84,7 @@ void RunGroup(int world,
               const std::string& log_prefix,
               int expected = 0,
               const std::map<std::string, std::string>& rank1_settings = {}) {
-  const int port = FreePort();
+  const int port = FreeLocalPort();
   std::vector<pid_t> pids;
   for (int r = 0; r < world; ++r) {
     std::map<std::string, std::string> s = settings;
@@ -144,7 +94,8 @@ void RunGroup(int world,
   }
   for (int r = 0; r < world; ++r) {
     const std::string log = log_prefix + std::to_string(r) + ".log";
-    EXPECT_EQ(WaitFor(pids[r], 240), expected) << "rank " << r << ":\n" << ReadFileToString(log);
+    EXPECT_EQ(WaitForProcess(pids[r], 240), expected) << "rank " << r << ":\n"
+                                                      << ReadFileToString(log);
   }
 }
 
@@ -318,7 +269,7 @@ TEST(Distributed, TheSummedReductionAgreesToFloatRoundingAfterAStep) {
 // names the group, long before the 600 s timeout.
 TEST(Distributed, AKilledRankEndsTheOthersWithAnError) {
   const std::string out = TempDir("killed");
-  const int port = FreePort();
+  const int port = FreeLocalPort();
   const std::map<std::string, std::string> settings{{"GF_TEST_OUTPUT", out},
                                                     {"GF_TEST_EPOCHS", "1000"}};
   const pid_t rank0 = StartRank(0, 2, port, settings, out + "_rank0.log");
@@ -331,7 +282,7 @@ TEST(Distributed, AKilledRankEndsTheOthersWithAnError) {
   kill(rank1, SIGKILL);
   waitpid(rank1, nullptr, 0);
   const auto killed = Clock::now();
-  EXPECT_EQ(WaitFor(rank0, 60), kWorkerError) << ReadFileToString(out + "_rank0.log");
+  EXPECT_EQ(WaitForProcess(rank0, 60), kWorkerError) << ReadFileToString(out + "_rank0.log");
   EXPECT_LT(std::chrono::duration<double>(Clock::now() - killed).count(), 60.0);
   const std::string log = ReadFileToString(out + "_rank0.log");
   EXPECT_NE(log.find("training group (rank 0 of 2"), std::string::npos) << log;
