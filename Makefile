@@ -216,7 +216,13 @@ report: models $(RUNS)/report/report.md
 real-report: models $(REAL)/report/report.md
 ablations: models $(ABL)/ablations.md
 
-demo: report
+# The demo's classifiers (the robust one, 24 epochs, and the VAE) train side by side, one thread
+# each, whatever -j the demo was started with: the data stages first, then the models in a
+# make of two jobs, then the report.
+demo:
+	$(MAKE) observations mined
+	$(MAKE) -j2 $(EVAL_MODELS)
+	$(MAKE) report
 	@echo "demo: objects in $(RUNS)/objects, grasps in $(RUNS)/grasps, observations in $(RUNS)/observations,"
 	@echo "      mined grasps in $(RUNS)/mined, models in $(RUNS)/models, the report in $(RUNS)/report/report.md"
 

@@ -162,4 +162,18 @@ void AssignSplits(double test_fraction, uint64_t seed, ObjectManifest* manifest)
   }
 }
 
+std::vector<std::string> ValidationObjectIds(const ObjectManifest& manifest, int per_category) {
+  std::map<std::string, std::vector<std::pair<uint64_t, std::string>>> train_by_category;
+  for (const ObjectRecord& r : manifest.objects)
+    if (r.split == "train") train_by_category[r.category].push_back({HashString(r.id), r.id});
+  std::vector<std::string> ids;
+  for (auto& [category, hashed] : train_by_category) {
+    std::sort(hashed.begin(), hashed.end());
+    const size_t held =
+        std::min<size_t>(static_cast<size_t>(std::max(per_category, 0)), hashed.size() - 1);
+    for (size_t i = 0; i < held; ++i) ids.push_back(hashed[i].second);
+  }
+  return ids;
+}
+
 }  // namespace gf

@@ -55,4 +55,10 @@ bool IsValidObjectId(const std::string& id);
 // id), so the result does not depend on the order objects were added.
 void AssignSplits(double test_fraction, uint64_t seed, ObjectManifest* manifest);
 
+// The validation objects: per category the first `per_category` train objects by a hash of the
+// id, always leaving one of the category to train on. gf-train --eval_split validation holds them
+// out; gf-refine and gf-evaluate --split validation select them (per_category 1), so settings can
+// be chosen on objects no training saw without looking at the test split.
+std::vector<std::string> ValidationObjectIds(const ObjectManifest& manifest, int per_category);
+
 }  // namespace gf

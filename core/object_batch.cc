@@ -62,12 +62,19 @@ std::vector<const ObjectRecord*> SelectObjects(const ObjectManifest& manifest,
                         "/manifest.json");
     }
   }
+  const std::vector<std::string> validation =
+      split == "validation" ? ValidationObjectIds(manifest, 1) : std::vector<std::string>();
+  const auto in_split = [&](const ObjectRecord& r) {
+    if (split == "validation")
+      return std::find(validation.begin(), validation.end(), r.id) != validation.end();
+    return split.empty() || r.split == split;
+  };
   std::vector<const ObjectRecord*> selected;
   for (size_t i = 0; i < manifest.objects.size(); ++i) {
     const ObjectRecord& r = manifest.objects[i];
     const bool listed = object_ids.empty() ||
                         std::find(object_ids.begin(), object_ids.end(), r.id) != object_ids.end();
-    if (listed && (split.empty() || r.split == split) && shard.Owns(i)) selected.push_back(&r);
+    if (listed && in_split(r) && shard.Owns(i)) selected.push_back(&r);
   }
   return selected;
 }

@@ -29,9 +29,9 @@ struct ShardSpec {
 };
 
 // The objects of `manifest` this shard works on: those in object_ids (all when empty) and in
-// `split` (both when empty). The shard deal is over the whole sorted manifest, so the filters never
-// change which shard owns an object. Throws OptionError naming an id that the manifest (read from
-// manifest_dir) lacks.
+// `split` ("train", "test", "validation" = ValidationObjectIds(manifest, 1), or all when empty).
+// The shard deal is over the whole sorted manifest, so the filters never change which shard owns an
+// object. Throws OptionError naming an id that the manifest (read from manifest_dir) lacks.
 std::vector<const ObjectRecord*> SelectObjects(const ObjectManifest& manifest,
                                                const std::vector<std::string>& object_ids,
                                                const std::string& split,
@@ -50,9 +50,9 @@ struct ObjectBatchSpec {
   std::string stage;                    // names the log lines and <stage>_options.json
   std::string objects_dir;              // holds manifest.json
   std::vector<std::string> object_ids;  // only these (empty: all)
-  std::string split;                    // only "train" or "test" objects (empty: both)
-  ShardSpec shard;                      // the whole set by default
-  std::string output_dir;               // created; "" when the stage writes elsewhere
+  std::string split;       // "train", "test", "validation" (ValidationObjectIds) or "" (all)
+  ShardSpec shard;         // the whole set by default
+  std::string output_dir;  // created; "" when the stage writes elsewhere
   // Written to <output_dir>/<stage>_options.json when not empty: the options the run used.
   std::string options_json;
   bool resume = true;  // skip the objects whose <output_dir>/<id>.h5 exists

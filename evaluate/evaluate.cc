@@ -343,8 +343,9 @@ void EvaluateOptions::Check() const {
   CheckOption(!observations_dir.empty(), "observations", "a folder of observation files");
   CheckOption(!model.empty(), "model", "a gf-train model (the robust classifier)");
   CheckOption(!output_dir.empty(), "output", "an output folder");
-  CheckOption(
-      split.empty() || split == "train" || split == "test", "split", "\"\", \"train\" or \"test\"");
+  CheckOption(split.empty() || split == "train" || split == "test" || split == "validation",
+              "split",
+              "\"\", \"train\", \"test\" or \"validation\"");
   CheckOption(!protocols.empty(), "protocol", "sim, robot or both");
   for (const std::string& p : protocols) {
     CheckOption(p == "sim" || p == "robot", "protocol", "names among sim, robot; got '" + p + "'");
@@ -407,7 +408,10 @@ void EvaluateOptions::Register(OptionRegistry* r) {
   r->Add("standard_model", &standard_model, "the standard model, for S-standard ('' : skip it)");
   r->Add("gripper", &gripper, "gripper config name or .json path ('' : the model's own)");
   r->Add("output", &output_dir, "report folder");
-  r->Add("split", &split, "objects evaluated: test, train or '' (all)");
+  r->Add("split",
+         &split,
+         "objects evaluated: test, train, validation (the train objects gf-train --eval_split "
+         "validation holds out) or '' (all)");
   r->Add("object_ids", &object_ids, "only these objects (empty: the whole split)");
   r->Add("protocol", &protocols, "protocols run: sim (Fig. 3), robot (Fig. 4, Table I) or both");
   r->Add("samplers", &samplers, "sim: base samplers, chains joined by '+' (gpd+uniform,antipodal)");

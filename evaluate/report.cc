@@ -118,6 +118,20 @@ std::string JudgeSection(const ReportInputs& inputs, const JudgeStats& j) {
   return md.str();
 }
 
+// One line on how S orders the Base grasps of a protocol and sampler.
+std::string RankingLine(const std::vector<OutcomeRow>& rows,
+                        const std::string& protocol,
+                        const std::string& sampler) {
+  const RankingStats r = ComputeBaseRanking(rows, protocol, sampler);
+  std::ostringstream md;
+  md << "S's order of the Base grasps against the judge, within a setting: AUC **"
+     << Number(r.auc, 3) << "** over " << r.pairs << " (stable, unstable) pairs of " << r.settings
+     << " settings (0.5 is chance"
+     << (protocol == "robot" ? "; among the top grasps S chose, so a narrower range" : "")
+     << ").\n\n";
+  return md.str();
+}
+
 std::string SimTable(const std::vector<MethodStats>& stats) {
   std::ostringstream md;
   md << "| method | objects | grasps | stable [95 % CI] (k/n) | median relative improvement "
@@ -338,14 +352,16 @@ void WriteReportFromOutcomes(const ReportInputs& inputs, const EvaluateSummary& 
       if (first_sim.empty()) first_sim = stats;
       const std::string figure = RelativeImprovementFigure(dir, stats);
       sim_md << "### Base sampler " << sampler << "\n\n"
-             << SimTable(stats) << "\n![relative improvement, " << sampler << "](" << figure
-             << ")\n\n";
+             << SimTable(stats) << "\n"
+             << RankingLine(rows, protocol, sampler) << "![relative improvement, " << sampler
+             << "](" << figure << ")\n\n";
     } else {
       robot = stats;
       RobotFigures(dir, stats);
       robot_md << "Base sampler " << sampler << ".\n\n"
-               << RobotTable(stats)
-               << "\nThe paper's numbers are its real Panda's (60 trials on 20 household "
+               << RobotTable(stats) << "\n"
+               << RankingLine(rows, protocol, sampler)
+               << "The paper's numbers are its real Panda's (60 trials on 20 household "
                   "objects); ours are this simulator's, judged as above.\n\n"
                << "![success](success.png)\n\n![first success](first_success.png)\n\n";
     }

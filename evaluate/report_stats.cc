@@ -66,6 +66,34 @@ std::vector<std::pair<std::string, std::string>> ProtocolSamplers(
   return pairs;
 }
 
+RankingStats ComputeBaseRanking(const std::vector<OutcomeRow>& rows,
+                                const std::string& protocol,
+                                const std::string& sampler) {
+  std::map<std::pair<std::string, int>, std::vector<const OutcomeRow*>> settings;
+  for (const OutcomeRow& row : rows) {
+    if (row.protocol == protocol && row.sampler == sampler && row.method == "Base")
+      settings[{row.object_id, row.placement}].push_back(&row);
+  }
+  RankingStats stats;
+  double concordant = 0.0;
+  for (const auto& [key, list] : settings) {
+    long pairs = 0;
+    for (const OutcomeRow* a : list) {
+      if (!a->stable) continue;
+      for (const OutcomeRow* b : list) {
+        if (b->stable) continue;
+        ++pairs;
+        concordant += a->p > b->p ? 1.0 : (a->p == b->p ? 0.5 : 0.0);
+      }
+    }
+    if (pairs == 0) continue;
+    ++stats.settings;
+    stats.pairs += pairs;
+  }
+  stats.auc = stats.pairs > 0 ? concordant / static_cast<double>(stats.pairs) : kNaN;
+  return stats;
+}
+
 std::vector<MethodStats> ComputeMethodStats(const std::vector<OutcomeRow>& rows,
                                             const std::string& protocol,
                                             const std::string& sampler,

@@ -48,6 +48,19 @@ std::vector<MethodStats> ComputeMethodStats(const std::vector<OutcomeRow>& rows,
                                             const std::string& sampler,
                                             const std::vector<std::string>& methods);
 
+// How well the order of the Base grasps (their score p, S's probability) separates what the judge
+// found stable from what it did not, within each setting: the AUC over every (stable, unstable)
+// pair of grasps of one setting, pooled over the settings (ties count ½). 0.5 is chance. Only
+// settings with both kinds count; in the robot protocol they are the top grasps S already chose.
+struct RankingStats {
+  int settings = 0;  // settings with a stable and an unstable Base grasp
+  long pairs = 0;
+  double auc = 0.0;  // NaN when there is no pair
+};
+RankingStats ComputeBaseRanking(const std::vector<OutcomeRow>& rows,
+                                const std::string& protocol,
+                                const std::string& sampler);
+
 struct JudgeStats {
   int grasps = 0;
   Rate votes_agree;  // the two votes agree (when self_agreement was on)

@@ -263,8 +263,9 @@ void RefineOptions::Check() const {
               "no --cloud or --objects with a scan (--scene " + execution.scene +
                   "): the object cloud is segmented from the scan");
   if (from_scan) scan.Check();
-  CheckOption(
-      split.empty() || split == "train" || split == "test", "split", "train, test or empty");
+  CheckOption(split.empty() || split == "train" || split == "test" || split == "validation",
+              "split",
+              "train, test, validation or empty");
   CheckOption(cloud_index >= 0, "cloud_index", "an index >= 0");
   CheckOption(!classifiers.empty(), "classifiers", "a list of S, E and/or H (e.g. S,E)");
   for (size_t i = 0; i < classifiers.size(); ++i) {
@@ -322,7 +323,7 @@ void RefineOptions::Register(OptionRegistry* r) {
   r->Add("print_top", &print_top, "grasps printed at the end");
   r->Add("objects", &objects, "batch mode: object set folder (refines every object of --split)");
   r->Add("observations", &observations, "batch mode: folder of observation files <id>.h5");
-  r->Add("split", &split, "batch mode: train | test | empty for all");
+  r->Add("split", &split, "batch mode: train | test | validation | empty for all");
   r->Add("output_dir", &output_dir, "batch mode: output folder <id>.h5");
   r->Add("out", &out, "output .h5 (also writes .csv and _options.json beside it)");
   r->Add("threads", &threads, "threads (0: all cores)");

@@ -45,6 +45,9 @@ void NetworkOptions::Check() const {
   CheckOption(sa2_samples >= 1 && sa2_samples <= 4096, "sa2_samples", "1..4096");
   CheckOption(fc >= 1 && fc <= 65536, "fc", "a positive width");
   CheckOption(pose_hidden >= 1 && pose_hidden <= 65536, "pose_hidden", "a positive width");
+  CheckOption(input_frame == "object" || input_frame == "grasp",
+              "input_frame",
+              "object or grasp, got '" + input_frame + "'");
   Sa1Mlp();
   Sa2Mlp();
   Sa3Mlp();
@@ -65,6 +68,10 @@ void NetworkOptions::Register(OptionRegistry* r) {
   r->Add("fc", &fc, "trunk fully-connected width");
   r->Add("head_mlp", &head_mlp, "success head hidden widths (then one logit)");
   r->Add("pose_hidden", &pose_hidden, "pose head hidden width (then 6 rotation + 3 translation)");
+  r->Add("input_frame",
+         &input_frame,
+         "frame of the network input: object (mean-centred cloud, control points moved by the "
+         "grasp) or grasp (the cloud in the gripper's frame)");
 }
 
 NetworkOptions PaperNetworkOptions() {

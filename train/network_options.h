@@ -35,6 +35,13 @@ struct NetworkOptions {
   int fc = 128;                    // trunk width
   std::string head_mlp = "64,32";  // hidden layers of the success head
   int pose_hidden = 64;            // hidden layer of the pose head
+  // The frame the network sees a grasp in. "object": the mean-centred cloud and the control points
+  // moved by the grasp (6-DoF GraspNet's evaluator). "grasp": the cloud moved into the gripper's
+  // frame and the control points where they sit in it, so the points between the fingers are at the
+  // same coordinates for every grasp and a rigid motion of cloud and grasp changes nothing.
+  std::string input_frame = "object";
+
+  bool GraspFrameInput() const { return input_frame == "grasp"; }
 
   void Check() const;
   void Register(OptionRegistry* registry);

@@ -121,9 +121,19 @@ std::vector<double> StabilityEvaluator::EvaluateLogits(
           t[12 * g + 4 * r + c] = static_cast<float>(c == 3 ? T(r, c) - mean[r] : T(r, c));
     }
     if (grad) T34.set_requires_grad(true);
-    // Control points of grasp g: T34[g] · [c; 1], in the centred frame.
-    const torch::Tensor gripper = torch::matmul(im.control_h, T34.transpose(1, 2));  // [b, C, 3]
-    const torch::Tensor xyz = torch::cat({object.expand({b, n, 3}), gripper}, 1);
+    torch::Tensor xyz;
+    if (im.network.GraspFrameInput()) {
+      // The cloud in grasp g's frame: Rᵀ(p − t), as rows (p − t)ᵀR; the control points fixed.
+      const torch::Tensor R = T34.narrow(2, 0, 3);                  // [b, 3, 3]
+      const torch::Tensor t = T34.narrow(2, 3, 1).transpose(1, 2);  // [b, 1, 3]
+      const torch::Tensor cloud_G = torch::matmul(object.expand({b, n, 3}) - t, R);
+      const torch::Tensor gripper = im.control_h.narrow(1, 0, 3).expand({b, controls, 3});
+      xyz = torch::cat({cloud_G, gripper}, 1);
+    } else {
+      // Control points of grasp g: T34[g] · [c; 1], in the centred frame.
+      const torch::Tensor gripper = torch::matmul(im.control_h, T34.transpose(1, 2));  // [b, C, 3]
+      xyz = torch::cat({object.expand({b, n, 3}), gripper}, 1);
+    }
     torch::Tensor features = torch::zeros({b, points, 1}, torch::kFloat32);
     features.narrow(1, 0, n).fill_(1.0f);
     const torch::Tensor values = xyz.detach().contiguous();

@@ -292,6 +292,7 @@ SampleOptions TrainingSampleOptions(const TrainOptions& options, const GripperMo
   sample_options.jitter = options.jitter;
   sample_options.augmentation = options.augmentation;
   sample_options.control_points = gripper.control_points;
+  sample_options.grasp_frame = options.network.GraspFrameInput();
   return sample_options;
 }
 
@@ -575,6 +576,9 @@ void TrainOptions::Check() const {
   CheckOption(!distributed.enabled || model == "stability",
               "distributed",
               "false with --model vae (the VAE trains in one process)");
+  CheckOption(model == "stability" || network.input_frame == "object",
+              "input_frame",
+              "object with --model vae (the VAE decodes grasps in the cloud's frame)");
   CheckOption(!output_dir.empty(), "output", "an output folder");
   CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
   CheckOption(device == "cpu" || device == "cuda", "device", "cpu or cuda");

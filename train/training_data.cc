@@ -131,20 +131,11 @@ void DataOptions::Register(OptionRegistry* r) {
 TrainingData LoadTrainingData(const DataOptions& options, std::vector<std::string>* skipped) {
   options.Check();
   const ObjectManifest manifest = ReadManifest(options.objects_dir + "/manifest.json");
-  // Roles: validation objects are the first train objects of each category by hash of the id.
   std::map<std::string, std::string> role;
-  std::map<std::string, std::vector<std::pair<uint64_t, std::string>>> train_by_category;
-  for (const ObjectRecord& r : manifest.objects) {
-    role[r.id] = r.split;
-    if (r.split == "train") train_by_category[r.category].push_back({HashString(r.id), r.id});
-  }
+  for (const ObjectRecord& r : manifest.objects) role[r.id] = r.split;
   if (options.eval_split == "validation") {
-    for (auto& [category, ids] : train_by_category) {
-      std::sort(ids.begin(), ids.end());
-      // Keep at least one object of the category for training.
-      const size_t held = std::min<size_t>(options.validation_per_category, ids.size() - 1);
-      for (size_t i = 0; i < held; ++i) role[ids[i].second] = "validation";
-    }
+    for (const std::string& id : ValidationObjectIds(manifest, options.validation_per_category))
+      role[id] = "validation";
   }
   TrainingData data;
   int onpolicy_files = 0;
@@ -391,33 +382,42 @@ Eigen::Vector3d CentredNetworkCloud(const std::vector<Eigen::Vector3f>& cloud_F,
   return mean;
 }
 
-Eigen::Vector3d WriteNetworkInput(const std::vector<Eigen::Vector3f>& cloud,
-                                  const Eigen::Matrix4d& T_grasp,
+Eigen::Matrix4d WriteNetworkInput(const std::vector<Eigen::Vector3f>& cloud,
+                                  const Eigen::Matrix4d& T_F_grasp,
                                   const std::vector<Eigen::Vector3d>& control_points,
+                                  bool grasp_frame,
                                   float* xyz,
                                   float* features) {
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const Eigen::Vector3f& p : cloud) mean += p.cast<double>();
-  mean /= static_cast<double>(std::max<size_t>(cloud.size(), 1));
-  const Eigen::Vector3f mean_f = mean.cast<float>();
+  Eigen::Matrix4d T_net_F = Eigen::Matrix4d::Identity();
+  if (grasp_frame) {
+    T_net_F = T_F_grasp.inverse();
+  } else {
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const Eigen::Vector3f& p : cloud) mean += p.cast<double>();
+    mean /= static_cast<double>(std::max<size_t>(cloud.size(), 1));
+    T_net_F.topRightCorner<3, 1>() = -mean;
+  }
+  const Eigen::Matrix3d R = T_net_F.topLeftCorner<3, 3>();
+  const Eigen::Vector3d t = T_net_F.topRightCorner<3, 1>();
+  const Eigen::Vector3f t_f = t.cast<float>();
   size_t k = 0;
   for (const Eigen::Vector3f& p : cloud) {
-    const Eigen::Vector3f q = p - mean_f;
-    xyz[3 * k] = q.x();
-    xyz[3 * k + 1] = q.y();
-    xyz[3 * k + 2] = q.z();
+    // The object frame's shift in float, as the evaluator's CentredNetworkCloud does it.
+    const Eigen::Vector3f q =
+        grasp_frame ? (R * p.cast<double>() + t).cast<float>().eval() : (p + t_f).eval();
+    for (int c = 0; c < 3; ++c) xyz[3 * k + c] = q[c];
     features[k++] = 1.0f;
   }
-  const Eigen::Matrix3d R = T_grasp.topLeftCorner<3, 3>();
-  const Eigen::Vector3d t = T_grasp.topRightCorner<3, 1>() - mean;
+  const Eigen::Matrix4d T_net_grasp =
+      grasp_frame ? Eigen::Matrix4d::Identity().eval() : (T_net_F * T_F_grasp).eval();
+  const Eigen::Matrix3d Rg = T_net_grasp.topLeftCorner<3, 3>();
+  const Eigen::Vector3d tg = T_net_grasp.topRightCorner<3, 1>();
   for (const Eigen::Vector3d& c : control_points) {
-    const Eigen::Vector3d q = R * c + t;
-    xyz[3 * k] = static_cast<float>(q.x());
-    xyz[3 * k + 1] = static_cast<float>(q.y());
-    xyz[3 * k + 2] = static_cast<float>(q.z());
+    const Eigen::Vector3d q = Rg * c + tg;
+    for (int d = 0; d < 3; ++d) xyz[3 * k + d] = static_cast<float>(q[d]);
     features[k++] = 0.0f;
   }
-  return mean;
+  return T_net_grasp;
 }
 
 void BuildSamples(const TrainingData& data,
@@ -449,16 +449,17 @@ void BuildSamples(const TrainingData& data,
     const Eigen::Matrix4d T_aug = DrawRigidAugmentation(options.augmentation, rng);
     if (options.augmentation.enabled) ApplyRigidAugmentation(T_aug, &cloud, &T);
     AddJitter(options.jitter, rng, &cloud);
-    const Eigen::Vector3d mean = WriteNetworkInput(cloud,
-                                                   T[0],
-                                                   options.control_points,
-                                                   batch->xyz.data() + i * points * 3,
-                                                   batch->features.data() + i * points);
+    const Eigen::Matrix4d T_net_grasp = WriteNetworkInput(cloud,
+                                                          T[0],
+                                                          options.control_points,
+                                                          options.grasp_frame,
+                                                          batch->xyz.data() + i * points * 3,
+                                                          batch->features.data() + i * points);
     batch->label[i] = object.label[g] ? 1.0f : 0.0f;
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c)
-        batch->rotation[i * 9 + 3 * r + c] = static_cast<float>(T[0](r, c));
-      batch->translation[i * 3 + r] = static_cast<float>(T[0](r, 3) - mean[r]);
+        batch->rotation[i * 9 + 3 * r + c] = static_cast<float>(T_net_grasp(r, c));
+      batch->translation[i * 3 + r] = static_cast<float>(T_net_grasp(r, 3));
     }
   });
 }

@@ -121,10 +121,12 @@ struct SampleOptions {
   double jitter = 0.0;  // m, Gaussian noise per point coordinate, clipped at 3σ
   RigidAugmentationOptions augmentation;
   std::vector<Eigen::Vector3d> control_points;  // gripper frame
+  bool grasp_frame = false;                     // NetworkOptions::input_frame == "grasp"
 };
 
 // Network inputs of `count` samples, row-major: xyz[b][p][k] with the cloud_points object points
-// (mean-centred) then the control points moved by the (centred) grasp; targets in the same frame.
+// then the control points, in the network's frame (WriteNetworkInput); the pose targets are the
+// grasp's pose in that frame.
 struct SampleBatch {
   int batch = 0;
   int points = 0;
@@ -165,11 +167,15 @@ Eigen::Vector3d CentredNetworkCloud(const std::vector<Eigen::Vector3f>& cloud_F,
                                     int count,
                                     float* xyz);
 
-// Fills one sample's xyz/features (cloud already resampled, in the grasp's frame) and returns the
-// cloud mean it subtracted.
-Eigen::Vector3d WriteNetworkInput(const std::vector<Eigen::Vector3f>& cloud,
-                                  const Eigen::Matrix4d& T_grasp,
+// Fills one sample's xyz/features from a cloud already resampled and a grasp T_F_grasp in the
+// cloud's frame F, and returns the grasp's pose in the network's frame (the pose head's target).
+// Object frame (grasp_frame false): F shifted to the cloud's mean, control points moved by the
+// grasp. Grasp frame: the cloud as the gripper sees it, T_grasp_F · p, the control points as they
+// are (the target is then the identity).
+Eigen::Matrix4d WriteNetworkInput(const std::vector<Eigen::Vector3f>& cloud,
+                                  const Eigen::Matrix4d& T_F_grasp,
                                   const std::vector<Eigen::Vector3d>& control_points,
+                                  bool grasp_frame,
                                   float* xyz,
                                   float* features);
 

@@ -71,6 +71,13 @@ TEST(SelectObjects, FiltersByIdSplitAndShardOverTheWholeManifest) {
             (std::vector<std::string>{}));
   EXPECT_EQ(Ids(SelectObjects(manifest, {}, "", ShardSpec::Parse("1/2"), dir)),
             (std::vector<std::string>{"box_001", "box_003"}));
+  // The validation split: one of the three train boxes (the category keeps two to train on),
+  // the one ValidationObjectIds names, which is what gf-train --eval_split validation holds out.
+  const std::vector<std::string> validation = ValidationObjectIds(manifest, 1);
+  ASSERT_EQ(validation.size(), 1u);
+  EXPECT_EQ(Ids(SelectObjects(manifest, {}, "validation", ShardSpec{}, dir)), validation);
+  EXPECT_EQ(ValidationObjectIds(manifest, 5).size(), 2u);
+  EXPECT_EQ(manifest.Find(validation[0])->split, "train");
   EXPECT_EQ(Ids(SelectObjects(manifest, {"box_003", "box_000"}, "", ShardSpec{}, dir)),
             (std::vector<std::string>{"box_000", "box_003"}));
   try {

@@ -96,6 +96,25 @@ TEST(ComputeMethodStats, APlacementIsASetting) {
   EXPECT_EQ(s.first_success, (std::vector<int>{2, 0}));
 }
 
+// The AUC counts pairs within a setting only, ties as a half, and skips one-sided settings.
+TEST(ComputeBaseRanking, PairsWithinASettingOnly) {
+  std::vector<OutcomeRow> rows;
+  Add(&rows, "Base", "a", "x-s-");  // stable at ranks 0 and 2
+  Add(&rows, "Base", "b", "----");  // no stable grasp: no pair
+  Add(&rows, "Base", "c", "-x");    // one pair
+  Add(&rows, "S", "a", "-x");       // another method: ignored
+  const std::vector<double> p = {0.9, 0.8, 0.7, 0.7, 0.1, 0.1, 0.1, 0.1, 0.2, 0.6, 0.9, 0.1};
+  for (size_t i = 0; i < rows.size(); ++i) rows[i].p = p[i];
+  // b's grasps score above a's: a pooled AUC over all grasps would be lower.
+  for (int i = 4; i < 8; ++i) rows[i].p = 0.95;
+  const RankingStats r = ComputeBaseRanking(rows, "sim", "gpd+uniform");
+  EXPECT_EQ(r.settings, 2);
+  EXPECT_EQ(r.pairs, 5);
+  // a: 0.9 beats 0.8 and 0.7; 0.7 loses to 0.8 and ties 0.7 → 2.5 of 4; c: 0.6 > 0.2 → 1 of 1.
+  EXPECT_DOUBLE_EQ(r.auc, 3.5 / 5.0);
+  EXPECT_TRUE(std::isnan(ComputeBaseRanking(rows, "robot", "gpd+uniform").auc));
+}
+
 TEST(ComputeJudgeStats, CountsAgreementAndDisagreementWithE) {
   std::vector<OutcomeRow> rows;
   Add(&rows, "Base", "a", "xx-s");

@@ -78,6 +78,10 @@ TEST(WriteReport, BothProtocolsWithIntervalsAndThePapersNumbers) {
             std::string::npos)
       << report;
   EXPECT_NE(report.find("bowl_003: observations/bowl_003.h5"), std::string::npos) << report;
+  // S's order of the Base grasps: sim Base "x---" has 3 pairs in one setting.
+  EXPECT_NE(report.find("within a setting: AUC **"), std::string::npos) << report;
+  EXPECT_NE(report.find("over 3 (stable, unstable) pairs of 1 settings"), std::string::npos)
+      << report;
   EXPECT_EQ(ReadFileToString(dir + "/success.png").substr(1, 3), "PNG");
 }
 

@@ -22,7 +22,8 @@ struct Fixture {
   std::vector<Eigen::Matrix4d> grasps;
   GraspEvaluatorNet net{nullptr};
 
-  Fixture() {
+  explicit Fixture(const std::string& input_frame = "object") {
+    options.input_frame = input_frame;
     torch::manual_seed(3);
     net = GraspEvaluatorNet(options);
     Rng rng(11);
@@ -51,8 +52,12 @@ struct Fixture {
     std::vector<float> xyz(grasps.size() * points * 3);
     features->resize(grasps.size() * points);
     for (size_t g = 0; g < grasps.size(); ++g)
-      WriteNetworkInput(
-          cloud, grasps[g], gripper.control_points, &xyz[g * points * 3], &(*features)[g * points]);
+      WriteNetworkInput(cloud,
+                        grasps[g],
+                        gripper.control_points,
+                        options.GraspFrameInput(),
+                        &xyz[g * points * 3],
+                        &(*features)[g * points]);
     return xyz;
   }
 
@@ -234,6 +239,67 @@ TEST(StabilityEvaluator, GradientPredictsLogitChange) {
     minus.topRightCorner<3, 1>() -= h * dir;
     const double numeric = (logit(plus) - logit(minus)) / (2 * h);
     EXPECT_NEAR(numeric, dT[g].col(3).norm(), 0.05 * dT[g].col(3).norm() + 1e-2) << g;
+  }
+}
+
+// The grasp-frame input: the evaluator builds what training builds, its gradient (rotation and
+// translation) predicts the logit's change, and a rigid motion of cloud and grasps changes nothing.
+TEST(StabilityEvaluator, GraspFrameInputMatchesTrainingAndIsRigidInvariant) {
+  Fixture fx("grasp");
+  const torch::Tensor expected = fx.Run(nullptr);
+  EXPECT_GT(expected.std().item<double>(), 1e-3);
+  const std::string path = fx.TempPath("grasp_frame_model.pt");
+  WriteModelFile(path, fx.net, "{}", fx.gripper.name, fx.gripper.control_points);
+  const auto evaluator = StabilityEvaluator::Load(path);
+  std::vector<Eigen::Matrix<double, 3, 4>> dT;
+  const std::vector<double> l = evaluator->EvaluateLogits(fx.cloud, fx.grasps, &dT);
+  for (size_t i = 0; i < l.size(); ++i) EXPECT_NEAR(l[i], expected[i].item<double>(), 1e-4) << i;
+
+  // A rigid motion of everything: the same input up to float rounding.
+  const Eigen::Matrix3d R_w =
+      Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.3, -0.5, 0.8).normalized()).toRotationMatrix();
+  const Eigen::Vector3d t_w(0.4, -0.2, 0.7);
+  std::vector<Eigen::Vector3f> cloud_W;
+  for (const Eigen::Vector3f& p : fx.cloud)
+    cloud_W.push_back((R_w * p.cast<double>() + t_w).cast<float>());
+  std::vector<Eigen::Matrix4d> grasps_W;
+  Eigen::Matrix4d T_W_F = Eigen::Matrix4d::Identity();
+  T_W_F.topLeftCorner<3, 3>() = R_w;
+  T_W_F.topRightCorner<3, 1>() = t_w;
+  for (const Eigen::Matrix4d& T : fx.grasps) grasps_W.push_back(T_W_F * T);
+  const std::vector<double> moved = evaluator->EvaluateLogits(cloud_W, grasps_W);
+  for (size_t i = 0; i < l.size(); ++i)
+    EXPECT_NEAR(moved[i], l[i], 2e-3 * (1 + std::abs(l[i]))) << i;
+
+  // Finite differences along the gradient, in translation and in a rotation about the TCP's z.
+  auto logit = [&](const Eigen::Matrix4d& T) {
+    return evaluator->EvaluateLogits(fx.cloud, {T})[0];
+  };
+  for (size_t g = 0; g < 2; ++g) {
+    const double h = 1e-4;
+    const Eigen::Vector3d dir = dT[g].col(3).normalized();
+    Eigen::Matrix4d plus = fx.grasps[g], minus = fx.grasps[g];
+    plus.topRightCorner<3, 1>() += h * dir;
+    minus.topRightCorner<3, 1>() -= h * dir;
+    EXPECT_NEAR((logit(plus) - logit(minus)) / (2 * h),
+                dT[g].col(3).norm(),
+                0.05 * dT[g].col(3).norm() + 1e-2)
+        << g;
+    // d logit / d angle about the grasp's own z: Σ dL/dR ∘ (R·[e_z]×).
+    Eigen::Matrix3d K;
+    K << 0, -1, 0, 1, 0, 0, 0, 0, 0;
+    const Eigen::Matrix3d R = fx.grasps[g].topLeftCorner<3, 3>();
+    const double predicted = (dT[g].leftCols<3>().array() * (R * K).array()).sum();
+    const double a = 1e-3;
+    plus = fx.grasps[g];
+    minus = fx.grasps[g];
+    plus.topLeftCorner<3, 3>() =
+        R * Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    minus.topLeftCorner<3, 3>() =
+        R * Eigen::AngleAxisd(-a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    EXPECT_NEAR(
+        (logit(plus) - logit(minus)) / (2 * a), predicted, 0.05 * std::abs(predicted) + 1e-2)
+        << g;
   }
 }
 
