@@ -35,9 +35,10 @@ struct FlowOptions {
   std::string method = "graspflow";  // graspflow | graspnet | mh
   std::string divergence = "KL";
   int steps = 50;  // flow and GraspNet steps (the paper's T)
-  // Step sizes for this project's units (m, rad); calibration in docs/refine.md.
-  double eta_translation = 1e-5;
-  double eta_rotation = 1e-4;
+  // Step sizes for this project's units (m, rad), chosen for the grasp-frame classifier on
+  // validation objects (docs/refine.md, *Step sizes*; 5× those of the object-frame one).
+  double eta_translation = 5e-5;
+  double eta_rotation = 5e-4;
   double gamma = 1e-4;              // noise temperature γ
   double graspnet_max_step = 0.01;  // m, GraspNet's cap on the translation step
   double mh_translation = 0.02;     // m, half-width of the uniform proposal per axis
