@@ -228,10 +228,12 @@ demo:
 
 # A larger run for the paper's comparisons on held-out objects (see README, "make study").
 # Run with -j2: the two classifiers then train side by side, one thread each.
-# 30,500 candidates per object: 2.44 million labelled, 326k simulated (issue 16, item 2).
+# 30,500 candidates per object: 2.44 million labelled, 326k simulated (issue 16, item 2). The
+# classifiers train with their configs' recipe (24 epochs x 8,000 samples, chosen on validation
+# objects; docs/train.md), as in the demo.
 STUDY_VARS = RUNS=runs/study DEMO_STANDARD=1 DEMO_PER_CATEGORY=8 DEMO_ANTIPODAL=25000 DEMO_RANDOM=5000 \
   DEMO_FAR=500 \
-  DEMO_MINE_PARENTS=200 DEMO_HELDOUT_PARENTS=50 DEMO_TRAIN_FLAGS="--threads 1 --epochs 8 --epoch_samples 24000" \
+  DEMO_MINE_PARENTS=200 DEMO_HELDOUT_PARENTS=50 DEMO_TRAIN_FLAGS="--threads 1" \
   DEMO_VAE_FLAGS="--threads 1 --epochs 30" \
   DEMO_EVAL_FLAGS="--grasps 6 --steps 30 --samplers vae+gpd+uniform,gpd+uniform --placements 2 --robot_top 10"
 study:
