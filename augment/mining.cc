@@ -4,6 +4,7 @@
 #include "core/file_utils.h"
 #include "core/grasp_file.h"
 #include "core/manifest.h"
+#include "core/object_batch.h"
 #include "core/parallel.h"
 #include "core/progress.h"
 #include "core/rng.h"
@@ -252,8 +253,7 @@ void MiningOptions::Check() const {
   CheckOption(!grasps_dir.empty(), "grasps", "a folder of grasp files");
   CheckOption(!output_dir.empty(), "output", "an output folder");
   CheckOption(output_dir != grasps_dir, "output", "a folder other than --grasps");
-  CheckOption(
-      split.empty() || split == "train" || split == "test", "split", "\"\", \"train\" or \"test\"");
+  CheckOption(IsObjectSplit(split), "split", kObjectSplits);
   CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
   CheckOption(chunk_size >= 1, "chunk_size", "a positive count");
   CheckOption(max_parents >= 0, "max_parents", "0 (all positives) or a positive count");
@@ -275,7 +275,9 @@ void MiningOptions::Register(OptionRegistry* r) {
   r->Add("seed", &seed, "seed of the perturbations");
   r->Add("shard", &shard, "K/N: this process mines objects K, K+N, ... (default: Slurm array)");
   r->Add("object_ids", &object_ids, "comma-separated object ids (empty: all)");
-  r->Add("split", &split, "only train or test objects (empty: both)");
+  r->Add("split",
+         &split,
+         "only these objects: train, test, validation (gf-train --eval_split's) or empty (all)");
   r->Add("threads", &threads, "worker threads (0: all cores)");
   r->Add("chunk_size", &chunk_size, "perturbations per checkpoint chunk");
   r->Add("progress", &progress, "show a progress bar");

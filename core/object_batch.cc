@@ -51,11 +51,18 @@ ShardSpec ShardSpec::Parse(const std::string& text) {
   return shard;
 }
 
+bool IsObjectSplit(const std::string& split) {
+  return split.empty() || split == "train" || split == "test" || split == "validation";
+}
+
 std::vector<const ObjectRecord*> SelectObjects(const ObjectManifest& manifest,
                                                const std::vector<std::string>& object_ids,
                                                const std::string& split,
                                                const ShardSpec& shard,
                                                const std::string& manifest_dir) {
+  if (!IsObjectSplit(split))
+    throw OptionError("option 'split': expected " + std::string(kObjectSplits) + ", got '" + split +
+                      "'");
   for (const std::string& id : object_ids) {
     if (manifest.Find(id) == nullptr) {
       throw OptionError("option 'object_ids': '" + id + "' is not in " + manifest_dir +

@@ -31,7 +31,13 @@ struct ShardSpec {
 // The objects of `manifest` this shard works on: those in object_ids (all when empty) and in
 // `split` ("train", "test", "validation" = ValidationObjectIds(manifest, 1), or all when empty).
 // The shard deal is over the whole sorted manifest, so the filters never change which shard owns an
-// object. Throws OptionError naming an id that the manifest (read from manifest_dir) lacks.
+// object. Throws OptionError for a split IsObjectSplit refuses, or naming an id that the manifest
+// (read from manifest_dir) lacks.
+// Whether `split` is a selection SelectObjects knows: "" (all), "train", "test" or "validation";
+// the stages' Check() use it with kObjectSplits as the expected value.
+bool IsObjectSplit(const std::string& split);
+inline constexpr const char kObjectSplits[] = "train, test, validation or empty (all)";
+
 std::vector<const ObjectRecord*> SelectObjects(const ObjectManifest& manifest,
                                                const std::vector<std::string>& object_ids,
                                                const std::string& split,

@@ -2,6 +2,7 @@
 
 #include "core/grasp_file.h"
 #include "core/manifest.h"
+#include "core/object_batch.h"
 #include "core/options.h"
 #include "core/parallel.h"
 #include "core/progress.h"
@@ -87,8 +88,7 @@ void LogDatagenCounts(const DatagenSummary& summary, int votes) {
 void DatagenOptions::Check() const {
   CheckOption(!objects_dir.empty(), "objects", "a folder with manifest.json");
   CheckOption(!output_dir.empty(), "output", "an output folder");
-  CheckOption(
-      split.empty() || split == "train" || split == "test", "split", "\"\", \"train\" or \"test\"");
+  CheckOption(IsObjectSplit(split), "split", kObjectSplits);
   CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
   CheckOption(chunk_size >= 1, "chunk_size", "a positive count");
   CheckOption(max_object_extent > 0.0, "max_object_extent", "a positive length in metres");
@@ -111,7 +111,9 @@ void RegisterAllButVotes(DatagenOptions* o, OptionRegistry* r) {
          &o->shard,
          "K/N: this process labels objects K, K+N, ... (default: Slurm array variables)");
   r->Add("object_ids", &o->object_ids, "comma-separated object ids (empty: all)");
-  r->Add("split", &o->split, "only train or test objects (empty: both)");
+  r->Add("split",
+         &o->split,
+         "only these objects: train, test, validation (gf-train --eval_split's) or empty (all)");
   r->Add("threads", &o->threads, "worker threads (0: all cores)");
   r->Add("chunk_size", &o->chunk_size, "candidates per checkpoint chunk");
   r->Add("max_object_extent", &o->max_object_extent, "objects larger than this are skipped, m");

@@ -114,14 +114,7 @@ void ImportAcronymOptions::Check() const {
   CheckOption(!output_dir.empty(), "output", "an output folder");
   CheckOption(category.empty() || IsValidObjectId(category), "category", "[a-z0-9_-]+ or empty");
   CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
-  mesh.validation.Check();
-  CheckOption(
-      mesh.repair_mode == "basic" || mesh.repair_mode == "wrap" || mesh.repair_mode == "auto",
-      "repair",
-      "basic, wrap or auto");
-  mesh.repair.Check();
-  mesh.wrap.Check();
-  mesh.defaults.Check();
+  mesh.CheckMeshHandling();
 }
 
 void ImportAcronymOptions::Register(OptionRegistry* r) {

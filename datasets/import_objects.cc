@@ -171,6 +171,10 @@ void ImportObjectsOptions::Check() const {
   CheckOption(scale > 0.0, "scale", "a positive factor");
   CheckOption(target_size >= 0.0, "target_size", "0 (keep size) or a positive length in metres");
   CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
+  CheckMeshHandling();
+}
+
+void ImportObjectsOptions::CheckMeshHandling() const {
   validation.Check();
   CheckOption(repair_mode == "basic" || repair_mode == "wrap" || repair_mode == "auto",
               "repair",

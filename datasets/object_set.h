@@ -74,6 +74,10 @@ struct ImportObjectsOptions {
   MeshWrapOptions wrap;
   ObjectDefaults defaults;
   void Check() const;
+  // The part of Check() on how each mesh is validated, repaired and described (validation, repair
+  // mode, repair, wrap, defaults); gf-datasets import-acronym, which reads its meshes through these
+  // options but has no input folder of its own, checks only this.
+  void CheckMeshHandling() const;
   void Register(OptionRegistry* registry);
 };
 

@@ -343,9 +343,7 @@ void EvaluateOptions::Check() const {
   CheckOption(!observations_dir.empty(), "observations", "a folder of observation files");
   CheckOption(!model.empty(), "model", "a gf-train model (the robust classifier)");
   CheckOption(!output_dir.empty(), "output", "an output folder");
-  CheckOption(split.empty() || split == "train" || split == "test" || split == "validation",
-              "split",
-              "\"\", \"train\", \"test\" or \"validation\"");
+  CheckOption(IsObjectSplit(split), "split", kObjectSplits);
   CheckOption(!protocols.empty(), "protocol", "sim, robot or both");
   for (const std::string& p : protocols) {
     CheckOption(p == "sim" || p == "robot", "protocol", "names among sim, robot; got '" + p + "'");

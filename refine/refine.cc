@@ -263,9 +263,7 @@ void RefineOptions::Check() const {
               "no --cloud or --objects with a scan (--scene " + execution.scene +
                   "): the object cloud is segmented from the scan");
   if (from_scan) scan.Check();
-  CheckOption(split.empty() || split == "train" || split == "test" || split == "validation",
-              "split",
-              "train, test, validation or empty");
+  CheckOption(IsObjectSplit(split), "split", kObjectSplits);
   CheckOption(cloud_index >= 0, "cloud_index", "an index >= 0");
   CheckOption(!classifiers.empty(), "classifiers", "a list of S, E and/or H (e.g. S,E)");
   for (size_t i = 0; i < classifiers.size(); ++i) {

@@ -2,8 +2,8 @@
 # Runs the libFuzzer targets of `make fuzz` (tests/fuzz/readers_fuzz.cc, model_file_fuzz.cc;
 # docs/reliability.md): each for a fixed time from seeds the toolchain writes itself (a small object
 # set, its grasp and observation files, an ACRONYM-layout grasp file written by h5py, the shipped
-# gripper and scene configs, an option file, assimp's sample meshes, a PCD, grasp lists, and model,
-# VAE and checkpoint files), with an allocation cap of 1 GiB and a 90 s timeout per input. Prints
+# gripper and scene configs, an option file, assimp's sample meshes, a PCD, grasp lists, depth PNGs
+# with their camera JSON, and model, VAE and checkpoint files), with an allocation cap of 1 GiB and a 90 s timeout per input. Prints
 # a table (reader, inputs run, corpus, contained crashes and hangs, finding) and writes it to
 # <work>/fuzz.md; a finding's input is kept in <work>/findings/, a contained one in
 # <work>/contained/. Exit status 1 when any target found something.
@@ -14,7 +14,7 @@ SECONDS_EACH=60
 FUZZ_BIN=build-fuzz/fuzz
 BIN=build/bin
 WORK=/tmp/gf-fuzz
-READERS=grasp_file,observation_file,manifest,gripper,scene,options,object_ply,grasp_list,mesh,cloud,model_file
+READERS=grasp_file,observation_file,manifest,gripper,scene,options,object_ply,grasp_list,mesh,cloud,depth_png,camera_json,model_file
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --seconds) SECONDS_EACH=$2; shift 2 ;;
@@ -39,6 +39,8 @@ data=$WORK/data
   --random 8 --far 4 --progress false >> "$WORK/seeds.log" 2>&1
 "$BIN/gf-datasets" render --objects "$data/objects" --output "$data/observations" --seed 0 \
   --clouds 1 --points 64 --progress false >> "$WORK/seeds.log" 2>&1
+"$BIN/gf-datasets" render --objects "$data/objects" --output "$data/depth_views" --seed 0 \
+  --clouds 1 --points 64 --depth_png true --object_ids box_000 --progress false >> "$WORK/seeds.log" 2>&1
 seed() {  # seed READER FILE [SELECTOR]: a seed file, after a selector byte for multi-format readers
   mkdir -p "$WORK/seeds/$1"
   local to
@@ -68,6 +70,8 @@ with h5py.File(sys.argv[2], "w") as out:
 PY
 seed grasp_file "$data/acronym_box.h5"
 for f in "$data"/observations/*.h5; do seed observation_file "$f"; done
+for f in "$data"/depth_views/depth/*_v0.png; do seed depth_png "$f"; done
+for f in "$data"/depth_views/depth/*_v0.json; do seed camera_json "$f"; done
 seed manifest "$data/objects/manifest.json"
 for f in "$data"/objects/meshes/*.ply; do seed object_ply "$f"; done
 for f in "$ROOT"/configs/grippers/*.json; do seed gripper "$f"; done

@@ -408,8 +408,9 @@ Eigen::Matrix4d WriteNetworkInput(const std::vector<Eigen::Vector3f>& cloud,
     for (int c = 0; c < 3; ++c) xyz[3 * k + c] = q[c];
     features[k++] = 1.0f;
   }
-  const Eigen::Matrix4d T_net_grasp =
-      grasp_frame ? Eigen::Matrix4d::Identity().eval() : (T_net_F * T_F_grasp).eval();
+  // In the grasp frame exactly the identity (T_F_grasp⁻¹ · T_F_grasp would carry rounding).
+  Eigen::Matrix4d T_net_grasp = Eigen::Matrix4d::Identity();
+  if (!grasp_frame) T_net_grasp = T_net_F * T_F_grasp;
   const Eigen::Matrix3d Rg = T_net_grasp.topLeftCorner<3, 3>();
   const Eigen::Vector3d tg = T_net_grasp.topRightCorner<3, 1>();
   for (const Eigen::Vector3d& c : control_points) {

@@ -80,6 +80,11 @@ TEST(SelectObjects, FiltersByIdSplitAndShardOverTheWholeManifest) {
   EXPECT_EQ(manifest.Find(validation[0])->split, "train");
   EXPECT_EQ(Ids(SelectObjects(manifest, {"box_003", "box_000"}, "", ShardSpec{}, dir)),
             (std::vector<std::string>{"box_000", "box_003"}));
+  for (const char* split : {"", "train", "test", "validation"}) EXPECT_TRUE(IsObjectSplit(split));
+  for (const char* split : {"Test", "val", "all", " train"}) {
+    EXPECT_FALSE(IsObjectSplit(split)) << split;
+    EXPECT_THROW(SelectObjects(manifest, {}, split, ShardSpec{}, dir), OptionError) << split;
+  }
   try {
     SelectObjects(manifest, {"mug_000"}, "", ShardSpec{}, dir);
     FAIL() << "an unknown id was accepted";

@@ -2,7 +2,8 @@
 # readers_fuzz.cc with GF_FUZZ_READER naming the reader. Configured only with -DGF_FUZZ=ON by clang,
 # the libraries compiled with -fsanitize=fuzzer-no-link,address,undefined (the Makefile sets them).
 set(GF_FUZZ_READERS
-    grasp_file observation_file manifest gripper scene options object_ply grasp_list mesh cloud)
+    grasp_file observation_file manifest gripper scene options object_ply grasp_list mesh cloud
+    depth_png camera_json)
 
 find_package(PCL REQUIRED COMPONENTS common io)
 # gf-refine's two readers of outside data, without the rest of gf_refine (libtorch, Bullet).

@@ -7,6 +7,7 @@
 // hang (-timeout) or memory above -rss_limit_mb is a finding. assimp and PCL read in child
 // processes (core/child_process.h): there the target checks our containment and the checks before
 // the third-party reader, not the reader itself.
+#include "core/depth_image.h"
 #include "core/grasp_file.h"
 #include "core/gripper.h"
 #include "core/manifest.h"
@@ -17,7 +18,6 @@
 #include "refine/scene.h"
 
 #include "tests/fuzz/contained.h"
-
 #include <unistd.h>
 
 #include <cstddef>
@@ -79,6 +79,10 @@ const Reader kReaders[] = {
        LoadMesh(p, options);
      }},
     {"cloud", {".pcd", ".ply"}, [](const std::string& p) { LoadObjectCloud(p, 0); }},
+    // gf-refine --scene scan's depth images, for the default camera (640x480) gf-datasets render
+    // --depth_png writes the seeds with; and the camera JSON beside them.
+    {"depth_png", {".png"}, [](const std::string& p) { ReadDepthPng(p, CameraIntrinsics{}); }},
+    {"camera_json", {".json"}, [](const std::string& p) { ReadCameraJson(p); }},
 };
 
 const Reader& ThisReader() {

@@ -219,6 +219,40 @@ TEST(GraspEvaluatorNet, LogitGradientMatchesFiniteDifferences) {
 }
 
 // Finite differences through the public Evaluate (its grouping is recomputed per call).
+// The evaluator's gradient dT (d logit / d T_F_grasp) against central differences of its logit,
+// for the first two grasps: along the translation gradient, and for a rotation about the grasp's
+// own z (predicted Σ dL/dR ∘ (R·[e_z]×)). Tolerance 5 % + 0.01.
+void ExpectGradientPredictsLogitChange(const StabilityEvaluator& evaluator,
+                                       const Fixture& fx,
+                                       const std::vector<Eigen::Matrix<double, 3, 4>>& dT) {
+  auto logit = [&](const Eigen::Matrix4d& T) { return evaluator.EvaluateLogits(fx.cloud, {T})[0]; };
+  for (size_t g = 0; g < 2; ++g) {
+    const double h = 1e-4;
+    const Eigen::Vector3d dir = dT[g].col(3).normalized();
+    Eigen::Matrix4d plus = fx.grasps[g], minus = fx.grasps[g];
+    plus.topRightCorner<3, 1>() += h * dir;
+    minus.topRightCorner<3, 1>() -= h * dir;
+    EXPECT_NEAR((logit(plus) - logit(minus)) / (2 * h),
+                dT[g].col(3).norm(),
+                0.05 * dT[g].col(3).norm() + 1e-2)
+        << "translation, grasp " << g;
+    Eigen::Matrix3d K;
+    K << 0, -1, 0, 1, 0, 0, 0, 0, 0;
+    const Eigen::Matrix3d R = fx.grasps[g].topLeftCorner<3, 3>();
+    const double predicted = (dT[g].leftCols<3>().array() * (R * K).array()).sum();
+    const double a = 1e-3;
+    plus = fx.grasps[g];
+    minus = fx.grasps[g];
+    plus.topLeftCorner<3, 3>() =
+        R * Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    minus.topLeftCorner<3, 3>() =
+        R * Eigen::AngleAxisd(-a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    EXPECT_NEAR(
+        (logit(plus) - logit(minus)) / (2 * a), predicted, 0.05 * std::abs(predicted) + 1e-2)
+        << "rotation, grasp " << g;
+  }
+}
+
 TEST(StabilityEvaluator, GradientPredictsLogitChange) {
   Fixture fx;
   const std::string path = fx.TempPath("fd_model.pt");
@@ -226,20 +260,7 @@ TEST(StabilityEvaluator, GradientPredictsLogitChange) {
   const auto evaluator = StabilityEvaluator::Load(path);
   std::vector<Eigen::Matrix<double, 3, 4>> dT;
   evaluator->Evaluate(fx.cloud, fx.grasps, &dT);
-  auto logit = [&](const Eigen::Matrix4d& T) {
-    const double p = evaluator->Evaluate(fx.cloud, {T})[0];
-    return std::log(p / (1 - p));
-  };
-  const double h = 1e-4;
-  for (size_t g = 0; g < 2; ++g) {
-    // Along the gradient direction of the translation.
-    const Eigen::Vector3d dir = dT[g].col(3).normalized();
-    Eigen::Matrix4d plus = fx.grasps[g], minus = fx.grasps[g];
-    plus.topRightCorner<3, 1>() += h * dir;
-    minus.topRightCorner<3, 1>() -= h * dir;
-    const double numeric = (logit(plus) - logit(minus)) / (2 * h);
-    EXPECT_NEAR(numeric, dT[g].col(3).norm(), 0.05 * dT[g].col(3).norm() + 1e-2) << g;
-  }
+  ExpectGradientPredictsLogitChange(*evaluator, fx, dT);
 }
 
 // The grasp-frame input: the evaluator builds what training builds, its gradient (rotation and
@@ -271,36 +292,7 @@ TEST(StabilityEvaluator, GraspFrameInputMatchesTrainingAndIsRigidInvariant) {
   for (size_t i = 0; i < l.size(); ++i)
     EXPECT_NEAR(moved[i], l[i], 2e-3 * (1 + std::abs(l[i]))) << i;
 
-  // Finite differences along the gradient, in translation and in a rotation about the TCP's z.
-  auto logit = [&](const Eigen::Matrix4d& T) {
-    return evaluator->EvaluateLogits(fx.cloud, {T})[0];
-  };
-  for (size_t g = 0; g < 2; ++g) {
-    const double h = 1e-4;
-    const Eigen::Vector3d dir = dT[g].col(3).normalized();
-    Eigen::Matrix4d plus = fx.grasps[g], minus = fx.grasps[g];
-    plus.topRightCorner<3, 1>() += h * dir;
-    minus.topRightCorner<3, 1>() -= h * dir;
-    EXPECT_NEAR((logit(plus) - logit(minus)) / (2 * h),
-                dT[g].col(3).norm(),
-                0.05 * dT[g].col(3).norm() + 1e-2)
-        << g;
-    // d logit / d angle about the grasp's own z: Σ dL/dR ∘ (R·[e_z]×).
-    Eigen::Matrix3d K;
-    K << 0, -1, 0, 1, 0, 0, 0, 0, 0;
-    const Eigen::Matrix3d R = fx.grasps[g].topLeftCorner<3, 3>();
-    const double predicted = (dT[g].leftCols<3>().array() * (R * K).array()).sum();
-    const double a = 1e-3;
-    plus = fx.grasps[g];
-    minus = fx.grasps[g];
-    plus.topLeftCorner<3, 3>() =
-        R * Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    minus.topLeftCorner<3, 3>() =
-        R * Eigen::AngleAxisd(-a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    EXPECT_NEAR(
-        (logit(plus) - logit(minus)) / (2 * a), predicted, 0.05 * std::abs(predicted) + 1e-2)
-        << g;
-  }
+  ExpectGradientPredictsLogitChange(*evaluator, fx, dT);
 }
 
 TEST(StabilityEvaluator, BadInputs) {
