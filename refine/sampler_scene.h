@@ -7,7 +7,11 @@
 //    along the approach, reaches below the table plane (+ `table_clearance`): the table rule;
 //  - drops a grasp approaching from a side no camera observed: the direction from the TCP back to
 //    the pre-grasp more than `view_angle` off the direction to every camera (the view rule). The
-//    cameras are the robot's, above the table, so this keeps the hand on the seen, reachable side.
+//    cameras are the robot's, above the table, so this keeps the hand on the seen, reachable side;
+//  - drops a grasp whose open hand, moving in from the pre-grasp along its approach, passes through
+//    a point of the observed cloud (the approach rule): a finger that would strike the object on
+//    the way in (a box wider than the opening, a finger landing inside a mug's wall) cannot be
+//    executed, whatever the arm can reach.
 // Each rule's drops are counted (SamplerCounts), so a user sees why a sampler found few grasps.
 #pragma once
 
@@ -31,6 +35,7 @@ struct SceneRuleOptions {
   double table_clearance = 0.0;    // m the gripper's boxes keep above the table plane
   bool observed_side = true;       // the view rule (when the cloud has camera poses)
   double view_angle = 1.5707963267948966;  // rad (90°)
+  bool clear_approach = true;              // the approach rule (when the filter has the cloud)
   void Check() const;
   void Register(OptionRegistry* registry);
 };
@@ -65,6 +70,7 @@ struct SamplerCounts {
   int64_t table = 0;           // the gripper at the grasp reaches below the table
   int64_t pregrasp_table = 0;  // ... at the pre-grasp
   int64_t unobserved = 0;      // approaches from a side no camera saw
+  int64_t approach = 0;        // the open hand passes through the cloud on the way in
   int64_t kept = 0;
   int64_t non_antipodal = 0;  // kept GPD hands without antipodal contacts
   SamplerCounts& operator+=(const SamplerCounts& other);
@@ -72,14 +78,16 @@ struct SamplerCounts {
   std::string Summary() const;
 };
 
-enum class GraspRule { kKept, kTable, kPregraspTable, kUnobserved };
+enum class GraspRule { kKept, kTable, kPregraspTable, kUnobserved, kApproach };
 
-// Applies the table and view rules to T_obj_grasp. Thread-safe (const).
+// Applies the table, view and approach rules to T_obj_grasp. Thread-safe (const).
 class SceneGraspFilter {
  public:
+  // `cloud_obj`: the observed points the approach rule tests (none: no approach rule).
   SceneGraspFilter(const SamplerScene& scene,
                    const GripperModel& gripper,
-                   const SceneRuleOptions& options);
+                   const SceneRuleOptions& options,
+                   const std::vector<Eigen::Vector3f>& cloud_obj = {});
   GraspRule Check(const Eigen::Matrix4d& T_obj_grasp) const;
   void Count(GraspRule rule, SamplerCounts* counts) const;
   // Whether the open gripper at T_obj_grasp reaches below the table (false without the table rule).
@@ -93,11 +101,22 @@ class SceneGraspFilter {
 
  private:
   bool BelowTable(const Eigen::Matrix4d& T_obj_grasp, double back) const;
+  // Whether a cloud point lies in a collision box of the open hand swept from the pre-grasp to
+  // the grasp (the box grown back along the approach by pregrasp_distance).
+  bool ApproachHitsCloud(const Eigen::Matrix4d& T_obj_grasp) const;
 
   SamplerScene scene_;
   SceneRuleOptions options_;
   double tcp_depth_ = 0.0;
   std::vector<Eigen::Vector3d> corners_grasp_;  // the open gripper's box corners, grasp frame
+  std::vector<Eigen::Vector3d> cloud_obj_;
+  // The open hand's boxes swept along the approach, grasp frame: bounds when axis-aligned (the
+  // shipped grippers' are), else the boxes themselves, tested at 5 mm steps of the sweep.
+  std::vector<OrientedBox> boxes_;
+  std::vector<Eigen::Vector3d> swept_lo_, swept_hi_;
+  bool boxes_aligned_ = true;
+  Eigen::Vector3d sweep_centre_ = Eigen::Vector3d::Zero();  // a sphere around all swept boxes
+  double sweep_radius_ = 0.0;
 };
 
 // Turns R_obj_grasp (closing axis x, approach z) by the smallest rotation that makes the closing

@@ -601,7 +601,7 @@ std::vector<Eigen::Matrix4d> SampleGrasps(const std::vector<Eigen::Vector3f>& po
     throw std::invalid_argument("SampleGrasps: one sampler at a time, got '" + sampler + "'");
   }
   const uint64_t stream = HashString(object_id + "/" + sampler);
-  const SceneGraspFilter filter(scene, gripper, options.scene_rules);
+  const SceneGraspFilter filter(scene, gripper, options.scene_rules, points);
   if (sampler == "vae") {
     return SampleVaeGrasps(points, gripper, options, seed, stream, filter, counts);
   }

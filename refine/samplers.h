@@ -20,7 +20,8 @@
 //   z_i ~ N(0, I) on the cloud (train/grasp_vae_sampler.h); its raw samples, only the scene's rules
 //   apply. "auto" (the default) is vae when a VAE model is given, else gpd.
 // Every sampler knows the scene when it is given one (refine/sampler_scene.h): normals face the
-// cameras, and grasps into the table or from an unobserved side are dropped and counted.
+// cameras, and grasps into the table, from an unobserved side or whose hand strikes the cloud on
+// the way in are dropped and counted.
 // Sample i depends only on (seed, object id, i): same seed → same grasps for any thread count.
 #pragma once
 

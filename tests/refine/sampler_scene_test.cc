@@ -94,6 +94,53 @@ TEST(SceneGraspFilter, ViewRuleKeepsTheObservedSide) {
   EXPECT_EQ(SceneGraspFilter(scene, gripper, narrow).Check(side), GraspRule::kKept);
 }
 
+// The approach rule, in the grasp frame (T_obj_grasp the identity): a point the hand reaches on
+// its way in from the pre-grasp (behind the palm, up to pregrasp_distance back; or inside a finger
+// at the grasp) is struck, one between the fingers or beyond the pre-grasp is not, and the rule is
+// off without the cloud or with clear_approach false.
+TEST(SceneGraspFilter, ApproachRuleDropsAHandThatStrikesTheCloudOnTheWayIn) {
+  const GripperModel gripper = Panda();
+  const SamplerScene no_scene;
+  ASSERT_FALSE(gripper.palm_boxes.empty());
+  ASSERT_FALSE(gripper.finger_boxes.empty());
+  const OrientedBox& palm = gripper.palm_boxes[0];
+  const double palm_back = palm.center.z() - 0.5 * palm.size.z();
+  const Eigen::Matrix4d I = Eigen::Matrix4d::Identity();
+  const auto check = [&](const Eigen::Vector3d& p, const SceneRuleOptions& options) {
+    return SceneGraspFilter(no_scene, gripper, options, {p.cast<float>()}).Check(I);
+  };
+  const SceneRuleOptions on;
+  // 5 cm behind the palm: the hand passes through it between the pre-grasp and the grasp.
+  const Eigen::Vector3d in_path(palm.center.x(), palm.center.y(), palm_back - 0.05);
+  EXPECT_EQ(check(in_path, on), GraspRule::kApproach);
+  // Inside the +x finger at the grasp itself, in front of the palm.
+  const OrientedBox& finger = gripper.finger_boxes[0];
+  ASSERT_GT(finger.center.z(), palm.center.z() + 0.5 * palm.size.z());
+  EXPECT_EQ(check(finger.center, on), GraspRule::kApproach);
+  // Between the fingers (the object being grasped), and behind the pre-grasp.
+  EXPECT_EQ(check(gripper.closing_volume.center, on), GraspRule::kKept);
+  const Eigen::Vector3d behind(in_path.x(), in_path.y(), palm_back - on.pregrasp_distance - 0.01);
+  EXPECT_EQ(check(behind, on), GraspRule::kKept);
+  // A shorter pre-grasp does not reach the point 5 cm back.
+  SceneRuleOptions short_pregrasp;
+  short_pregrasp.pregrasp_distance = 0.03;
+  EXPECT_EQ(check(in_path, short_pregrasp), GraspRule::kKept);
+  SceneRuleOptions off;
+  off.clear_approach = false;
+  EXPECT_EQ(check(in_path, off), GraspRule::kKept);
+  EXPECT_EQ(SceneGraspFilter(no_scene, gripper, on).Check(I), GraspRule::kKept);
+  // The same point seen from a grasp turned and moved: the rule works in the object frame.
+  const Eigen::Matrix4d T_obj_grasp =
+      MakeTransform(AxisAngleRotation(Eigen::Vector3d(1, 2, 3).normalized(), 0.8),
+                    Eigen::Vector3d(0.1, -0.2, 0.3));
+  const Eigen::Vector3d p_obj = (T_obj_grasp * in_path.homogeneous()).head<3>();
+  EXPECT_EQ(SceneGraspFilter(no_scene, gripper, on, {p_obj.cast<float>()}).Check(T_obj_grasp),
+            GraspRule::kApproach);
+  SamplerCounts counts;
+  SceneGraspFilter(no_scene, gripper, on).Count(GraspRule::kApproach, &counts);
+  EXPECT_EQ(counts.approach, 1);
+}
+
 TEST(OrientNormalsToCameras, FacesTheCameraThatSeesTheSurfaceSquarely) {
   // A bowl's floor seen from above: the centroid rule would point its normals down.
   const std::vector<Eigen::Vector3f> points = {Eigen::Vector3f(0, 0, 0),
@@ -155,10 +202,13 @@ TEST(SampleGrasps, SceneRulesHoldAndAreCounted) {
         SampleGrasps(cloud, gripper, options, 5, "box_000", scene, &counts);
     ASSERT_EQ(grasps.size(), 20u) << name << ": " << counts.Summary();
     EXPECT_EQ(counts.kept, 20) << name;
-    EXPECT_EQ(
-        counts.attempts,
-        counts.no_grasp + counts.table + counts.pregrasp_table + counts.unobserved + counts.kept)
+    EXPECT_EQ(counts.attempts,
+              counts.no_grasp + counts.table + counts.pregrasp_table + counts.unobserved +
+                  counts.approach + counts.kept)
         << name;
+    const SceneGraspFilter with_cloud(scene, gripper, options.scene_rules, cloud);
+    for (const Eigen::Matrix4d& T : grasps)
+      EXPECT_EQ(with_cloud.Check(T), GraspRule::kKept) << name;
     if (std::string(name) == "uniform") {
       EXPECT_GT(counts.table, 0) << counts.Summary();
       EXPECT_GT(counts.unobserved, 0) << counts.Summary();
@@ -195,6 +245,10 @@ TEST(SamplerCounts, SummaryNamesTheRules) {
   counts.table = 3;
   counts.kept = 3;
   EXPECT_EQ(counts.Summary(), "10 attempts: 4 found nothing, 3 below the table, 3 kept");
+  counts.approach = 2;
+  EXPECT_EQ(counts.Summary(),
+            "10 attempts: 4 found nothing, 3 below the table, 2 with the hand passing through the "
+            "cloud on the approach, 3 kept");
 }
 
 }  // namespace

@@ -60,9 +60,10 @@ TEST(SampleGrasps, VaeSamplesPassTheTableRuleAndRepeatPerSeed) {
       SampleGrasps(cloud, Panda(), options, 3, "box_0", scene, &counts);
   ASSERT_EQ(a.size(), 40u) << counts.Summary();
   EXPECT_EQ(counts.kept, 40);
-  EXPECT_EQ(counts.attempts,
-            counts.kept + counts.table + counts.pregrasp_table + counts.unobserved);
-  const SceneGraspFilter filter(scene, Panda(), options.scene_rules);
+  EXPECT_EQ(
+      counts.attempts,
+      counts.kept + counts.table + counts.pregrasp_table + counts.unobserved + counts.approach);
+  const SceneGraspFilter filter(scene, Panda(), options.scene_rules, cloud);
   for (const Eigen::Matrix4d& T : a) EXPECT_EQ(filter.Check(T), GraspRule::kKept);
   const std::vector<Eigen::Matrix4d> again =
       SampleGrasps(cloud, Panda(), options, 3, "box_0", scene);
