@@ -68,7 +68,7 @@ BenchClassifiers BuildClassifiers(const BenchOptions& options,
   PlaceOnTable(cloud.points, &scene);
   ExecutionOptions execution;
   execution.threads = options.threads;
-  c.e = std::make_unique<ExecutionClassifier>(scene, gripper, execution);
+  c.e = std::make_unique<ExecutionClassifier>(scene, gripper, execution, cloud.points);
   HandoverOptions handover;
   std::string part = handover.PartFor(CategoryFromObjectId(cloud.object_id));
   if (part.empty() && !cloud.part_names.empty()) part = cloud.part_names.back();

@@ -55,13 +55,26 @@ void ExecutionOptions::Register(OptionRegistry* r) {
          "E: before the flow, turn each unexecutable grasp about its closing axis to the closest "
          "executable one");
   r->Add("e_project_step", &project_step, "E: angle step of that search, rad");
+  r->Add(
+      "e_clear_approach",
+      &clear_approach,
+      "E: a grasp whose open hand strikes the object's cloud on its way in from the pre-grasp is "
+      "not executable");
 }
 
 ExecutionClassifier::ExecutionClassifier(const Scene& scene,
                                          const GripperModel& gripper,
-                                         const ExecutionOptions& options)
+                                         const ExecutionOptions& options,
+                                         const std::vector<Eigen::Vector3f>& cloud_obj)
     : scene_(scene), gripper_(gripper), options_(options) {
   options_.Check();
+  if (options_.clear_approach && !cloud_obj.empty()) {
+    SceneRuleOptions approach_only;
+    approach_only.table = false;  // E's own table term covers it
+    approach_only.observed_side = false;
+    approach_only.pregrasp_distance = options_.pregrasp_distance;
+    approach_.emplace(SamplerScene{}, gripper_, approach_only, cloud_obj);
+  }
   T_base_obj_ = InvertRigid(scene_.T_world_base) * scene_.T_world_obj;
   T_grasp_armhand_ = InvertRigid(gripper_.T_armhand_grasp);
   for (const OrientedBox& box : gripper_.CollisionBoxes(gripper_.max_opening)) {
@@ -152,6 +165,10 @@ ExecutionDetail ExecutionClassifier::Explain(const Vector6d& g) const {
   }
   best.table_penetration = TablePenetration(g);
   if (best.table_penetration > 0.0) best.reachable = false;
+  if (best.reachable && approach_ && approach_->Check(GraspPose(g)) == GraspRule::kApproach) {
+    best.approach_blocked = true;
+    best.reachable = false;
+  }
   const double fallback = -options_.manipulability_gain * options_.manipulability_threshold -
                           options_.violation_gain * 10.0;
   best.logit = (std::isfinite(best_score) ? best_score : fallback) -

@@ -8,6 +8,9 @@
 // where the max runs over the exact branches when the grasp has any (so a reachable grasp scores
 // exactly σ(C(ω − ω_th))) and over the relaxed ones otherwise; a grasp that is unreachable or in
 // the table then scores min(that, 0) − K_u, so p ≤ σ(−K_u) however small its violation.
+// Given the object's observed cloud, a grasp whose open hand strikes it on the way in from the
+// pre-grasp (the samplers' approach rule, refine/sampler_scene.h) is not reachable either: the
+// flow's constraint then keeps refined grasps clear of the object on their approach.
 // For reachable grasps the violation terms are 0 and p = σ(C(ω − ω_th)) as in the paper. For
 // unreachable ones the relaxed IK (q4 clamped at full stretch, limits ignored) keeps the score
 // decreasing with the distance to the reachable set, so the flow's gradient pulls them back.
@@ -20,6 +23,7 @@
 #include "core/gripper.h"
 #include "refine/classifier.h"
 #include "refine/panda_arm.h"
+#include "refine/sampler_scene.h"
 #include "refine/scene.h"
 
 #include <optional>
@@ -54,7 +58,9 @@ struct ExecutionOptions {
   // contacts (ClosestExecutable): the paper maps unreachable grasps to the closest reachable grasp.
   bool project = true;
   double project_step = 0.0872664626;  // rad (5°) between the turns tried about the closing axis
-  int threads = 1;                     // grasps evaluated in parallel
+  // With the object's cloud: a grasp whose open hand strikes it on the approach is unreachable.
+  bool clear_approach = true;
+  int threads = 1;  // grasps evaluated in parallel
   void Check() const;
   void Register(OptionRegistry* registry);
 };
@@ -69,20 +75,24 @@ struct ExecutionDetail {
   Vector7d q_grasp = Vector7d::Zero();
   Vector7d q_pregrasp = Vector7d::Zero();
   double table_penetration = 0.0;  // m
+  bool approach_blocked = false;   // the open hand strikes the cloud on the way in
 };
 
 class ExecutionClassifier : public GraspClassifier {
  public:
-  // scene.T_world_obj must already hold the object's pose (PlaceOnTable).
+  // scene.T_world_obj must already hold the object's pose (PlaceOnTable). `cloud_obj`: the
+  // object's observed points for the approach rule (none: no approach rule).
   ExecutionClassifier(const Scene& scene,
                       const GripperModel& gripper,
-                      const ExecutionOptions& options);
+                      const ExecutionOptions& options,
+                      const std::vector<Eigen::Vector3f>& cloud_obj = {});
   const std::string& name() const override { return name_; }
   void Evaluate(const std::vector<Vector6d>& grasps,
                 std::vector<double>* logits,
                 std::vector<Vector6d>* gradients) const override;
   // The set is the reachable grasps (exact IK within limits at grasp and pre-grasp, clear of the
-  // table), where the score is the paper's smooth σ(C(ω − ω_th)).
+  // table and, with the cloud, of the object on the approach), where the score is the paper's
+  // smooth σ(C(ω − ω_th)).
   bool HasFeasibleSet() const override { return true; }
   void Feasible(const std::vector<Vector6d>& grasps, std::vector<char>* inside) const override;
 
@@ -113,6 +123,7 @@ class ExecutionClassifier : public GraspClassifier {
   Eigen::Matrix4d T_grasp_armhand_;
   std::vector<Eigen::Vector3d> gripper_corners_;  // collision-box corners, grasp frame
   std::vector<double> q7_grid_;
+  std::optional<SceneGraspFilter> approach_;  // the approach rule alone, with the cloud
 };
 
 }  // namespace gf

@@ -61,7 +61,7 @@ ClassifierStack BuildClassifiers(const RefineOptions& options,
     } else if (name == "E") {
       ExecutionOptions execution = options.execution;
       execution.threads = options.threads;
-      stack.Add(std::make_unique<ExecutionClassifier>(scene, gripper, execution));
+      stack.Add(std::make_unique<ExecutionClassifier>(scene, gripper, execution, cloud.points));
     } else if (name == "H") {
       const std::string category =
           options.category.empty() ? CategoryFromObjectId(cloud.object_id) : options.category;

@@ -47,6 +47,37 @@ TEST(ExecutionClassifier, TopDownGraspInFrontIsReachableAndItsIkReproducesThePos
   EXPECT_EQ(JointLimitViolation(d.q_grasp), 0.0);
 }
 
+// With the object's cloud, a reachable top-down grasp whose palm would pass through a point on the
+// way down from the pre-grasp is not reachable (and the flow's constraint keeps grasps out of such
+// places); a point between the fingers, where the object is held, changes nothing.
+TEST(ExecutionClassifier, ApproachThroughTheCloudIsNotExecutable) {
+  const Vector6d g = TopDown(0.0, 0.0, 0.05);
+  const Eigen::Matrix4d T_obj_grasp = GraspPose(g);
+  const auto at = [&](const Eigen::Vector3d& p_grasp) {
+    return std::vector<Eigen::Vector3f>{
+        (T_obj_grasp * p_grasp.homogeneous()).head<3>().cast<float>()};
+  };
+  const GripperModel gripper = Panda();
+  const OrientedBox& palm = gripper.palm_boxes[0];
+  const Eigen::Vector3d above_palm(0.0, 0.0, palm.center.z() - 0.5 * palm.size.z() - 0.04);
+  const ExecutionClassifier free(TestScene(), gripper, {}, at(gripper.closing_volume.center));
+  const ExecutionDetail clear = free.Explain(g);
+  EXPECT_TRUE(clear.reachable);
+  EXPECT_FALSE(clear.approach_blocked);
+  const ExecutionClassifier blocked(TestScene(), gripper, {}, at(above_palm));
+  const ExecutionDetail d = blocked.Explain(g);
+  EXPECT_FALSE(d.reachable);
+  EXPECT_TRUE(d.approach_blocked);
+  EXPECT_FALSE(blocked.Executable(g));
+  EXPECT_LE(d.logit, -5.0);
+  std::vector<char> inside;
+  blocked.Feasible({g}, &inside);
+  EXPECT_EQ(inside[0], 0);
+  ExecutionOptions off;
+  off.clear_approach = false;
+  EXPECT_TRUE(ExecutionClassifier(TestScene(), gripper, off, at(above_palm)).Explain(g).reachable);
+}
+
 // Explain's verdict agrees with a brute-force search of exact IK solutions (grasp and pre-grasp in
 // the same branch at a grid q7), and reachable grasps get exactly the paper's score.
 TEST(ExecutionClassifier, ReachabilityMatchesAnExactSearch) {
