@@ -43,6 +43,10 @@ Eigen::Matrix4d VotePose(const Eigen::Matrix4d& T_obj_grasp,
                          int vote,
                          double tcp_depth);
 
+// The one majority rule of every vote (datagen's labels, the evaluation judge's stable): more than
+// half of an odd count of trials held.
+inline bool MajorityHeld(int held, int trials) { return 2 * held > trials; }
+
 struct VotedTrial {
   int held_votes = 0;
   int votes = 1;
@@ -51,7 +55,7 @@ struct VotedTrial {
   GraspTrialResult result;
   int steps = 0;  // Bullet steps of all votes
 
-  bool held() const { return 2 * held_votes > votes; }
+  bool held() const { return MajorityHeld(held_votes, votes); }
   double hold_fraction() const { return static_cast<double>(held_votes) / votes; }
 };
 

@@ -7,6 +7,7 @@
 #include "core/rng.h"
 #include "core/transform.h"
 #include "datagen/geometric_labels.h"
+#include "datagen/label_votes.h"
 
 #include <Eigen/Geometry>
 
@@ -16,14 +17,16 @@
 namespace gf {
 
 void GraspJudgeOptions::Check() const {
-  CheckOption(votes >= 1, "votes", "at least 1 trial per grasp");
+  CheckOption(votes >= 1 && votes % 2 == 1,
+              "votes",
+              "an odd count of trials per grasp (1, 3, 5, ...): stable is their majority");
   CheckOption(jitter_translation >= 0, "vote_jitter_m", "a distance >= 0");
   CheckOption(jitter_rotation_deg >= 0, "vote_jitter_deg", "an angle >= 0");
   execution.Check();
 }
 
 void GraspJudgeOptions::Register(OptionRegistry* r) {
-  r->Add("votes", &votes, "judge: Bullet trials per grasp; stable when at least half hold");
+  r->Add("votes", &votes, "judge: Bullet trials per grasp (odd); stable when most hold");
   r->Add("vote_jitter_m", &jitter_translation, "judge: each trial's grasp moved this far, m");
   r->Add("vote_jitter_deg", &jitter_rotation_deg, "judge: and turned this much about the TCP, deg");
   r->Add("self_agreement", &self_agreement, "judge: a second independent vote of every grasp");
@@ -93,7 +96,7 @@ void GraspJudge::Place(const Scene& scene) {
 
 GraspJudge::~GraspJudge() = default;
 
-std::vector<double> GraspJudge::Vote(const std::vector<Eigen::Matrix4d>& T_obj_grasp, int vote) {
+std::vector<int> GraspJudge::Vote(const std::vector<Eigen::Matrix4d>& T_obj_grasp, int vote) {
   const int k = options_.votes;
   std::vector<Eigen::Matrix4d> jittered(T_obj_grasp.size() * k);
   for (size_t i = 0; i < T_obj_grasp.size(); ++i) {
@@ -107,28 +110,25 @@ std::vector<double> GraspJudge::Vote(const std::vector<Eigen::Matrix4d>& T_obj_g
     }
   }
   const GraspSet trials = labeler_->Label(jittered, nullptr);
-  std::vector<double> hold(T_obj_grasp.size(), 0.0);
+  std::vector<int> held(T_obj_grasp.size(), 0);
   for (size_t i = 0; i < T_obj_grasp.size(); ++i) {
-    int held = 0;
-    for (int j = 0; j < k; ++j) held += trials.object_in_gripper[i * k + j] == 1;
-    hold[i] = static_cast<double>(held) / k;
+    for (int j = 0; j < k; ++j) held[i] += trials.object_in_gripper[i * k + j] == 1;
   }
-  return hold;
+  return held;
 }
 
 std::vector<GraspOutcome> GraspJudge::Judge(const std::vector<Eigen::Matrix4d>& T_obj_grasp) {
   if (!execution_judge_) throw std::logic_error("GraspJudge::Judge before Place");
-  // Stable when at least ⌈k/2⌉ of k hold.
-  const double needed = std::ceil(options_.votes / 2.0) / options_.votes - 1e-9;
-  const std::vector<double> first = Vote(T_obj_grasp, 1);
-  const std::vector<double> second = options_.self_agreement ? Vote(T_obj_grasp, 2) : first;
+  const int k = options_.votes;
+  const std::vector<int> first = Vote(T_obj_grasp, 1);
+  const std::vector<int> second = options_.self_agreement ? Vote(T_obj_grasp, 2) : first;
   std::vector<GraspOutcome> outcomes(T_obj_grasp.size());
   ParallelFor(T_obj_grasp.size(), labeler_->threads(), [&](size_t i, int) {
     GraspOutcome& o = outcomes[i];
-    o.hold_fraction = first[i];
-    o.stable = first[i] >= needed;
-    o.hold_fraction_second = second[i];
-    o.stable_second = second[i] >= needed;
+    o.hold_fraction = static_cast<double>(first[i]) / k;
+    o.stable = MajorityHeld(first[i], k);
+    o.hold_fraction_second = static_cast<double>(second[i]) / k;
+    o.stable_second = MajorityHeld(second[i], k);
     const ExecutionJudgement judged = execution_judge_->Judge(T_obj_grasp[i]);
     o.executable = judged.executable;
     o.verdict = judged.verdict;

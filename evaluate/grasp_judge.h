@@ -2,8 +2,9 @@
 //
 // - stable, by a vote: the datagen trial (datagen/grasp_labeler.h) is run at `votes` small jitters
 //   of the grasp (each moved `jitter_translation` m in a random direction and turned
-//   `jitter_rotation_deg` about a random axis through the TCP); stable when at least ⌈votes/2⌉
-//   hold. One trial reproduces only ~95 % of its own labels under a 0.1 mm move, a vote of five ~99
+//   `jitter_rotation_deg` about a random axis through the TCP); stable when most of them hold
+//   (datagen's MajorityHeld; `votes` is odd, so there is no tie). One trial reproduces only ~95 %
+//   of its own labels under a 0.1 mm move, a vote of five ~99
 //   %. With `self_agreement`, a second, independent vote (other jitters) is taken too, so the
 //   report can say how often the judge agrees with itself;
 // - executable: evaluate/execution_judge.h (KDL IK and FCL collisions along the approach), which
@@ -32,7 +33,7 @@ class OptionRegistry;
 class Rng;
 
 struct GraspJudgeOptions {
-  int votes = 5;                       // Bullet trials per grasp and vote
+  int votes = 5;                       // Bullet trials per grasp and vote (odd)
   double jitter_translation = 0.0005;  // m
   double jitter_rotation_deg = 0.5;
   bool self_agreement = true;  // a second, independent vote of every grasp
@@ -86,8 +87,8 @@ class GraspJudge {
   GraspSet Header() const;
 
  private:
-  // The hold fraction of every pose under `votes` jittered trials of vote `vote`.
-  std::vector<double> Vote(const std::vector<Eigen::Matrix4d>& T_obj_grasp, int vote);
+  // How many of `votes` jittered trials of vote `vote` held, for every pose.
+  std::vector<int> Vote(const std::vector<Eigen::Matrix4d>& T_obj_grasp, int vote);
 
   GripperModel gripper_;
   GraspJudgeOptions options_;

@@ -13,6 +13,7 @@ gf_add_library(
     part_segmentation.cc
     refine.cc
     refine_output.cc
+    hand_boxes.cc
     sampler_scene.cc
     samplers.cc
     scan_input.cc

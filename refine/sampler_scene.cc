@@ -24,30 +24,6 @@ void SceneRuleOptions::Check() const {
               "an angle in (0, pi] rad");
 }
 
-bool SceneGraspFilter::ApproachHitsCloud(const Eigen::Matrix4d& T_obj_grasp) const {
-  const Eigen::Matrix3d Rt = T_obj_grasp.topLeftCorner<3, 3>().transpose();
-  const Eigen::Vector3d t = T_obj_grasp.topRightCorner<3, 1>();
-  const double back = options_.pregrasp_distance;
-  const int steps = static_cast<int>(std::ceil(back / 0.005));
-  for (const Eigen::Vector3d& p_obj : cloud_obj_) {
-    const Eigen::Vector3d p = Rt * (p_obj - t);  // grasp frame
-    if ((p - sweep_centre_).squaredNorm() > sweep_radius_ * sweep_radius_) continue;
-    for (size_t b = 0; b < boxes_.size(); ++b) {
-      if (boxes_aligned_) {
-        if ((p.array() >= swept_lo_[b].array()).all() && (p.array() <= swept_hi_[b].array()).all())
-          return true;
-        continue;
-      }
-      // The hand at s back along the approach holds the point where the box holds p + s·e_z.
-      for (int k = 0; k <= steps; ++k) {
-        const double s = steps > 0 ? back * k / steps : 0.0;
-        if (boxes_[b].Contains(p + s * Eigen::Vector3d::UnitZ())) return true;
-      }
-    }
-  }
-  return false;
-}
-
 void SceneRuleOptions::Register(OptionRegistry* r) {
   r->Add("sampler_table",
          &table,
@@ -128,29 +104,12 @@ SceneGraspFilter::SceneGraspFilter(const SamplerScene& scene,
                                    const std::vector<Eigen::Vector3f>& cloud_obj)
     : scene_(scene), options_(options), tcp_depth_(gripper.tcp_depth) {
   options.Check();
-  boxes_ = gripper.CollisionBoxes(gripper.max_opening);
-  for (const OrientedBox& box : boxes_) {
+  for (const OrientedBox& box : gripper.CollisionBoxes(gripper.max_opening)) {
     for (const Eigen::Vector3d& c : box.Corners()) corners_grasp_.push_back(c);
   }
   if (!options.clear_approach) return;
   for (const Eigen::Vector3f& p : cloud_obj) cloud_obj_.push_back(p.cast<double>());
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-  Eigen::Vector3d hi = -lo;
-  for (const OrientedBox& box : boxes_) {
-    boxes_aligned_ = boxes_aligned_ && box.rotation.isIdentity(1e-12);
-    Eigen::Vector3d box_lo = box.center - 0.5 * box.size, box_hi = box.center + 0.5 * box.size;
-    for (const Eigen::Vector3d& c : box.Corners()) {
-      box_lo = box_lo.cwiseMin(c);
-      box_hi = box_hi.cwiseMax(c);
-    }
-    box_lo.z() -= options.pregrasp_distance;  // the approach is the grasp frame's +z
-    swept_lo_.push_back(box_lo);
-    swept_hi_.push_back(box_hi);
-    lo = lo.cwiseMin(box_lo);
-    hi = hi.cwiseMax(box_hi);
-  }
-  sweep_centre_ = 0.5 * (lo + hi);
-  sweep_radius_ = 0.5 * (hi - lo).norm();
+  approach_boxes_.emplace(gripper, 0.0, options.pregrasp_distance);
 }
 
 bool SceneGraspFilter::BelowTable(const Eigen::Matrix4d& T_obj_grasp, double back) const {
@@ -163,6 +122,16 @@ bool SceneGraspFilter::BelowTable(const Eigen::Matrix4d& T_obj_grasp, double bac
     lowest = std::min(lowest, n_grasp.dot(c) - back * n_grasp.z());
   }
   return origin + lowest < options_.table_clearance;
+}
+
+bool SceneGraspFilter::ApproachHitsCloud(const Eigen::Matrix4d& T_obj_grasp) const {
+  const Eigen::Matrix3d Rt = T_obj_grasp.topLeftCorner<3, 3>().transpose();
+  const Eigen::Vector3d t = T_obj_grasp.topRightCorner<3, 1>();
+  for (const Eigen::Vector3d& p_obj : cloud_obj_) {
+    const Eigen::Vector3d p_grasp = Rt * (p_obj - t);
+    if (!approach_boxes_->OutsideBound(p_grasp) && approach_boxes_->Contains(p_grasp)) return true;
+  }
+  return false;
 }
 
 GraspRule SceneGraspFilter::Check(const Eigen::Matrix4d& T_obj_grasp) const {

@@ -16,6 +16,7 @@
 #pragma once
 
 #include "core/gripper.h"
+#include "refine/hand_boxes.h"
 
 #include <Eigen/Core>
 
@@ -102,7 +103,7 @@ class SceneGraspFilter {
  private:
   bool BelowTable(const Eigen::Matrix4d& T_obj_grasp, double back) const;
   // Whether a cloud point lies in a collision box of the open hand swept from the pre-grasp to
-  // the grasp (the box grown back along the approach by pregrasp_distance).
+  // the grasp.
   bool ApproachHitsCloud(const Eigen::Matrix4d& T_obj_grasp) const;
 
   SamplerScene scene_;
@@ -110,13 +111,7 @@ class SceneGraspFilter {
   double tcp_depth_ = 0.0;
   std::vector<Eigen::Vector3d> corners_grasp_;  // the open gripper's box corners, grasp frame
   std::vector<Eigen::Vector3d> cloud_obj_;
-  // The open hand's boxes swept along the approach, grasp frame: bounds when axis-aligned (the
-  // shipped grippers' are), else the boxes themselves, tested at 5 mm steps of the sweep.
-  std::vector<OrientedBox> boxes_;
-  std::vector<Eigen::Vector3d> swept_lo_, swept_hi_;
-  bool boxes_aligned_ = true;
-  Eigen::Vector3d sweep_centre_ = Eigen::Vector3d::Zero();  // a sphere around all swept boxes
-  double sweep_radius_ = 0.0;
+  std::optional<OpenHandBoxes> approach_boxes_;  // swept from the pre-grasp (the approach rule)
 };
 
 // Turns R_obj_grasp (closing axis x, approach z) by the smallest rotation that makes the closing

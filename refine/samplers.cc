@@ -6,6 +6,7 @@
 #include "core/parallel.h"
 #include "core/rng.h"
 #include "core/transform.h"
+#include "refine/hand_boxes.h"
 
 #include <Eigen/Eigenvalues>
 #include <pcl/features/normal_3d.h>
@@ -54,28 +55,12 @@ struct CloudView {
 class HandTester {
  public:
   HandTester(const GripperModel& gripper, double margin)
-      : boxes_(gripper.CollisionBoxes(gripper.max_opening)),
-        closing_(gripper.closing_volume),
-        margin_(margin) {
-    for (const OrientedBox& box : boxes_) {
-      aligned_ &= box.rotation.isIdentity(1e-12);
-      lo_.push_back(box.center - 0.5 * box.size - Eigen::Vector3d::Constant(margin));
-      hi_.push_back(box.center + 0.5 * box.size + Eigen::Vector3d::Constant(margin));
-    }
+      : boxes_(gripper, margin, 0.0), closing_(gripper.closing_volume), margin_(margin) {
     closing_aligned_ = closing_.rotation.isIdentity(1e-12);
     closing_lo_ = closing_.center - 0.5 * closing_.size;
     closing_hi_ = closing_.center + 0.5 * closing_.size;
   }
-  bool Collides(const Eigen::Vector3d& p_grasp) const {
-    for (size_t b = 0; b < boxes_.size(); ++b) {
-      if (aligned_ ? (p_grasp.array() >= lo_[b].array()).all() &&
-                         (p_grasp.array() <= hi_[b].array()).all()
-                   : boxes_[b].Contains(p_grasp, margin_)) {
-        return true;
-      }
-    }
-    return false;
-  }
+  bool Collides(const Eigen::Vector3d& p_grasp) const { return boxes_.Contains(p_grasp); }
   // Whether any of points[indices] at T_obj_grasp is inside a box (stops at the first).
   bool Collides(const std::vector<Eigen::Vector3f>& points,
                 const std::vector<int>& indices,
@@ -88,9 +73,9 @@ class HandTester {
     return false;
   }
   // The boxes' bounds (grown by the margin) when every box is axis-aligned in the grasp frame.
-  bool aligned() const { return aligned_; }
-  const std::vector<Eigen::Vector3d>& lo() const { return lo_; }
-  const std::vector<Eigen::Vector3d>& hi() const { return hi_; }
+  bool aligned() const { return boxes_.aligned(); }
+  const std::vector<Eigen::Vector3d>& lo() const { return boxes_.lo(); }
+  const std::vector<Eigen::Vector3d>& hi() const { return boxes_.hi(); }
   bool InClosing(const Eigen::Vector3d& p) const {
     return closing_aligned_ ? (p.array() >= closing_lo_.array()).all() &&
                                   (p.array() <= closing_hi_.array()).all()
@@ -99,7 +84,7 @@ class HandTester {
   // Half-thickness of the hand along the grasp frame's y: points farther off can touch nothing.
   double SlabHalfWidth() const {
     double half = 0.0;
-    for (const OrientedBox& box : boxes_) {
+    for (const OrientedBox& box : boxes_.boxes()) {
       for (const Eigen::Vector3d& c : box.Corners()) half = std::max(half, std::abs(c.y()));
     }
     for (const Eigen::Vector3d& c : closing_.Corners()) half = std::max(half, std::abs(c.y()));
@@ -107,11 +92,9 @@ class HandTester {
   }
 
  private:
-  std::vector<OrientedBox> boxes_;
+  OpenHandBoxes boxes_;
   OrientedBox closing_;
   double margin_;
-  bool aligned_ = true;
-  std::vector<Eigen::Vector3d> lo_, hi_;
   bool closing_aligned_ = true;
   Eigen::Vector3d closing_lo_, closing_hi_;
 };

@@ -615,7 +615,10 @@ void TrainOptions::Register(OptionRegistry* r) {
   r->Add("output", &output_dir, "output folder (model.pt, checkpoints/, metrics.csv, curve.png)");
   r->Add("gripper", &gripper, "gripper config: a name in configs/grippers/ or a .json path");
   r->Add("seed", &seed, "seed of the initial weights and of every sample draw");
-  r->Add("threads", &threads, "threads (0: all cores)");
+  r->Add("threads",
+         &threads,
+         "intra-op threads (0: all cores); 1 trains fastest per process here, more cores pay "
+         "as --distributed ranks (docs/train.md)");
   r->Add("device", &device, "cpu or cuda (needs a CUDA build of libtorch)");
   r->Add("epochs", &epochs, "epochs to train (a resumed run continues up to this count)");
   r->Add("batch_size", &batch_size, "samples per optimizer step");

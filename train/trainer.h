@@ -42,7 +42,10 @@ struct TrainOptions {
   std::string output_dir = "model";
   std::string gripper = "franka_panda";  // a name in configs/grippers/ or a .json path
   uint64_t seed = 0;
-  int threads = 0;             // 0: all cores (libtorch intra-op threads and the sample builder)
+  // libtorch intra-op threads and the sample builder (0: all cores). One, because the networks'
+  // operators are small: on the 2-core machine of docs/train.md one process trains at 861
+  // samples/s with one thread and 440 with two. More cores pay as ranks (--distributed).
+  int threads = 1;
   std::string device = "cpu";  // "cpu" or "cuda" (when libtorch was built with CUDA)
   int epochs = 4;
   int batch_size = 32;

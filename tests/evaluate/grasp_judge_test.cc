@@ -113,6 +113,18 @@ TEST(GraspJudge, VotesOverJitteredTrials) {
   EXPECT_EQ(again[1].hold_fraction, outcomes[0].hold_fraction);
 }
 
+TEST(GraspJudgeOptions, AnEvenVoteIsRefused) {
+  GraspJudgeOptions options;
+  for (const int votes : {1, 3, 5, 9}) {
+    options.votes = votes;
+    EXPECT_NO_THROW(options.Check()) << votes;
+  }
+  for (const int votes : {0, 2, 4, -1}) {
+    options.votes = votes;
+    EXPECT_THROW(options.Check(), OptionError) << votes;  // a tie has no majority
+  }
+}
+
 TEST(JitterGrasp, MovesAndTurnsByTheGivenAmountsAboutTheTcp) {
   const GripperModel panda = testing::Panda();
   const Eigen::Matrix4d grasp = testing::TopDownGrasp(panda, {0.1, 0.0, 0.025});

@@ -3,6 +3,7 @@ set(GF_REFINE_TEST_SRCS
     cloud_input_test.cc
     execution_classifier_test.cc
     flow_test.cc
+    hand_boxes_test.cc
     panda_arm_test.cc
     part_segmentation_test.cc
     refine_test.cc
