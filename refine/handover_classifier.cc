@@ -4,12 +4,17 @@
 #include "core/options.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 namespace gf {
 
 void HandoverOptions::Check() const {
   CheckOption(gain > 0.0, "h_gain", "a positive number (1/m)");
   CheckOption(threshold >= 0.0, "h_threshold", "a distance >= 0 m");
+  CheckOption(
+      reference == "centroid" || reference == "nearest", "h_reference", "centroid or nearest");
+  CheckOption(softness > 0.0, "h_softness", "a distance > 0 m");
   for (const std::string& entry : category_parts) {
     const size_t colon = entry.find(':');
     CheckOption(colon != std::string::npos && colon > 0 && colon + 1 < entry.size(),
@@ -21,6 +26,10 @@ void HandoverOptions::Check() const {
 void HandoverOptions::Register(OptionRegistry* r) {
   r->Add("h_gain", &gain, "H: C in p = sigmoid(C (|c_part - t_g| - p_th)), 1/m");
   r->Add("h_threshold", &threshold, "H: p_th, m");
+  r->Add("h_reference",
+         &reference,
+         "H: distance to the part's centroid (the paper's) or to its nearest points");
+  r->Add("h_softness", &softness, "H: temperature of the nearest points' soft minimum, m");
   r->Add("handover_part", &part, "H: the part the person takes (overrides handover_parts)");
   r->Add("handover_parts", &category_parts, "H: category:part pairs");
 }
@@ -54,12 +63,44 @@ HandoverClassifier::HandoverClassifier(const std::vector<Eigen::Vector3f>& point
   for (size_t i = 0; i < points_obj.size() && i < labels.size(); ++i) {
     if (labels[i] != label) continue;
     sum += points_obj[i].cast<double>();
+    if (options_.reference == "nearest") part_obj_.push_back(points_obj[i].cast<double>());
     ++part_points_;
   }
   if (part_points_ == 0) {
     throw InputError("handover classifier: no point of the cloud is labelled '" + part + "'");
   }
   centroid_ = sum / part_points_;
+}
+
+double HandoverClassifier::PartDistance(const Eigen::Vector3d& c_obj,
+                                        Eigen::Vector3d* gradient) const {
+  const auto unit = [](const Eigen::Vector3d& v, double norm) {
+    return norm > 1e-12 ? Eigen::Vector3d(v / norm) : Eigen::Vector3d::Zero();
+  };
+  if (part_obj_.empty()) {  // the centroid
+    const Eigen::Vector3d offset = c_obj - centroid_;
+    const double distance = offset.norm();
+    *gradient = unit(offset, distance);
+    return distance;
+  }
+  // Soft minimum d = −τ log Σ exp(−dᵢ/τ), shifted by the hard minimum so no term underflows all at
+  // once; ∂d/∂c = Σ wᵢ ∂dᵢ/∂c with wᵢ the softmax of −dᵢ/τ.
+  const double tau = options_.softness;
+  std::vector<double> d(part_obj_.size());
+  double nearest = std::numeric_limits<double>::infinity();
+  for (size_t j = 0; j < part_obj_.size(); ++j) {
+    d[j] = (c_obj - part_obj_[j]).norm();
+    nearest = std::min(nearest, d[j]);
+  }
+  double total = 0.0;
+  Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
+  for (size_t j = 0; j < part_obj_.size(); ++j) {
+    const double w = std::exp(-(d[j] - nearest) / tau);
+    total += w;
+    weighted += w * unit(c_obj - part_obj_[j], d[j]);
+  }
+  *gradient = weighted / total;
+  return nearest - tau * std::log(total);
 }
 
 void HandoverClassifier::Evaluate(const std::vector<Vector6d>& grasps,
@@ -69,13 +110,10 @@ void HandoverClassifier::Evaluate(const std::vector<Vector6d>& grasps,
   if (gradients != nullptr) gradients->resize(grasps.size());
   for (size_t i = 0; i < grasps.size(); ++i) {
     Eigen::Matrix<double, 3, 6> dc_dg;
-    const Eigen::Vector3d offset = GraspCentre(grasps[i], tcp_depth_, &dc_dg) - centroid_;
-    const double distance = offset.norm();
+    Eigen::Vector3d dd_dc;
+    const double distance = PartDistance(GraspCentre(grasps[i], tcp_depth_, &dc_dg), &dd_dc);
     (*logits)[i] = options_.gain * (distance - options_.threshold);
-    if (gradients == nullptr) continue;
-    const Eigen::Vector3d unit =
-        distance > 1e-12 ? Eigen::Vector3d(offset / distance) : Eigen::Vector3d::Zero();
-    (*gradients)[i] = options_.gain * dc_dg.transpose() * unit;
+    if (gradients != nullptr) (*gradients)[i] = options_.gain * dc_dg.transpose() * dd_dc;
   }
 }
 

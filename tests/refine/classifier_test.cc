@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace gf {
 namespace {
 
@@ -142,6 +144,47 @@ TEST(HandoverClassifier, ScoreRisesWithDistanceFromThePart) {
   std::vector<Vector6d> g1;
   h.Evaluate({g}, &l1, &g1);
   EXPECT_LT((g1[0] - NumericGradient(f, g)).norm(), 1e-5 * g1[0].norm());
+}
+
+// The same cloud with the distance to the handle's nearest points: H stays low along the whole
+// handle (the centroid reference calls its end, 10 cm from the centroid, away) and rises off it.
+TEST(HandoverClassifier, NearestReferenceIsLowAlongTheWholePart) {
+  const PartCloud cloud = HammerCloud();
+  HandoverOptions options;
+  options.reference = "nearest";
+  const HandoverClassifier h(cloud.points, cloud.labels, cloud.names, "handle", 0.1034, options);
+  HandoverOptions by_centroid;
+  const HandoverClassifier c(
+      cloud.points, cloud.labels, cloud.names, "handle", 0.1034, by_centroid);
+  const auto grasp_at = [](double x) {  // top-down, centre at (x, 0, 0) on the handle's line
+    Vector6d g;
+    g << x, 0.0, 0.1034, 3.14159265358979, 0.0, 0.0;
+    return g;
+  };
+  std::vector<double> near_logits, centroid_logits;
+  h.Evaluate({grasp_at(-0.19), grasp_at(0.0), grasp_at(0.06)}, &near_logits, nullptr);
+  c.Evaluate({grasp_at(-0.19), grasp_at(0.0), grasp_at(0.06)}, &centroid_logits, nullptr);
+  EXPECT_GT(Sigmoid(centroid_logits[0]), 0.98);  // the handle's far end, by the centroid: away
+  EXPECT_LT(Sigmoid(near_logits[0]), 0.02);      // ... by its nearest points: on it
+  EXPECT_LT(Sigmoid(near_logits[1]), 0.02);      // the handle's end at the head
+  EXPECT_GT(Sigmoid(near_logits[2]), 0.8);       // 6 cm beyond the handle
+  // The soft minimum stays within τ·log(points) of the true nearest distance (6 cm).
+  EXPECT_NEAR(near_logits[2] / options.gain + options.threshold, 0.06, 0.005 * std::log(41.0));
+  const auto f = [&](const Vector6d& x) {
+    std::vector<double> l;
+    h.Evaluate({x}, &l, nullptr);
+    return l[0];
+  };
+  Vector6d g = grasp_at(0.03);
+  g.tail<3>() << 2.9, 0.2, -0.4;
+  std::vector<double> l1;
+  std::vector<Vector6d> g1;
+  h.Evaluate({g}, &l1, &g1);
+  EXPECT_LT((g1[0] - NumericGradient(f, g)).norm(), 1e-5 * g1[0].norm());
+  // Beside the handle's middle the pull is away from the handle, across it (+y), not along it.
+  std::vector<Vector6d> beside;
+  h.Evaluate({grasp_at(-0.1) + (Vector6d() << 0, 0.01, 0, 0, 0, 0).finished()}, &l1, &beside);
+  EXPECT_GT(beside[0](1), 0.9 * beside[0].head<3>().norm());
 }
 
 TEST(HandoverClassifier, UnknownOrEmptyPartIsAnInputError) {
