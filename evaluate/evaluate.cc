@@ -18,6 +18,7 @@
 #include "evaluate/grasp_judge.h"
 #include "evaluate/grasp_render.h"
 #include "evaluate/onpolicy_grasps.h"
+#include "refine/cloud_input.h"
 #include "refine/stability_classifier.h"
 
 #include <spdlog/spdlog.h>
@@ -237,7 +238,7 @@ void EvaluateObject(const ObjectRecord& record,
                                       options.output_dir);
     setting.base_count = options.grasps;
     setting.options = options;
-    judge.Place(setting.placement.scene);
+    judge.Place(setting.placement.scene, LoadObjectCloud(setting.placement.cloud_path, 0).points);
     for (const std::string& sampler : options.samplers) {
       setting.sampler = sampler;
       std::vector<int> base_indices;
@@ -270,7 +271,7 @@ void EvaluateObject(const ObjectRecord& record,
                                         k,
                                         options.flow.seed,
                                         options.output_dir);
-      judge.Place(setting.placement.scene);
+      judge.Place(setting.placement.scene, LoadObjectCloud(setting.placement.cloud_path, 0).points);
       std::vector<int> base_indices;
       for (const std::string& method : summary->robot_methods) {
         const std::vector<Eigen::Matrix4d> poses = RefineAndJudge(

@@ -78,7 +78,7 @@ GraspSet GraspJudge::Header() const { return labeler_->Header(); }
 
 const TriangleMesh& GraspJudge::mesh() const { return labeler_->query().mesh(); }
 
-void GraspJudge::Place(const Scene& scene) {
+void GraspJudge::Place(const Scene& scene, const std::vector<Eigen::Vector3f>& cloud_obj) {
   placed_ = scene;
   std::vector<Eigen::Vector3f> vertices;
   for (const Eigen::Vector3d& v : mesh().vertices) vertices.push_back(v.cast<float>());
@@ -91,7 +91,8 @@ void GraspJudge::Place(const Scene& scene) {
                      "': the robot cannot reach the object's place on the table (" +
                      std::to_string(above.x()) + ", " + std::to_string(above.y()) + ") m");
   }
-  execution_classifier_ = std::make_unique<ExecutionClassifier>(placed_, gripper_, e_options_);
+  execution_classifier_ =
+      std::make_unique<ExecutionClassifier>(placed_, gripper_, e_options_, cloud_obj);
 }
 
 GraspJudge::~GraspJudge() = default;

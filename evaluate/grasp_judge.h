@@ -74,8 +74,10 @@ class GraspJudge {
   // Puts the object on the table of `scene` for the judgements that follow (with
   // scene.place_on_table, the mesh's lowest point on the table; gf-evaluate's placements are
   // already so placed and say place_on_table false, so refine's E sees the same scene).
+  // `cloud_obj` is the observed cloud refine's E sees: with it, the E verdict kept beside the
+  // judge's (outcomes.csv e_executable) includes E's approach rule, as in the flow.
   // Throws InputError for an unreadable robot file or when the robot cannot reach the object.
-  void Place(const Scene& scene);
+  void Place(const Scene& scene, const std::vector<Eigen::Vector3f>& cloud_obj = {});
 
   // Requires Place().
   std::vector<GraspOutcome> Judge(const std::vector<Eigen::Matrix4d>& T_obj_grasp);

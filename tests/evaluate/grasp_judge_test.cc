@@ -90,6 +90,39 @@ TEST(GraspJudge, JudgesStabilityExecutionAndTheAvoidedPart) {
   EXPECT_FALSE(below.e_executable);
 }
 
+// With the observed cloud, E's verdict beside the judge's is that of the flow's E: a point where a
+// finger passes on the way in from the pre-grasp makes E say no; the judge (its own mesh test) and
+// E without the cloud are unchanged.
+TEST(GraspJudge, EVerdictSeesTheCloudTheFlowSees) {
+  const std::string dir = ::testing::TempDir() + "/grasp_judge_test_cloud";
+  fs::remove_all(dir);
+  const ObjectRecord record = WriteTwoPartObject(dir);
+  const GripperModel panda = testing::Panda();
+  ObjectLabelerOptions labeler;
+  labeler.threads = 2;
+  GraspJudgeOptions options;
+  options.self_agreement = false;
+  const Eigen::Matrix4d on_head = testing::TopDownGrasp(panda, {0.1, 0, 0.025});
+  // The first finger box's centre, 5 cm back along the approach (the grasp frame's −z).
+  OrientedBox finger;
+  for (const OrientedBox& box : panda.CollisionBoxes(panda.max_opening)) {
+    if (std::abs(box.center.x()) > std::abs(finger.center.x())) finger = box;
+  }
+  const Eigen::Vector3d p_grasp = finger.center - Eigen::Vector3d(0, 0, 0.05);
+  const Eigen::Vector3d p_obj =
+      on_head.topLeftCorner<3, 3>() * p_grasp + on_head.topRightCorner<3, 1>();
+  GraspJudge plain(record, dir, panda, labeler, ExecutionOptions{}, options, "");
+  plain.Place(TableScene(0.5));
+  GraspJudge seeing(record, dir, panda, labeler, ExecutionOptions{}, options, "");
+  seeing.Place(TableScene(0.5), {p_obj.cast<float>()});
+  const GraspOutcome without = plain.Judge({on_head})[0];
+  const GraspOutcome with = seeing.Judge({on_head})[0];
+  EXPECT_TRUE(without.e_executable);
+  EXPECT_FALSE(with.e_executable);
+  EXPECT_EQ(with.executable, without.executable);
+  EXPECT_EQ(with.stable, without.stable);
+}
+
 TEST(GraspJudge, VotesOverJitteredTrials) {
   const std::string dir = ::testing::TempDir() + "/grasp_judge_test_vote";
   fs::remove_all(dir);
