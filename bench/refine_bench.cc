@@ -13,6 +13,7 @@
 #include "refine/refine.h"
 #include "refine/samplers.h"
 #include "refine/stability_classifier.h"
+#include "train/compute_threads.h"
 
 #include <algorithm>
 #include <chrono>
@@ -58,8 +59,11 @@ BenchClassifiers BuildClassifiers(const BenchOptions& options,
                                   const GripperModel& gripper) {
   BenchClassifiers c;
   if (!options.model.empty()) {
-    c.s = std::make_unique<StabilityClassifier>(options.model, gripper.name, cloud.points);
-    StabilityOptions autograd;
+    StabilityOptions smoothed;
+    smoothed.threads = options.threads;
+    c.s =
+        std::make_unique<StabilityClassifier>(options.model, gripper.name, cloud.points, smoothed);
+    StabilityOptions autograd = smoothed;
     autograd.gradient = "autograd";
     c.s_autograd =
         std::make_unique<StabilityClassifier>(options.model, gripper.name, cloud.points, autograd);
@@ -175,6 +179,7 @@ void PrintPaperSetting(const BenchOptions& options, bool with_s) {
 
 int Run(const BenchOptions& options) {
   CheckOption(!options.cloud.empty(), "cloud", "an observation file");
+  SetComputeThreads(1);  // as RunRefine: S's micro-batches on `threads` workers of their own
   const GripperModel gripper = LoadGripper(ResolveGripperPath("franka_panda"));
   const ObjectCloud cloud = LoadObjectCloud(options.cloud, 0);
   const BenchClassifiers classifiers = BuildClassifiers(options, cloud, gripper);

@@ -9,6 +9,7 @@
 #include "refine/sampler_scene.h"
 #include "refine/samplers.h"
 #include "refine/scene.h"
+#include "train/compute_threads.h"
 
 #include <chrono>
 #include <cstdio>
@@ -50,6 +51,7 @@ int Run(BenchOptions options) {
   CheckOption(std::filesystem::is_directory(options.observations),
               "observations",
               "a folder of observation files");
+  SetComputeThreads(1);  // the VAE's libtorch single-threaded, as in RunRefine
   const GripperModel gripper = LoadGripper(ResolveGripperPath("franka_panda"));
   std::vector<std::string> clouds;
   for (const auto& entry : std::filesystem::directory_iterator(options.observations)) {

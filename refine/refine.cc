@@ -55,9 +55,10 @@ ClassifierStack BuildClassifiers(const RefineOptions& options,
   ClassifierStack stack;
   for (const std::string& name : options.classifiers) {
     if (name == "S") {
-      SetComputeThreads(options.threads);  // the network's libtorch and BLAS pools
+      StabilityOptions stability = options.stability;
+      stability.threads = options.threads;
       stack.Add(std::make_unique<StabilityClassifier>(
-          options.model, gripper.name, cloud.points, options.stability));
+          options.model, gripper.name, cloud.points, stability));
     } else if (name == "E") {
       ExecutionOptions execution = options.execution;
       execution.threads = options.threads;
@@ -345,6 +346,10 @@ RefineSummary RunRefine(const RefineOptions& options_in) {
   RefineOptions options = options_in;
   options.Check();
   options.sampler.threads = options.threads;
+  // libtorch and BLAS single-threaded: S's micro-batches run on `threads` workers of their own,
+  // so the VAE's samples and S's logits, and with them the grasps, are the same for any thread
+  // count (train/stability_evaluator.h).
+  SetComputeThreads(1);
   const GripperModel gripper = LoadGripper(ResolveGripperPath(options.gripper));
   RefineSummary summary;
   ObjectCloud cloud;

@@ -2,6 +2,7 @@
 
 #include "core/errors.h"
 #include "core/options.h"
+#include "core/parallel.h"
 
 #include <algorithm>
 #include <cmath>
@@ -22,6 +23,7 @@ void StabilityOptions::Check() const {
   CheckOption(smoothing_rotation > 0.0 && smoothing_rotation < 1.0,
               "s_smoothing_rotation",
               "an angle in (0, 1) rad");
+  CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
 }
 
 void StabilityOptions::Register(OptionRegistry* r) {
@@ -45,7 +47,11 @@ StabilityClassifier::StabilityClassifier(const std::string& model_path,
                                          const std::string& gripper_name,
                                          std::vector<Eigen::Vector3f> cloud_obj,
                                          const StabilityOptions& options)
-    : evaluator_(StabilityEvaluator::Load(model_path)),
+    : evaluator_([&] {
+        std::shared_ptr<StabilityEvaluator> loaded = StabilityEvaluator::Load(model_path);
+        loaded->set_threads(ResolveThreadCount(options.threads));
+        return loaded;
+      }()),
       cloud_obj_(std::move(cloud_obj)),
       options_(options) {
   options_.Check();

@@ -29,6 +29,9 @@ struct StabilityOptions {
   std::string gradient = "smoothed";     // smoothed | autograd
   double smoothing_translation = 0.005;  // h for the translation, m
   double smoothing_rotation = 0.05;      // h for the Euler angles, rad
+  // Workers over the network's micro-batches (0: all cores); RunRefine sets it from --threads and
+  // keeps libtorch single-threaded, so the result does not depend on it.
+  int threads = 1;
   // h of coordinate k of g = (t, rpy).
   double SmoothingStep(int k) const { return k < 3 ? smoothing_translation : smoothing_rotation; }
   // Cost of one gradient in forward passes of the network: the grasp and its 12 neighbours when

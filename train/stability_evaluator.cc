@@ -2,6 +2,7 @@
 
 #include "core/errors.h"
 #include "core/file_utils.h"
+#include "core/parallel.h"
 #include "train/fused_ops.h"
 #include "train/model_file.h"
 #include "train/pointnet2.h"
@@ -38,6 +39,7 @@ struct StabilityEvaluator::Impl {
   std::string config_json;
   torch::Tensor control_h;  // [C, 4] float: homogeneous control points, grasp frame
   int micro_batch = 8;
+  int threads = 1;  // workers over the micro-batches
 };
 
 StabilityEvaluator::StabilityEvaluator(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -68,6 +70,11 @@ const std::string& StabilityEvaluator::gripper_name() const { return impl_->grip
 int StabilityEvaluator::cloud_points() const { return impl_->network.cloud_points; }
 const std::string& StabilityEvaluator::config_json() const { return impl_->config_json; }
 int StabilityEvaluator::micro_batch() const { return impl_->micro_batch; }
+int StabilityEvaluator::threads() const { return impl_->threads; }
+void StabilityEvaluator::set_threads(int threads) {
+  if (threads < 1) throw std::invalid_argument("StabilityEvaluator: threads must be ≥ 1");
+  impl_->threads = threads;
+}
 void StabilityEvaluator::set_micro_batch(int grasps) {
   if (grasps < 1) throw std::invalid_argument("StabilityEvaluator: micro_batch must be ≥ 1");
   impl_->micro_batch = grasps;
@@ -108,9 +115,13 @@ std::vector<double> StabilityEvaluator::EvaluateLogits(
   std::vector<double> logits(T_F_grasp.size());
   if (dlogit_dT) dlogit_dT->assign(T_F_grasp.size(), Eigen::Matrix<double, 3, 4>::Zero());
   const bool grad = dlogit_dT != nullptr;
-  // Gradients only when asked for, whatever the caller's autograd mode.
-  torch::AutoGradMode autograd(grad);
-  for (size_t start = 0; start < T_F_grasp.size(); start += im.micro_batch) {
+  // Fixed micro-batches, each on one worker: a grasp's logit is computed by the same operations
+  // whatever the worker count (libtorch itself runs single-threaded here, see the header).
+  const size_t batches = (T_F_grasp.size() + im.micro_batch - 1) / im.micro_batch;
+  ParallelFor(batches, im.threads, [&](size_t batch, int) {
+    // Gradients only when asked for, whatever the caller's autograd mode (thread-local).
+    torch::AutoGradMode autograd(grad);
+    const size_t start = batch * im.micro_batch;
     const int b = static_cast<int>(std::min<size_t>(im.micro_batch, T_F_grasp.size() - start));
     torch::Tensor T34 = torch::empty({b, 3, 4}, torch::kFloat32);
     float* t = T34.data_ptr<float>();
@@ -137,8 +148,7 @@ std::vector<double> StabilityEvaluator::EvaluateLogits(
     torch::Tensor features = torch::zeros({b, points, 1}, torch::kFloat32);
     features.narrow(1, 0, n).fill_(1.0f);
     const torch::Tensor values = xyz.detach().contiguous();
-    const Grouping grouping =
-        ComputeGrouping(values.data_ptr<float>(), b, points, im.network, torch::get_num_threads());
+    const Grouping grouping = ComputeGrouping(values.data_ptr<float>(), b, points, im.network, 1);
     const torch::Tensor logit = im.net->Forward(xyz, features, grouping, false, &im.folded).logit;
     const torch::Tensor l = logit.detach().to(torch::kFloat64).contiguous();
     for (int g = 0; g < b; ++g) logits[start + g] = l.data_ptr<double>()[g];
@@ -150,7 +160,7 @@ std::vector<double> StabilityEvaluator::EvaluateLogits(
         for (int r = 0; r < 3; ++r)
           for (int c = 0; c < 4; ++c) (*dlogit_dT)[start + g](r, c) = dd[12 * g + 4 * r + c];
     }
-  }
+  });
   return logits;
 }
 

@@ -7,7 +7,14 @@
 //
 // Inference runs the network in eval mode with every batch-norm folded into the preceding linear
 // layer, in micro-batches sized to stay in cache. Evaluate is const and keeps no mutable state, so
-// one evaluator may be shared by several threads (each call uses libtorch's intra-op threads).
+// one evaluator may be shared by several threads.
+//
+// Threads: the micro-batches are spread over `threads()` workers, each running libtorch in its own
+// thread. Run libtorch's intra-op pool at one thread (train/compute_threads.h,
+// SetComputeThreads(1)) as refine does: with more, an operator splits its sums by the pool's size,
+// so the logits change in the 7th digit with the thread count, and the grasps a seed gives change
+// with them (the ranking of near-equal grasps, the VAE's samples). Single-threaded operators are
+// also faster here (docs/ train.md: 2,702 against 1,837 grasps/s).
 #pragma once
 
 #include <Eigen/Core>
@@ -57,6 +64,9 @@ class StabilityEvaluator {
   // L2/L3).
   int micro_batch() const;
   void set_micro_batch(int grasps);
+  // Workers over the micro-batches (default 1); the logits do not depend on it.
+  int threads() const;
+  void set_threads(int threads);
 
   struct Impl;
 

@@ -5,6 +5,7 @@
 #include "core/gripper.h"
 #include "core/options.h"
 #include "core/rng.h"
+#include "train/compute_threads.h"
 #include "train/model_file.h"
 #include "train/synthetic_data.h"
 
@@ -98,6 +99,29 @@ TEST_F(StabilityClassifierTest, SmoothedGradientIsTheCentralDifferenceAtTheSmoot
       const double numeric = (l[0] - l[1]) / (2 * h);
       EXPECT_NEAR(gradients[i][k], numeric, 1e-6 / h + 1e-3 * std::abs(numeric)) << i << " " << k;
     }
+  }
+}
+
+// The micro-batches spread over workers: the same logits and gradients, bit for bit, for any count
+// (libtorch single-threaded, as RunRefine runs it).
+TEST_F(StabilityClassifierTest, SameResultForAnyThreadCount) {
+  SetComputeThreads(1);
+  std::vector<Vector6d> grasps;
+  for (int k = 0; k < 10; ++k) {
+    for (const Vector6d& g : SomeGrasps()) grasps.push_back(g + Vector6d::Constant(0.001 * k));
+  }
+  std::vector<std::vector<double>> logits(3);
+  std::vector<std::vector<Vector6d>> gradients(3);
+  for (int threads = 1; threads <= 3; ++threads) {
+    StabilityOptions options;
+    options.threads = threads;
+    const StabilityClassifier s(path_, gripper_.name, cloud_, options);
+    s.Evaluate(grasps, &logits[threads - 1], &gradients[threads - 1]);
+  }
+  for (int k = 1; k < 3; ++k) {
+    EXPECT_EQ(logits[k], logits[0]) << k + 1 << " threads";
+    ASSERT_EQ(gradients[k].size(), gradients[0].size());
+    for (size_t i = 0; i < grasps.size(); ++i) EXPECT_EQ(gradients[k][i], gradients[0][i]) << i;
   }
 }
 
