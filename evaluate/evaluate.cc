@@ -118,7 +118,8 @@ std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
                                             GraspJudge* judge,
                                             std::vector<int>* base_indices,
                                             std::vector<OutcomeRow>* rows,
-                                            std::vector<TracedGrasp>* traces) {
+                                            std::vector<TracedGrasp>* traces,
+                                            BoundarySteps* boundary) {
   const std::string& id = record.id;
   const std::string folder = SettingFolder(setting.options, setting);
   RefineOptions r = MethodRefineOptions(method, setting.options);
@@ -148,6 +149,9 @@ std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
   }
   CreateDirectories(folder + "/" + method);
   const RefineSummary refined = RunRefine(r);
+  boundary->slid += refined.slid_steps;
+  boundary->halved += refined.halved_steps;
+  boundary->dropped += refined.dropped_steps;
   std::vector<Eigen::Matrix4d> poses;
   for (const RefinedGrasp& g : refined.ranked) poses.push_back(g.T_obj_grasp);
   if (method == "Base") {
@@ -243,8 +247,15 @@ void EvaluateObject(const ObjectRecord& record,
       setting.sampler = sampler;
       std::vector<int> base_indices;
       for (const std::string& method : summary->methods) {
-        std::vector<Eigen::Matrix4d> poses = RefineAndJudge(
-            method, record, setting, part, &judge, &base_indices, &object_rows, &object_traces);
+        std::vector<Eigen::Matrix4d> poses = RefineAndJudge(method,
+                                                            record,
+                                                            setting,
+                                                            part,
+                                                            &judge,
+                                                            &base_indices,
+                                                            &object_rows,
+                                                            &object_traces,
+                                                            &summary->boundary["sim " + method]);
         object_poses.insert(object_poses.end(), poses.begin(), poses.end());
         if (sampler == options.samplers.front()) {
           shown[method] = Drawings(poses, object_rows.end() - poses.size(), object_rows.end());
@@ -274,8 +285,16 @@ void EvaluateObject(const ObjectRecord& record,
       judge.Place(setting.placement.scene, LoadObjectCloud(setting.placement.cloud_path, 0).points);
       std::vector<int> base_indices;
       for (const std::string& method : summary->robot_methods) {
-        const std::vector<Eigen::Matrix4d> poses = RefineAndJudge(
-            method, record, setting, part, &judge, &base_indices, &object_rows, &object_traces);
+        const std::vector<Eigen::Matrix4d> poses =
+            RefineAndJudge(method,
+                           record,
+                           setting,
+                           part,
+                           &judge,
+                           &base_indices,
+                           &object_rows,
+                           &object_traces,
+                           &summary->boundary["robot " + method]);
         object_poses.insert(object_poses.end(), poses.begin(), poses.end());
         progress->Advance();
       }
@@ -554,6 +573,14 @@ EvaluateSummary RunEvaluate(const EvaluateOptions& given) {
       },
       &progress);
   summary.seconds = batch.Seconds();
+  for (const auto& [key, steps] : summary.boundary) {
+    if (steps.slid + steps.halved + steps.dropped == 0) continue;
+    spdlog::info("evaluate: {}: flow steps at E's edge: {} slid along, {} halved, {} dropped",
+                 key,
+                 steps.slid,
+                 steps.halved,
+                 steps.dropped);
+  }
   batch.LogSummary(summary.objects);
   return summary;
 }

@@ -25,6 +25,7 @@
 #include "refine/refine.h"
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -108,11 +109,19 @@ struct OutcomeRow {
   bool has_part = false;  // the object has a part to avoid (handover objects)
 };
 
+// Flow steps at the edge of E's reachable set, summed over one method's refinements.
+struct BoundarySteps {
+  int64_t slid = 0;
+  int64_t halved = 0;
+  int64_t dropped = 0;
+};
+
 struct EvaluateSummary {
   std::vector<OutcomeRow> rows;
-  std::vector<TracedGrasp> traces;         // with --trace
-  std::vector<std::string> methods;        // sim: Base first, in the order run
-  std::vector<std::string> robot_methods;  // robot: Base first
+  std::map<std::string, BoundarySteps> boundary;  // by "<protocol> <method>"
+  std::vector<TracedGrasp> traces;                // with --trace
+  std::vector<std::string> methods;               // sim: Base first, in the order run
+  std::vector<std::string> robot_methods;         // robot: Base first
   std::vector<std::string> renders;  // renders/<id>.png written, relative to the output folder
   ObjectBatchReport objects;         // written: objects evaluated
   double seconds = 0.0;

@@ -51,6 +51,13 @@ class GraspClassifier {
   virtual void Feasible(const std::vector<Vector6d>& grasps, std::vector<char>* inside) const {
     inside->assign(grasps.size(), 1);
   }
+  // For grasps outside the set: the gradient of how far outside each one is (pointing outward;
+  // zero where the edge has no slope), so that the flow can slide a step along the edge
+  // (FlowOptions::boundary "slide"). The score's own gradient will not do: E's mixes in ω's.
+  virtual void ExitGradients(const std::vector<Vector6d>& grasps,
+                             std::vector<Vector6d>* gradients) const {
+    gradients->assign(grasps.size(), Vector6d::Zero());
+  }
 };
 
 // A known logistic field, for tests, calibration and benchmarks: logit(g) = offset + wᵀ(g − μ)

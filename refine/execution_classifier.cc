@@ -190,6 +190,20 @@ void ExecutionClassifier::Feasible(const std::vector<Vector6d>& grasps,
   });
 }
 
+void ExecutionClassifier::ExitGradients(const std::vector<Vector6d>& grasps,
+                                        std::vector<Vector6d>* gradients) const {
+  gradients->assign(grasps.size(), Vector6d::Zero());
+  const double h = options_.gradient_step;
+  for (size_t i = 0; i < grasps.size(); ++i) {
+    for (int k = 0; k < 6; ++k) {
+      Vector6d plus = grasps[i], minus = grasps[i];
+      plus[k] += h;
+      minus[k] -= h;
+      (*gradients)[i][k] = (TablePenetration(plus) - TablePenetration(minus)) / (2.0 * h);
+    }
+  }
+}
+
 std::optional<Vector6d> ExecutionClassifier::ClosestExecutable(const Vector6d& g) const {
   if (Executable(g)) return g;
   const Eigen::Matrix4d T_obj_grasp = GraspPose(g);

@@ -95,6 +95,11 @@ class ExecutionClassifier : public GraspClassifier {
   // smooth σ(C(ω − ω_th)).
   bool HasFeasibleSet() const override { return true; }
   void Feasible(const std::vector<Vector6d>& grasps, std::vector<char>* inside) const override;
+  // The gradient of the table penetration (the approach rule and the joint limits have no slope
+  // here): where the flow's steps leave the set — 83 % of the dropped steps on the study's
+  // validation objects put a finger 0.7–5 mm into the table.
+  void ExitGradients(const std::vector<Vector6d>& grasps,
+                     std::vector<Vector6d>* gradients) const override;
 
   // The full search for one grasp (object-frame coordinates).
   ExecutionDetail Explain(const Vector6d& g) const;

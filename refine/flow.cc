@@ -47,26 +47,80 @@ std::vector<char> InsideAll(const std::vector<const GraspClassifier*>& constrain
   return inside;
 }
 
+// The step with its first-order outward part removed: the part along the set's exit gradient n
+// at the point the step leaves it for, measured in the metric of the step sizes (a step is η∘v,
+// so the outward direction is η∘n). A step that does not go outward is kept.
+Vector6d SlideAlongEdge(const Vector6d& step, const Vector6d& exit_gradient, const Vector6d& eta) {
+  const double along = step.dot(exit_gradient);
+  const Vector6d normal = eta.cwiseProduct(exit_gradient);
+  const double norm = exit_gradient.dot(normal);
+  if (!(along > 0.0) || !(norm > 0.0)) return step;
+  return step - (along / norm) * normal;
+}
+
 // Applies the proposed steps (from grasps to proposals) under the constraints: a grasp inside
-// the sets takes its step if it stays inside, else half of it if that does, else stays; a grasp
-// outside takes its step and is inside from then on if it lands there.
+// the sets takes its step if it stays inside, else (boundary "slide") the step slid along the
+// edge of each set it would leave (ExitGradients) if that stays inside, else half of the step if
+// that does, else stays; a grasp outside takes its step and is inside from then on if it lands
+// there.
 void StepWithin(const std::vector<const GraspClassifier*>& constraints,
+                const FlowOptions& options,
                 const std::vector<Vector6d>& proposals,
                 std::vector<Vector6d>* grasps,
                 std::vector<char>* inside,
                 FlowResult* result) {
-  const std::vector<char> lands = InsideAll(constraints, proposals);
+  std::vector<std::vector<char>> feasible(constraints.size());
+  std::vector<char> lands(proposals.size(), 1);
+  for (size_t c = 0; c < constraints.size(); ++c) {
+    constraints[c]->Feasible(proposals, &feasible[c]);
+    for (size_t i = 0; i < proposals.size(); ++i) lands[i] = lands[i] && feasible[c][i];
+  }
   std::vector<size_t> retry;
-  std::vector<Vector6d> halves;
   for (size_t i = 0; i < proposals.size(); ++i) {
     if ((*inside)[i] && !lands[i]) {
       retry.push_back(i);
-      halves.push_back(0.5 * ((*grasps)[i] + proposals[i]));
       continue;
     }
     (*grasps)[i] = proposals[i];
     (*inside)[i] = lands[i];
   }
+  if (options.boundary == "slide" && !retry.empty()) {
+    Vector6d eta;
+    eta << Eigen::Vector3d::Constant(options.eta_translation),
+        Eigen::Vector3d::Constant(options.eta_rotation);
+    std::vector<Vector6d> steps;
+    for (size_t i : retry) steps.push_back(proposals[i] - (*grasps)[i]);
+    for (size_t c = 0; c < constraints.size(); ++c) {
+      std::vector<size_t> left;  // positions in `retry` whose proposal leaves set c
+      std::vector<Vector6d> at;
+      for (size_t k = 0; k < retry.size(); ++k) {
+        if (feasible[c][retry[k]]) continue;
+        left.push_back(k);
+        at.push_back(proposals[retry[k]]);
+      }
+      if (left.empty()) continue;
+      std::vector<Vector6d> gradients;
+      constraints[c]->ExitGradients(at, &gradients);
+      for (size_t j = 0; j < left.size(); ++j) {
+        steps[left[j]] = SlideAlongEdge(steps[left[j]], gradients[j], eta);
+      }
+    }
+    std::vector<Vector6d> slid;
+    for (size_t k = 0; k < retry.size(); ++k) slid.push_back((*grasps)[retry[k]] + steps[k]);
+    const std::vector<char> slid_lands = InsideAll(constraints, slid);
+    std::vector<size_t> still;
+    for (size_t k = 0; k < retry.size(); ++k) {
+      if (slid_lands[k]) {
+        (*grasps)[retry[k]] = slid[k];
+        ++result->slid_steps;
+      } else {
+        still.push_back(retry[k]);
+      }
+    }
+    retry.swap(still);
+  }
+  std::vector<Vector6d> halves;
+  for (size_t i : retry) halves.push_back(0.5 * ((*grasps)[i] + proposals[i]));
   const std::vector<char> half_lands = InsideAll(constraints, halves);
   for (size_t k = 0; k < retry.size(); ++k) {
     if (half_lands[k]) {
@@ -111,6 +165,7 @@ void FlowOptions::Check() const {
   CheckOption(inside_gradient_scale >= 0.0 && inside_gradient_scale <= 1.0,
               "inside_gradient_scale",
               "a share in [0, 1]");
+  CheckOption(boundary == "halve" || boundary == "slide", "boundary", "halve or slide");
   CheckOption(mh_steps >= 0, "mh_steps", "an integer >= 0 (0: equal compute with the flow)");
 }
 
@@ -135,6 +190,10 @@ void FlowOptions::Register(OptionRegistry* r) {
          &inside_gradient_scale,
          "GraspFlow with constrain: share of E's gradient followed inside its reachable set "
          "(0: E bounds and ranks, S steers; 1: the plain product gradient)");
+  r->Add("boundary",
+         &boundary,
+         "GraspFlow with constrain: a step leaving E's reachable set is halved (halve) or first "
+         "slid along the set's edge (slide); else dropped");
   r->Add("trajectories", &trajectories, "record every step (written as <out>_trajectory.csv)");
   r->Add("trace",
          &trace,
@@ -221,7 +280,7 @@ FlowResult RunGraspFlow(const std::vector<const GraspClassifier*>& classifiers,
     if (constraints.empty()) {
       result.grasps = std::move(proposals);
     } else {
-      StepWithin(constraints, proposals, &result.grasps, &inside, &result);
+      StepWithin(constraints, options, proposals, &result.grasps, &inside, &result);
     }
     Record(options, result.grasps, &result);
   }

@@ -7,8 +7,9 @@
 // s = σ(d) (JS). ∇d = Σᵢ wᵢ ∇lᵢ with wᵢ = σ(−lᵢ)/(1 − P) ∈ [0, 1]. Translation and rotation have
 // their own η; ξ ~ N(0, I) is keyed by (seed, grasp, step), so results do not depend on threads.
 // A classifier may have a feasible set whose edge is a cliff of its score (E's reachable grasps);
-// with `constrain` a grasp inside it stays inside: a step that leaves it is halved, then dropped
-// (Langevin dynamics with a rejecting boundary; the density is the product restricted to the set),
+// with `constrain` a grasp inside it stays inside: a step that leaves it is slid along the edge
+// (`boundary` "slide") or halved, else dropped (Langevin dynamics with a rejecting boundary; the
+// density is the product restricted to the set),
 // and inside the set that classifier's share of ∇d is scaled by `inside_gradient_scale`.
 // With KL the chain's stationary density is ∝ exp(d(g)/γ) in the coordinates g = (t, rpy).
 //
@@ -55,6 +56,12 @@ struct FlowOptions {
   // and 0 none (docs/refine.md, "Composing S and E"). The reference code likewise gives each
   // classifier its own step size.
   double inside_gradient_scale = 0.25;
+  // With `constrain`, what a step that would leave a feasible set becomes: "halve" (half the step
+  // if that stays inside, else none) or "slide" (first the step with its outward part removed —
+  // the part along the violated classifier's ExitGradients at the landing point, in the metric of
+  // the step sizes — then half of the step, else none): a grasp at the table's edge then keeps
+  // moving along it instead of stopping.
+  std::string boundary = "halve";
   bool trajectories = false;  // record g after every step
   // Record every step's classifier logits and gradients (and g), for the diagnosis of how the
   // classifiers pull (gf-refine: <out>_trace.csv; gf-evaluate --trace: trace.md).
@@ -93,6 +100,7 @@ struct FlowResult {
   double acceptance = 0.0;           // MH acceptance rate
   int64_t halved_steps = 0;          // constrain: steps halved at a feasible set's edge
   int64_t dropped_steps = 0;         // constrain: steps dropped there
+  int64_t slid_steps = 0;            // constrain, boundary "slide": steps slid along the edge
   double seconds = 0.0;
 };
 

@@ -77,27 +77,25 @@ double HandoverClassifier::PartDistance(const Eigen::Vector3d& c_obj,
   const auto unit = [](const Eigen::Vector3d& v, double norm) {
     return norm > 1e-12 ? Eigen::Vector3d(v / norm) : Eigen::Vector3d::Zero();
   };
-  if (part_obj_.empty()) {  // the centroid
+  if (options_.reference == "centroid") {
     const Eigen::Vector3d offset = c_obj - centroid_;
     const double distance = offset.norm();
     *gradient = unit(offset, distance);
     return distance;
   }
   // Soft minimum d = −τ log Σ exp(−dᵢ/τ), shifted by the hard minimum so no term underflows all at
-  // once; ∂d/∂c = Σ wᵢ ∂dᵢ/∂c with wᵢ the softmax of −dᵢ/τ.
+  // once; ∂d/∂c = Σ wᵢ ∂dᵢ/∂c with wᵢ the softmax of −dᵢ/τ. Two passes over the part's points
+  // (the minimum, then the sums), so the flow's inner loop allocates nothing.
   const double tau = options_.softness;
-  std::vector<double> d(part_obj_.size());
   double nearest = std::numeric_limits<double>::infinity();
-  for (size_t j = 0; j < part_obj_.size(); ++j) {
-    d[j] = (c_obj - part_obj_[j]).norm();
-    nearest = std::min(nearest, d[j]);
-  }
+  for (const Eigen::Vector3d& p : part_obj_) nearest = std::min(nearest, (c_obj - p).norm());
   double total = 0.0;
   Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
-  for (size_t j = 0; j < part_obj_.size(); ++j) {
-    const double w = std::exp(-(d[j] - nearest) / tau);
+  for (const Eigen::Vector3d& p : part_obj_) {
+    const double distance = (c_obj - p).norm();
+    const double w = std::exp(-(distance - nearest) / tau);
     total += w;
-    weighted += w * unit(c_obj - part_obj_[j], d[j]);
+    weighted += w * unit(c_obj - p, distance);
   }
   *gradient = weighted / total;
   return nearest - tau * std::log(total);

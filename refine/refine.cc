@@ -425,8 +425,10 @@ RefineSummary RunRefine(const RefineOptions& options_in) {
   summary.refine_seconds = result.seconds;
   summary.halved_steps = result.halved_steps;
   summary.dropped_steps = result.dropped_steps;
-  if (!options.quiet && result.halved_steps + result.dropped_steps > 0) {
-    spdlog::info("flow: {} steps halved and {} dropped to stay inside E's reachable set",
+  summary.slid_steps = result.slid_steps;
+  if (!options.quiet && result.halved_steps + result.dropped_steps + result.slid_steps > 0) {
+    spdlog::info("flow: {} steps slid along, {} halved and {} dropped at E's reachable set",
+                 result.slid_steps,
                  result.halved_steps,
                  result.dropped_steps);
   }

@@ -103,9 +103,10 @@ struct RefineSummary {
   // grasps for which no executable turn exists (they start the flow as they are).
   int projected = 0;
   int unexecutable = 0;
-  // With flow.constrain: flow steps halved or dropped at the edge of E's reachable set.
+  // With flow.constrain: flow steps slid along, halved or dropped at the edge of E's reachable set.
   int64_t halved_steps = 0;
   int64_t dropped_steps = 0;
+  int64_t slid_steps = 0;
   SamplerCounts sampler_counts;
   // From a scan: the object frame in the robot's base frame (the grasps are also written as
   // T_base_grasp, <out>_base.csv).

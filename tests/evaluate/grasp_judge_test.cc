@@ -36,14 +36,26 @@ Scene TableScene(double x) {
   return scene;
 }
 
-TEST(GraspJudge, JudgesStabilityExecutionAndTheAvoidedPart) {
-  const std::string dir = ::testing::TempDir() + "/grasp_judge_test";
-  fs::remove_all(dir);
-  const ObjectRecord record = WriteTwoPartObject(dir);
-  const GripperModel panda = testing::Panda();
+// The two-part object in a fresh folder of its own, and judges of it.
+struct JudgeSetup {
+  explicit JudgeSetup(const std::string& name) : dir(::testing::TempDir() + "/" + name) {
+    fs::remove_all(dir);
+    record = WriteTwoPartObject(dir);
+    labeler.threads = 2;
+  }
+  GraspJudge Make(const GraspJudgeOptions& options = {}, const std::string& part = "") const {
+    return GraspJudge(record, dir, panda, labeler, ExecutionOptions{}, options, part);
+  }
+  std::string dir;
+  ObjectRecord record;
+  GripperModel panda = testing::Panda();
   ObjectLabelerOptions labeler;
-  labeler.threads = 2;
-  GraspJudge judge(record, dir, panda, labeler, ExecutionOptions{}, GraspJudgeOptions{}, "handle");
+};
+
+TEST(GraspJudge, JudgesStabilityExecutionAndTheAvoidedPart) {
+  const JudgeSetup setup("grasp_judge_test");
+  const GripperModel& panda = setup.panda;
+  GraspJudge judge = setup.Make({}, "handle");
   EXPECT_TRUE(judge.has_avoid_part());
   judge.Place(TableScene(0.5));
 
@@ -69,7 +81,7 @@ TEST(GraspJudge, JudgesStabilityExecutionAndTheAvoidedPart) {
   EXPECT_FALSE(outcomes[1].HandoverSuccess());
 
   // The same object 2 m away from the robot: out of reach, said when it is placed.
-  GraspJudge far(record, dir, panda, labeler, ExecutionOptions{}, GraspJudgeOptions{}, "");
+  GraspJudge far = setup.Make();
   EXPECT_FALSE(far.has_avoid_part());
   try {
     far.Place(TableScene(2.0));
@@ -94,12 +106,8 @@ TEST(GraspJudge, JudgesStabilityExecutionAndTheAvoidedPart) {
 // finger passes on the way in from the pre-grasp makes E say no; the judge (its own mesh test) and
 // E without the cloud are unchanged.
 TEST(GraspJudge, EVerdictSeesTheCloudTheFlowSees) {
-  const std::string dir = ::testing::TempDir() + "/grasp_judge_test_cloud";
-  fs::remove_all(dir);
-  const ObjectRecord record = WriteTwoPartObject(dir);
-  const GripperModel panda = testing::Panda();
-  ObjectLabelerOptions labeler;
-  labeler.threads = 2;
+  const JudgeSetup setup("grasp_judge_test_cloud");
+  const GripperModel& panda = setup.panda;
   GraspJudgeOptions options;
   options.self_agreement = false;
   const Eigen::Matrix4d on_head = testing::TopDownGrasp(panda, {0.1, 0, 0.025});
@@ -111,9 +119,9 @@ TEST(GraspJudge, EVerdictSeesTheCloudTheFlowSees) {
   const Eigen::Vector3d p_grasp = finger.center - Eigen::Vector3d(0, 0, 0.05);
   const Eigen::Vector3d p_obj =
       on_head.topLeftCorner<3, 3>() * p_grasp + on_head.topRightCorner<3, 1>();
-  GraspJudge plain(record, dir, panda, labeler, ExecutionOptions{}, options, "");
+  GraspJudge plain = setup.Make(options);
   plain.Place(TableScene(0.5));
-  GraspJudge seeing(record, dir, panda, labeler, ExecutionOptions{}, options, "");
+  GraspJudge seeing = setup.Make(options);
   seeing.Place(TableScene(0.5), {p_obj.cast<float>()});
   const GraspOutcome without = plain.Judge({on_head})[0];
   const GraspOutcome with = seeing.Judge({on_head})[0];
@@ -124,13 +132,9 @@ TEST(GraspJudge, EVerdictSeesTheCloudTheFlowSees) {
 }
 
 TEST(GraspJudge, VotesOverJitteredTrials) {
-  const std::string dir = ::testing::TempDir() + "/grasp_judge_test_vote";
-  fs::remove_all(dir);
-  const ObjectRecord record = WriteTwoPartObject(dir);
-  const GripperModel panda = testing::Panda();
-  ObjectLabelerOptions labeler;
-  labeler.threads = 2;
-  GraspJudge judge(record, dir, panda, labeler, ExecutionOptions{}, GraspJudgeOptions{}, "");
+  const JudgeSetup setup("grasp_judge_test_vote");
+  const GripperModel& panda = setup.panda;
+  GraspJudge judge = setup.Make();
   judge.Place(TableScene(0.5));
   // Fingers 2.5 cm beside the head (it spans y -0.02..0.02): no trial holds it...
   const Eigen::Matrix4d off = testing::TopDownGrasp(panda, {0.1, 0.045, 0.025});
@@ -175,17 +179,8 @@ TEST(JitterGrasp, MovesAndTurnsByTheGivenAmountsAboutTheTcp) {
 }
 
 TEST(GraspJudge, RejectsAnUnknownPart) {
-  const std::string dir = ::testing::TempDir() + "/grasp_judge_test_part";
-  fs::remove_all(dir);
-  const ObjectRecord record = WriteTwoPartObject(dir);
-  EXPECT_THROW(GraspJudge(record,
-                          dir,
-                          testing::Panda(),
-                          ObjectLabelerOptions{},
-                          ExecutionOptions{},
-                          GraspJudgeOptions{},
-                          "blade"),
-               InputError);
+  const JudgeSetup setup("grasp_judge_test_part");
+  EXPECT_THROW(setup.Make({}, "blade"), InputError);
 }
 
 }  // namespace

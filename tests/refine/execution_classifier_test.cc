@@ -126,6 +126,20 @@ TEST(ExecutionClassifier, GripperInTheTableIsNotExecutable) {
   EXPECT_LT(e.Explain(below).logit, -5.0);
 }
 
+// The exit gradient is the table penetration's: a top-down grasp in the table gets out by moving
+// up (−1 per metre of height) and does not change depth when it moves sideways; a grasp well
+// above the table has none.
+TEST(ExecutionClassifier, ExitGradientPointsIntoTheTable) {
+  const ExecutionClassifier e(TestScene(), Panda(), {});
+  std::vector<Vector6d> gradients;
+  e.ExitGradients({TopDown(0.0, 0.0, -0.02), TopDown(0.0, 0.0, 0.1)}, &gradients);
+  ASSERT_EQ(gradients.size(), 2u);
+  EXPECT_NEAR(gradients[0][2], -1.0, 1e-6);
+  EXPECT_NEAR(gradients[0][0], 0.0, 1e-6);
+  EXPECT_NEAR(gradients[0][1], 0.0, 1e-6);
+  EXPECT_EQ(gradients[1], Vector6d::Zero());
+}
+
 TEST(ExecutionClassifier, UnreachableScoreFallsSmoothlyWithDistance) {
   const ExecutionClassifier e(TestScene(), Panda(), {});
   double previous = 1e9;

@@ -168,6 +168,10 @@ class CliffClassifier : public GraspClassifier {
     inside->resize(grasps.size());
     for (size_t i = 0; i < grasps.size(); ++i) (*inside)[i] = grasps[i][0] < kEdge;
   }
+  void ExitGradients(const std::vector<Vector6d>& grasps,
+                     std::vector<Vector6d>* gradients) const override {
+    gradients->assign(grasps.size(), Vector6d::Unit(0));  // outward is +x
+  }
   static constexpr double kEdge = 0.01;
 
  private:
@@ -242,6 +246,45 @@ TEST(GraspFlow, InsideItsSetAConstraintBoundsButDoesNotSteer) {
   for (size_t i = 0; i < start.size(); ++i) {
     EXPECT_NEAR(result.grasps[i][0], 0.0, 1e-3) << i;  // the bump's mode, not the cliff's edge
     EXPECT_FALSE(LeftTheSet(result.trajectory, i)) << "grasp " << i;
+  }
+}
+
+// A bump whose mode (x 3 cm, y 2 cm) lies outside the cliff's set (x < 1 cm): the constrained
+// optimum is on the edge at y = 2 cm. With boundary "halve" a grasp that reaches the edge stops,
+// since every step it takes points partly outward; with "slide" the outward part is removed and it
+// moves along the edge to the constrained optimum, never leaving the set.
+TEST(GraspFlow, SlideMovesAlongTheEdgeOfAFeasibleSet) {
+  LogisticField bump;
+  bump.offset = 3.0;
+  bump.mean[0] = 0.03;
+  bump.mean[1] = 0.02;
+  bump.sigma[0] = 0.01;
+  bump.sigma[1] = 0.01;
+  const AnalyticClassifier a(bump);
+  const CliffClassifier cliff;
+  std::vector<Vector6d> start(4, Vector6d::Zero());
+  for (size_t i = 0; i < start.size(); ++i) {
+    start[i][0] = 0.009 - 0.001 * i;
+    start[i][1] = -0.01;
+  }
+  FlowOptions options;
+  options.steps = 400;
+  options.eta_translation = 2e-6;  // ~0.6 mm a step at the start
+  options.gamma = 1e-7;
+  options.trajectories = true;
+  options.inside_gradient_scale = 0.0;
+  options.boundary = "halve";
+  const FlowResult halved = RunGraspFlow({&a, &cliff}, start, options);
+  options.boundary = "slide";
+  const FlowResult slid = RunGraspFlow({&a, &cliff}, start, options);
+  EXPECT_GT(slid.slid_steps, 0);
+  EXPECT_EQ(halved.slid_steps, 0);
+  for (size_t i = 0; i < start.size(); ++i) {
+    EXPECT_LT(halved.grasps[i][1], 0.0) << i;  // stuck near where it met the edge
+    EXPECT_NEAR(slid.grasps[i][1], 0.02, 1e-3) << i;
+    EXPECT_LT(slid.grasps[i][0], CliffClassifier::kEdge) << i;
+    EXPECT_GT(slid.grasps[i][0], CliffClassifier::kEdge - 1e-3) << i;
+    EXPECT_FALSE(LeftTheSet(slid.trajectory, i)) << "grasp " << i;
   }
 }
 
