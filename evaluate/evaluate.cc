@@ -226,6 +226,18 @@ void EvaluateObject(const ObjectRecord& record,
   std::vector<Eigen::Matrix4d> object_poses;  // parallel to object_rows
   std::vector<TracedGrasp> object_traces;
   std::map<std::string, std::vector<GraspDrawing>> shown;  // the first sim setting's grasps
+  const auto refine_and_judge =
+      [&](const std::string& method, const Setting& setting, std::vector<int>* base_indices) {
+        return RefineAndJudge(method,
+                              record,
+                              setting,
+                              part,
+                              &judge,
+                              base_indices,
+                              &object_rows,
+                              &object_traces,
+                              &summary->boundary[setting.protocol + " " + method]);
+      };
   if (has("sim")) {
     PlacementOptions upright = options.placement;
     upright.resting_poses = false;  // the object in its own frame, the dataset's cloud
@@ -247,15 +259,7 @@ void EvaluateObject(const ObjectRecord& record,
       setting.sampler = sampler;
       std::vector<int> base_indices;
       for (const std::string& method : summary->methods) {
-        std::vector<Eigen::Matrix4d> poses = RefineAndJudge(method,
-                                                            record,
-                                                            setting,
-                                                            part,
-                                                            &judge,
-                                                            &base_indices,
-                                                            &object_rows,
-                                                            &object_traces,
-                                                            &summary->boundary["sim " + method]);
+        std::vector<Eigen::Matrix4d> poses = refine_and_judge(method, setting, &base_indices);
         object_poses.insert(object_poses.end(), poses.begin(), poses.end());
         if (sampler == options.samplers.front()) {
           shown[method] = Drawings(poses, object_rows.end() - poses.size(), object_rows.end());
@@ -285,16 +289,7 @@ void EvaluateObject(const ObjectRecord& record,
       judge.Place(setting.placement.scene, LoadObjectCloud(setting.placement.cloud_path, 0).points);
       std::vector<int> base_indices;
       for (const std::string& method : summary->robot_methods) {
-        const std::vector<Eigen::Matrix4d> poses =
-            RefineAndJudge(method,
-                           record,
-                           setting,
-                           part,
-                           &judge,
-                           &base_indices,
-                           &object_rows,
-                           &object_traces,
-                           &summary->boundary["robot " + method]);
+        const std::vector<Eigen::Matrix4d> poses = refine_and_judge(method, setting, &base_indices);
         object_poses.insert(object_poses.end(), poses.begin(), poses.end());
         progress->Advance();
       }
