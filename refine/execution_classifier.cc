@@ -9,6 +9,23 @@
 #include <limits>
 
 namespace gf {
+namespace {
+
+// (f(g + h·e_k) − f(g − h·e_k)) / 2h per coordinate k; 0 where either side is not finite.
+template <typename Score>
+Vector6d CentralDifference(const Vector6d& g, double h, const Score& f) {
+  Vector6d gradient;
+  for (int k = 0; k < 6; ++k) {
+    Vector6d plus = g, minus = g;
+    plus[k] += h;
+    minus[k] -= h;
+    const double fp = f(plus), fm = f(minus);
+    gradient[k] = std::isfinite(fp) && std::isfinite(fm) ? (fp - fm) / (2.0 * h) : 0.0;
+  }
+  return gradient;
+}
+
+}  // namespace
 
 void ExecutionOptions::Check() const {
   CheckOption(!scene.empty(), "scene", "a scene name or .json path");
@@ -192,15 +209,10 @@ void ExecutionClassifier::Feasible(const std::vector<Vector6d>& grasps,
 
 void ExecutionClassifier::ExitGradients(const std::vector<Vector6d>& grasps,
                                         std::vector<Vector6d>* gradients) const {
-  gradients->assign(grasps.size(), Vector6d::Zero());
-  const double h = options_.gradient_step;
+  gradients->resize(grasps.size());
   for (size_t i = 0; i < grasps.size(); ++i) {
-    for (int k = 0; k < 6; ++k) {
-      Vector6d plus = grasps[i], minus = grasps[i];
-      plus[k] += h;
-      minus[k] -= h;
-      (*gradients)[i][k] = (TablePenetration(plus) - TablePenetration(minus)) / (2.0 * h);
-    }
+    (*gradients)[i] = CentralDifference(
+        grasps[i], options_.gradient_step, [&](const Vector6d& g) { return TablePenetration(g); });
   }
 }
 
@@ -241,19 +253,11 @@ void ExecutionClassifier::Evaluate(const std::vector<Vector6d>& grasps,
     const ExecutionDetail detail = Explain(grasps[i]);
     (*logits)[i] = detail.logit;
     if (gradients == nullptr || detail.branch < 0) return;
-    const double h = options_.gradient_step;
-    Vector6d grad;
-    for (int k = 0; k < 6; ++k) {
-      Vector6d gp = grasps[i], gm = grasps[i];
-      gp[k] += h;
-      gm[k] -= h;
-      const double fp = BranchScore(gp, detail.q7, detail.branch, nullptr) -
-                        options_.table_gain * TablePenetration(gp);
-      const double fm = BranchScore(gm, detail.q7, detail.branch, nullptr) -
-                        options_.table_gain * TablePenetration(gm);
-      grad[k] = std::isfinite(fp) && std::isfinite(fm) ? (fp - fm) / (2.0 * h) : 0.0;
-    }
-    (*gradients)[i] = grad;
+    // Along the branch and q7 that won at g, so that the differences do not jump between them.
+    (*gradients)[i] = CentralDifference(grasps[i], options_.gradient_step, [&](const Vector6d& g) {
+      return BranchScore(g, detail.q7, detail.branch, nullptr) -
+             options_.table_gain * TablePenetration(g);
+    });
   });
 }
 

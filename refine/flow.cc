@@ -36,12 +36,16 @@ void Finish(const std::vector<const GraspClassifier*>& classifiers,
   result->seconds = SecondsSince(start);
 }
 
-// The grasps inside every classifier's feasible set (all of them when no classifier has one).
+// The grasps inside every classifier's feasible set (all of them when no classifier has one);
+// `each`, when given, receives each constraint's own verdicts.
 std::vector<char> InsideAll(const std::vector<const GraspClassifier*>& constraints,
-                            const std::vector<Vector6d>& grasps) {
-  std::vector<char> inside(grasps.size(), 1), one;
-  for (const GraspClassifier* c : constraints) {
-    c->Feasible(grasps, &one);
+                            const std::vector<Vector6d>& grasps,
+                            std::vector<std::vector<char>>* each = nullptr) {
+  std::vector<char> inside(grasps.size(), 1), own;
+  if (each != nullptr) each->resize(constraints.size());
+  for (size_t c = 0; c < constraints.size(); ++c) {
+    std::vector<char>& one = each != nullptr ? (*each)[c] : own;
+    constraints[c]->Feasible(grasps, &one);
     for (size_t i = 0; i < grasps.size(); ++i) inside[i] = inside[i] && one[i];
   }
   return inside;
@@ -58,23 +62,65 @@ Vector6d SlideAlongEdge(const Vector6d& step, const Vector6d& exit_gradient, con
   return step - (along / norm) * normal;
 }
 
+// Boundary kSlide for the grasps in `retry` (inside the sets, their proposals outside): each
+// step with its outward part removed for every set its proposal leaves (`feasible`: the
+// proposals' verdicts per constraint). Moves the grasps whose slid step stays inside; returns the
+// others.
+std::vector<size_t> SlideAtEdge(const std::vector<const GraspClassifier*>& constraints,
+                                const FlowOptions& options,
+                                const std::vector<std::vector<char>>& feasible,
+                                const std::vector<Vector6d>& proposals,
+                                const std::vector<size_t>& retry,
+                                std::vector<Vector6d>* grasps,
+                                FlowResult* result) {
+  Vector6d eta;
+  eta << Eigen::Vector3d::Constant(options.eta_translation),
+      Eigen::Vector3d::Constant(options.eta_rotation);
+  std::vector<Vector6d> steps;
+  for (size_t i : retry) steps.push_back(proposals[i] - (*grasps)[i]);
+  for (size_t c = 0; c < constraints.size(); ++c) {
+    std::vector<size_t> left;  // positions in `retry` whose proposal leaves set c
+    std::vector<Vector6d> at;
+    for (size_t k = 0; k < retry.size(); ++k) {
+      if (feasible[c][retry[k]]) continue;
+      left.push_back(k);
+      at.push_back(proposals[retry[k]]);
+    }
+    if (left.empty()) continue;
+    std::vector<Vector6d> gradients;
+    constraints[c]->ExitGradients(at, &gradients);
+    for (size_t j = 0; j < left.size(); ++j) {
+      steps[left[j]] = SlideAlongEdge(steps[left[j]], gradients[j], eta);
+    }
+  }
+  std::vector<Vector6d> slid;
+  for (size_t k = 0; k < retry.size(); ++k) slid.push_back((*grasps)[retry[k]] + steps[k]);
+  const std::vector<char> slid_lands = InsideAll(constraints, slid);
+  std::vector<size_t> still;
+  for (size_t k = 0; k < retry.size(); ++k) {
+    if (slid_lands[k]) {
+      (*grasps)[retry[k]] = slid[k];
+      ++result->slid_steps;
+    } else {
+      still.push_back(retry[k]);
+    }
+  }
+  return still;
+}
+
 // Applies the proposed steps (from grasps to proposals) under the constraints: a grasp inside
-// the sets takes its step if it stays inside, else (boundary "slide") the step slid along the
-// edge of each set it would leave (ExitGradients) if that stays inside, else half of the step if
-// that does, else stays; a grasp outside takes its step and is inside from then on if it lands
-// there.
+// the sets takes its step if it stays inside, else (boundary kSlide) the step slid along the
+// edge of each set it would leave if that stays inside, else half of the step if that does, else
+// stays; a grasp outside takes its step and is inside from then on if it lands there.
 void StepWithin(const std::vector<const GraspClassifier*>& constraints,
                 const FlowOptions& options,
+                Boundary boundary,
                 const std::vector<Vector6d>& proposals,
                 std::vector<Vector6d>* grasps,
                 std::vector<char>* inside,
                 FlowResult* result) {
-  std::vector<std::vector<char>> feasible(constraints.size());
-  std::vector<char> lands(proposals.size(), 1);
-  for (size_t c = 0; c < constraints.size(); ++c) {
-    constraints[c]->Feasible(proposals, &feasible[c]);
-    for (size_t i = 0; i < proposals.size(); ++i) lands[i] = lands[i] && feasible[c][i];
-  }
+  std::vector<std::vector<char>> feasible;
+  const std::vector<char> lands = InsideAll(constraints, proposals, &feasible);
   std::vector<size_t> retry;
   for (size_t i = 0; i < proposals.size(); ++i) {
     if ((*inside)[i] && !lands[i]) {
@@ -84,40 +130,8 @@ void StepWithin(const std::vector<const GraspClassifier*>& constraints,
     (*grasps)[i] = proposals[i];
     (*inside)[i] = lands[i];
   }
-  if (options.boundary == "slide" && !retry.empty()) {
-    Vector6d eta;
-    eta << Eigen::Vector3d::Constant(options.eta_translation),
-        Eigen::Vector3d::Constant(options.eta_rotation);
-    std::vector<Vector6d> steps;
-    for (size_t i : retry) steps.push_back(proposals[i] - (*grasps)[i]);
-    for (size_t c = 0; c < constraints.size(); ++c) {
-      std::vector<size_t> left;  // positions in `retry` whose proposal leaves set c
-      std::vector<Vector6d> at;
-      for (size_t k = 0; k < retry.size(); ++k) {
-        if (feasible[c][retry[k]]) continue;
-        left.push_back(k);
-        at.push_back(proposals[retry[k]]);
-      }
-      if (left.empty()) continue;
-      std::vector<Vector6d> gradients;
-      constraints[c]->ExitGradients(at, &gradients);
-      for (size_t j = 0; j < left.size(); ++j) {
-        steps[left[j]] = SlideAlongEdge(steps[left[j]], gradients[j], eta);
-      }
-    }
-    std::vector<Vector6d> slid;
-    for (size_t k = 0; k < retry.size(); ++k) slid.push_back((*grasps)[retry[k]] + steps[k]);
-    const std::vector<char> slid_lands = InsideAll(constraints, slid);
-    std::vector<size_t> still;
-    for (size_t k = 0; k < retry.size(); ++k) {
-      if (slid_lands[k]) {
-        (*grasps)[retry[k]] = slid[k];
-        ++result->slid_steps;
-      } else {
-        still.push_back(retry[k]);
-      }
-    }
-    retry.swap(still);
+  if (boundary == Boundary::kSlide && !retry.empty()) {
+    retry = SlideAtEdge(constraints, options, feasible, proposals, retry, grasps, result);
   }
   std::vector<Vector6d> halves;
   for (size_t i : retry) halves.push_back(0.5 * ((*grasps)[i] + proposals[i]));
@@ -143,6 +157,12 @@ Divergence ParseDivergence(const std::string& text) {
   throw std::invalid_argument("unknown f-divergence '" + text + "' (expected KL, logD or JS)");
 }
 
+Boundary ParseBoundary(const std::string& text) {
+  if (text == "halve") return Boundary::kHalve;
+  if (text == "slide") return Boundary::kSlide;
+  throw std::invalid_argument("unknown boundary '" + text + "' (expected halve or slide)");
+}
+
 void FlowOptions::Check() const {
   CheckOption(method == "graspflow" || method == "graspnet" || method == "mh",
               "method",
@@ -165,7 +185,11 @@ void FlowOptions::Check() const {
   CheckOption(inside_gradient_scale >= 0.0 && inside_gradient_scale <= 1.0,
               "inside_gradient_scale",
               "a share in [0, 1]");
-  CheckOption(boundary == "halve" || boundary == "slide", "boundary", "halve or slide");
+  try {
+    ParseBoundary(boundary);
+  } catch (const std::invalid_argument&) {
+    CheckOption(false, "boundary", "halve or slide");
+  }
   CheckOption(mh_steps >= 0, "mh_steps", "an integer >= 0 (0: equal compute with the flow)");
 }
 
@@ -239,6 +263,7 @@ FlowResult RunGraspFlow(const std::vector<const GraspClassifier*>& classifiers,
   options.Check();
   const auto start = std::chrono::steady_clock::now();
   const Divergence divergence = ParseDivergence(options.divergence);
+  const Boundary boundary = ParseBoundary(options.boundary);
   FlowResult result;
   result.grasps = initial;
   Record(options, result.grasps, &result);
@@ -280,7 +305,7 @@ FlowResult RunGraspFlow(const std::vector<const GraspClassifier*>& classifiers,
     if (constraints.empty()) {
       result.grasps = std::move(proposals);
     } else {
-      StepWithin(constraints, options, proposals, &result.grasps, &inside, &result);
+      StepWithin(constraints, options, boundary, proposals, &result.grasps, &inside, &result);
     }
     Record(options, result.grasps, &result);
   }

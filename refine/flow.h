@@ -32,6 +32,11 @@ enum class Divergence { kKL, kLogD, kJS };
 // "KL", "logD", "JS" (case-insensitive); throws std::invalid_argument otherwise.
 Divergence ParseDivergence(const std::string& text);
 
+// What a step that would leave a feasible set becomes (FlowOptions::boundary).
+enum class Boundary { kHalve, kSlide };
+// "halve", "slide"; throws std::invalid_argument otherwise.
+Boundary ParseBoundary(const std::string& text);
+
 struct FlowOptions {
   std::string method = "graspflow";  // graspflow | graspnet | mh
   std::string divergence = "KL";
