@@ -65,6 +65,21 @@ TEST(FarthestPointSample, MatchesBruteForce) {
   }
 }
 
+// The loops run 4, 8 or 16 points at a time (by instruction set) over padded arrays: every size
+// around those widths, and exact ties (a grid has many equal distances) go to the lowest index.
+TEST(FarthestPointSample, MatchesBruteForceForAnySizeAndTies) {
+  for (int n = 1; n <= 40; ++n) {
+    const std::vector<float> points = RandomPoints(n, 10 + n);
+    EXPECT_EQ(FarthestPointSample(points.data(), n, n), BruteForceFps(points, n)) << n;
+  }
+  std::vector<float> grid;
+  for (int x = 0; x < 5; ++x)
+    for (int y = 0; y < 5; ++y)
+      for (int z = 0; z < 3; ++z) grid.insert(grid.end(), {float(x), float(y), float(z)});
+  const int n = static_cast<int>(grid.size() / 3);  // 75: not a multiple of any width
+  EXPECT_EQ(FarthestPointSample(grid.data(), n, 30), BruteForceFps(grid, 30));
+}
+
 TEST(FarthestPointSample, PicksDistinctSpreadPoints) {
   // Four corners of a square plus points near its centre: the corners come first.
   std::vector<float> points = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 0.5f, 0.5f, 0, 0.4f, 0.5f, 0};
@@ -94,6 +109,31 @@ TEST(BallQuery, EmptyBallTakesNearestPoint) {
   const std::vector<float> centroid = {0.9f, 0, 0};
   EXPECT_EQ(BallQuery(points.data(), 2, centroid.data(), 1, 0.01f, 3),
             (std::vector<int32_t>{1, 1, 1}));
+}
+
+TEST(BallQuery, EmptyBallTakesTheLowestOfEquallyNearPoints) {
+  // 21 points at (1, 0, i mod 2) and a centroid far above them: with points 17 and 5 raised to
+  // z = 2 they tie as the nearest (exactly: the same coordinates), and 5 is taken; lowered back,
+  // the ten odd points at z = 1 tie, and 1 is taken.
+  std::vector<float> points;
+  for (int i = 0; i < 21; ++i) points.insert(points.end(), {1.0f, 0.0f, float(i % 2)});
+  points[3 * 17 + 2] = 2.0f;
+  points[3 * 5 + 2] = 2.0f;
+  const std::vector<float> centroid = {1.0f, 0.0f, 10.0f};
+  EXPECT_EQ(BallQuery(points.data(), 21, centroid.data(), 1, 0.01f, 2),
+            (std::vector<int32_t>{5, 5}));
+  points[3 * 17 + 2] = 1.0f;
+  points[3 * 5 + 2] = 1.0f;
+  EXPECT_EQ(BallQuery(points.data(), 21, centroid.data(), 1, 0.01f, 1), (std::vector<int32_t>{1}));
+}
+
+TEST(BallQuery, StopsAtSamplesInIndexOrder) {
+  // 40 points all within the radius: the first 10 indices, whatever the vector width.
+  const std::vector<float> points = RandomPoints(40, 6, 0.001);
+  const std::vector<float> centroid = {0, 0, 0};
+  std::vector<int32_t> first(10);
+  for (int i = 0; i < 10; ++i) first[size_t(i)] = i;
+  EXPECT_EQ(BallQuery(points.data(), 40, centroid.data(), 1, 0.1f, 10), first);
 }
 
 TEST(PointSamplingBatch, SameForAnyThreadCount) {
