@@ -38,8 +38,12 @@ DEMO_FAR ?= 50
 # DEMO_COMPOSITES > 0 adds that many random composite objects (unions of primitives, not a paper
 # category; docs/procedural_objects.md) to the set, split train/test like the others.
 DEMO_COMPOSITES ?= 0
+# DEMO_PART_DENSITIES=true: hammers with steel heads and wooden handles, scissors with steel blades
+# (gf-datasets generate --part_densities; the simulator's centre of mass follows). Off by default.
+DEMO_PART_DENSITIES ?= false
 $(RUNS)/objects/manifest.json: | build
-	$(BIN)/gf-datasets generate --output $(RUNS)/objects --per_category $(DEMO_PER_CATEGORY) --seed 0
+	$(BIN)/gf-datasets generate --output $(RUNS)/objects --per_category $(DEMO_PER_CATEGORY) --seed 0 \
+	  --part_densities $(DEMO_PART_DENSITIES)
 	$(if $(filter-out 0,$(DEMO_COMPOSITES)),$(BIN)/gf-datasets generate --output $(RUNS)/objects \
 	  --categories composite --per_category $(DEMO_COMPOSITES) --seed 0)
 

@@ -25,6 +25,7 @@ gf_add_library(
     observation_file.cc
     options.cc
     parallel.cc
+    part_mass.cc
     png_plot.cc
     progress.cc
     rng.cc

@@ -86,6 +86,19 @@ Eigen::Vector3d JsonObject::Vector3(const std::string& key) const {
   return out;
 }
 
+std::vector<double> JsonObject::Numbers(const std::string& key) const {
+  const nlohmann::json& v = Get(key);
+  if (!v.is_array()) Fail(key, "expected an array of numbers, got " + v.dump());
+  std::vector<double> out;
+  for (const nlohmann::json& x : v) {
+    if (!x.is_number() || !std::isfinite(x.get<double>())) {
+      Fail(key, "expected an array of finite numbers, got element " + x.dump());
+    }
+    out.push_back(x.get<double>());
+  }
+  return out;
+}
+
 std::vector<std::string> JsonObject::Strings(const std::string& key) const {
   const nlohmann::json& v = Get(key);
   if (!v.is_array()) Fail(key, "expected an array of strings, got " + v.dump());

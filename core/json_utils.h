@@ -30,6 +30,8 @@ class JsonObject {
   std::string String(const std::string& key) const;
   Eigen::Vector3d Vector3(const std::string& key) const;
   std::vector<std::string> Strings(const std::string& key) const;
+  // An array of finite numbers.
+  std::vector<double> Numbers(const std::string& key) const;
   JsonObject Object(const std::string& key) const;
   // Each element of an array of objects.
   std::vector<JsonObject> Objects(const std::string& key) const;

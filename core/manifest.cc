@@ -24,6 +24,7 @@ ObjectRecord ReadRecord(const JsonObject& json) {
                           "mass",
                           "friction",
                           "parts",
+                          "part_densities",
                           "split",
                           "volume",
                           "extent",
@@ -39,6 +40,17 @@ ObjectRecord ReadRecord(const JsonObject& json) {
   r.mass = json.PositiveNumber("mass");
   r.friction = json.PositiveNumber("friction");
   r.parts = json.Strings("parts");
+  if (json.Has("part_densities")) {
+    r.part_densities = json.Numbers("part_densities");
+    if (r.part_densities.size() != r.parts.size()) {
+      json.Fail("part_densities",
+                "expected one density per part (" + std::to_string(r.parts.size()) + "), got " +
+                    std::to_string(r.part_densities.size()));
+    }
+    for (double d : r.part_densities) {
+      if (!(d > 0.0)) json.Fail("part_densities", "expected positive densities");
+    }
+  }
   r.split = json.String("split");
   if (r.split != "train" && r.split != "test") json.Fail("split", "expected \"train\" or \"test\"");
   r.volume = json.Number("volume");
@@ -94,19 +106,22 @@ void WriteManifest(const std::string& path, const ObjectManifest& manifest) {
     if (r.split != "train" && r.split != "test") {
       throw std::invalid_argument(path + ": object '" + r.id + "' has no train/test split");
     }
-    objects.push_back({{"id", r.id},
-                       {"category", r.category},
-                       {"source", r.source},
-                       {"mesh", r.mesh},
-                       {"scale", r.scale},
-                       {"mass", r.mass},
-                       {"friction", r.friction},
-                       {"parts", r.parts},
-                       {"split", r.split},
-                       {"volume", r.volume},
-                       {"extent", ToJson(r.extent)},
-                       {"centroid", ToJson(r.centroid)},
-                       {"watertight", r.watertight}});
+    nlohmann::ordered_json object = {{"id", r.id},
+                                     {"category", r.category},
+                                     {"source", r.source},
+                                     {"mesh", r.mesh},
+                                     {"scale", r.scale},
+                                     {"mass", r.mass},
+                                     {"friction", r.friction},
+                                     {"parts", r.parts}};
+    // Written only when set, so the manifests of uniform objects stay as they were.
+    if (!r.part_densities.empty()) object["part_densities"] = r.part_densities;
+    object["split"] = r.split;
+    object["volume"] = r.volume;
+    object["extent"] = ToJson(r.extent);
+    object["centroid"] = ToJson(r.centroid);
+    object["watertight"] = r.watertight;
+    objects.push_back(object);
   }
   const nlohmann::ordered_json root = {
       {"format", "graspflow-objects"}, {"version", kManifestVersion}, {"objects", objects}};

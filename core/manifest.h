@@ -21,6 +21,11 @@ struct ObjectRecord {
   double mass = 0.2;     // kg
   double friction = 1.0;
   std::vector<std::string> parts;
+  // Relative density of each part (aligned with `parts`; any unit, only the ratios count: the
+  // total stays `mass`), for objects whose parts are of different materials (a hammer's steel head
+  // and wooden handle); empty: uniform density. The simulator takes the centre of mass and the
+  // inertia from them (core/part_mass.h).
+  std::vector<double> part_densities;
   std::string split;  // "train" or "test"; "" until AssignSplits decides
   // Measured on the stored mesh.
   double volume = 0.0;                               // m³

@@ -3,6 +3,7 @@
 #include "core/errors.h"
 #include "core/mesh_io.h"
 #include "core/parallel.h"
+#include "core/part_mass.h"
 #include "core/progress.h"
 #include "datagen/geometric_labels.h"
 
@@ -35,6 +36,15 @@ ObjectLabeler::ObjectLabeler(const ObjectRecord& record,
     throw InputError(mesh_path + ": extent: " + std::to_string(extent) +
                      " m is larger than max_object_extent");
   }
+  body_ = query_->properties();
+  if (!record.part_densities.empty()) {
+    if (!mesh.HasParts() || mesh.part_names != record.parts) {
+      throw InputError(mesh_path + ": part_densities: the manifest gives densities for the parts " +
+                       "of its 'parts' list, but the mesh's part labels differ");
+    }
+    body_ = PartMassProperties(
+        *query_, record.part_densities, 0.002, ResolveThreadCount(options.threads));
+  }
   hulls_ = DecomposeConvexCached(
       mesh,
       options.decomposition,
@@ -47,9 +57,8 @@ ObjectLabeler::~ObjectLabeler() = default;
 int ObjectLabeler::threads() const { return static_cast<int>(workers_.size()); }
 
 GraspSet ObjectLabeler::Header() const {
-  const MassProperties& props = query_->properties();
   GraspSet h;
-  h.object = ObjectInfoFor(record_, props);
+  h.object = ObjectInfoFor(record_, body_);
   h.gripper_type = gripper_.name;
   h.gripper_configuration = {gripper_.max_opening};
   return h;
@@ -87,7 +96,7 @@ GraspSet ObjectLabeler::Label(const std::vector<Eigen::Matrix4d>& T_obj_grasp,
       const auto t1 = std::chrono::steady_clock::now();
       if (!worker.sim) {
         worker.sim = std::make_unique<GraspSimulator>(gripper_, options_.sim);
-        worker.sim->SetObject(hulls_, query_->properties(), record_.mass, record_.friction);
+        worker.sim->SetObject(hulls_, body_, record_.mass, record_.friction);
       }
       const VotedTrial voted = RunVotes(
           worker.sim.get(), T_obj_grasp[k], options_.votes, options_.vote_seed, record_.id);

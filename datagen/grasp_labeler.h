@@ -38,7 +38,8 @@ struct ObjectLabelerOptions {
 class ObjectLabeler {
  public:
   // Loads <objects_dir>/<record.mesh>, checks that it is watertight and small enough, builds its
-  // AABB tree and its convex decomposition. Throws InputError naming the mesh file.
+  // AABB tree and its convex decomposition, and takes its centre of mass and inertia from the
+  // record's part densities when it has them. Throws InputError naming the mesh file.
   ObjectLabeler(const ObjectRecord& record,
                 const std::string& objects_dir,
                 const GripperModel& gripper,
@@ -73,6 +74,8 @@ class ObjectLabeler {
   GripperModel gripper_;
   ObjectLabelerOptions options_;
   std::unique_ptr<MeshQuery> query_;
+  // The simulated body's: the mesh's, or with the record's part densities (core/part_mass.h).
+  MassProperties body_;
   std::vector<HullPoints> hulls_;
   std::vector<Worker> workers_;
 };

@@ -56,6 +56,10 @@ void GenerateObjectsOptions::Register(OptionRegistry* r) {
   r->Add("per_category", &objects_per_category, "objects generated per category");
   r->Add("seed", &seed, "seed of the shapes: the same seed gives byte-identical files");
   r->Add("angular_segments", &angular_segments, "segments around round shapes");
+  r->Add("part_densities",
+         &part_densities,
+         "per-part densities where a category's parts differ in material (hammer: steel head, "
+         "wooden handle; scissors: steel blades, plastic handles); false: uniform");
   r->Add("threads", &threads, "worker threads (0: all cores)");
   defaults.Register(r);
 }
@@ -96,13 +100,16 @@ ObjectSetSummary RunGenerateObjects(const GenerateObjectsOptions& options) {
             throw std::runtime_error("generated mesh is not watertight (" +
                                      std::to_string(topology.boundary_edges) + " border edges)");
           }
-          return WriteObject(object.mesh,
-                             id,
-                             name,
-                             "procedural:" + name + ":seed=" + std::to_string(shape_seed),
-                             1.0,
-                             options.defaults,
-                             options.output_dir);
+          ObjectRecord record =
+              WriteObject(object.mesh,
+                          id,
+                          name,
+                          "procedural:" + name + ":seed=" + std::to_string(shape_seed),
+                          1.0,
+                          options.defaults,
+                          options.output_dir);
+          if (options.part_densities) record.part_densities = CategoryPartDensities(item.category);
+          return record;
         } catch (const std::exception& e) {
           throw std::runtime_error(std::string(id) + ": " + e.what());
         }

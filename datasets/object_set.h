@@ -40,7 +40,11 @@ struct GenerateObjectsOptions {
   int objects_per_category = 3;
   uint64_t seed = 0;          // keys every object's shape: (seed, category, index)
   int angular_segments = 48;  // mesh resolution of round shapes
-  int threads = 0;            // 0: all cores
+  // Write each category's part densities (CategoryPartDensities: a hammer's steel head and wooden
+  // handle) to the manifest, so that the simulator puts the centre of mass where such an object
+  // has it; false: every object of uniform density.
+  bool part_densities = false;
+  int threads = 0;  // 0: all cores
   ObjectDefaults defaults;
   void Check() const;
   void Register(OptionRegistry* registry);

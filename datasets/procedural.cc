@@ -104,6 +104,17 @@ const std::vector<std::string>& CategoryPartNames(ObjectCategory category) {
   return parts.at(static_cast<size_t>(category));
 }
 
+std::vector<double> CategoryPartDensities(ObjectCategory category) {
+  switch (category) {
+    case ObjectCategory::kHammer:
+      return {7850.0, 700.0};  // head, handle
+    case ObjectCategory::kScissors:
+      return {7850.0, 1200.0};  // blades, handles
+    default:
+      return {};
+  }
+}
+
 bool ProceduralObjectOptions::Check() const {
   const std::string problem = OptionsProblem(*this);
   if (problem.empty()) return true;

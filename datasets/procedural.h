@@ -56,6 +56,10 @@ ObjectCategory ParseObjectCategory(const std::string& name);
 // Part names per category, in the order they appear in TriangleMesh::part_names (e.g. mug: "body",
 // "handle").
 const std::vector<std::string>& CategoryPartNames(ObjectCategory category);
+// Densities (kg/m³) of a category's parts, in CategoryPartNames' order, for the categories whose
+// parts are usually of different materials: hammer (steel head 7,850, wooden handle 700) and
+// scissors (steel blades 7,850, plastic handles 1,200). Empty for the others (uniform).
+std::vector<double> CategoryPartDensities(ObjectCategory category);
 
 struct ProceduralObjectOptions {
   // Vertices around every revolved body (mug, bottle, cylinder, pan, bowl), every tube (mug handle,

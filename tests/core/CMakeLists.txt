@@ -18,6 +18,7 @@ gf_add_test(
     observation_file_test.cc
     options_test.cc
     parallel_test.cc
+    part_mass_test.cc
     png_plot_test.cc
     progress_test.cc
     rng_test.cc

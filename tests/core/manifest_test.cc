@@ -75,6 +75,37 @@ TEST(Manifest, BadFieldsAreNamed) {
   EXPECT_THROW(ReadManifest(path), InputError);  // duplicate id
 }
 
+TEST(Manifest, PartDensitiesRoundTripAndAreCheckedAgainstTheParts) {
+  const std::string dir = ::testing::TempDir() + "/manifest_densities";
+  std::filesystem::create_directories(dir);
+  ObjectManifest manifest;
+  ObjectRecord hammer = Record("hammer_000", "hammer");
+  hammer.parts = {"head", "handle"};
+  hammer.part_densities = {7850.0, 700.0};
+  manifest.Upsert(hammer);
+  manifest.Upsert(Record("mug_000", "mug"));
+  const std::string path = dir + "/manifest.json";
+  WriteManifest(path, manifest);
+  EXPECT_EQ(ReadManifest(path).objects[0].part_densities, hammer.part_densities);
+  EXPECT_TRUE(ReadManifest(path).objects[1].part_densities.empty());
+  nlohmann::json json = ReadJsonFile(path);
+  // Uniform objects carry no key, so their records read as before.
+  EXPECT_FALSE(json["objects"][1].contains("part_densities"));
+  for (const nlohmann::json& bad : {nlohmann::json::array({7850.0}),
+                                    nlohmann::json::array({7850.0, 0.0}),
+                                    nlohmann::json::array({7850.0, "wood"})}) {
+    json["objects"][0]["part_densities"] = bad;
+    std::ofstream(path) << json.dump();
+    try {
+      ReadManifest(path);
+      FAIL() << bad.dump();
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("objects[0].part_densities"), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 TEST(Manifest, SanitizeIds) {
   EXPECT_EQ(SanitizeObjectId("My Mug (2).OBJ"), "my_mug_2_obj");
   EXPECT_TRUE(IsValidObjectId(SanitizeObjectId("Äpfel & Birnen")));

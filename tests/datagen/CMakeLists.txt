@@ -5,6 +5,7 @@ gf_add_test(
     convex_decomposition_test.cc
     datagen_test.cc
     geometric_labels_test.cc
+    grasp_labeler_test.cc
     grasp_sim_test.cc
     label_votes_test.cc
   LINK gf_datagen gf_datasets)

@@ -39,6 +39,24 @@ TEST(RunGenerateObjects, WritesEveryCategoryWithLabelsAndSplits) {
   for (const auto& [category, n] : test_per_category) EXPECT_EQ(n, 1) << category;
 }
 
+TEST(RunGenerateObjects, PartDensitiesOnlyWhenAskedAndOnlyForMixedMaterials) {
+  GenerateObjectsOptions options;
+  options.output_dir = FreshDir("densities");
+  options.categories = {"hammer", "scissors", "mug"};
+  options.objects_per_category = 1;
+  RunGenerateObjects(options);
+  for (const ObjectRecord& r : ReadManifest(options.output_dir + "/manifest.json").objects) {
+    EXPECT_TRUE(r.part_densities.empty()) << r.id;
+  }
+  options.part_densities = true;
+  RunGenerateObjects(options);
+  for (const ObjectRecord& r : ReadManifest(options.output_dir + "/manifest.json").objects) {
+    EXPECT_EQ(r.part_densities, CategoryPartDensities(ParseObjectCategory(r.category))) << r.id;
+    EXPECT_EQ(r.part_densities.empty(), r.category == "mug") << r.id;
+  }
+  EXPECT_EQ(CategoryPartDensities(ObjectCategory::kHammer), (std::vector<double>{7850.0, 700.0}));
+}
+
 TEST(RunGenerateObjects, SameSeedSameBytesForAnyThreadCount) {
   GenerateObjectsOptions options;
   options.categories = {"mug", "scissors", "pan", "composite"};
