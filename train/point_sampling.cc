@@ -44,6 +44,25 @@ __attribute__((always_inline)) inline void SetLaneIndices(void* lanes) {
   std::memcpy(lanes, values, sizeof values);
 }
 
+// The index of the largest (Greater) or smallest value over L lanes of a float vector, the lowest
+// index among equal values; `values` and `indices` point at the vectors.
+template <int L, bool Greater>
+__attribute__((always_inline)) inline int32_t BestLane(const void* values, const void* indices) {
+  float v[L];
+  int32_t k[L];
+  std::memcpy(v, values, sizeof v);
+  std::memcpy(k, indices, sizeof k);
+  float value = v[0];
+  int32_t index = k[0];
+  for (int l = 1; l < L; ++l) {
+    if ((Greater ? v[l] > value : v[l] < value) || (v[l] == value && k[l] < index)) {
+      value = v[l];
+      index = k[l];
+    }
+  }
+  return index;
+}
+
 // Both loops compute each squared distance as (dx·dx + dy·dy) + dz·dz in float, lane by lane,
 // and keep the lowest index among equal values (per lane by strict comparisons in index order,
 // then across lanes), so every lane count gives the indices of the one-point-at-a-time loop.
@@ -72,20 +91,8 @@ __attribute__((always_inline)) inline void FpsLoop(const PaddedCloud& c,
       best = better ? m : best;
       best_i = better ? lane + i : best_i;
     }
-    float values[L];
-    int32_t indices[L];
-    std::memcpy(values, &best, sizeof values);
-    std::memcpy(indices, &best_i, sizeof indices);
-    float value = values[0];
-    int32_t index = indices[0];
-    for (int l = 1; l < L; ++l) {
-      if (values[l] > value || (values[l] == value && indices[l] < index)) {
-        value = values[l];
-        index = indices[l];
-      }
-    }
-    chosen[s] = index;
-    last = index;
+    last = BestLane<L, true>(&best, &best_i);
+    chosen[s] = last;
   }
 }
 
@@ -117,19 +124,7 @@ __attribute__((always_inline)) inline void BallLoop(
   }
   if (found == 0) {
     // Only reached after a full scan, so this is the nearest point of the whole cloud.
-    float values[L];
-    int32_t indices[L];
-    std::memcpy(values, &nearest, sizeof values);
-    std::memcpy(indices, &nearest_i, sizeof indices);
-    float value = values[0];
-    int32_t index = indices[0];
-    for (int l = 1; l < L; ++l) {
-      if (values[l] < value || (values[l] == value && indices[l] < index)) {
-        value = values[l];
-        index = indices[l];
-      }
-    }
-    row[found++] = index;
+    row[found++] = BestLane<L, false>(&nearest, &nearest_i);
   }
   std::fill(row + found, row + samples, row[0]);
 }
