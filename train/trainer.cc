@@ -543,8 +543,24 @@ EpochMetrics RunEpoch(const RunSettings& run,
   return m;
 }
 
-// The checkpoint of the epoch just finished (model, Adam state, history, resume key), and the
-// rewritten model.pt, metrics.csv and curve.png.
+// The files derived from the last epoch's state: model.pt, metrics.csv and curve.png. Rewritten
+// after every epoch and once more after a resume, so a run killed between its checkpoint and
+// these files ends with them complete.
+void WriteRunOutputs(const TrainOptions& options,
+                     const RunOutputs& outputs,
+                     GraspEvaluatorNet& net,
+                     const std::vector<EpochMetrics>& history) {
+  WriteModelFile(outputs.model_path,
+                 net,
+                 outputs.options_json,
+                 outputs.gripper.name,
+                 outputs.gripper.control_points);
+  WriteMetricsCsv(options.output_dir + "/metrics.csv", history);
+  WriteLearningCurve(options.output_dir + "/curve.png", history);
+}
+
+// The checkpoint of the epoch just finished (model, Adam state, history, resume key), then the
+// files derived from it.
 void WriteEpochFiles(const TrainOptions& options,
                      const RunOutputs& outputs,
                      GraspEvaluatorNet& net,
@@ -555,13 +571,7 @@ void WriteEpochFiles(const TrainOptions& options,
   info.history_json = HistoryToJson(history);
   info.resume_key = outputs.resume_key;
   WriteCheckpoint(CheckpointPath(options.output_dir, info.epoch), *net, optimizer, info);
-  WriteModelFile(outputs.model_path,
-                 net,
-                 outputs.options_json,
-                 outputs.gripper.name,
-                 outputs.gripper.control_points);
-  WriteMetricsCsv(options.output_dir + "/metrics.csv", history);
-  WriteLearningCurve(options.output_dir + "/curve.png", history);
+  WriteRunOutputs(options, outputs, net, history);
 }
 
 }  // namespace
@@ -718,6 +728,7 @@ TrainSummary Train(const TrainingData& data,
   std::vector<EpochMetrics> history =
       ResumeFromCheckpoint(options, outputs.resume_key, group, net, optimizer, &summary);
   group.BroadcastModule(*net);  // the same start on every rank, whatever each one read
+  if (group.is_root() && !history.empty()) WriteRunOutputs(options, outputs, net, history);
 
   const bool with_pose = options.rotation_weight > 0 || options.translation_weight > 0;
   const RunSettings run{

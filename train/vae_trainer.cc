@@ -370,6 +370,18 @@ void LogEpoch(const VaeEpochMetrics& m, int epochs) {
       m.samples_per_second);
 }
 
+// The files derived from the last epoch's state: model.pt, metrics.csv and curve.png.
+void WriteVaeRunOutputs(const TrainOptions& options,
+                        const std::string& model_path,
+                        const std::string& options_json,
+                        const GripperModel& gripper,
+                        GraspVaeNet& net,
+                        const std::vector<VaeEpochMetrics>& history) {
+  WriteVaeModelFile(model_path, net, options_json, gripper.name, gripper.control_points);
+  WriteVaeMetricsCsv(options.output_dir + "/metrics.csv", history);
+  WriteVaeLearningCurve(options.output_dir + "/curve.png", history);
+}
+
 }  // namespace
 
 void VaeOptions::Check() const {
@@ -485,6 +497,8 @@ VaeTrainSummary TrainVae(const TrainingData& data,
       history = VaeHistoryFromJson(info.history_json, path);
       summary.resumed_from_epoch = info.epoch;
       spdlog::info("resuming after epoch {} from {}", info.epoch, path);
+      // A run killed between its checkpoint and the files below ends with them complete.
+      WriteVaeRunOutputs(options, model_path, options_json, gripper, net, history);
     }
   }
 
@@ -541,9 +555,7 @@ VaeTrainSummary TrainVae(const TrainingData& data,
     info.history_json = VaeHistoryToJson(history);
     info.resume_key = resume_key;
     WriteCheckpoint(CheckpointPath(options.output_dir, info.epoch), *net, optimizer, info);
-    WriteVaeModelFile(model_path, net, options_json, gripper.name, gripper.control_points);
-    WriteVaeMetricsCsv(options.output_dir + "/metrics.csv", history);
-    WriteVaeLearningCurve(options.output_dir + "/curve.png", history);
+    WriteVaeRunOutputs(options, model_path, options_json, gripper, net, history);
   }
   summary.history = history;
   summary.model_path = model_path;

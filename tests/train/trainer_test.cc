@@ -10,6 +10,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdio>
+#include <map>
+
 namespace gf {
 namespace {
 
@@ -120,6 +123,19 @@ TEST(Train, ResumedRunEqualsUninterruptedRun) {
       StabilityEvaluator::Load(second.output_dir)->Evaluate(test.clouds[0], test.T_obj_grasp);
   ASSERT_EQ(pa.size(), pb.size());
   for (size_t i = 0; i < pa.size(); ++i) EXPECT_NEAR(pa[i], pb[i], 1e-5) << i;
+
+  // Killed after its last checkpoint but before the files derived from it: a resume with no
+  // epoch left to train rewrites them as they were.
+  std::map<std::string, std::string> written;
+  for (const char* file : {"model.pt", "metrics.csv", "curve.png"})
+    written[file] = ReadFileToString(second.output_dir + "/" + file);
+  std::remove((second.output_dir + "/curve.png").c_str());
+  std::remove((second.output_dir + "/model.pt").c_str());
+  WriteFileAtomically(second.output_dir + "/metrics.csv", "stale");
+  const TrainSummary c = Train(data, second, Panda());
+  EXPECT_EQ(c.resumed_from_epoch, 2);
+  for (const auto& [file, bytes] : written)
+    EXPECT_EQ(ReadFileToString(second.output_dir + "/" + file), bytes) << file;
 
   // Resuming with options that change the computation is refused.
   TrainOptions changed = second;
