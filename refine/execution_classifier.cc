@@ -46,7 +46,6 @@ void ExecutionOptions::Check() const {
   CheckOption(threads >= 0, "threads", "an integer >= 0 (0: all cores)");
   CheckOption(
       project_step > 0.0 && project_step <= kPi / 2, "e_project_step", "an angle in (0, pi/2] rad");
-  CheckOption(project_to == "closest" || project_to == "best", "e_project_to", "closest or best");
 }
 
 void ExecutionOptions::Register(OptionRegistry* r) {
@@ -73,10 +72,6 @@ void ExecutionOptions::Register(OptionRegistry* r) {
          "E: before the flow, turn each unexecutable grasp about its closing axis to the closest "
          "executable one");
   r->Add("e_project_step", &project_step, "E: angle step of that search, rad");
-  r->Add("e_project_to",
-         &project_to,
-         "E: which executable turn: closest (smallest angle) or best (the highest score of all "
-         "the classifiers)");
   r->Add(
       "e_clear_approach",
       &clear_approach,
@@ -221,8 +216,8 @@ void ExecutionClassifier::ExitGradients(const std::vector<Vector6d>& grasps,
   }
 }
 
-void ExecutionClassifier::ForEachTurn(const Vector6d& g,
-                                      const std::function<bool(const Vector6d&)>& visit) const {
+std::optional<Vector6d> ExecutionClassifier::ClosestExecutable(const Vector6d& g) const {
+  if (Executable(g)) return g;
   const Eigen::Matrix4d T_obj_grasp = GraspPose(g);
   // The turn is about the grasp frame's x axis (closing) through the TCP, so the pads stay on
   // the same contact line.
@@ -241,29 +236,12 @@ void ExecutionClassifier::ForEachTurn(const Vector6d& g,
       const Eigen::Matrix4d T_obj_turned = T_obj_grasp * T_grasp_tcp * turn * T_tcp_grasp;
       for (const bool flip : {false, true}) {
         if (k == 0 && !flip) continue;  // g itself
-        if (visit(GraspCoordinates(flip ? T_obj_turned * flip_z : T_obj_turned))) return;
+        const Vector6d candidate = GraspCoordinates(flip ? T_obj_turned * flip_z : T_obj_turned);
+        if (Executable(candidate)) return candidate;
       }
     }
   }
-}
-
-std::optional<Vector6d> ExecutionClassifier::ClosestExecutable(const Vector6d& g) const {
-  if (Executable(g)) return g;
-  std::optional<Vector6d> closest;
-  ForEachTurn(g, [&](const Vector6d& candidate) {
-    if (Executable(candidate)) closest = candidate;
-    return closest.has_value();
-  });
-  return closest;
-}
-
-std::vector<Vector6d> ExecutionClassifier::ExecutableTurns(const Vector6d& g) const {
-  std::vector<Vector6d> executable;
-  ForEachTurn(g, [&](const Vector6d& candidate) {
-    if (Executable(candidate)) executable.push_back(candidate);
-    return false;
-  });
-  return executable;
+  return std::nullopt;
 }
 
 void ExecutionClassifier::Evaluate(const std::vector<Vector6d>& grasps,

@@ -26,7 +26,6 @@
 #include "refine/sampler_scene.h"
 #include "refine/scene.h"
 
-#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -59,9 +58,6 @@ struct ExecutionOptions {
   // contacts (ClosestExecutable): the paper maps unreachable grasps to the closest reachable grasp.
   bool project = true;
   double project_step = 0.0872664626;  // rad (5°) between the turns tried about the closing axis
-  // Which executable turn: "closest" (the smallest angle) or "best" (the one the whole stack of
-  // classifiers scores highest; refine/refine.cc).
-  std::string project_to = "closest";
   // With the object's cloud: a grasp whose open hand strikes it on the approach is unreachable.
   bool clear_approach = true;
   int threads = 1;  // grasps evaluated in parallel
@@ -116,8 +112,6 @@ class ExecutionClassifier : public GraspClassifier {
   // nullopt when no angle works. A grasp from below an object on a table, or one whose palm would
   // hit the table, is so turned over the object instead of being dragged off it by the flow.
   std::optional<Vector6d> ClosestExecutable(const Vector6d& g) const;
-  // Every executable turn of g on that grid, the closest first (g itself not included).
-  std::vector<Vector6d> ExecutableTurns(const Vector6d& g) const;
   // The score of one (q7, branch) term.
   double BranchScore(const Vector6d& g, double q7, int branch, ExecutionDetail* detail) const;
   // T_base_flange for a grasp (`back` m along −z of the grasp frame: the pre-grasp).
@@ -134,8 +128,6 @@ class ExecutionClassifier : public GraspClassifier {
   Eigen::Matrix4d T_grasp_armhand_;
   std::vector<Eigen::Vector3d> gripper_corners_;  // collision-box corners, grasp frame
   std::vector<double> q7_grid_;
-  // Walks the turns of g in order of angle (flips included, g excluded) until `visit` returns true.
-  void ForEachTurn(const Vector6d& g, const std::function<bool(const Vector6d&)>& visit) const;
   std::optional<SceneGraspFilter> approach_;  // the approach rule alone, with the cloud
 };
 

@@ -24,7 +24,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <memory>
 #include <numeric>
 #include <optional>
@@ -85,9 +84,8 @@ ClassifierStack BuildClassifiers(const RefineOptions& options,
   return stack;
 }
 
-// With E: the grasps E rejects start the flow from an executable grasp with the same finger
-// contacts, where one exists: the closest (ExecutionClassifier::ClosestExecutable) or, with
-// --e_project_to best, the turn all the classifiers together score highest (the closest of equals).
+// With E: the grasps E rejects start the flow from the closest executable grasp with the same
+// finger contacts (ExecutionClassifier::ClosestExecutable), where one exists.
 void ProjectToExecutable(const ClassifierStack& stack,
                          const RefineOptions& options,
                          std::vector<Vector6d>* grasps,
@@ -98,40 +96,16 @@ void ProjectToExecutable(const ClassifierStack& stack,
     if (c->name() == "E") e = dynamic_cast<const ExecutionClassifier*>(c);
   }
   if (e == nullptr) return;
-  const bool best = options.execution.project_to == "best";
   std::vector<int> outcome(grasps->size(), 0);  // 0 executable, 1 turned, 2 none found
-  std::vector<std::vector<Vector6d>> turns(grasps->size());
   ParallelFor(grasps->size(), ResolveThreadCount(options.threads), [&](size_t i, int) {
-    const Vector6d& g = (*grasps)[i];
-    if (best) {
-      if (e->Executable(g)) return;
-      turns[i] = e->ExecutableTurns(g);
-    } else if (const std::optional<Vector6d> closest = e->ClosestExecutable(g)) {
-      if (*closest == g) return;
-      turns[i] = {*closest};
+    const std::optional<Vector6d> closest = e->ClosestExecutable((*grasps)[i]);
+    if (!closest) {
+      outcome[i] = 2;
+    } else if (*closest != (*grasps)[i]) {
+      (*grasps)[i] = *closest;
+      outcome[i] = 1;
     }
-    outcome[i] = turns[i].empty() ? 2 : 1;
   });
-  // One batch for every grasp's turns, so that the classifiers use their own parallelism.
-  std::vector<Vector6d> candidates;
-  for (const std::vector<Vector6d>& t : turns)
-    candidates.insert(candidates.end(), t.begin(), t.end());
-  const ScoreBatch scores =
-      best && !candidates.empty() ? ScoreGrasps(stack.pointers, candidates, false) : ScoreBatch();
-  size_t first = 0;
-  for (size_t i = 0; i < grasps->size(); ++i) {
-    if (turns[i].empty()) continue;
-    size_t chosen = 0;
-    if (best) {
-      double best_log_p = -std::numeric_limits<double>::infinity();
-      for (size_t k = 0; k < turns[i].size(); ++k) {
-        const double log_p = Combine(scores, first + k).log_p;
-        if (log_p > best_log_p) best_log_p = log_p, chosen = k;
-      }
-    }
-    (*grasps)[i] = turns[i][chosen];
-    first += turns[i].size();
-  }
   summary->projected = static_cast<int>(std::count(outcome.begin(), outcome.end(), 1));
   summary->unexecutable = static_cast<int>(std::count(outcome.begin(), outcome.end(), 2));
 }

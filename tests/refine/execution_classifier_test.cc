@@ -228,31 +228,5 @@ TEST(ExecutionClassifier, ClosestExecutableTurnsAGraspFromBelowOverTheObject) {
   EXPECT_FALSE(e.ClosestExecutable(TopDown(1.5, 0.0, 0.05)).has_value());
 }
 
-// Every executable turn, the closest first: each keeps the contact line and is executable.
-TEST(ExecutionClassifier, ExecutableTurnsListsTheClosestFirst) {
-  const ExecutionClassifier e(TestScene(), Panda(), {});
-  const GripperModel gripper = Panda();
-  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
-  T.topLeftCorner<3, 3>() = Eigen::AngleAxisd(kPi / 3, Eigen::Vector3d::UnitX()).matrix();
-  const Eigen::Vector3d tcp(0.0, 0.0, 0.04);
-  T.topRightCorner<3, 1>() = tcp - gripper.tcp_depth * T.block<3, 1>(0, 2);
-  const Vector6d below = GraspCoordinates(T);
-  const std::vector<Vector6d> turns = e.ExecutableTurns(below);
-  ASSERT_GT(turns.size(), 2u);
-  EXPECT_EQ(turns.front(), *e.ClosestExecutable(below));
-  for (const Vector6d& g : turns) {
-    EXPECT_TRUE(e.Executable(g));
-    const Eigen::Matrix4d T_turn = GraspPose(g);
-    EXPECT_LT(
-        (T_turn.block<3, 1>(0, 3) + gripper.tcp_depth * T_turn.block<3, 1>(0, 2) - tcp).norm(),
-        1e-9);
-    EXPECT_NEAR(std::abs(T_turn.block<3, 1>(0, 0).dot(T.block<3, 1>(0, 0))), 1.0, 1e-9);
-  }
-  // An executable grasp is not among its own turns; one out of reach has none.
-  const Vector6d top = TopDown(0.0, 0.0, 0.05);
-  for (const Vector6d& g : e.ExecutableTurns(top)) EXPECT_NE(g, top);
-  EXPECT_TRUE(e.ExecutableTurns(TopDown(1.5, 0.0, 0.05)).empty());
-}
-
 }  // namespace
 }  // namespace gf

@@ -19,7 +19,6 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <map>
 #include <tuple>
 
 namespace gf {
@@ -242,34 +241,6 @@ TEST(RunRefine, UnexecutableGraspsStartFromTheClosestExecutableTurn) {
   // p_E ≥ 0.5 exactly for executable grasps (reachable with ω ≥ ω_th).
   EXPECT_EQ(executable(turned), executable(plain) + turned.projected);
   EXPECT_EQ(executable(turned) + turned.unexecutable, static_cast<int>(turned.ranked.size()));
-  fs::remove_all(dir);
-}
-
-// --e_project_to best: the same grasps are turned, each to the executable turn the classifiers
-// score highest, so with E alone no turned grasp scores below its closest turn, and some above.
-TEST(RunRefine, ProjectToBestTakesTheHighestScoringTurn) {
-  const std::string dir = TempDir("project_best");
-  RefineOptions options = BaseOptions(dir);
-  options.classifiers = {"E"};
-  options.sampler.sampler = "uniform";
-  options.top = 0;
-  options.flow.steps = 0;
-  const RefineSummary closest = RunRefine(options);
-  options.execution.project_to = "best";
-  const RefineSummary best = RunRefine(options);
-  EXPECT_EQ(best.projected, closest.projected);
-  EXPECT_EQ(best.unexecutable, closest.unexecutable);
-  ASSERT_GT(best.projected, 0);
-  std::map<int, double> p_closest;
-  for (const RefinedGrasp& g : closest.ranked) p_closest[g.initial_index] = g.p;
-  int higher = 0;
-  for (const RefinedGrasp& g : best.ranked) {
-    EXPECT_GE(g.p, p_closest.at(g.initial_index) - 1e-12) << g.initial_index;
-    higher += g.p > p_closest.at(g.initial_index) + 1e-6;
-  }
-  EXPECT_GT(higher, 0);
-  options.execution.project_to = "nearest";
-  EXPECT_THROW(options.execution.Check(), OptionError);
   fs::remove_all(dir);
 }
 
