@@ -26,13 +26,60 @@ void RecordScores(const FlowOptions& options, const ScoreBatch& scores, FlowResu
   if (options.trace) result->trace.push_back(scores);
 }
 
+// FlowOptions::keep "best": each grasp's highest-scoring iterate so far by log P, with its logits,
+// so that handing it back costs no evaluation.
+class BestIterates {
+ public:
+  explicit BestIterates(const FlowOptions& options) : enabled_(options.keep == "best") {}
+
+  void Offer(const std::vector<Vector6d>& grasps, const ScoreBatch& scores, int step) {
+    if (!enabled_) return;
+    if (grasps_.empty()) {
+      grasps_ = grasps;
+      scores_.logits = scores.logits;
+      log_p_.resize(grasps.size());
+      for (size_t i = 0; i < grasps.size(); ++i) log_p_[i] = Combine(scores, i).log_p;
+      step_.assign(grasps.size(), step);
+      return;
+    }
+    for (size_t i = 0; i < grasps.size(); ++i) {
+      const double log_p = Combine(scores, i).log_p;
+      if (!(log_p > log_p_[i])) continue;  // the earlier of equals
+      grasps_[i] = grasps[i];
+      log_p_[i] = log_p;
+      for (size_t c = 0; c < scores.logits.size(); ++c) scores_.logits[c][i] = scores.logits[c][i];
+      step_[i] = step;
+    }
+  }
+
+  // result->grasps and final_scores become the best iterates (the trajectory and trace stay the
+  // chain's own).
+  void Apply(FlowResult* result) const {
+    if (!enabled_ || grasps_.empty()) return;
+    result->grasps = grasps_;
+    result->final_scores.logits = scores_.logits;
+    result->kept_step = step_;
+  }
+
+ private:
+  bool enabled_;
+  std::vector<Vector6d> grasps_;
+  ScoreBatch scores_;
+  std::vector<double> log_p_;
+  std::vector<int> step_;
+};
+
 void Finish(const std::vector<const GraspClassifier*>& classifiers,
             const FlowOptions& options,
             std::chrono::steady_clock::time_point start,
+            int last_step,
+            BestIterates* best,
             FlowResult* result) {
   result->final_scores = ScoreGrasps(classifiers, result->grasps, false);
   ++result->forward_evaluations;
   RecordScores(options, result->final_scores, result);
+  best->Offer(result->grasps, result->final_scores, last_step);
+  best->Apply(result);
   result->seconds = SecondsSince(start);
 }
 
@@ -191,6 +238,7 @@ void FlowOptions::Check() const {
     CheckOption(false, "boundary", "halve or slide");
   }
   CheckOption(mh_steps >= 0, "mh_steps", "an integer >= 0 (0: equal compute with the flow)");
+  CheckOption(keep == "last" || keep == "best", "keep", "last or best");
 }
 
 void FlowOptions::Register(OptionRegistry* r) {
@@ -218,6 +266,10 @@ void FlowOptions::Register(OptionRegistry* r) {
          &boundary,
          "GraspFlow with constrain: a step leaving E's reachable set is halved (halve) or first "
          "slid along the set's edge (slide); else dropped");
+  r->Add("keep",
+         &keep,
+         "which iterate each grasp returns: last (the chain's final state) or best (the step the "
+         "classifiers together score highest, the start included)");
   r->Add("trajectories", &trajectories, "record every step (written as <out>_trajectory.csv)");
   r->Add("trace",
          &trace,
@@ -280,10 +332,12 @@ FlowResult RunGraspFlow(const std::vector<const GraspClassifier*>& classifiers,
   }
   std::vector<char> inside;
   if (!constraints.empty()) inside = InsideAll(constraints, result.grasps);
+  BestIterates best(options);
   for (int step = 0; step < options.steps; ++step) {
     const ScoreBatch scores = ScoreGrasps(classifiers, result.grasps, true);
     ++result.gradient_evaluations;
     RecordScores(options, scores, &result);
+    best.Offer(result.grasps, scores, step);
     std::vector<Vector6d> proposals = result.grasps;
     for (size_t i = 0; i < result.grasps.size(); ++i) {
       const Combined c = Combine(scores, i);
@@ -309,7 +363,7 @@ FlowResult RunGraspFlow(const std::vector<const GraspClassifier*>& classifiers,
     }
     Record(options, result.grasps, &result);
   }
-  Finish(classifiers, options, start, &result);
+  Finish(classifiers, options, start, options.steps, &best, &result);
   return result;
 }
 
@@ -321,10 +375,12 @@ FlowResult RunGraspNetAscent(const std::vector<const GraspClassifier*>& classifi
   FlowResult result;
   result.grasps = initial;
   Record(options, result.grasps, &result);
+  BestIterates best(options);
   for (int step = 0; step < options.steps; ++step) {
     const ScoreBatch scores = ScoreGrasps(classifiers, result.grasps, true);
     ++result.gradient_evaluations;
     RecordScores(options, scores, &result);
+    best.Offer(result.grasps, scores, step);
     for (size_t i = 0; i < result.grasps.size(); ++i) {
       const Vector6d grad = Combine(scores, i).grad_d;
       const double norm_t = grad.head<3>().norm();
@@ -333,7 +389,7 @@ FlowResult RunGraspNetAscent(const std::vector<const GraspClassifier*>& classifi
     }
     Record(options, result.grasps, &result);
   }
-  Finish(classifiers, options, start, &result);
+  Finish(classifiers, options, start, options.steps, &best, &result);
   return result;
 }
 
@@ -350,6 +406,8 @@ FlowResult RunMetropolis(const std::vector<const GraspClassifier*>& classifiers,
   ++result.forward_evaluations;
   std::vector<double> log_p(n);
   for (size_t i = 0; i < n; ++i) log_p[i] = Combine(current, i).log_p;
+  BestIterates best(options);
+  best.Offer(result.grasps, current, 0);
   int64_t accepted = 0;
   const int iterations = options.mh_steps;
   for (int step = 0; step < iterations; ++step) {
@@ -370,13 +428,16 @@ FlowResult RunMetropolis(const std::vector<const GraspClassifier*>& classifiers,
       if (log_u[i] <= proposed - log_p[i]) {
         result.grasps[i] = proposal[i];
         log_p[i] = proposed;
+        for (size_t c = 0; c < scores.logits.size(); ++c)
+          current.logits[c][i] = scores.logits[c][i];
         ++accepted;
       }
     }
+    best.Offer(result.grasps, current, step + 1);
     Record(options, result.grasps, &result);
   }
   result.acceptance = iterations > 0 && n > 0 ? double(accepted) / (double(iterations) * n) : 0.0;
-  Finish(classifiers, options, start, &result);
+  Finish(classifiers, options, start, iterations, &best, &result);
   return result;
 }
 

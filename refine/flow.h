@@ -67,6 +67,12 @@ struct FlowOptions {
   // the step sizes — then half of the step, else none): a grasp at the table's edge then keeps
   // moving along it instead of stopping.
   std::string boundary = "halve";
+  // Which iterate each grasp returns: "last" (the paper's: the chain's state after `steps`) or
+  // "best" (the one of steps 0..T the classifiers together score highest, the start included, the
+  // earlier of equals). The flow's own path does not change; only what it hands back. On the
+  // study's validation objects, S's score fell over the 30 steps for 95 of 200 robot grasps, and
+  // those grasps lost stability (docs/refine.md, *The best iterate*).
+  std::string keep = "best";
   bool trajectories = false;  // record g after every step
   // Record every step's classifier logits and gradients (and g), for the diagnosis of how the
   // classifiers pull (gf-refine: <out>_trace.csv; gf-evaluate --trace: trace.md).
@@ -106,6 +112,8 @@ struct FlowResult {
   int64_t halved_steps = 0;          // constrain: steps halved at a feasible set's edge
   int64_t dropped_steps = 0;         // constrain: steps dropped there
   int64_t slid_steps = 0;            // constrain, boundary "slide": steps slid along the edge
+  // keep "best": the step each returned grasp was taken from (0: the start; `steps`: the last).
+  std::vector<int> kept_step;
   double seconds = 0.0;
 };
 

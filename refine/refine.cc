@@ -432,6 +432,17 @@ RefineSummary RunRefine(const RefineOptions& options_in) {
                  result.halved_steps,
                  result.dropped_steps);
   }
+  const int last_step = flow.method == "mh" ? flow.mh_steps : flow.steps;
+  for (const int step : result.kept_step) {
+    summary.kept_earlier += step < last_step;
+    summary.kept_start += step == 0;
+  }
+  if (!options.quiet && summary.kept_earlier > 0) {
+    spdlog::info("flow: {} of {} grasps handed back from an earlier step, {} of them the start",
+                 summary.kept_earlier,
+                 result.kept_step.size(),
+                 summary.kept_start);
+  }
   RankRefined(result, initial_scores, log_p0, order, &summary);
 
   WriteRefinedGrasps(options, summary, cloud.object_id);

@@ -107,6 +107,9 @@ struct RefineSummary {
   int64_t halved_steps = 0;
   int64_t dropped_steps = 0;
   int64_t slid_steps = 0;
+  // With flow.keep "best": grasps handed back from an earlier step than the last (0: the start).
+  int kept_earlier = 0;
+  int kept_start = 0;
   SamplerCounts sampler_counts;
   // From a scan: the object frame in the robot's base frame (the grasps are also written as
   // T_base_grasp, <out>_base.csv).

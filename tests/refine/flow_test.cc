@@ -1,5 +1,7 @@
 #include "refine/flow.h"
 
+#include "core/options.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -35,6 +37,7 @@ TEST(GraspFlow, KlStationaryDistributionMatchesTheTargetDensity) {
   field.sigma << 1.0, 2.0, 1.0, 10.0, 10.0, 10.0;  // target sd = σ√γ: 1 cm, 2 cm, 1 cm, 0.1 rad
   const AnalyticClassifier classifier(field);
   FlowOptions options;
+  options.keep = "last";  // the chain's own state
   options.gamma = 1e-4;
   options.eta_translation = 2e-2;  // effective Langevin step ηγ = 2e-6 m² (target variance 1e-4)
   options.eta_rotation = 2.0;      // ηγ = 2e-4 rad² (variance 1e-2)
@@ -65,7 +68,8 @@ TEST(GraspFlow, StatisticalTestRejectsAWrongTemperature) {
   field.sigma << 1.0, -1, -1, -1, -1, -1;
   const AnalyticClassifier classifier(field);
   FlowOptions options;
-  options.gamma = 2e-4;  // twice the variance of the N(0, 1e-4) the test assumes
+  options.keep = "last";  // the chain's own state
+  options.gamma = 2e-4;   // twice the variance of the N(0, 1e-4) the test assumes
   options.eta_translation = 1e-2;
   options.eta_rotation = 0.0;
   options.steps = 1500;
@@ -202,6 +206,7 @@ TEST(GraspFlow, ConstrainKeepsGraspsInsideAFeasibleSet) {
   std::vector<Vector6d> start(12, Vector6d::Zero());
   for (size_t i = 0; i < start.size(); ++i) start[i][0] = i < 8 ? -0.01 + 0.002 * i : 0.02;
   FlowOptions options;
+  options.keep = "last";  // the chain's own state
   options.steps = 200;
   options.eta_translation = 2e-6;  // 0.4 mm a step inside, 0.2 mm back from outside
   options.gamma = 1e-6;
@@ -235,6 +240,7 @@ TEST(GraspFlow, InsideItsSetAConstraintBoundsButDoesNotSteer) {
   std::vector<Vector6d> start(6, Vector6d::Zero());
   for (size_t i = 0; i < start.size(); ++i) start[i][0] = i < 4 ? -0.008 + 0.004 * i : 0.02;
   FlowOptions options;
+  options.keep = "last";  // the chain's own state
   options.steps = 400;
   // The cliff's p = 0.5 at x = 0 makes 1 − P large, so the bump's weight there is ~0.09: larger
   // steps.
@@ -268,6 +274,7 @@ TEST(GraspFlow, SlideMovesAlongTheEdgeOfAFeasibleSet) {
     start[i][1] = -0.01;
   }
   FlowOptions options;
+  options.keep = "last";  // the chain's own state
   options.steps = 400;
   options.eta_translation = 2e-6;  // ~0.6 mm a step at the start
   options.gamma = 1e-7;
@@ -306,6 +313,61 @@ TEST(GraspFlow, SameSeedSameResultAndTrajectories) {
   EXPECT_NE(a.grasps[0], c2.grasps[0]);
 }
 
+// keep "best": each grasp comes back as its highest-scoring iterate, with that iterate's scores,
+// and the chain's own path is unchanged. A hot chain started at a bump's peak wanders down it, so
+// "last" returns lower scores than the start and "best" never does.
+TEST(GraspFlow, KeepBestReturnsEachGraspsHighestScoringIterate) {
+  LogisticField field;
+  field.offset = 4.0;
+  field.mean << 0.05, 0.0, 0.0, 0.0, 0.0, 0.5;
+  field.sigma << 0.01, 0.01, 0.01, -1, -1, 0.1;
+  const AnalyticClassifier c(field);
+  const std::vector<Vector6d> start = Start(40, field.mean);
+  const double log_p_start = Combine(ScoreGrasps({&c}, start, false), 0).log_p;
+  for (const char* method : {"graspflow", "graspnet", "mh"}) {
+    FlowOptions options;
+    options.method = method;
+    options.steps = 20;
+    options.mh_steps = 20;
+    options.gamma = 0.05;  // the flow's noise dwarfs its pull
+    options.eta_translation = 1e-4;
+    options.eta_rotation = 1e-3;
+    options.mh_translation = 0.01;
+    options.mh_rotation = 0.1;
+    options.graspnet_max_step = 0.02;
+    options.trajectories = true;
+    options.seed = 5;
+    options.keep = "last";
+    const FlowResult last = RunRefinement({&c}, start, options);
+    options.keep = "best";
+    const FlowResult best = RunRefinement({&c}, start, options);
+    ASSERT_EQ(best.trajectory.size(), last.trajectory.size()) << method;
+    EXPECT_EQ(best.trajectory.back(), last.trajectory.back()) << method;  // the same path
+    ASSERT_EQ(best.kept_step.size(), start.size());
+    const ScoreBatch rescored = ScoreGrasps({&c}, best.grasps, false);
+    int fell = 0;
+    for (size_t i = 0; i < start.size(); ++i) {
+      fell += Combine(last.final_scores, i).log_p < log_p_start - 1e-9;
+      const double kept = Combine(best.final_scores, i).log_p;
+      EXPECT_NEAR(kept, Combine(rescored, i).log_p, 1e-12) << method << " " << i;
+      EXPECT_GE(kept, log_p_start) << method << " " << i;
+      const int step = best.kept_step[i];
+      ASSERT_GE(step, 0);
+      ASSERT_LT(step, static_cast<int>(best.trajectory.size()));
+      EXPECT_EQ(best.grasps[i], best.trajectory[step][i]) << method << " " << i;
+      for (const std::vector<Vector6d>& at : best.trajectory) {
+        EXPECT_GE(kept, Combine(ScoreGrasps({&c}, {at[i]}, false), 0).log_p - 1e-12);
+      }
+    }
+    if (std::string(method) != "graspnet") {
+      EXPECT_GT(fell, 10) << method;
+    }
+  }
+  FlowOptions bad;
+  bad.keep = "first";
+  EXPECT_THROW(bad.Check(), OptionError);
+}
+
 TEST(Combine, ProductOfClassifiersAndBoundedWeights) {
   ScoreBatch s;
   s.logits = {{2.0}, {-1.0}};
@@ -337,6 +399,7 @@ TEST(Baselines, MetropolisSamplesAKnownDensity) {
   field.sigma << 0.02, 0.01, 0.02, 0.02, 0.03, 0.02;
   const AnalyticClassifier c(field);
   FlowOptions options;
+  options.keep = "last";  // the chain's own state
   options.mh_steps = 400;
   options.seed = 11;
   const int n = 2000;
