@@ -13,11 +13,11 @@
 #include "train/vae_trainer.h"
 
 #include "common/temp_dir.h"
+#include "cut_off_outputs.h"
 #include "synthetic_data.h"
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
-#include <cstdio>
 #include <map>
 
 namespace gf {
@@ -179,12 +179,7 @@ TEST(TrainVae, ResumedRunEqualsUninterruptedRun) {
   EXPECT_NEAR(b.history[1].heldout_reconstruction, a.history[1].heldout_reconstruction, 1e-5);
   // Killed after its last checkpoint but before the files derived from it: a resume with no
   // epoch left rewrites them as they were.
-  std::map<std::string, std::string> written;
-  for (const char* file : {"model.pt", "metrics.csv", "curve.png"})
-    written[file] = ReadFileToString(second.output_dir + "/" + file);
-  std::remove((second.output_dir + "/curve.png").c_str());
-  std::remove((second.output_dir + "/model.pt").c_str());
-  WriteFileAtomically(second.output_dir + "/metrics.csv", "stale");
+  const std::map<std::string, std::string> written = testing::CutOffRunOutputs(second.output_dir);
   EXPECT_EQ(TrainVae(data, second, Panda()).resumed_from_epoch, 2);
   for (const auto& [file, bytes] : written)
     EXPECT_EQ(ReadFileToString(second.output_dir + "/" + file), bytes) << file;

@@ -6,11 +6,11 @@
 #include "core/gripper.h"
 #include "train/stability_evaluator.h"
 
+#include "cut_off_outputs.h"
 #include "synthetic_data.h"
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <cstdio>
 #include <map>
 
 namespace gf {
@@ -126,12 +126,7 @@ TEST(Train, ResumedRunEqualsUninterruptedRun) {
 
   // Killed after its last checkpoint but before the files derived from it: a resume with no
   // epoch left to train rewrites them as they were.
-  std::map<std::string, std::string> written;
-  for (const char* file : {"model.pt", "metrics.csv", "curve.png"})
-    written[file] = ReadFileToString(second.output_dir + "/" + file);
-  std::remove((second.output_dir + "/curve.png").c_str());
-  std::remove((second.output_dir + "/model.pt").c_str());
-  WriteFileAtomically(second.output_dir + "/metrics.csv", "stale");
+  const std::map<std::string, std::string> written = testing::CutOffRunOutputs(second.output_dir);
   const TrainSummary c = Train(data, second, Panda());
   EXPECT_EQ(c.resumed_from_epoch, 2);
   for (const auto& [file, bytes] : written)
