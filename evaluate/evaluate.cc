@@ -119,7 +119,7 @@ std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
                                             std::vector<int>* base_indices,
                                             std::vector<OutcomeRow>* rows,
                                             std::vector<TracedGrasp>* traces,
-                                            BoundarySteps* boundary) {
+                                            FlowCounts* flows) {
   const std::string& id = record.id;
   const std::string folder = SettingFolder(setting.options, setting);
   RefineOptions r = MethodRefineOptions(method, setting.options);
@@ -149,9 +149,12 @@ std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
   }
   CreateDirectories(folder + "/" + method);
   const RefineSummary refined = RunRefine(r);
-  boundary->slid += refined.slid_steps;
-  boundary->halved += refined.halved_steps;
-  boundary->dropped += refined.dropped_steps;
+  flows->slid += refined.slid_steps;
+  flows->halved += refined.halved_steps;
+  flows->dropped += refined.dropped_steps;
+  if (method != "Base") flows->refined += static_cast<int64_t>(refined.ranked.size());
+  flows->kept_earlier += refined.kept_earlier;
+  flows->kept_start += refined.kept_start;
   std::vector<Eigen::Matrix4d> poses;
   for (const RefinedGrasp& g : refined.ranked) poses.push_back(g.T_obj_grasp);
   if (method == "Base") {
@@ -236,7 +239,7 @@ void EvaluateObject(const ObjectRecord& record,
                               base_indices,
                               &object_rows,
                               &object_traces,
-                              &summary->boundary[setting.protocol + " " + method]);
+                              &summary->flows[setting.protocol + " " + method]);
       };
   if (has("sim")) {
     PlacementOptions upright = options.placement;
@@ -568,13 +571,22 @@ EvaluateSummary RunEvaluate(const EvaluateOptions& given) {
       },
       &progress);
   summary.seconds = batch.Seconds();
-  for (const auto& [key, steps] : summary.boundary) {
-    if (steps.slid + steps.halved + steps.dropped == 0) continue;
-    spdlog::info("evaluate: {}: flow steps at E's edge: {} slid along, {} halved, {} dropped",
-                 key,
-                 steps.slid,
-                 steps.halved,
-                 steps.dropped);
+  for (const auto& [key, flow] : summary.flows) {
+    if (flow.slid + flow.halved + flow.dropped > 0) {
+      spdlog::info("evaluate: {}: flow steps at E's edge: {} slid along, {} halved, {} dropped",
+                   key,
+                   flow.slid,
+                   flow.halved,
+                   flow.dropped);
+    }
+    if (flow.kept_earlier > 0) {
+      spdlog::info(
+          "evaluate: {}: {} of {} grasps handed back from an earlier step, {} of them the start",
+          key,
+          flow.kept_earlier,
+          flow.refined,
+          flow.kept_start);
+    }
   }
   batch.LogSummary(summary.objects);
   return summary;

@@ -109,19 +109,23 @@ struct OutcomeRow {
   bool has_part = false;  // the object has a part to avoid (handover objects)
 };
 
-// Flow steps at the edge of E's reachable set, summed over one method's refinements.
-struct BoundarySteps {
+// What one method's flows did, summed over its refinements: steps at the edge of E's reachable set,
+// and (flow.keep "best") the grasps handed back from an earlier step than the last.
+struct FlowCounts {
   int64_t slid = 0;
   int64_t halved = 0;
   int64_t dropped = 0;
+  int64_t refined = 0;       // grasps refined
+  int64_t kept_earlier = 0;  // of them, handed back from an earlier step
+  int64_t kept_start = 0;    // of those, from the start
 };
 
 struct EvaluateSummary {
   std::vector<OutcomeRow> rows;
-  std::map<std::string, BoundarySteps> boundary;  // by "<protocol> <method>"
-  std::vector<TracedGrasp> traces;                // with --trace
-  std::vector<std::string> methods;               // sim: Base first, in the order run
-  std::vector<std::string> robot_methods;         // robot: Base first
+  std::map<std::string, FlowCounts> flows;  // by "<protocol> <method>"
+  std::vector<TracedGrasp> traces;          // with --trace
+  std::vector<std::string> methods;         // sim: Base first, in the order run
+  std::vector<std::string> robot_methods;   // robot: Base first
   std::vector<std::string> renders;  // renders/<id>.png written, relative to the output folder
   ObjectBatchReport objects;         // written: objects evaluated
   double seconds = 0.0;

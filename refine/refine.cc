@@ -435,7 +435,7 @@ RefineSummary RunRefine(const RefineOptions& options_in) {
   const int last_step = flow.method == "mh" ? flow.mh_steps : flow.steps;
   for (const int step : result.kept_step) {
     summary.kept_earlier += step < last_step;
-    summary.kept_start += step == 0;
+    summary.kept_start += step == 0 && step < last_step;
   }
   if (!options.quiet && summary.kept_earlier > 0) {
     spdlog::info("flow: {} of {} grasps handed back from an earlier step, {} of them the start",

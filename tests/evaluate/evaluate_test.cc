@@ -98,6 +98,16 @@ TEST(RunEvaluate, BothProtocolsRefineTheSameBaseGraspsAndJudgeEveryOne) {
     EXPECT_EQ(row.executable, row.verdict == "executable") << row.verdict;
   }
   ASSERT_EQ(initial.size(), 18u);  // (6 sim + 3 robot methods) × 2 objects
+  // Each refining method's flow counts: every judged grasp of it was refined, and the ones handed
+  // back from an earlier step (--keep best) are a part of them.
+  std::map<std::string, int64_t> judged;
+  for (const OutcomeRow& row : summary.rows) ++judged[row.protocol + " " + row.method];
+  for (const auto& [key, count] : judged) {
+    const FlowCounts& flow = summary.flows.at(key);
+    EXPECT_EQ(flow.refined, key.find("Base") != std::string::npos ? 0 : count) << key;
+    EXPECT_LE(flow.kept_earlier, flow.refined) << key;
+    EXPECT_LE(flow.kept_start, flow.kept_earlier) << key;
+  }
   for (const auto& [key, indices] : initial) {
     const auto& [protocol, method, id] = key;
     // A permutation of Base's grasps in the same setting.
