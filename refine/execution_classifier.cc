@@ -6,7 +6,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <mutex>
 
 namespace gf {
 namespace {
@@ -26,6 +28,45 @@ Vector6d CentralDifference(const Vector6d& g, double h, const Score& f) {
 }
 
 }  // namespace
+
+// Explain's results of the last grasps asked for, by their coordinates' exact bits: a grasp the
+// flow steps to is first tested (Feasible) and then scored with its gradient (Evaluate) at the
+// next step, and the search is ~95 % of E's time. Direct-mapped, so its memory is fixed; a
+// result is the same whether it is found here or searched again.
+class ExplainCache {
+ public:
+  bool Find(const Vector6d& g, ExecutionDetail* detail) const {
+    const size_t slot = Slot(g);
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!slots_[slot].valid || !SameBits(slots_[slot].key, g)) return false;
+    *detail = slots_[slot].detail;
+    return true;
+  }
+  void Store(const Vector6d& g, const ExecutionDetail& detail) {
+    const size_t slot = Slot(g);
+    std::lock_guard<std::mutex> lock(mutex_);
+    slots_[slot] = {true, g, detail};
+  }
+
+ private:
+  static constexpr size_t kSlots = 4096;
+  struct Entry {
+    bool valid = false;
+    Vector6d key = Vector6d::Zero();
+    ExecutionDetail detail;
+  };
+  static bool SameBits(const Vector6d& a, const Vector6d& b) {
+    return std::memcmp(a.data(), b.data(), sizeof(double) * 6) == 0;
+  }
+  static size_t Slot(const Vector6d& g) {
+    uint64_t hash = 1469598103934665603ull;  // FNV-1a over the coordinates' bytes
+    const auto* bytes = reinterpret_cast<const unsigned char*>(g.data());
+    for (size_t i = 0; i < sizeof(double) * 6; ++i) hash = (hash ^ bytes[i]) * 1099511628211ull;
+    return static_cast<size_t>(hash % kSlots);
+  }
+  mutable std::mutex mutex_;
+  std::vector<Entry> slots_ = std::vector<Entry>(kSlots);
+};
 
 void ExecutionOptions::Check() const {
   CheckOption(!scene.empty(), "scene", "a scene name or .json path");
@@ -83,7 +124,10 @@ ExecutionClassifier::ExecutionClassifier(const Scene& scene,
                                          const GripperModel& gripper,
                                          const ExecutionOptions& options,
                                          const std::vector<Eigen::Vector3f>& cloud_obj)
-    : scene_(scene), gripper_(gripper), options_(options) {
+    : scene_(scene),
+      gripper_(gripper),
+      options_(options),
+      cache_(std::make_shared<ExplainCache>()) {
   options_.Check();
   if (options_.clear_approach && !cloud_obj.empty()) {
     SceneRuleOptions approach_only;
@@ -129,20 +173,29 @@ double ExecutionClassifier::BranchScore(const Vector6d& g,
                                         double q7,
                                         int branch,
                                         ExecutionDetail* detail) const {
+  return ScoreBranch(
+      FlangePose(g, 0.0), FlangePose(g, options_.pregrasp_distance), q7, branch, detail);
+}
+
+double ExecutionClassifier::ScoreBranch(const Eigen::Matrix4d& T_base_flange_grasp,
+                                        const Eigen::Matrix4d& T_base_flange_pregrasp,
+                                        double q7,
+                                        int branch,
+                                        ExecutionDetail* detail) const {
   PandaIkOptions relaxed;
   relaxed.relaxed = true;
   relaxed.fk_tolerance = 1e-6;
+  relaxed.manipulability = true;
   PandaIkSolution at_grasp, at_pregrasp;
-  if (!PandaInverseBranch(FlangePose(g, 0.0), q7, branch, relaxed, 0.0, &at_grasp) ||
-      !PandaInverseBranch(
-          FlangePose(g, options_.pregrasp_distance), q7, branch, relaxed, 0.0, &at_pregrasp)) {
+  if (!PandaInverseBranch(T_base_flange_grasp, q7, branch, relaxed, 0.0, &at_grasp) ||
+      !PandaInverseBranch(T_base_flange_pregrasp, q7, branch, relaxed, 0.0, &at_pregrasp)) {
     return -std::numeric_limits<double>::infinity();
   }
   const double violation =
       JointLimitViolation(at_grasp.q, options_.limit_margin) +
       JointLimitViolation(at_pregrasp.q, options_.limit_margin) +
       options_.reach_weight * (at_grasp.reach_excess + at_pregrasp.reach_excess);
-  const double omega = std::min(Manipulability(at_grasp.q), Manipulability(at_pregrasp.q));
+  const double omega = std::min(at_grasp.manipulability, at_pregrasp.manipulability);
   const double score = options_.manipulability_gain * (omega - options_.manipulability_threshold) -
                        options_.violation_gain * violation;
   if (detail != nullptr) {
@@ -157,15 +210,26 @@ double ExecutionClassifier::BranchScore(const Vector6d& g,
 }
 
 ExecutionDetail ExecutionClassifier::Explain(const Vector6d& g) const {
+  ExecutionDetail detail;
+  if (cache_->Find(g, &detail)) return detail;
+  detail = Search(g);
+  cache_->Store(g, detail);
+  return detail;
+}
+
+ExecutionDetail ExecutionClassifier::Search(const Vector6d& g) const {
   // The best exact (q7, branch) when there is one — the paper's σ(C(ω − ω_th)) — otherwise the
   // best relaxed one (its violation makes the score fall with the distance to the reachable set).
   ExecutionDetail best, best_exact;
   double best_score = -std::numeric_limits<double>::infinity();
   double best_exact_score = best_score;
+  const Eigen::Matrix4d T_base_flange_grasp = FlangePose(g, 0.0);
+  const Eigen::Matrix4d T_base_flange_pregrasp = FlangePose(g, options_.pregrasp_distance);
   for (double q7 : q7_grid_) {
     for (int branch = 0; branch < 8; ++branch) {
       ExecutionDetail detail;
-      const double score = BranchScore(g, q7, branch, &detail);
+      const double score =
+          ScoreBranch(T_base_flange_grasp, T_base_flange_pregrasp, q7, branch, &detail);
       if (score > best_score) {
         best_score = score;
         best = detail;

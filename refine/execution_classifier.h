@@ -26,6 +26,7 @@
 #include "refine/sampler_scene.h"
 #include "refine/scene.h"
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -33,6 +34,7 @@
 namespace gf {
 
 class OptionRegistry;
+class ExplainCache;
 
 struct ExecutionOptions {
   std::string scene = "panda_table";       // configs/scenes/<name>.json or a .json path
@@ -114,6 +116,9 @@ class ExecutionClassifier : public GraspClassifier {
   std::optional<Vector6d> ClosestExecutable(const Vector6d& g) const;
   // The score of one (q7, branch) term.
   double BranchScore(const Vector6d& g, double q7, int branch, ExecutionDetail* detail) const;
+  // Explain's search of every (q7, branch), uncached (Explain keeps the last few thousand grasps'
+  // results: the flow asks for the same grasp's verdict and then its score, a step apart).
+  ExecutionDetail Search(const Vector6d& g) const;
   // T_base_flange for a grasp (`back` m along −z of the grasp frame: the pre-grasp).
   Eigen::Matrix4d FlangePose(const Vector6d& g, double back) const;
   double TablePenetration(const Vector6d& g) const;
@@ -129,6 +134,14 @@ class ExecutionClassifier : public GraspClassifier {
   std::vector<Eigen::Vector3d> gripper_corners_;  // collision-box corners, grasp frame
   std::vector<double> q7_grid_;
   std::optional<SceneGraspFilter> approach_;  // the approach rule alone, with the cloud
+  // BranchScore on the flange poses of the grasp and the pre-grasp.
+  double ScoreBranch(const Eigen::Matrix4d& T_base_flange_grasp,
+                     const Eigen::Matrix4d& T_base_flange_pregrasp,
+                     double q7,
+                     int branch,
+                     ExecutionDetail* detail) const;
+  // Explain's results by grasp (shared by copies: they are the same function).
+  std::shared_ptr<ExplainCache> cache_;
 };
 
 }  // namespace gf

@@ -20,10 +20,21 @@ Eigen::Matrix3d RotZ(double angle) {
   return Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
 }
 
-// Modified DH link transform RotX(alpha)·TransX(a)·RotZ(q)·TransZ(d).
-Eigen::Matrix4d LinkTransform(const PandaDh& dh, double q) {
-  const Eigen::Matrix3d Rx = RotX(dh.alpha);
-  const Eigen::Matrix3d R = Rx * RotZ(q);
+// RotX(alpha) of each joint's DH row, computed once: forward kinematics runs ~800 times per
+// grasp in E's search.
+const std::array<Eigen::Matrix3d, 7>& DhRotX() {
+  static const std::array<Eigen::Matrix3d, 7> rotations = [] {
+    std::array<Eigen::Matrix3d, 7> r;
+    for (int i = 0; i < 7; ++i) r[i] = RotX(PandaArm::kDh[i].alpha);
+    return r;
+  }();
+  return rotations;
+}
+
+// Modified DH link transform RotX(alpha)·TransX(a)·RotZ(q)·TransZ(d) of joint i.
+Eigen::Matrix4d LinkTransform(int i, double q) {
+  const PandaDh& dh = PandaArm::kDh[i];
+  const Eigen::Matrix3d R = DhRotX()[i] * RotZ(q);
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
   T.topLeftCorner<3, 3>() = R;
   T.topRightCorner<3, 1>() = Eigen::Vector3d(dh.a, 0.0, 0.0) + R * Eigen::Vector3d(0, 0, dh.d);
@@ -61,7 +72,7 @@ std::array<Eigen::Matrix4d, 8> PandaFrames(const Vector7d& q) {
   std::array<Eigen::Matrix4d, 8> frames;
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
   for (int i = 0; i < 7; ++i) {
-    T = T * LinkTransform(PandaArm::kDh[i], q[i]);
+    T = T * LinkTransform(i, q[i]);
     frames[i] = T;
   }
   Eigen::Matrix4d flange = Eigen::Matrix4d::Identity();
@@ -84,8 +95,9 @@ Eigen::Matrix4d HandFromFlange(const Eigen::Matrix4d& T_base_flange) {
   return T_base_flange * T_flange_hand;
 }
 
-Matrix67d PandaJacobian(const Vector7d& q) {
-  const std::array<Eigen::Matrix4d, 8> frames = PandaFrames(q);
+Matrix67d PandaJacobian(const Vector7d& q) { return PandaJacobian(PandaFrames(q)); }
+
+Matrix67d PandaJacobian(const std::array<Eigen::Matrix4d, 8>& frames) {
   const Eigen::Vector3d p_end = frames[7].topRightCorner<3, 1>();
   Matrix67d J;
   for (int i = 0; i < 7; ++i) {
@@ -128,7 +140,7 @@ bool PandaInverseBranch(const Eigen::Matrix4d& T_base_flange,
   const Eigen::Matrix3d R_0_7 = T_base_flange.topLeftCorner<3, 3>();
   const Eigen::Vector3d o7 =
       T_base_flange.topRightCorner<3, 1>() - PandaArm::kFlangeOffset * R_0_7.col(2);
-  const Eigen::Matrix3d R_0_6 = R_0_7 * (RotX(PandaArm::kDh[6].alpha) * RotZ(q7)).transpose();
+  const Eigen::Matrix3d R_0_6 = R_0_7 * (DhRotX()[6] * RotZ(q7)).transpose();
   const Eigen::Vector3d o6 = o7 - a7 * R_0_6.col(0);
   const Eigen::Vector3d w = Eigen::Vector3d(0, 0, d1) - o6;  // O6 → O2 (shoulder centre)
   const double l26 = w.norm();
@@ -167,7 +179,7 @@ bool PandaInverseBranch(const Eigen::Matrix4d& T_base_flange,
   R_0_4.col(0) = R_0_4.col(1).cross(R_0_4.col(2));
 
   // q1, q2, q3: R_0_3 = Rz(q1)·Ry(q2)·Rz(q3) (ZYZ Euler angles).
-  const Eigen::Matrix3d R_0_3 = R_0_4 * (RotX(PandaArm::kDh[3].alpha) * RotZ(q4)).transpose();
+  const Eigen::Matrix3d R_0_3 = R_0_4 * (DhRotX()[3] * RotZ(q4)).transpose();
   const double sin_q2 = std::hypot(R_0_3(0, 2), R_0_3(1, 2));
   double q1, q2, q3;
   if (sin_q2 < 1e-9) {  // shoulder singularity: only q1 + q3 is determined
@@ -194,10 +206,12 @@ bool PandaInverseBranch(const Eigen::Matrix4d& T_base_flange,
       WrapIntoLimits(q5, lo[4], hi[4]), q6, q7;
   out.reach_excess = reach_excess;
   out.limit_excess = JointLimitViolation(out.q);
-  out.pose_error = (PandaForward(out.q) - T_base_flange).cwiseAbs().maxCoeff();
+  const std::array<Eigen::Matrix4d, 8> frames = PandaFrames(out.q);
+  out.pose_error = (frames[7] - T_base_flange).cwiseAbs().maxCoeff();
   if (!std::isfinite(out.pose_error)) return false;
   if (reach_excess == 0.0 && out.pose_error > options.fk_tolerance) return false;  // wrong branch
   if (!options.relaxed && (reach_excess > 0.0 || out.limit_excess > 0.0)) return false;
+  if (options.manipulability) out.manipulability = Manipulability(PandaJacobian(frames));
   *solution = out;
   return true;
 }

@@ -52,6 +52,8 @@ Eigen::Matrix4d HandFromFlange(const Eigen::Matrix4d& T_base_flange);
 
 // Geometric Jacobian (base frame; rows: linear velocity of the flange origin, then angular).
 Matrix67d PandaJacobian(const Vector7d& q);
+// The same from the frames PandaFrames(q) returned (no second pass of forward kinematics).
+Matrix67d PandaJacobian(const std::array<Eigen::Matrix4d, 8>& frames);
 // Yoshikawa's manipulability √det(J Jᵀ), m³/rad³-like units; independent of the tool offset.
 double Manipulability(const Vector7d& q);
 double Manipulability(const Matrix67d& J);
@@ -67,6 +69,9 @@ struct PandaIkSolution {
   double reach_excess = 0.0;  // m the wrist centre lies beyond the arm's reach (0 when reachable)
   double limit_excess = 0.0;  // rad beyond the joint limits (JointLimitViolation)
   double pose_error = 0.0;    // FK check: max |T_FK − T_target| entry (translations in m)
+  // Manipulability(q) when PandaIkOptions::manipulability asked for it (else 0), from the frames
+  // of the FK check.
+  double manipulability = 0.0;
 };
 
 struct PandaIkOptions {
@@ -74,6 +79,9 @@ struct PandaIkOptions {
   // When true, branches that miss the reach or the joint limits are still returned, with q4
   // clamped to full stretch and the excess recorded (the execution classifier's smooth score).
   bool relaxed = false;
+  // Also fill PandaIkSolution::manipulability (the execution classifier's ω), reusing the FK
+  // check's frames: it halves the forward kinematics of E's search.
+  bool manipulability = false;
 };
 
 // All IK solutions of T_base_flange at the given q7, verified by forward kinematics. q1_seed is

@@ -112,6 +112,44 @@ TEST(ExecutionClassifier, ReachabilityMatchesAnExactSearch) {
   EXPECT_LT(reachable, 40);
 }
 
+// Explain keeps recent results by grasp: whatever the order of the calls, how many grasps share
+// its slots and how many threads ask, every verdict, score and gradient equals a fresh search.
+TEST(ExecutionClassifier, CachedResultsEqualAFreshSearch) {
+  const std::vector<Eigen::Vector3f> cloud = {Eigen::Vector3f(0.0f, 0.0f, 0.04f),
+                                              Eigen::Vector3f(0.02f, 0.01f, 0.06f)};
+  ExecutionOptions options;
+  options.threads = 2;
+  const ExecutionClassifier e(TestScene(), Panda(), options, cloud);
+  Rng rng(34);
+  std::vector<Vector6d> grasps;
+  for (int i = 0; i < 600; ++i) {
+    Vector6d g = TopDown(rng.Uniform(-0.3, 0.4), rng.Uniform(-0.4, 0.4), rng.Uniform(0.0, 0.3));
+    g[3] += rng.Uniform(-1.0, 1.0);
+    g[4] += rng.Uniform(-1.0, 1.0);
+    g[5] = rng.Uniform(-kPi, kPi);
+    grasps.push_back(g);
+  }
+  grasps.push_back(grasps[0]);
+  std::vector<double> first, second;
+  std::vector<Vector6d> first_gradients, second_gradients;
+  std::vector<char> inside;
+  e.Evaluate(grasps, &first, &first_gradients);
+  e.Feasible(grasps, &inside);
+  e.Evaluate(grasps, &second, &second_gradients);
+  int reachable = 0;
+  for (size_t i = 0; i < grasps.size(); ++i) {
+    const ExecutionDetail fresh = e.Search(grasps[i]);
+    EXPECT_EQ(first[i], fresh.logit) << i;
+    EXPECT_EQ(second[i], fresh.logit) << i;
+    EXPECT_EQ(first_gradients[i], second_gradients[i]) << i;
+    EXPECT_EQ(inside[i] != 0, fresh.reachable) << i;
+    EXPECT_EQ(e.Explain(grasps[i]).q_grasp, fresh.q_grasp) << i;
+    reachable += fresh.reachable ? 1 : 0;
+  }
+  EXPECT_GT(reachable, 20);
+  EXPECT_LT(reachable, 580);
+}
+
 TEST(ExecutionClassifier, GripperInTheTableIsNotExecutable) {
   const ExecutionClassifier e(TestScene(), Panda(), {});
   const ExecutionDetail d = e.Explain(TopDown(0.0, 0.0, -0.02));  // pads 2 cm below the top
