@@ -200,7 +200,7 @@ ABLATIONS = robust=$(RUNS)/models/robust autograd=$(RUNS)/models/robust \
   before16=$(RUNS)/models/robust_before16 no_mined=$(RUNS)/models/robust_nomined \
   onpolicy=$(RUNS)/models/robust_onpolicy standard=$(RUNS)/models/standard
 $(eval $(call ABLATION_EVAL,robust,$(RUNS)/models/robust,))
-$(eval $(call ABLATION_EVAL,autograd,$(RUNS)/models/robust,--s_gradient autograd))
+$(eval $(call ABLATION_EVAL,autograd,$(RUNS)/models/robust,--s_gradient autograd --s_score point))
 $(eval $(call ABLATION_EVAL,before16,$(RUNS)/models/robust_before16,))
 $(eval $(call ABLATION_EVAL,no_mined,$(RUNS)/models/robust_nomined,))
 $(eval $(call ABLATION_EVAL,onpolicy,$(RUNS)/models/robust_onpolicy,))

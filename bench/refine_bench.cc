@@ -65,6 +65,7 @@ BenchClassifiers BuildClassifiers(const BenchOptions& options,
         std::make_unique<StabilityClassifier>(options.model, gripper.name, cloud.points, smoothed);
     StabilityOptions autograd = smoothed;
     autograd.gradient = "autograd";
+    autograd.score = "point";
     c.s_autograd =
         std::make_unique<StabilityClassifier>(options.model, gripper.name, cloud.points, autograd);
   }

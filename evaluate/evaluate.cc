@@ -341,8 +341,11 @@ RefineOptions MethodRefineOptions(const std::string& method, const EvaluateOptio
   } else if (method == "S-logD") {
     r.flow.divergence = "logD";
   } else if (method == "MH") {
-    // Equal compute: one MH iteration costs one forward pass of S, a flow step one gradient.
+    // Equal compute: one MH iteration costs one forward pass of S, a flow step one gradient. MH
+    // spends it on the point score, as many iterations as it buys (with the box score it would
+    // get 13 times fewer).
     r.flow.method = "mh";
+    r.stability.score = "point";
     r.flow.mh_steps = static_cast<int>(
         std::lround(options.stability.ForwardPassesPerGradient() * options.flow.steps));
   } else if (method == "GraspNet") {

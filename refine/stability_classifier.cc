@@ -23,6 +23,10 @@ void StabilityOptions::Check() const {
   CheckOption(smoothing_rotation > 0.0 && smoothing_rotation < 1.0,
               "s_smoothing_rotation",
               "an angle in (0, 1) rad");
+  CheckOption(score == "box" || score == "point", "s_score", "box or point");
+  CheckOption(score == "point" || gradient == "smoothed",
+              "s_score",
+              "point with --s_gradient autograd (box is the smoothed gradient's neighbourhood)");
   CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
 }
 
@@ -31,6 +35,10 @@ void StabilityOptions::Register(OptionRegistry* r) {
          &gradient,
          "S gradient: smoothed (central differences of the full network, regrouping included) | "
          "autograd (fixed grouping)");
+  r->Add("s_score",
+         &score,
+         "S score: box (the mean logit of the grasp and its 12 neighbours at +-h, the function the "
+         "smoothed gradient climbs) | point (the network at the grasp alone)");
   r->Add("s_smoothing_translation", &smoothing_translation, "S smoothed gradient: h, m");
   r->Add("s_smoothing_rotation", &smoothing_rotation, "S smoothed gradient: h, rad");
 }
@@ -65,8 +73,10 @@ StabilityClassifier::StabilityClassifier(const std::string& model_path,
 void StabilityClassifier::Evaluate(const std::vector<Vector6d>& grasps,
                                    std::vector<double>* logits,
                                    std::vector<Vector6d>* gradients) const {
-  const bool smoothed = gradients != nullptr && options_.gradient == "smoothed";
-  // Smoothed: grasp i at index 13·i, then its ±h neighbours along each coordinate, in one batch.
+  const bool box = options_.score == "box";
+  const bool smoothed = box || (gradients != nullptr && options_.gradient == "smoothed");
+  // Smoothed or box: grasp i at index 13·i, then its ±h neighbours along each coordinate, in one
+  // batch.
   const size_t stride = smoothed ? 13 : 1;
   std::vector<Eigen::Matrix4d> poses;
   poses.reserve(grasps.size() * stride);
@@ -86,7 +96,15 @@ void StabilityClassifier::Evaluate(const std::vector<Vector6d>& grasps,
   const std::vector<double> l =
       evaluator_->EvaluateLogits(cloud_obj_, poses, autograd ? &dlogit_dT : nullptr);
   logits->resize(grasps.size());
-  for (size_t i = 0; i < grasps.size(); ++i) (*logits)[i] = l[stride * i];
+  for (size_t i = 0; i < grasps.size(); ++i) {
+    if (!box) {
+      (*logits)[i] = l[stride * i];
+      continue;
+    }
+    double sum = 0.0;
+    for (size_t j = 0; j < stride; ++j) sum += l[stride * i + j];
+    (*logits)[i] = sum / static_cast<double>(stride);
+  }
   if (gradients == nullptr) return;
   gradients->resize(grasps.size());
   for (size_t i = 0; i < grasps.size(); ++i) {

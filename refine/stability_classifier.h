@@ -10,6 +10,14 @@
 // default) takes central differences of the full network, regrouping included, at ±h in each of
 // the six coordinates: the slope of the logit averaged over a box of ±h, at 12 forward passes a
 // grasp (about 4× the cost of autograd's forward and backward pass).
+//
+// Two scores. A central difference along coordinate k is exactly the derivative of the logit
+// averaged over [g − h, g + h] along k, so the smoothed flow climbs a box-averaged logit. "box"
+// (the default) scores a grasp by that function too — the mean logit of g and its 12 neighbours,
+// the same 13 forward passes the gradient takes, so a flow step costs nothing more — and the flow,
+// its best iterate and every ranking by S then agree on one function: how well the
+// neighbourhood of ±5 mm and ±3° around the grasp holds, which is what a robot that places the
+// hand a few millimetres off needs. "point" is the network at g alone (one pass).
 #pragma once
 
 #include "refine/classifier.h"
@@ -29,6 +37,9 @@ struct StabilityOptions {
   std::string gradient = "smoothed";     // smoothed | autograd
   double smoothing_translation = 0.005;  // h for the translation, m
   double smoothing_rotation = 0.05;      // h for the Euler angles, rad
+  // box | point (see the top of this file); box needs the smoothed gradient. Chosen on training
+  // objects (docs/refine.md, *The box score*).
+  std::string score = "box";
   // Workers over the network's micro-batches (0: all cores); RunRefine sets it from --threads and
   // keeps libtorch single-threaded, so the result does not depend on it.
   int threads = 1;
@@ -38,6 +49,8 @@ struct StabilityOptions {
   // smoothed; a forward and a backward pass with autograd (the paper's 135 MH iterations against
   // 50 flow steps, 2.7×). Metropolis–Hastings at equal compute uses it.
   double ForwardPassesPerGradient() const { return gradient == "smoothed" ? 13.0 : 2.7; }
+  // Cost of one score without gradient, in forward passes.
+  double ForwardPassesPerScore() const { return score == "box" ? 13.0 : 1.0; }
   void Check() const;
   void Register(OptionRegistry* registry);
 };
@@ -59,8 +72,8 @@ class StabilityClassifier : public GraspClassifier {
                       const StabilityOptions& options = {});
   ~StabilityClassifier() override;
   const std::string& name() const override { return name_; }
-  // logit = log(p / (1 − p)), the network's own (never rebuilt from p); gradient as chosen by
-  // the options (see the top of this file), with respect to (t, rpy).
+  // logit = log(p / (1 − p)), the network's own (never rebuilt from p) at g or averaged over its
+  // box; gradient as chosen by the options (see the top of this file), with respect to (t, rpy).
   void Evaluate(const std::vector<Vector6d>& grasps,
                 std::vector<double>* logits,
                 std::vector<Vector6d>* gradients) const override;

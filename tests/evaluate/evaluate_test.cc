@@ -237,8 +237,12 @@ TEST(EvaluateOptions, RejectsUnknownMethods) {
   EXPECT_THROW(options.Check(), OptionError);
   // Equal compute: 13 forward passes per smoothed-gradient flow step, 2.7 with autograd (the
   // paper's 135 MH iterations against 50 flow steps).
+  // MH spends it on the point score (one pass), whatever S's score for the other methods.
   EXPECT_EQ(MethodRefineOptions("MH", options).flow.mh_steps, 650);
+  EXPECT_EQ(MethodRefineOptions("MH", options).stability.score, "point");
+  EXPECT_EQ(MethodRefineOptions("S", options).stability.score, "box");
   options.stability.gradient = "autograd";
+  options.stability.score = "point";
   EXPECT_EQ(MethodRefineOptions("MH", options).flow.mh_steps, 135);
   EXPECT_EQ(MethodRefineOptions("Base", options).flow.steps, 0);
 }

@@ -55,6 +55,7 @@ TEST_F(StabilityClassifierTest, AutogradGradientInGraspCoordinatesMatchesFiniteD
   ASSERT_TRUE(StabilityClassifierAvailable());
   StabilityOptions options;
   options.gradient = "autograd";
+  options.score = "point";
   const StabilityClassifier s(path_, gripper_.name, cloud_, options);
   EXPECT_EQ(s.name(), "S");
   const std::vector<Vector6d> grasps = SomeGrasps();
@@ -80,6 +81,7 @@ TEST_F(StabilityClassifierTest, AutogradGradientInGraspCoordinatesMatchesFiniteD
 TEST_F(StabilityClassifierTest, SmoothedGradientIsTheCentralDifferenceAtTheSmoothingScale) {
   StabilityOptions options;  // the default: smoothed, h = 5 mm and 0.05 rad
   ASSERT_EQ(options.gradient, "smoothed");
+  options.score = "point";
   const StabilityClassifier s(path_, gripper_.name, cloud_, options);
   const std::vector<Vector6d> grasps = SomeGrasps();
   std::vector<double> logits, plain;
@@ -100,6 +102,45 @@ TEST_F(StabilityClassifierTest, SmoothedGradientIsTheCentralDifferenceAtTheSmoot
       EXPECT_NEAR(gradients[i][k], numeric, 1e-6 / h + 1e-3 * std::abs(numeric)) << i << " " << k;
     }
   }
+}
+
+// The default box score is the mean of the point logits of the grasp and its 12 neighbours at ±h,
+// with or without the gradient, which stays the central difference of the point logits.
+TEST_F(StabilityClassifierTest, BoxScoreIsTheMeanLogitOfTheGraspAndItsNeighbours) {
+  StabilityOptions options;
+  ASSERT_EQ(options.score, "box");
+  const StabilityClassifier box(path_, gripper_.name, cloud_, options);
+  options.score = "point";
+  const StabilityClassifier point(path_, gripper_.name, cloud_, options);
+  const std::vector<Vector6d> grasps = SomeGrasps();
+  std::vector<double> with_gradient, without, point_logits;
+  std::vector<Vector6d> box_gradients, point_gradients;
+  box.Evaluate(grasps, &with_gradient, &box_gradients);
+  box.Evaluate(grasps, &without, nullptr);
+  point.Evaluate(grasps, &point_logits, &point_gradients);
+  double largest_shift = 0.0, largest_error = 0.0;
+  for (size_t i = 0; i < grasps.size(); ++i) {
+    EXPECT_EQ(with_gradient[i], without[i]) << i;
+    EXPECT_EQ(box_gradients[i], point_gradients[i]) << i;
+    std::vector<Vector6d> neighbourhood = {grasps[i]};
+    for (int k = 0; k < 6; ++k) {
+      for (const double sign : {1.0, -1.0}) {
+        Vector6d moved = grasps[i];
+        moved[k] += sign * options.SmoothingStep(k);
+        neighbourhood.push_back(moved);
+      }
+    }
+    std::vector<double> l;
+    point.Evaluate(neighbourhood, &l, nullptr);
+    double mean = 0.0;
+    for (double v : l) mean += v / 13.0;
+    largest_error = std::max(largest_error, std::abs(without[i] - mean));
+    largest_shift = std::max(largest_shift, std::abs(without[i] - point_logits[i]));
+  }
+  // float32: the batch layout moves a logit by ~1e-7. The test network is smooth at the box's
+  // scale, so its box and point scores differ only by the curvature term (4.6e-6 here).
+  EXPECT_LT(largest_error, 5e-7);
+  EXPECT_GT(largest_shift, 1e-6);
 }
 
 // The micro-batches spread over workers: the same logits and gradients, bit for bit, for any count
@@ -132,6 +173,14 @@ TEST_F(StabilityClassifierTest, BadSmoothingOptionsAreRefused) {
   options = StabilityOptions();
   options.smoothing_translation = 0.0;
   EXPECT_THROW(options.Check(), OptionError);
+  options = StabilityOptions();
+  options.score = "mean";
+  EXPECT_THROW(options.Check(), OptionError);
+  options.score = "box";
+  options.gradient = "autograd";  // the box is the smoothed gradient's
+  EXPECT_THROW(options.Check(), OptionError);
+  options.score = "point";
+  EXPECT_NO_THROW(options.Check());
 }
 
 TEST_F(StabilityClassifierTest, ModelForAnotherGripperIsRejected) {
