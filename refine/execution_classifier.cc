@@ -2,6 +2,7 @@
 
 #include "core/options.h"
 #include "core/parallel.h"
+#include "core/rng.h"
 #include "core/transform.h"
 
 #include <algorithm>
@@ -9,6 +10,7 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <string_view>
 
 namespace gf {
 namespace {
@@ -59,9 +61,9 @@ class ExplainCache {
     return std::memcmp(a.data(), b.data(), sizeof(double) * 6) == 0;
   }
   static size_t Slot(const Vector6d& g) {
-    uint64_t hash = 1469598103934665603ull;  // FNV-1a over the coordinates' bytes
-    const auto* bytes = reinterpret_cast<const unsigned char*>(g.data());
-    for (size_t i = 0; i < sizeof(double) * 6; ++i) hash = (hash ^ bytes[i]) * 1099511628211ull;
+    // FNV-1a over the coordinates' bytes.
+    const uint64_t hash =
+        HashString(std::string_view(reinterpret_cast<const char*>(g.data()), sizeof(double) * 6));
     return static_cast<size_t>(hash % kSlots);
   }
   mutable std::mutex mutex_;
