@@ -8,6 +8,7 @@
 #include <cctype>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace gf {
@@ -34,13 +35,11 @@ class BestIterates {
 
   void Offer(const std::vector<Vector6d>& grasps, const ScoreBatch& scores, int step) {
     if (!enabled_) return;
-    if (grasps_.empty()) {
+    if (grasps_.empty()) {  // the first offer is taken whatever its scores
       grasps_ = grasps;
       scores_.logits = scores.logits;
-      log_p_.resize(grasps.size());
-      for (size_t i = 0; i < grasps.size(); ++i) log_p_[i] = Combine(scores, i).log_p;
+      log_p_.assign(grasps.size(), -std::numeric_limits<double>::infinity());
       step_.assign(grasps.size(), step);
-      return;
     }
     for (size_t i = 0; i < grasps.size(); ++i) {
       const double log_p = Combine(scores, i).log_p;
