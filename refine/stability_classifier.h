@@ -49,8 +49,6 @@ struct StabilityOptions {
   // smoothed; a forward and a backward pass with autograd (the paper's 135 MH iterations against
   // 50 flow steps, 2.7×). Metropolis–Hastings at equal compute uses it.
   double ForwardPassesPerGradient() const { return gradient == "smoothed" ? 13.0 : 2.7; }
-  // Cost of one score without gradient, in forward passes.
-  double ForwardPassesPerScore() const { return score == "box" ? 13.0 : 1.0; }
   void Check() const;
   void Register(OptionRegistry* registry);
 };
