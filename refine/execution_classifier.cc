@@ -89,8 +89,6 @@ void ExecutionOptions::Check() const {
   CheckOption(threads >= 0, "threads", "an integer >= 0 (0: all cores)");
   CheckOption(
       project_step > 0.0 && project_step <= kPi / 2, "e_project_step", "an angle in (0, pi/2] rad");
-  CheckOption(
-      project_pick == "closest" || project_pick == "score", "e_project_pick", "closest or score");
 }
 
 void ExecutionOptions::Register(OptionRegistry* r) {
@@ -117,10 +115,6 @@ void ExecutionOptions::Register(OptionRegistry* r) {
          "E: before the flow, turn each unexecutable grasp about its closing axis to the closest "
          "executable one");
   r->Add("e_project_step", &project_step, "E: angle step of that search, rad");
-  r->Add("e_project_pick",
-         &project_pick,
-         "E: which executable turn: closest (the smallest angle) or score (the one all the "
-         "classifiers' product scores highest)");
   r->Add(
       "e_clear_approach",
       &clear_approach,
@@ -290,14 +284,6 @@ void ExecutionClassifier::ExitGradients(const std::vector<Vector6d>& grasps,
 
 std::optional<Vector6d> ExecutionClassifier::ClosestExecutable(const Vector6d& g) const {
   if (Executable(g)) return g;
-  const std::vector<Vector6d> turns = ExecutableTurns(g, 1);
-  if (turns.empty()) return std::nullopt;
-  return turns.front();
-}
-
-std::vector<Vector6d> ExecutionClassifier::ExecutableTurns(const Vector6d& g,
-                                                           size_t max_count) const {
-  std::vector<Vector6d> found;
   const Eigen::Matrix4d T_obj_grasp = GraspPose(g);
   // The turn is about the grasp frame's x axis (closing) through the TCP, so the pads stay on
   // the same contact line.
@@ -317,13 +303,11 @@ std::vector<Vector6d> ExecutionClassifier::ExecutableTurns(const Vector6d& g,
       for (const bool flip : {false, true}) {
         if (k == 0 && !flip) continue;  // g itself
         const Vector6d candidate = GraspCoordinates(flip ? T_obj_turned * flip_z : T_obj_turned);
-        if (!Executable(candidate)) continue;
-        found.push_back(candidate);
-        if (found.size() >= max_count) return found;
+        if (Executable(candidate)) return candidate;
       }
     }
   }
-  return found;
+  return std::nullopt;
 }
 
 void ExecutionClassifier::Evaluate(const std::vector<Vector6d>& grasps,

@@ -60,9 +60,6 @@ struct ExecutionOptions {
   // contacts (ClosestExecutable): the paper maps unreachable grasps to the closest reachable grasp.
   bool project = true;
   double project_step = 0.0872664626;  // rad (5°) between the turns tried about the closing axis
-  // Which executable turn replaces the grasp: "closest" (the smallest angle) or "score" (of all
-  // the executable turns, the one the classifiers' product ∏pᵢ scores highest; RunRefine).
-  std::string project_pick = "closest";
   // With the object's cloud: a grasp whose open hand strikes it on the approach is unreachable.
   bool clear_approach = true;
   int threads = 1;  // grasps evaluated in parallel
@@ -117,9 +114,6 @@ class ExecutionClassifier : public GraspClassifier {
   // nullopt when no angle works. A grasp from below an object on a table, or one whose palm would
   // hit the table, is so turned over the object instead of being dragged off it by the flow.
   std::optional<Vector6d> ClosestExecutable(const Vector6d& g) const;
-  // The executable turns of g (not g itself) in ClosestExecutable's order, closest first, at most
-  // `max_count` of them.
-  std::vector<Vector6d> ExecutableTurns(const Vector6d& g, size_t max_count) const;
   // The score of one (q7, branch) term.
   double BranchScore(const Vector6d& g, double q7, int branch, ExecutionDetail* detail) const;
   // Explain's search of every (q7, branch), uncached (Explain keeps the last few thousand grasps'

@@ -24,7 +24,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <memory>
 #include <numeric>
 #include <optional>
@@ -85,9 +84,8 @@ ClassifierStack BuildClassifiers(const RefineOptions& options,
   return stack;
 }
 
-// With E: the grasps E rejects start the flow from an executable grasp with the same finger
-// contacts (ExecutionClassifier::ExecutableTurns), where one exists: the closest turn, or with
-// `project_pick` "score" the turn the whole stack's product scores highest (ties: the closer).
+// With E: the grasps E rejects start the flow from the closest executable grasp with the same
+// finger contacts (ExecutionClassifier::ClosestExecutable), where one exists.
 void ProjectToExecutable(const ClassifierStack& stack,
                          const RefineOptions& options,
                          std::vector<Vector6d>* grasps,
@@ -98,34 +96,16 @@ void ProjectToExecutable(const ClassifierStack& stack,
     if (c->name() == "E") e = dynamic_cast<const ExecutionClassifier*>(c);
   }
   if (e == nullptr) return;
-  const bool by_score = options.execution.project_pick == "score";
-  const size_t max_turns = by_score ? std::numeric_limits<size_t>::max() : 1;
-  std::vector<std::vector<Vector6d>> turns(grasps->size());
   std::vector<int> outcome(grasps->size(), 0);  // 0 executable, 1 turned, 2 none found
   ParallelFor(grasps->size(), ResolveThreadCount(options.threads), [&](size_t i, int) {
-    if (e->Executable((*grasps)[i])) return;
-    turns[i] = e->ExecutableTurns((*grasps)[i], max_turns);
-    outcome[i] = turns[i].empty() ? 2 : 1;
-  });
-  // One batch for every candidate turn, so that S's forward passes stay batched.
-  std::vector<Vector6d> candidates;
-  std::vector<size_t> first(grasps->size() + 1, 0);
-  for (size_t i = 0; i < grasps->size(); ++i) {
-    first[i] = candidates.size();
-    candidates.insert(candidates.end(), turns[i].begin(), turns[i].end());
-  }
-  first[grasps->size()] = candidates.size();
-  const ScoreBatch scores = by_score && !candidates.empty()
-                                ? ScoreGrasps(stack.pointers, candidates, false)
-                                : ScoreBatch{};
-  for (size_t i = 0; i < grasps->size(); ++i) {
-    if (outcome[i] != 1) continue;
-    size_t best = first[i];
-    for (size_t k = first[i] + 1; by_score && k < first[i + 1]; ++k) {
-      if (Combine(scores, k).log_p > Combine(scores, best).log_p) best = k;
+    const std::optional<Vector6d> closest = e->ClosestExecutable((*grasps)[i]);
+    if (!closest) {
+      outcome[i] = 2;
+    } else if (*closest != (*grasps)[i]) {
+      (*grasps)[i] = *closest;
+      outcome[i] = 1;
     }
-    (*grasps)[i] = candidates[best];
-  }
+  });
   summary->projected = static_cast<int>(std::count(outcome.begin(), outcome.end(), 1));
   summary->unexecutable = static_cast<int>(std::count(outcome.begin(), outcome.end(), 2));
 }
@@ -429,11 +409,10 @@ RefineSummary RunRefine(const RefineOptions& options_in) {
   ProjectToExecutable(stack, options, &selected, &summary);
   if (!options.quiet && (summary.projected > 0 || summary.unexecutable > 0)) {
     spdlog::info(
-        "E: {} of {} grasps turned about their closing axis to the {} executable turn; {} "
-        "have no executable turn",
+        "E: {} of {} grasps turned about their closing axis to the closest executable "
+        "grasp; {} have no executable turn",
         summary.projected,
         selected.size(),
-        options.execution.project_pick == "score" ? "best-scored" : "closest",
         summary.unexecutable);
   }
 

@@ -259,18 +259,6 @@ TEST(ExecutionClassifier, ClosestExecutableTurnsAGraspFromBelowOverTheObject) {
   EXPECT_NEAR(std::abs(T_closest.block<3, 1>(0, 0).dot(T.block<3, 1>(0, 0))), 1.0, 1e-9);
   // The approach now points down (from above the table).
   EXPECT_LT(T_closest(2, 2), 0.0);
-  // Every turn: executable, on the same contact line, the closest first.
-  const std::vector<Vector6d> turns = e.ExecutableTurns(below, 1000);
-  ASSERT_GT(turns.size(), 1u);
-  EXPECT_EQ(turns.front(), *closest);
-  EXPECT_EQ(e.ExecutableTurns(below, 1).size(), 1u);
-  for (const Vector6d& turn : turns) {
-    EXPECT_TRUE(e.Executable(turn));
-    const Eigen::Matrix4d T_turn = GraspPose(turn);
-    EXPECT_LT(
-        (T_turn.block<3, 1>(0, 3) + gripper.tcp_depth * T_turn.block<3, 1>(0, 2) - tcp).norm(),
-        1e-9);
-  }
   // An executable grasp is returned as it is; one far out of reach has no executable turn.
   const Vector6d top = TopDown(0.0, 0.0, 0.05);
   ASSERT_TRUE(e.Executable(top));

@@ -19,7 +19,6 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <map>
 #include <tuple>
 
 namespace gf {
@@ -242,34 +241,6 @@ TEST(RunRefine, UnexecutableGraspsStartFromTheClosestExecutableTurn) {
   // p_E ≥ 0.5 exactly for executable grasps (reachable with ω ≥ ω_th).
   EXPECT_EQ(executable(turned), executable(plain) + turned.projected);
   EXPECT_EQ(executable(turned) + turned.unexecutable, static_cast<int>(turned.ranked.size()));
-  fs::remove_all(dir);
-}
-
-// With `project_pick` "score" each rejected grasp starts from the executable turn the stack's
-// product scores highest: no grasp starts lower than from its closest turn, and with H's pull
-// along the handle some start higher.
-TEST(RunRefine, ScorePickStartsEachTurnedGraspFromItsBestScoredTurn) {
-  const std::string dir = TempDir("project_pick");
-  RefineOptions options = BaseOptions(dir);
-  options.sampler.sampler = "uniform";
-  options.top = 0;
-  options.flow.steps = 0;
-  const RefineSummary closest = RunRefine(options);
-  options.execution.project_pick = "score";
-  const RefineSummary best = RunRefine(options);
-  ASSERT_GT(closest.projected, 0);
-  EXPECT_EQ(best.projected, closest.projected);
-  EXPECT_EQ(best.unexecutable, closest.unexecutable);
-  std::map<int, double> p_closest;
-  for (const RefinedGrasp& g : closest.ranked) p_closest[g.initial_index] = g.p;
-  ASSERT_EQ(best.ranked.size(), closest.ranked.size());
-  int higher = 0;
-  for (const RefinedGrasp& g : best.ranked) {
-    ASSERT_EQ(p_closest.count(g.initial_index), 1u);
-    EXPECT_GE(g.p, p_closest[g.initial_index] - 1e-12);
-    higher += g.p > p_closest[g.initial_index] + 1e-9;
-  }
-  EXPECT_GT(higher, 0);
   fs::remove_all(dir);
 }
 
