@@ -195,6 +195,7 @@ std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
     row.e_executable = o.e_executable;
     row.away_from_part = o.away_from_part;
     row.has_part = judge->has_avoid_part();
+    row.hand_in_table = o.hand_in_table;
     rows->push_back(row);
   }
   return poses;

@@ -106,7 +106,8 @@ struct OutcomeRow {
   double manipulability = 0.0;
   bool e_executable = false;  // what E's own search says
   bool away_from_part = true;
-  bool has_part = false;  // the object has a part to avoid (handover objects)
+  bool has_part = false;       // the object has a part to avoid (handover objects)
+  bool hand_in_table = false;  // the open hand reaches into the table (GraspOutcome)
 };
 
 // What one method's flows did, summed over its refinements: steps at the edge of E's reachable set,

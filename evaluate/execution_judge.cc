@@ -106,6 +106,9 @@ struct ExecutionJudge::Impl {
   Eigen::Isometry3d T_world_obj = Eigen::Isometry3d::Identity();
   std::shared_ptr<fcl::Halfspaced> table;
   std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> object;
+  // The hand's shapes (index into arm->shapes()) in the tip (grasp) frame: fixed, since they are
+  // after the last movable joint.
+  std::vector<std::pair<size_t, Eigen::Isometry3d>> T_tip_hand_shapes;
 
   // Solves T_base_tip from `seed`; false unless FK confirms it within the limits.
   bool Solve(const UrdfArm& arm,
@@ -201,6 +204,15 @@ ExecutionJudge::ExecutionJudge(const Scene& scene,
   m.object->beginModel(static_cast<int>(triangles.size()), static_cast<int>(points.size()));
   m.object->addSubModel(points, triangles);
   m.object->endModel();
+  const Eigen::VectorXd q_mid = 0.5 * (m.arm->lower() + m.arm->upper());
+  const std::vector<Eigen::Isometry3d> T_base_segment = m.arm->SegmentPoses(q_mid);
+  const Eigen::Isometry3d T_tip_base = m.arm->TipPose(q_mid).inverse();
+  for (size_t i = 0; i < m.arm->shapes().size(); ++i) {
+    const ArmCollisionShape& shape = m.arm->shapes()[i];
+    if (!shape.hand) continue;
+    m.T_tip_hand_shapes.emplace_back(
+        i, T_tip_base * T_base_segment[shape.segment] * shape.T_link_shape);
+  }
 }
 
 ExecutionJudge::~ExecutionJudge() = default;
@@ -268,6 +280,28 @@ ExecutionJudgement ExecutionJudge::Judge(const Eigen::Matrix4d& T_obj_grasp) con
     note(failure, manipulability, contact);
   }
   return best;
+}
+
+std::string ExecutionJudge::HandInTable(const Eigen::Matrix4d& T_obj_grasp) const {
+  const Impl& m = *impl_;
+  Eigen::Isometry3d T_obj_g;
+  T_obj_g.matrix() = T_obj_grasp;
+  const Eigen::Isometry3d T_world_tip = m.T_world_obj * T_obj_g;
+  const fcl::Transform3d identity = fcl::Transform3d::Identity();
+  fcl::CollisionRequestd request;
+  for (const auto& [index, T_tip_shape] : m.T_tip_hand_shapes) {
+    const ArmCollisionShape& shape = m.arm->shapes()[index];
+    fcl::CollisionResultd result;
+    if (fcl::collide(shape.geometry.get(),
+                     ToFcl(T_world_tip * T_tip_shape),
+                     m.table.get(),
+                     identity,
+                     request,
+                     result) > 0) {
+      return shape.link + "/" + shape.name;
+    }
+  }
+  return "";
 }
 
 bool ExecutionJudge::Reaches(const Eigen::Vector3d& p_world) const {

@@ -135,6 +135,7 @@ std::vector<GraspOutcome> GraspJudge::Judge(const std::vector<Eigen::Matrix4d>& 
     o.verdict = judged.verdict;
     o.contact = judged.contact;
     o.manipulability = judged.manipulability;
+    o.hand_in_table = !execution_judge_->HandInTable(T_obj_grasp[i]).empty();
     o.e_executable = execution_classifier_->Explain(GraspCoordinates(T_obj_grasp[i])).executable;
     const OrientedBox closing = TransformBox(gripper_.closing_volume, T_obj_grasp[i]);
     for (const Eigen::Matrix3d& t : part_triangles_) {

@@ -54,6 +54,9 @@ struct GraspOutcome {
   double manipulability = 0.0;  // at the grasp, the judge's arm configuration (0: no IK)
   bool e_executable = false;    // E's verdict, for the disagreement count only
   bool away_from_part = true;
+  // The open hand reaches into the table at the grasp (ExecutionJudge::HandInTable): whatever the
+  // arm, no hand takes this grasp with the object on the table. The Bullet trial has no table.
+  bool hand_in_table = false;
   bool Success() const { return stable && executable; }
   bool HandoverSuccess() const { return stable && executable && away_from_part; }
 };

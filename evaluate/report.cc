@@ -135,13 +135,15 @@ std::string RankingLine(const std::vector<OutcomeRow>& rows,
 std::string SimTable(const std::vector<MethodStats>& stats) {
   std::ostringstream md;
   md << "| method | objects | grasps | stable [95 % CI] (k/n) | median relative improvement "
-        "(settings) | stable + executable [95 % CI] | execution failures |\n"
-        "|---|---|---|---|---|---|---|\n";
+        "(settings) | stable, hand clear of the table [95 % CI] | stable + executable [95 % CI] | "
+        "execution failures |\n"
+        "|---|---|---|---|---|---|---|---|\n";
   for (const MethodStats& s : stats) {
     md << "| " << s.method << " | " << s.objects << " | " << s.stable.n << " | "
        << RateText(s.stable) << " | " << Number(s.median_relative_improvement) << " ("
        << s.relative_improvement.size() << "; " << s.settings_base_zero << " with no stable Base"
-       << ") | " << RateText(s.success) << " | " << Percent(s.execution_failure.value()) << " |\n";
+       << ") | " << RateText(s.stable_clear) << " | " << RateText(s.success) << " | "
+       << Percent(s.execution_failure.value()) << " |\n";
   }
   return md.str();
 }
@@ -251,7 +253,8 @@ void WriteTablesCsv(const std::string& path, const std::vector<MethodStats>& all
   csv << "protocol,sampler,method,objects,settings,grasps,stable,stable_low,stable_high,success_k,"
          "success_rate,success_low,success_high,execution_failure_rate,"
          "median_relative_improvement,settings_with_ratio,settings_base_zero,handover_k,"
-         "handover_n,handover_rate,top1_k,top1_n,mean_first_success\n";
+         "handover_n,handover_rate,top1_k,top1_n,mean_first_success,stable_clear_k,stable_clear_"
+         "rate\n";
   for (const MethodStats& s : all) {
     csv << s.protocol << ',' << s.sampler << ',' << s.method << ',' << s.objects << ','
         << s.settings << ',' << s.stable.n << ',' << s.stable.value() << ',' << s.stable.low()
@@ -260,7 +263,7 @@ void WriteTablesCsv(const std::string& path, const std::vector<MethodStats>& all
         << s.median_relative_improvement << ',' << s.relative_improvement.size() << ','
         << s.settings_base_zero << ',' << s.handover.k << ',' << s.handover.n << ','
         << s.handover.value() << ',' << s.top1.k << ',' << s.top1.n << ',' << s.mean_first_success
-        << '\n';
+        << ',' << s.stable_clear.k << ',' << s.stable_clear.value() << '\n';
   }
   WriteFileAtomically(path, csv.str());
 }

@@ -29,7 +29,8 @@ std::pair<double, double> Wilson(int k, int n) {
 
 const char* kHeader =
     "protocol,sampler,placement,object,category,method,rank,initial_index,p,stable,hold_fraction,"
-    "stable_second,executable,verdict,contact,manipulability,e_executable,away_from_part,has_part";
+    "stable_second,executable,verdict,contact,manipulability,e_executable,away_from_part,has_part,"
+    "hand_in_table";
 
 // A free-text cell: its commas would split it.
 std::string CsvCell(std::string text) {
@@ -133,6 +134,7 @@ std::vector<MethodStats> ComputeMethodStats(const std::vector<OutcomeRow>& rows,
       for (const OutcomeRow* r : list) {
         const bool success = r->stable && r->executable;
         ++s.stable.n, s.stable.k += r->stable;
+        ++s.stable_clear.n, s.stable_clear.k += r->stable && !r->hand_in_table;
         ++s.success.n, s.success.k += success;
         ++s.execution_failure.n, s.execution_failure.k += !r->executable;
         if (r->has_part) ++s.handover.n, s.handover.k += success && r->away_from_part;
@@ -187,7 +189,8 @@ void WriteOutcomesCsv(const std::string& path, const std::vector<OutcomeRow>& ro
         << r.category << ',' << r.method << ',' << r.rank << ',' << r.initial_index << ',' << r.p
         << ',' << r.stable << ',' << r.hold_fraction << ',' << r.stable_second << ','
         << r.executable << ',' << r.verdict << ',' << CsvCell(r.contact) << ',' << r.manipulability
-        << ',' << r.e_executable << ',' << r.away_from_part << ',' << r.has_part << '\n';
+        << ',' << r.e_executable << ',' << r.away_from_part << ',' << r.has_part << ','
+        << r.hand_in_table << '\n';
   }
   WriteFileAtomically(path, out.str());
 }
@@ -206,8 +209,8 @@ std::vector<OutcomeRow> ReadOutcomesCsv(const std::string& path) {
     std::stringstream stream(line);
     for (std::string cell; std::getline(stream, cell, ',');) cells.push_back(cell);
     const std::string where = path + ": line " + std::to_string(number);
-    if (cells.size() != 19)
-      throw InputError(where + ": expected 19 columns, got " + std::to_string(cells.size()));
+    if (cells.size() != 20)
+      throw InputError(where + ": expected 20 columns, got " + std::to_string(cells.size()));
     // Column c parsed whole by `parse` (std::stoi or std::stod), else an error naming the cell.
     const auto number_at = [&](int c, auto parse, const char* expected) {
       try {
@@ -252,6 +255,7 @@ std::vector<OutcomeRow> ReadOutcomesCsv(const std::string& path) {
     r.e_executable = flag(16);
     r.away_from_part = flag(17);
     r.has_part = flag(18);
+    r.hand_in_table = flag(19);
     rows.push_back(r);
   }
   return rows;

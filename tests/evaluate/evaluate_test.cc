@@ -96,6 +96,12 @@ TEST(RunEvaluate, BothProtocolsRefineTheSameBaseGraspsAndJudgeEveryOne) {
     EXPECT_EQ(row.has_part, row.category == "hammer") << row.object_id;
     EXPECT_TRUE(row.hold_fraction >= 0.0 && row.hold_fraction <= 1.0);
     EXPECT_EQ(row.executable, row.verdict == "executable") << row.verdict;
+    // The hand in the table is a grasp collision of the judge's arm too, whenever its IK got
+    // there; an executable grasp has none.
+    if (row.contact.rfind("panda_hand/", 0) == 0 && row.verdict == "grasp_collision") {
+      EXPECT_TRUE(row.hand_in_table) << row.contact;
+    }
+    if (row.executable) EXPECT_FALSE(row.hand_in_table);
   }
   ASSERT_EQ(initial.size(), 18u);  // (6 sim + 3 robot methods) × 2 objects
   // Each refining method's flow counts: every judged grasp of it was refined, and the ones handed

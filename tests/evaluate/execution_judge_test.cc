@@ -75,6 +75,26 @@ TEST(ExecutionJudge, FindsTheReasonAGraspFails) {
   EXPECT_EQ(through.verdict, JudgeVerdict::kApproachCollision) << JudgeVerdictName(through.verdict);
 }
 
+// The hand against the table alone, with no arm: the slab's fingertip case above, and the same
+// grasps 2 m away, where no IK reaches them, get the same answer.
+TEST(ExecutionJudge, HandInTableNeedsNoArm) {
+  const GripperModel panda = testing::Panda();
+  for (const double x : {0.5, 2.0}) {
+    const TableSetup slab = BoxOnTable({0.04, 0.04, 0.01}, x);
+    const ExecutionJudge judge(slab.scene, slab.mesh, ExecutionJudgeOptions{});
+    const std::string low = judge.HandInTable(testing::TopDownGrasp(panda, {0, 0, 0.005}));
+    EXPECT_NE(low.find("panda_hand/finger_"), std::string::npos) << x << ": " << low;
+    EXPECT_EQ(judge.HandInTable(testing::TopDownGrasp(panda, {0, 0, 0.01})), "") << x;
+    // Approaching from below, the palm is under the table.
+    Eigen::Matrix4d from_below = testing::TopDownGrasp(panda, {0, 0, 0.02});
+    from_below.topLeftCorner<3, 3>() = from_below.topLeftCorner<3, 3>() *
+                                       Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).matrix();
+    from_below.topRightCorner<3, 1>() =
+        Eigen::Vector3d(0, 0, 0.02) - panda.tcp_depth * from_below.block<3, 1>(0, 2);
+    EXPECT_NE(judge.HandInTable(from_below), "") << x;
+  }
+}
+
 // KDL's joints memoise their last pose in mutable members, so two threads on one chain get each
 // other's poses; the judge gives every call its own copy. The same grasps judged by 4 threads and
 // by one must agree to the bit (before the copy, about 1 in 100 verdicts of gf-evaluate changed).

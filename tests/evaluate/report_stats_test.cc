@@ -12,7 +12,8 @@ namespace gf {
 namespace {
 
 // rows for one (method, object): `outcomes` is a string of per-rank codes: 's' stable only,
-// 'x' stable and executable, 'h' stable, executable and on the avoided part, '-' neither.
+// 'x' stable and executable, 'h' stable, executable and on the avoided part, 't' stable with the
+// hand in the table (so not executable), '-' neither.
 void Add(std::vector<OutcomeRow>* rows,
          const std::string& method,
          const std::string& object,
@@ -38,6 +39,7 @@ void Add(std::vector<OutcomeRow>* rows,
     row.verdict = row.executable ? "executable" : "no_ik";
     row.away_from_part = c != 'h';
     row.has_part = has_part;
+    row.hand_in_table = c == 't';
     rows->push_back(row);
   }
 }
@@ -84,6 +86,17 @@ TEST(ComputeMethodStats, RatiosFirstSuccessAndHandover) {
   EXPECT_EQ(s.handover.k, 1);  // only rank 0 of c is off the part
   EXPECT_TRUE(std::isnan(stats[0].handover.value()));
   EXPECT_DOUBLE_EQ(stats[0].median_relative_improvement, 1.0);
+}
+
+// A grasp the trial holds with the hand in the table is stable, not stable and clear.
+TEST(ComputeMethodStats, StableClearOfTheTableLeavesOutTheHandInIt) {
+  std::vector<OutcomeRow> rows;
+  Add(&rows, "S", "a", "xtts-");
+  const MethodStats s = ComputeMethodStats(rows, "sim", "gpd+uniform", {"S"})[0];
+  EXPECT_EQ(s.stable.k, 4);
+  EXPECT_EQ(s.stable_clear.k, 2);
+  EXPECT_EQ(s.stable_clear.n, 5);
+  EXPECT_EQ(s.success.k, 1);
 }
 
 TEST(ComputeMethodStats, APlacementIsASetting) {
@@ -134,14 +147,14 @@ TEST(ComputeJudgeStats, CountsAgreementAndDisagreementWithE) {
 
 TEST(OutcomesCsv, RoundTripsAndNamesTheBadCell) {
   std::vector<OutcomeRow> rows;
-  Add(&rows, "S+E", "a", "xh-", true, "robot", 2);
+  Add(&rows, "S+E", "a", "xht-", true, "robot", 2);
   rows[0].p = 0.123456789;
   rows[0].manipulability = 0.0712;
   const std::string dir = ::testing::TempDir() + "/outcomes_csv_test";
   std::filesystem::remove_all(dir);
   WriteOutcomesCsv(dir + "/outcomes.csv", rows);
   const std::vector<OutcomeRow> back = ReadOutcomesCsv(dir + "/outcomes.csv");
-  ASSERT_EQ(back.size(), 3u);
+  ASSERT_EQ(back.size(), 4u);
   EXPECT_EQ(back[0].protocol, "robot");
   EXPECT_EQ(back[0].placement, 2);
   EXPECT_EQ(back[0].method, "S+E");
@@ -149,7 +162,9 @@ TEST(OutcomesCsv, RoundTripsAndNamesTheBadCell) {
   EXPECT_EQ(back[0].manipulability, 0.0712);
   EXPECT_TRUE(back[1].executable);
   EXPECT_FALSE(back[1].away_from_part);
-  EXPECT_FALSE(back[2].stable);
+  EXPECT_FALSE(back[1].hand_in_table);
+  EXPECT_TRUE(back[2].hand_in_table);
+  EXPECT_FALSE(back[3].stable);
 
   std::string text = ReadFileToString(dir + "/outcomes.csv");
   text.replace(text.find(",S+E,0,"), 7, ",S+E,zero,");
