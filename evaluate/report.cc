@@ -112,6 +112,11 @@ std::string JudgeSection(const ReportInputs& inputs, const JudgeStats& j) {
   for (const auto& [verdict, count] : j.verdicts) md << " " << verdict << " " << count << ";";
   md << " median manipulability of the executable grasps " << Number(j.median_manipulability, 3)
      << " (reported, not a criterion).\n"
+     << "- **Hand in the table**: the open hand's boxes, placed at the grasp with no arm, reach "
+        "into the table for "
+     << RateText(j.hand_in_table)
+     << " of all judged grasps. The trial has no table, so the sim table gives the stable rate "
+        "with the hand clear of it beside the stable rate.\n"
      << "- **E against the judge** (" << j.grasps << " grasps): both executable "
      << j.both_executable << ", neither " << j.neither << ", E yes but the judge no **" << j.only_e
      << "**, the judge yes but E no **" << j.only_judge << "**.\n\n";

@@ -169,6 +169,7 @@ JudgeStats ComputeJudgeStats(const std::vector<OutcomeRow>& rows) {
     ++j.votes_agree.n, j.votes_agree.k += r.stable == r.stable_second;
     ++j.unanimous.n, j.unanimous.k += r.hold_fraction == 0.0 || r.hold_fraction == 1.0;
     ++j.judge_executable.n, j.judge_executable.k += r.executable;
+    ++j.hand_in_table.n, j.hand_in_table.k += r.hand_in_table;
     if (r.executable && r.e_executable) ++j.both_executable;
     if (!r.executable && r.e_executable) ++j.only_e;
     if (r.executable && !r.e_executable) ++j.only_judge;

@@ -69,6 +69,7 @@ struct JudgeStats {
   Rate votes_agree;  // the two votes agree (when self_agreement was on)
   Rate unanimous;    // the first vote's trials all agree
   Rate judge_executable;
+  Rate hand_in_table;  // the open hand reaches into the table at the grasp
   int both_executable = 0, only_e = 0, only_judge = 0, neither = 0;
   std::map<std::string, int> verdicts;  // the execution judge's verdict counts
   double median_manipulability = 0.0;   // of judge-executable grasps (NaN: none)

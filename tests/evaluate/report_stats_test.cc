@@ -130,7 +130,7 @@ TEST(ComputeBaseRanking, PairsWithinASettingOnly) {
 
 TEST(ComputeJudgeStats, CountsAgreementAndDisagreementWithE) {
   std::vector<OutcomeRow> rows;
-  Add(&rows, "Base", "a", "xx-s");
+  Add(&rows, "Base", "a", "xx-t");
   rows[1].stable_second = false;  // the votes disagree once
   rows[2].e_executable = true;    // E says yes, the judge no
   rows[3].hold_fraction = 0.6;
@@ -143,6 +143,8 @@ TEST(ComputeJudgeStats, CountsAgreementAndDisagreementWithE) {
   EXPECT_EQ(j.only_judge, 0);
   EXPECT_EQ(j.neither, 1);
   EXPECT_EQ(j.verdicts.at("no_ik"), 2);
+  EXPECT_EQ(j.hand_in_table.k, 1);
+  EXPECT_EQ(j.hand_in_table.n, 4);
 }
 
 TEST(OutcomesCsv, RoundTripsAndNamesTheBadCell) {
