@@ -146,9 +146,9 @@ std::string SimTable(const std::vector<MethodStats>& stats) {
   for (const MethodStats& s : stats) {
     md << "| " << s.method << " | " << s.objects << " | " << s.stable.n << " | "
        << RateText(s.stable) << " | " << Number(s.median_relative_improvement) << " ("
-       << s.relative_improvement.size() << "; " << s.settings_base_zero << " with no stable Base"
-       << ") | " << RateText(s.stable_clear) << " | " << RateText(s.success) << " | "
-       << Percent(s.execution_failure.value()) << " |\n";
+       << s.relative_improvement.size() << "; " << s.settings_base_zero << " with no stable Base; "
+       << "lower on " << SettingsLowered(s) << ") | " << RateText(s.stable_clear) << " | "
+       << RateText(s.success) << " | " << Percent(s.execution_failure.value()) << " |\n";
   }
   return md.str();
 }

@@ -161,6 +161,12 @@ std::vector<MethodStats> ComputeMethodStats(const std::vector<OutcomeRow>& rows,
   return stats;
 }
 
+int SettingsLowered(const MethodStats& stats) {
+  return static_cast<int>(std::count_if(stats.relative_improvement.begin(),
+                                        stats.relative_improvement.end(),
+                                        [](double ratio) { return ratio < 1.0; }));
+}
+
 JudgeStats ComputeJudgeStats(const std::vector<OutcomeRow>& rows) {
   JudgeStats j;
   std::vector<double> manipulability;

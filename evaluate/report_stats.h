@@ -45,6 +45,9 @@ struct MethodStats {
   double mean_first_success = 0.0;  // over settings with a success (NaN: none)
 };
 
+// The settings (objects, in the sim protocol) where the method's stable rate is below Base's.
+int SettingsLowered(const MethodStats& stats);
+
 // Stats of `methods` (Base first) over the rows of one protocol and sampler.
 std::vector<MethodStats> ComputeMethodStats(const std::vector<OutcomeRow>& rows,
                                             const std::string& protocol,

@@ -78,6 +78,7 @@ TEST(ComputeMethodStats, RatiosFirstSuccessAndHandover) {
   EXPECT_EQ(s.relative_improvement, (std::vector<double>{3.0, 2.0}));
   EXPECT_EQ(s.settings_base_zero, 1);
   EXPECT_DOUBLE_EQ(s.median_relative_improvement, 2.5);
+  EXPECT_EQ(SettingsLowered(s), 0);
   EXPECT_EQ(s.first_success, (std::vector<int>{2, 0, 1}));
   EXPECT_EQ(s.top1.k, 1);
   EXPECT_EQ(s.top1.n, 3);
@@ -97,6 +98,20 @@ TEST(ComputeMethodStats, StableClearOfTheTableLeavesOutTheHandInIt) {
   EXPECT_EQ(s.stable_clear.k, 2);
   EXPECT_EQ(s.stable_clear.n, 5);
   EXPECT_EQ(s.success.k, 1);
+}
+
+// A setting is lowered when the method's stable rate is below Base's; one where Base has none
+// cannot be.
+TEST(ComputeMethodStats, SettingsLoweredCountsTheRatiosBelowOne) {
+  std::vector<OutcomeRow> rows;
+  Add(&rows, "Base", "a", "xx--");
+  Add(&rows, "Base", "b", "x---");
+  Add(&rows, "Base", "c", "----");
+  Add(&rows, "S", "a", "x---");  // 1/2: lowered
+  Add(&rows, "S", "b", "x---");  // 1: not
+  Add(&rows, "S", "c", "----");  // Base has none
+  const MethodStats s = ComputeMethodStats(rows, "sim", "gpd+uniform", {"Base", "S"})[1];
+  EXPECT_EQ(SettingsLowered(s), 1);
 }
 
 TEST(ComputeMethodStats, APlacementIsASetting) {
