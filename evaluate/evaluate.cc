@@ -76,7 +76,7 @@ std::vector<GraspDrawing> Drawings(const std::vector<Eigen::Matrix4d>& poses,
                   sizeof(label),
                   "p %.2f  %s%s",
                   rows->p,
-                  rows->stable ? "held" : "dropped",
+                  rows->Stable() ? "held" : (rows->held ? "held, hand in table" : "dropped"),
                   rows->executable ? "" : ", unexecutable");
     drawings.push_back({poses[k], 0xd62728, rows->p, label});
   }
@@ -185,9 +185,9 @@ std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
     row.initial_index = method == "Base" ? refined.ranked[k].initial_index
                                          : base_indices->at(refined.ranked[k].initial_index);
     row.p = refined.ranked[k].p;
-    row.stable = o.stable;
+    row.held = o.held;
     row.hold_fraction = o.hold_fraction;
-    row.stable_second = o.stable_second;
+    row.held_second = o.held_second;
     row.executable = o.executable;
     row.verdict = JudgeVerdictName(o.verdict);
     row.contact = o.contact;

@@ -96,9 +96,9 @@ struct OutcomeRow {
   int rank = 0;           // 0 = the method's best
   int initial_index = 0;  // the base grasp it came from
   double p = 0.0;         // the method's own score ∏ pᵢ
-  bool stable = false;
+  bool held = false;      // the judge's vote: most of its Bullet trials held the object
   double hold_fraction = 0.0;
-  bool stable_second = false;  // the judge's second, independent vote
+  bool held_second = false;  // the judge's second, independent vote
   bool executable = false;
   std::string verdict;  // the execution judge's (JudgeVerdictName)
   std::string
@@ -108,6 +108,7 @@ struct OutcomeRow {
   bool away_from_part = true;
   bool has_part = false;       // the object has a part to avoid (handover objects)
   bool hand_in_table = false;  // the open hand reaches into the table (GraspOutcome)
+  bool Stable() const { return held && !hand_in_table; }  // as GraspOutcome::Stable
 };
 
 // What one method's flows did, summed over its refinements: steps at the edge of E's reachable set,

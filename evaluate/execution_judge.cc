@@ -119,6 +119,8 @@ struct ExecutionJudge::Impl {
   // when `hand_vs_object`, with the object.
   // Returns the first contact found as "<link>/<shape> vs table|object", "" when there is none.
   std::string Contact(const UrdfArm& arm, const Eigen::VectorXd& q, bool hand_vs_object) const;
+  // The shape, placed at T_world_shape, reaches into the table (deeper than the tolerance).
+  bool InTable(const ArmCollisionShape& shape, const Eigen::Isometry3d& T_world_shape) const;
 };
 
 bool ExecutionJudge::Impl::Solve(const UrdfArm& arm,
@@ -158,27 +160,36 @@ std::string ExecutionJudge::Impl::Contact(const UrdfArm& arm,
                                           const Eigen::VectorXd& q,
                                           bool hand_vs_object) const {
   const std::vector<Eigen::Isometry3d> T_base_segment = arm.SegmentPoses(q);
-  const fcl::Transform3d identity = fcl::Transform3d::Identity();
   const fcl::Transform3d T_obj = ToFcl(T_world_obj);
   fcl::CollisionRequestd request;
   for (const ArmCollisionShape& shape : arm.shapes()) {
     const Eigen::Isometry3d T_base_link =
         shape.segment < 0 ? Eigen::Isometry3d::Identity() : T_base_segment[shape.segment];
-    const fcl::Transform3d T_shape = ToFcl(T_world_base * T_base_link * shape.T_link_shape);
+    const Eigen::Isometry3d T_world_shape = T_world_base * T_base_link * shape.T_link_shape;
     // The base link stands on the table.
-    if (shape.segment >= 0) {
-      fcl::CollisionResultd result;
-      if (fcl::collide(shape.geometry.get(), T_shape, table.get(), identity, request, result) > 0) {
-        return shape.link + "/" + shape.name + " vs table";
-      }
+    if (shape.segment >= 0 && InTable(shape, T_world_shape)) {
+      return shape.link + "/" + shape.name + " vs table";
     }
     if (shape.hand && !hand_vs_object) continue;
     fcl::CollisionResultd result;
-    if (fcl::collide(shape.geometry.get(), T_shape, object.get(), T_obj, request, result) > 0) {
+    if (fcl::collide(
+            shape.geometry.get(), ToFcl(T_world_shape), object.get(), T_obj, request, result) > 0) {
       return shape.link + "/" + shape.name + " vs object";
     }
   }
   return "";
+}
+
+bool ExecutionJudge::Impl::InTable(const ArmCollisionShape& shape,
+                                   const Eigen::Isometry3d& T_world_shape) const {
+  fcl::CollisionRequestd request;
+  fcl::CollisionResultd result;
+  return fcl::collide(shape.geometry.get(),
+                      ToFcl(T_world_shape),
+                      table.get(),
+                      fcl::Transform3d::Identity(),
+                      request,
+                      result) > 0;
 }
 
 ExecutionJudge::ExecutionJudge(const Scene& scene,
@@ -287,18 +298,14 @@ std::string ExecutionJudge::HandInTable(const Eigen::Matrix4d& T_obj_grasp) cons
   Eigen::Isometry3d T_obj_g;
   T_obj_g.matrix() = T_obj_grasp;
   const Eigen::Isometry3d T_world_tip = m.T_world_obj * T_obj_g;
-  const fcl::Transform3d identity = fcl::Transform3d::Identity();
-  fcl::CollisionRequestd request;
-  for (const auto& [index, T_tip_shape] : m.T_tip_hand_shapes) {
-    const ArmCollisionShape& shape = m.arm->shapes()[index];
-    fcl::CollisionResultd result;
-    if (fcl::collide(shape.geometry.get(),
-                     ToFcl(T_world_tip * T_tip_shape),
-                     m.table.get(),
-                     identity,
-                     request,
-                     result) > 0) {
-      return shape.link + "/" + shape.name;
+  Eigen::Isometry3d T_world_pregrasp = T_world_tip;
+  T_world_pregrasp.translation() -= m.options.pregrasp_distance * T_world_tip.linear().col(2);
+  // The hand's shapes are convex and the table a half-space, so the depth of a shape along the
+  // straight approach is deepest at one of its ends: checking both checks the whole approach.
+  for (const Eigen::Isometry3d& T_world_pose : {T_world_tip, T_world_pregrasp}) {
+    for (const auto& [index, T_tip_shape] : m.T_tip_hand_shapes) {
+      const ArmCollisionShape& shape = m.arm->shapes()[index];
+      if (m.InTable(shape, T_world_pose * T_tip_shape)) return shape.link + "/" + shape.name;
     }
   }
   return "";

@@ -77,10 +77,10 @@ class ExecutionJudge {
   // Thread-safe; the IK seeds are keyed by the pose, so a grasp gets the same verdict wherever
   // it appears.
   ExecutionJudgement Judge(const Eigen::Matrix4d& T_obj_grasp) const;
-  // The first of the open hand's shapes that reaches into the table at the grasp (deeper than
-  // `table_tolerance`), "" when none does: whatever the arm, a grasp no hand could take with the
-  // object on this table. The sim protocol's Bullet trial has no table, so it reports this beside
-  // its stable verdict.
+  // The first of the open hand's shapes that reaches into the table (deeper than
+  // `table_tolerance`) at the grasp or anywhere on the straight approach from the pre-grasp; ""
+  // when none does. Whatever the arm, no hand takes such a grasp with the object on this table:
+  // the paper's simulated evaluation fails it as a table collision. The Bullet trial has no table.
   std::string HandInTable(const Eigen::Matrix4d& T_obj_grasp) const;
   // True when the tip reaches p_world pointing down at any of 8 turns about the vertical, ignoring
   // collisions: false says the object lies out of the robot's reach.

@@ -186,7 +186,7 @@ void WriteFlowTrace(const std::string& output_dir,
   std::map<std::string, bool> stable;
   for (const OutcomeRow& r : rows) {
     stable[OutcomeKey(r.protocol, r.sampler, r.placement, r.object_id, r.method, r.initial_index)] =
-        r.stable;
+        r.Stable();
   }
   // Groups by protocol and method, in first-seen order.
   std::vector<std::pair<std::string, std::vector<const TracedGrasp*>>> groups;

@@ -127,9 +127,9 @@ std::vector<GraspOutcome> GraspJudge::Judge(const std::vector<Eigen::Matrix4d>& 
   ParallelFor(T_obj_grasp.size(), labeler_->threads(), [&](size_t i, int) {
     GraspOutcome& o = outcomes[i];
     o.hold_fraction = static_cast<double>(first[i]) / k;
-    o.stable = MajorityHeld(first[i], k);
+    o.held = MajorityHeld(first[i], k);
     o.hold_fraction_second = static_cast<double>(second[i]) / k;
-    o.stable_second = MajorityHeld(second[i], k);
+    o.held_second = MajorityHeld(second[i], k);
     const ExecutionJudgement judged = execution_judge_->Judge(T_obj_grasp[i]);
     o.executable = judged.executable;
     o.verdict = judged.verdict;

@@ -44,9 +44,9 @@ struct GraspJudgeOptions {
 };
 
 struct GraspOutcome {
-  bool stable = false;         // the vote
+  bool held = false;           // the vote: most of its Bullet trials held the object
   double hold_fraction = 0.0;  // of the vote's trials
-  bool stable_second = false;  // the second vote (== stable without self_agreement)
+  bool held_second = false;    // the second vote (== held without self_agreement)
   double hold_fraction_second = 0.0;
   bool executable = false;  // the execution judge
   JudgeVerdict verdict = JudgeVerdict::kNoIk;
@@ -54,11 +54,15 @@ struct GraspOutcome {
   double manipulability = 0.0;  // at the grasp, the judge's arm configuration (0: no IK)
   bool e_executable = false;    // E's verdict, for the disagreement count only
   bool away_from_part = true;
-  // The open hand reaches into the table at the grasp (ExecutionJudge::HandInTable): whatever the
-  // arm, no hand takes this grasp with the object on the table. The Bullet trial has no table.
+  // The open hand reaches into the table at the grasp or on its approach
+  // (ExecutionJudge::HandInTable): whatever the arm, no hand takes this grasp with the object on
+  // the table. The Bullet trial has no table.
   bool hand_in_table = false;
-  bool Success() const { return stable && executable; }
-  bool HandoverSuccess() const { return stable && executable && away_from_part; }
+  // Held, with the hand clear of the table: the paper's simulated evaluation fails a grasp that
+  // collides with the table whatever its trial would do.
+  bool Stable() const { return held && !hand_in_table; }
+  bool Success() const { return Stable() && executable; }
+  bool HandoverSuccess() const { return Success() && away_from_part; }
 };
 
 class GraspJudge {

@@ -38,7 +38,7 @@ void WriteOnPolicyGrasps(const std::string& path,
   for (size_t i = 0; i < rows.size(); ++i) {
     const OutcomeRow& r = rows[i];
     set.T_obj_grasp.push_back(poses[i]);
-    set.object_in_gripper.push_back(r.stable ? 1 : 0);
+    set.object_in_gripper.push_back(r.held ? 1 : 0);  // the trial's label, as datagen's
     set.source.push_back(static_cast<uint8_t>(GraspSource::kOnPolicy));
     const auto base = base_row.find(Key{r.protocol, r.sampler, r.placement, r.initial_index});
     set.parent_index.push_back(base == base_row.end() ? int64_t(i) : base->second);

@@ -94,9 +94,10 @@ std::map<std::string, std::vector<double>> ReadCsvColumns(const std::string& pat
 std::string JudgeSection(const ReportInputs& inputs, const JudgeStats& j) {
   std::ostringstream md;
   md << "## The judge\n\n"
-     << "- **Stable** is a vote of " << inputs.votes
+     << "- **Stable** is held with the hand clear of the table. **Held** is a vote of "
+     << inputs.votes
      << " Bullet trials at small jitters of the grasp (0.5 mm, 0.5° about the TCP by default); "
-        "stable when at least half hold. ";
+        "held when at least half hold. ";
   if (inputs.self_agreement) {
     md << "Two independent votes of the same grasps agree on **" << RateText(j.votes_agree)
        << "**.";
@@ -112,11 +113,12 @@ std::string JudgeSection(const ReportInputs& inputs, const JudgeStats& j) {
   for (const auto& [verdict, count] : j.verdicts) md << " " << verdict << " " << count << ";";
   md << " median manipulability of the executable grasps " << Number(j.median_manipulability, 3)
      << " (reported, not a criterion).\n"
-     << "- **Hand in the table**: the open hand's boxes, placed at the grasp with no arm, reach "
-        "into the table for "
+     << "- **Hand in the table**: the open hand's boxes, with no arm, reach into the table at "
+        "the grasp or on the straight approach from the pre-grasp for "
      << RateText(j.hand_in_table)
-     << " of all judged grasps. The trial has no table, so the sim table gives the stable rate "
-        "with the hand clear of it beside the stable rate.\n"
+     << " of all judged grasps. The trial has no table, so such a grasp can hold there, but no "
+        "hand takes it on this table: it is not stable (the paper's simulated evaluation fails "
+        "it as a table collision). The tables give the held rate beside the stable rate.\n"
      << "- **E against the judge** (" << j.grasps << " grasps): both executable "
      << j.both_executable << ", neither " << j.neither << ", E yes but the judge no **" << j.only_e
      << "**, the judge yes but E no **" << j.only_judge << "**.\n\n";
@@ -140,14 +142,14 @@ std::string RankingLine(const std::vector<OutcomeRow>& rows,
 std::string SimTable(const std::vector<MethodStats>& stats) {
   std::ostringstream md;
   md << "| method | objects | grasps | stable [95 % CI] (k/n) | median relative improvement "
-        "(settings) | stable, hand clear of the table [95 % CI] | stable + executable [95 % CI] | "
-        "execution failures |\n"
+        "(settings) | held by the trial, hand in the table or not [95 % CI] | "
+        "stable + executable [95 % CI] | execution failures |\n"
         "|---|---|---|---|---|---|---|---|\n";
   for (const MethodStats& s : stats) {
     md << "| " << s.method << " | " << s.objects << " | " << s.stable.n << " | "
        << RateText(s.stable) << " | " << Number(s.median_relative_improvement) << " ("
        << s.relative_improvement.size() << "; " << s.settings_base_zero << " with no stable Base; "
-       << "lower on " << SettingsLowered(s) << ") | " << RateText(s.stable_clear) << " | "
+       << "lower on " << SettingsLowered(s) << ") | " << RateText(s.held) << " | "
        << RateText(s.success) << " | " << Percent(s.execution_failure.value()) << " |\n";
   }
   return md.str();
@@ -156,9 +158,9 @@ std::string SimTable(const std::vector<MethodStats>& stats) {
 std::string RobotTable(const std::vector<MethodStats>& stats) {
   std::ostringstream md;
   md << "| method | placements | grasps | success: stable + executable [95 % CI] (k/n) | paper | "
-        "execution failures [95 % CI] | paper | stable | top-ranked grasp succeeds | mean "
+        "execution failures [95 % CI] | paper | stable | held | top-ranked grasp succeeds | mean "
         "grasps to first success (never) | handover success (hammers, spatulas) |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const MethodStats& s : stats) {
     const PaperRobot paper = PaperRobotNumbers(s.method);
     int never = 0;
@@ -166,8 +168,9 @@ std::string RobotTable(const std::vector<MethodStats>& stats) {
     md << "| " << s.method << " | " << s.settings << " | " << s.success.n << " | "
        << RateText(s.success) << " | " << paper.success << " | " << RateText(s.execution_failure)
        << " | " << paper.execution_errors << " | " << Percent(s.stable.value()) << " | "
-       << RateText(s.top1) << " | " << Number(s.mean_first_success, 1) << " (" << never << ") | "
-       << RateText(s.handover) << " |\n";
+       << Percent(s.held.value()) << " | " << RateText(s.top1) << " | "
+       << Number(s.mean_first_success, 1) << " (" << never << ") | " << RateText(s.handover)
+       << " |\n";
   }
   return md.str();
 }
@@ -258,8 +261,7 @@ void WriteTablesCsv(const std::string& path, const std::vector<MethodStats>& all
   csv << "protocol,sampler,method,objects,settings,grasps,stable,stable_low,stable_high,success_k,"
          "success_rate,success_low,success_high,execution_failure_rate,"
          "median_relative_improvement,settings_with_ratio,settings_base_zero,handover_k,"
-         "handover_n,handover_rate,top1_k,top1_n,mean_first_success,stable_clear_k,stable_clear_"
-         "rate\n";
+         "handover_n,handover_rate,top1_k,top1_n,mean_first_success,held_k,held_rate\n";
   for (const MethodStats& s : all) {
     csv << s.protocol << ',' << s.sampler << ',' << s.method << ',' << s.objects << ','
         << s.settings << ',' << s.stable.n << ',' << s.stable.value() << ',' << s.stable.low()
@@ -268,7 +270,7 @@ void WriteTablesCsv(const std::string& path, const std::vector<MethodStats>& all
         << s.median_relative_improvement << ',' << s.relative_improvement.size() << ','
         << s.settings_base_zero << ',' << s.handover.k << ',' << s.handover.n << ','
         << s.handover.value() << ',' << s.top1.k << ',' << s.top1.n << ',' << s.mean_first_success
-        << ',' << s.stable_clear.k << ',' << s.stable_clear.value() << '\n';
+        << ',' << s.held.k << ',' << s.held.value() << '\n';
   }
   WriteFileAtomically(path, csv.str());
 }

@@ -28,9 +28,9 @@ std::pair<double, double> Wilson(int k, int n) {
 }
 
 const char* kHeader =
-    "protocol,sampler,placement,object,category,method,rank,initial_index,p,stable,hold_fraction,"
-    "stable_second,executable,verdict,contact,manipulability,e_executable,away_from_part,has_part,"
-    "hand_in_table";
+    "protocol,sampler,placement,object,category,method,rank,initial_index,p,stable,held,"
+    "hold_fraction,held_second,executable,verdict,contact,manipulability,e_executable,"
+    "away_from_part,has_part,hand_in_table";
 
 // A free-text cell: its commas would split it.
 std::string CsvCell(std::string text) {
@@ -80,9 +80,9 @@ RankingStats ComputeBaseRanking(const std::vector<OutcomeRow>& rows,
   for (const auto& [key, list] : settings) {
     long pairs = 0;
     for (const OutcomeRow* a : list) {
-      if (!a->stable) continue;
+      if (!a->Stable()) continue;
       for (const OutcomeRow* b : list) {
-        if (b->stable) continue;
+        if (b->Stable()) continue;
         ++pairs;
         concordant += a->p > b->p ? 1.0 : (a->p == b->p ? 0.5 : 0.0);
       }
@@ -115,7 +115,7 @@ std::vector<MethodStats> ComputeMethodStats(const std::vector<OutcomeRow>& rows,
   }
   const auto stable_rate = [](const std::vector<const OutcomeRow*>& list) {
     int stable = 0;
-    for (const OutcomeRow* r : list) stable += r->stable;
+    for (const OutcomeRow* r : list) stable += r->Stable();
     return list.empty() ? 0.0 : static_cast<double>(stable) / list.size();
   };
   std::vector<MethodStats> stats;
@@ -132,9 +132,9 @@ std::vector<MethodStats> ComputeMethodStats(const std::vector<OutcomeRow>& rows,
       ++s.settings;
       int first = 0;
       for (const OutcomeRow* r : list) {
-        const bool success = r->stable && r->executable;
-        ++s.stable.n, s.stable.k += r->stable;
-        ++s.stable_clear.n, s.stable_clear.k += r->stable && !r->hand_in_table;
+        const bool success = r->Stable() && r->executable;
+        ++s.stable.n, s.stable.k += r->Stable();
+        ++s.held.n, s.held.k += r->held;
         ++s.success.n, s.success.k += success;
         ++s.execution_failure.n, s.execution_failure.k += !r->executable;
         if (r->has_part) ++s.handover.n, s.handover.k += success && r->away_from_part;
@@ -172,7 +172,7 @@ JudgeStats ComputeJudgeStats(const std::vector<OutcomeRow>& rows) {
   std::vector<double> manipulability;
   for (const OutcomeRow& r : rows) {
     ++j.grasps;
-    ++j.votes_agree.n, j.votes_agree.k += r.stable == r.stable_second;
+    ++j.votes_agree.n, j.votes_agree.k += r.held == r.held_second;
     ++j.unanimous.n, j.unanimous.k += r.hold_fraction == 0.0 || r.hold_fraction == 1.0;
     ++j.judge_executable.n, j.judge_executable.k += r.executable;
     ++j.hand_in_table.n, j.hand_in_table.k += r.hand_in_table;
@@ -194,10 +194,10 @@ void WriteOutcomesCsv(const std::string& path, const std::vector<OutcomeRow>& ro
   for (const OutcomeRow& r : rows) {
     out << r.protocol << ',' << r.sampler << ',' << r.placement << ',' << r.object_id << ','
         << r.category << ',' << r.method << ',' << r.rank << ',' << r.initial_index << ',' << r.p
-        << ',' << r.stable << ',' << r.hold_fraction << ',' << r.stable_second << ','
-        << r.executable << ',' << r.verdict << ',' << CsvCell(r.contact) << ',' << r.manipulability
-        << ',' << r.e_executable << ',' << r.away_from_part << ',' << r.has_part << ','
-        << r.hand_in_table << '\n';
+        << ',' << r.Stable() << ',' << r.held << ',' << r.hold_fraction << ',' << r.held_second
+        << ',' << r.executable << ',' << r.verdict << ',' << CsvCell(r.contact) << ','
+        << r.manipulability << ',' << r.e_executable << ',' << r.away_from_part << ',' << r.has_part
+        << ',' << r.hand_in_table << '\n';
   }
   WriteFileAtomically(path, out.str());
 }
@@ -216,8 +216,8 @@ std::vector<OutcomeRow> ReadOutcomesCsv(const std::string& path) {
     std::stringstream stream(line);
     for (std::string cell; std::getline(stream, cell, ',');) cells.push_back(cell);
     const std::string where = path + ": line " + std::to_string(number);
-    if (cells.size() != 20)
-      throw InputError(where + ": expected 20 columns, got " + std::to_string(cells.size()));
+    if (cells.size() != 21)
+      throw InputError(where + ": expected 21 columns, got " + std::to_string(cells.size()));
     // Column c parsed whole by `parse` (std::stoi or std::stod), else an error naming the cell.
     const auto number_at = [&](int c, auto parse, const char* expected) {
       try {
@@ -252,17 +252,22 @@ std::vector<OutcomeRow> ReadOutcomesCsv(const std::string& path) {
     r.rank = integer(6);
     r.initial_index = integer(7);
     r.p = real(8);
-    r.stable = flag(9);
-    r.hold_fraction = real(10);
-    r.stable_second = flag(11);
-    r.executable = flag(12);
-    r.verdict = cells[13];
-    r.contact = cells[14];
-    r.manipulability = real(15);
-    r.e_executable = flag(16);
-    r.away_from_part = flag(17);
-    r.has_part = flag(18);
-    r.hand_in_table = flag(19);
+    r.held = flag(10);
+    r.hold_fraction = real(11);
+    r.held_second = flag(12);
+    r.executable = flag(13);
+    r.verdict = cells[14];
+    r.contact = cells[15];
+    r.manipulability = real(16);
+    r.e_executable = flag(17);
+    r.away_from_part = flag(18);
+    r.has_part = flag(19);
+    r.hand_in_table = flag(20);
+    // `stable` is written for readers of the file; the rows hold what it is made of.
+    if (flag(9) != r.Stable()) {
+      throw InputError(where + ": column 10 (stable): expected held and not hand_in_table (" +
+                       std::to_string(r.Stable()) + ")");
+    }
     rows.push_back(r);
   }
   return rows;

@@ -34,10 +34,9 @@ struct MethodStats {
   std::string method;
   int objects = 0;
   int settings = 0;
-  Rate stable, success, execution_failure, handover, top1;
-  // Stable with the open hand clear of the table: what a free hand could take. The sim protocol's
-  // trial has no table, so its stable rate also counts grasps with the fingers in it.
-  Rate stable_clear;
+  // stable: held with the hand clear of the table (OutcomeRow::Stable); held: by the Bullet trial,
+  // which has no table, so it also counts grasps with the fingers through the table.
+  Rate stable, held, success, execution_failure, handover, top1;
   std::vector<double> relative_improvement;  // per setting where Base has a stable grasp
   int settings_base_zero = 0;                // settings where Base has none
   double median_relative_improvement = 0.0;  // NaN when no setting qualifies

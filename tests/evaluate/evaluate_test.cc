@@ -157,7 +157,7 @@ TEST(RunEvaluate, BothProtocolsRefineTheSameBaseGraspsAndJudgeEveryOne) {
     ASSERT_EQ(set.size(), rows.size()) << id;
     ASSERT_EQ(set.parent_index.size(), rows.size());
     for (size_t i = 0; i < rows.size(); ++i) {
-      EXPECT_EQ(set.object_in_gripper[i], rows[i]->stable ? 1 : 0) << i;
+      EXPECT_EQ(set.object_in_gripper[i], rows[i]->held ? 1 : 0) << i;
       EXPECT_EQ(set.source[i], static_cast<uint8_t>(GraspSource::kOnPolicy));
       const OutcomeRow& parent = *rows[static_cast<size_t>(set.parent_index[i])];
       EXPECT_EQ(parent.method, "Base") << i;
@@ -171,7 +171,8 @@ TEST(RunEvaluate, BothProtocolsRefineTheSameBaseGraspsAndJudgeEveryOne) {
   const EvaluateSummary again = RunEvaluate(SmallEvaluation("report_again"));
   ASSERT_EQ(again.rows.size(), summary.rows.size());
   for (size_t i = 0; i < summary.rows.size(); ++i) {
-    EXPECT_EQ(again.rows[i].stable, summary.rows[i].stable) << i;
+    EXPECT_EQ(again.rows[i].held, summary.rows[i].held) << i;
+    EXPECT_EQ(again.rows[i].hand_in_table, summary.rows[i].hand_in_table) << i;
     EXPECT_EQ(again.rows[i].hold_fraction, summary.rows[i].hold_fraction) << i;
     EXPECT_EQ(again.rows[i].executable, summary.rows[i].executable) << i;
     EXPECT_EQ(again.rows[i].p, summary.rows[i].p) << i;

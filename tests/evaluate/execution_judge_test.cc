@@ -95,6 +95,26 @@ TEST(ExecutionJudge, HandInTableNeedsNoArm) {
   }
 }
 
+// Approaching upwards at 60° from the horizontal, the open hand clears the table at the grasp,
+// 15 cm up, but not on its way there: 10 cm back, at the pre-grasp, its palm is in the table.
+TEST(ExecutionJudge, HandInTableChecksTheApproach) {
+  const GripperModel panda = testing::Panda();
+  const TableSetup slab = BoxOnTable({0.04, 0.04, 0.01}, 0.5);
+  const Eigen::Vector3d x_closing = Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d z_approach(0.5, 0.0, std::sqrt(0.75));
+  Eigen::Matrix4d upwards = Eigen::Matrix4d::Identity();
+  upwards.block<3, 1>(0, 0) = x_closing;
+  upwards.block<3, 1>(0, 1) = z_approach.cross(x_closing);
+  upwards.block<3, 1>(0, 2) = z_approach;
+  upwards.topRightCorner<3, 1>() = Eigen::Vector3d(0, 0, 0.15) - panda.tcp_depth * z_approach;
+  ExecutionJudgeOptions short_approach;
+  short_approach.pregrasp_distance = 0.001;
+  EXPECT_EQ(ExecutionJudge(slab.scene, slab.mesh, short_approach).HandInTable(upwards), "");
+  const std::string swept =
+      ExecutionJudge(slab.scene, slab.mesh, ExecutionJudgeOptions{}).HandInTable(upwards);
+  EXPECT_NE(swept.find("panda_hand/"), std::string::npos) << swept;
+}
+
 // KDL's joints memoise their last pose in mutable members, so two threads on one chain get each
 // other's poses; the judge gives every call its own copy. The same grasps judged by 4 threads and
 // by one must agree to the bit (before the copy, about 1 in 100 verdicts of gf-evaluate changed).

@@ -1,9 +1,9 @@
 #include "evaluate/flow_trace.h"
 
-#include "common/temp_dir.h"
 #include "core/file_utils.h"
 #include "evaluate/evaluate.h"
 
+#include "common/temp_dir.h"
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -54,7 +54,7 @@ OutcomeRow Row(const std::string& method, int initial_index, bool stable) {
   r.object_id = "mug_000";
   r.method = method;
   r.initial_index = initial_index;
-  r.stable = stable;
+  r.held = stable;
   return r;
 }
 

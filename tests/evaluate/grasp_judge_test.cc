@@ -68,15 +68,16 @@ TEST(GraspJudge, JudgesStabilityExecutionAndTheAvoidedPart) {
       Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitZ()).matrix();
   const std::vector<GraspOutcome> outcomes = judge.Judge({on_head, across_handle});
   ASSERT_EQ(outcomes.size(), 2u);
-  EXPECT_TRUE(outcomes[0].stable);
+  EXPECT_TRUE(outcomes[0].held);
+  EXPECT_TRUE(outcomes[0].Stable());
   EXPECT_EQ(outcomes[0].hold_fraction, 1.0);  // all 5 jittered trials hold
-  EXPECT_TRUE(outcomes[0].stable_second);
+  EXPECT_TRUE(outcomes[0].held_second);
   EXPECT_TRUE(outcomes[0].executable) << JudgeVerdictName(outcomes[0].verdict);
   EXPECT_TRUE(outcomes[0].e_executable);  // E agrees here
   EXPECT_GE(outcomes[0].manipulability, 0.04);
   EXPECT_TRUE(outcomes[0].away_from_part);
   EXPECT_TRUE(outcomes[0].HandoverSuccess());
-  EXPECT_TRUE(outcomes[1].stable);
+  EXPECT_TRUE(outcomes[1].Stable());
   EXPECT_FALSE(outcomes[1].away_from_part);
   EXPECT_FALSE(outcomes[1].HandoverSuccess());
 
@@ -100,6 +101,9 @@ TEST(GraspJudge, JudgesStabilityExecutionAndTheAvoidedPart) {
   const GraspOutcome below = judge.Judge({from_below})[0];
   EXPECT_FALSE(below.executable);
   EXPECT_FALSE(below.e_executable);
+  // Whatever its trial says, a grasp with the hand in the table is not stable.
+  EXPECT_TRUE(below.hand_in_table);
+  EXPECT_FALSE(below.Stable());
 }
 
 // With the observed cloud, E's verdict beside the judge's is that of the flow's E: a point where a
@@ -128,7 +132,7 @@ TEST(GraspJudge, EVerdictSeesTheCloudTheFlowSees) {
   EXPECT_TRUE(without.e_executable);
   EXPECT_FALSE(with.e_executable);
   EXPECT_EQ(with.executable, without.executable);
-  EXPECT_EQ(with.stable, without.stable);
+  EXPECT_EQ(with.held, without.held);
 }
 
 TEST(GraspJudge, VotesOverJitteredTrials) {
@@ -142,7 +146,7 @@ TEST(GraspJudge, VotesOverJitteredTrials) {
   const Eigen::Matrix4d on = testing::TopDownGrasp(panda, {0.1, 0.0, 0.025});
   const std::vector<GraspOutcome> outcomes = judge.Judge({off, on});
   EXPECT_EQ(outcomes[0].hold_fraction, 0.0);
-  EXPECT_FALSE(outcomes[0].stable);
+  EXPECT_FALSE(outcomes[0].held);
   EXPECT_EQ(outcomes[1].hold_fraction, 1.0);
   // The same grasps, judged again, in the other order: the same votes.
   const std::vector<GraspOutcome> again = judge.Judge({on, off});

@@ -12,8 +12,8 @@ namespace gf {
 namespace {
 
 // rows for one (method, object): `outcomes` is a string of per-rank codes: 's' stable only,
-// 'x' stable and executable, 'h' stable, executable and on the avoided part, 't' stable with the
-// hand in the table (so not executable), '-' neither.
+// 'x' stable and executable, 'h' stable, executable and on the avoided part, 't' held by the
+// trial with the hand in the table (so neither stable nor executable), '-' none of these.
 void Add(std::vector<OutcomeRow>* rows,
          const std::string& method,
          const std::string& object,
@@ -31,9 +31,9 @@ void Add(std::vector<OutcomeRow>* rows,
     row.category = "hammer";
     row.rank = static_cast<int>(k);
     const char c = outcomes[k];
-    row.stable = c != '-';
-    row.stable_second = row.stable;
-    row.hold_fraction = row.stable ? 1.0 : 0.0;
+    row.held = c != '-';
+    row.held_second = row.held;
+    row.hold_fraction = row.held ? 1.0 : 0.0;
     row.executable = c == 'x' || c == 'h';
     row.e_executable = row.executable;
     row.verdict = row.executable ? "executable" : "no_ik";
@@ -89,15 +89,19 @@ TEST(ComputeMethodStats, RatiosFirstSuccessAndHandover) {
   EXPECT_DOUBLE_EQ(stats[0].median_relative_improvement, 1.0);
 }
 
-// A grasp the trial holds with the hand in the table is stable, not stable and clear.
-TEST(ComputeMethodStats, StableClearOfTheTableLeavesOutTheHandInIt) {
+// A grasp the trial holds with the hand in the table is held, not stable, and its ratio to
+// Base's counts it as the failure it is.
+TEST(ComputeMethodStats, AHandInTheTableIsHeldButNotStable) {
   std::vector<OutcomeRow> rows;
+  Add(&rows, "Base", "a", "xs---");
   Add(&rows, "S", "a", "xtts-");
-  const MethodStats s = ComputeMethodStats(rows, "sim", "gpd+uniform", {"S"})[0];
-  EXPECT_EQ(s.stable.k, 4);
-  EXPECT_EQ(s.stable_clear.k, 2);
-  EXPECT_EQ(s.stable_clear.n, 5);
+  const MethodStats s = ComputeMethodStats(rows, "sim", "gpd+uniform", {"Base", "S"})[1];
+  EXPECT_EQ(s.held.k, 4);
+  EXPECT_EQ(s.stable.k, 2);
+  EXPECT_EQ(s.stable.n, 5);
   EXPECT_EQ(s.success.k, 1);
+  EXPECT_DOUBLE_EQ(s.median_relative_improvement, 1.0);
+  EXPECT_EQ(SettingsLowered(s), 0);
 }
 
 // A setting is lowered when the method's stable rate is below Base's; one where Base has none
@@ -146,8 +150,8 @@ TEST(ComputeBaseRanking, PairsWithinASettingOnly) {
 TEST(ComputeJudgeStats, CountsAgreementAndDisagreementWithE) {
   std::vector<OutcomeRow> rows;
   Add(&rows, "Base", "a", "xx-t");
-  rows[1].stable_second = false;  // the votes disagree once
-  rows[2].e_executable = true;    // E says yes, the judge no
+  rows[1].held_second = false;  // the votes disagree once
+  rows[2].e_executable = true;  // E says yes, the judge no
   rows[3].hold_fraction = 0.6;
   const JudgeStats j = ComputeJudgeStats(rows);
   EXPECT_EQ(j.grasps, 4);
@@ -181,7 +185,9 @@ TEST(OutcomesCsv, RoundTripsAndNamesTheBadCell) {
   EXPECT_FALSE(back[1].away_from_part);
   EXPECT_FALSE(back[1].hand_in_table);
   EXPECT_TRUE(back[2].hand_in_table);
-  EXPECT_FALSE(back[3].stable);
+  EXPECT_TRUE(back[2].held);
+  EXPECT_FALSE(back[2].Stable());
+  EXPECT_FALSE(back[3].held);
 
   std::string text = ReadFileToString(dir + "/outcomes.csv");
   text.replace(text.find(",S+E,0,"), 7, ",S+E,zero,");
@@ -191,6 +197,19 @@ TEST(OutcomesCsv, RoundTripsAndNamesTheBadCell) {
     FAIL() << "no error";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("bad.csv: line 2: column 7"), std::string::npos)
+        << e.what();
+  }
+  // The stable column is made of held and hand_in_table: a file where it says otherwise is refused.
+  text = ReadFileToString(dir + "/outcomes.csv");
+  const size_t line4 = text.find(",S+E,2,");  // the hand-in-table row: stable 0, held 1
+  ASSERT_NE(line4, std::string::npos);
+  text.replace(text.find(",0,1,", line4), 5, ",1,1,");
+  WriteFileAtomically(dir + "/bad.csv", text);
+  try {
+    ReadOutcomesCsv(dir + "/bad.csv");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.csv: line 4: column 10 (stable)"), std::string::npos)
         << e.what();
   }
 }

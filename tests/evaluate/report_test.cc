@@ -24,8 +24,8 @@ void Add(EvaluateSummary* summary,
     row.object_id = "a";
     row.category = "box";
     row.rank = static_cast<int>(k);
-    row.stable = row.stable_second = outcomes[k] != '-';
-    row.hold_fraction = row.stable ? 1.0 : 0.0;
+    row.held = row.held_second = outcomes[k] != '-';
+    row.hold_fraction = row.held ? 1.0 : 0.0;
     row.executable = row.e_executable = outcomes[k] == 'x';
     row.verdict = row.executable ? "executable" : "no_ik";
     summary->rows.push_back(row);
