@@ -132,12 +132,12 @@ $(RUNS)/models/robust_onpolicy/.done: $(RUNS)/onpolicy/.done
 ROBUST_MODEL = $(RUNS)/models/$(if $(filter 1,$(DEMO_ONPOLICY)),robust_onpolicy,robust)
 
 # Both evaluation protocols on the held-out objects (gf-evaluate calls gf-refine's RunRefine), small:
-# sim (5 base grasps per object refined by S, S+E, MH and GraspNet) and robot (1 placement per object
+# sim (5 base grasps per object refined by S, S+T, S+E, MH and GraspNet) and robot (1 placement per object
 # in a resting pose, the top 5 of 100 samples by S refined by S, S+E, S+E+H), 20 steps. Sized to keep
 # the demo within 10 minutes on 2 cores (the smoothed S gradient costs 13 forward passes a step; the
 # sampler about 5 s per 100 grasps); the demo leaves out the standard model and S-standard, which
 # `make study` runs (DEMO_STANDARD=1).
-DEMO_EVAL_FLAGS ?= --grasps 5 --steps 20 --samplers vae+gpd+uniform --methods S,S+E,MH,GraspNet \
+DEMO_EVAL_FLAGS ?= --grasps 5 --steps 20 --samplers vae+gpd+uniform --methods S,S+T,S+E,MH,GraspNet \
   --placements 1 --robot_samples 100 --robot_top 5 --robot_steps 20
 DEMO_STANDARD ?= 0
 EVAL_MODELS = $(ROBUST_MODEL)/.done $(RUNS)/models/vae/.done $(if $(filter 1,$(DEMO_STANDARD)),$(RUNS)/models/standard/.done)

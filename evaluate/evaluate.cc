@@ -85,7 +85,7 @@ std::vector<GraspDrawing> Drawings(const std::vector<Eigen::Matrix4d>& poses,
 
 const std::vector<std::string>& KnownMethods() {
   static const std::vector<std::string> names = {
-      "Base", "S", "S+E", "S+E+H", "S-logD", "MH", "GraspNet", "S-standard"};
+      "Base", "S", "S+T", "S+E", "S+E+H", "S-logD", "MH", "GraspNet", "S-standard"};
   return names;
 }
 
@@ -335,6 +335,8 @@ RefineOptions MethodRefineOptions(const std::string& method, const EvaluateOptio
   if (method == "Base") {
     r.flow.steps = 0;  // scored and ranked by S, not moved
   } else if (method == "S") {
+  } else if (method == "S+T") {
+    r.classifiers = {"S", "T"};
   } else if (method == "S+E") {
     r.classifiers = {"S", "E"};
   } else if (method == "S+E+H") {
@@ -355,7 +357,7 @@ RefineOptions MethodRefineOptions(const std::string& method, const EvaluateOptio
     r.model = options.standard_model;
   } else {
     throw OptionError("option 'methods': unknown method '" + method +
-                      "' (Base, S, S+E, S+E+H, S-logD, MH, GraspNet, S-standard)");
+                      "' (Base, S, S+T, S+E, S+E+H, S-logD, MH, GraspNet, S-standard)");
   }
   return r;
 }
@@ -375,7 +377,8 @@ void EvaluateOptions::Check() const {
       CheckOption(
           std::find(KnownMethods().begin(), KnownMethods().end(), m) != KnownMethods().end(),
           field,
-          "names among Base, S, S+E, S+E+H, S-logD, MH, GraspNet, S-standard; got '" + m + "'");
+          "names among Base, S, S+T, S+E, S+E+H, S-logD, MH, GraspNet, S-standard; got '" + m +
+              "'");
     }
   };
   check_methods(methods, "methods");
@@ -435,8 +438,7 @@ void EvaluateOptions::Register(OptionRegistry* r) {
   r->Add("object_ids", &object_ids, "only these objects (empty: the whole split)");
   r->Add("protocol", &protocols, "protocols run: sim (Fig. 3), robot (Fig. 4, Table I) or both");
   r->Add("samplers", &samplers, "sim: base samplers, chains joined by '+' (gpd+uniform,antipodal)");
-  r->Add(
-      "methods", &methods, "sim: methods compared with Base: S,S+E,S+E+H,S-logD,MH,GraspNet,...");
+  r->Add("methods", &methods, "sim: methods compared with Base: S,S+T,S+E,S+E+H,S-logD,MH,...");
   r->Add("grasps", &grasps, "sim: base grasps per object and sampler (every one is refined)");
   r->Add("placements", &placements, "robot: table placements per object");
   r->Add("robot_sampler", &robot_sampler, "robot: the base sampler chain");

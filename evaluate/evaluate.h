@@ -48,8 +48,9 @@ struct EvaluateOptions {
   // sim: base samplers, each a chain joined by '+' ("gpd+uniform": uniform fills what gpd misses).
   // "auto" in a chain is vae when sampler.vae_model is given, else gpd.
   std::vector<std::string> samplers = {"auto+gpd+uniform", "antipodal"};
+  // S+T: S with the table classifier T (refine/table_classifier.h), the table without the arm.
   std::vector<std::string> methods = {
-      "S", "S+E", "S+E+H", "S-logD", "MH", "GraspNet", "S-standard"};
+      "S", "S+T", "S+E", "S+E+H", "S-logD", "MH", "GraspNet", "S-standard"};
   int grasps = 50;  // sim: base grasps per object and sampler (all refined)
   // robot: the paper's real-robot setting.
   int placements = 3;

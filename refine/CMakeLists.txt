@@ -20,6 +20,7 @@ gf_add_library(
     scene.cc
     scene_export.cc
     stability_classifier.cc
+    table_classifier.cc
   PUBLIC_LINK gf_core
   PRIVATE_LINK ${GF_REFINE_PRIVATE_LINK})
 target_include_directories(gf_refine SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

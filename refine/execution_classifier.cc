@@ -129,6 +129,7 @@ ExecutionClassifier::ExecutionClassifier(const Scene& scene,
     : scene_(scene),
       gripper_(gripper),
       options_(options),
+      table_(scene, gripper, options.pregrasp_distance, options.table_margin),
       cache_(std::make_shared<ExplainCache>()) {
   options_.Check();
   if (options_.clear_approach && !cloud_obj.empty()) {
@@ -140,9 +141,6 @@ ExecutionClassifier::ExecutionClassifier(const Scene& scene,
   }
   T_base_obj_ = InvertRigid(scene_.T_world_base) * scene_.T_world_obj;
   T_grasp_armhand_ = InvertRigid(gripper_.T_armhand_grasp);
-  for (const OrientedBox& box : gripper_.CollisionBoxes(gripper_.max_opening)) {
-    for (const Eigen::Vector3d& c : box.Corners()) gripper_corners_.push_back(c);
-  }
   const double lo = PandaArm::LowerLimits()[6] + options_.limit_margin;
   const double hi = PandaArm::UpperLimits()[6] - options_.limit_margin;
   const int n = options_.q7_samples;
@@ -158,17 +156,7 @@ Eigen::Matrix4d ExecutionClassifier::FlangePose(const Vector6d& g, double back) 
 }
 
 double ExecutionClassifier::TablePenetration(const Vector6d& g) const {
-  const Eigen::Matrix4d T_world_grasp = scene_.T_world_obj * GraspPose(g);
-  const Eigen::Matrix3d R = T_world_grasp.topLeftCorner<3, 3>();
-  const Eigen::Vector3d t = T_world_grasp.topRightCorner<3, 1>();
-  const Eigen::Vector3d approach = R.col(2);
-  double lowest = std::numeric_limits<double>::infinity();
-  for (const Eigen::Vector3d& corner : gripper_corners_) {
-    const double z = (R * corner + t).z();
-    // The grasp and the pre-grasp (the same box moved back along the approach).
-    lowest = std::min({lowest, z, z - options_.pregrasp_distance * approach.z()});
-  }
-  return std::max(0.0, scene_.table_height + options_.table_margin - lowest);
+  return table_.Penetration(g);
 }
 
 double ExecutionClassifier::BranchScore(const Vector6d& g,

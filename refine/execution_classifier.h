@@ -25,6 +25,7 @@
 #include "refine/panda_arm.h"
 #include "refine/sampler_scene.h"
 #include "refine/scene.h"
+#include "refine/table_classifier.h"
 
 #include <memory>
 #include <optional>
@@ -131,7 +132,7 @@ class ExecutionClassifier : public GraspClassifier {
   ExecutionOptions options_;
   Eigen::Matrix4d T_base_obj_;
   Eigen::Matrix4d T_grasp_armhand_;
-  std::vector<Eigen::Vector3d> gripper_corners_;  // collision-box corners, grasp frame
+  TableClearance table_;  // the open gripper in the table (shared with T)
   std::vector<double> q7_grid_;
   std::optional<SceneGraspFilter> approach_;  // the approach rule alone, with the cloud
   // BranchScore on the flange poses of the grasp and the pre-grasp.

@@ -16,6 +16,7 @@
 #include "refine/scan_input.h"
 #include "refine/scene_export.h"
 #include "refine/stability_classifier.h"
+#include "refine/table_classifier.h"
 #include "train/compute_threads.h"
 
 #include <spdlog/fmt/ranges.h>
@@ -79,6 +80,8 @@ ClassifierStack BuildClassifiers(const RefineOptions& options,
       }
       stack.Add(std::make_unique<HandoverClassifier>(
           cloud.points, cloud.labels, cloud.part_names, part, gripper.tcp_depth, options.handover));
+    } else if (name == "T") {
+      stack.Add(std::make_unique<TableClassifier>(scene, gripper, options.execution));
     }
   }
   return stack;
@@ -266,12 +269,12 @@ void RefineOptions::Check() const {
   if (from_scan) scan.Check();
   CheckOption(IsObjectSplit(split), "split", kObjectSplits);
   CheckOption(cloud_index >= 0, "cloud_index", "an index >= 0");
-  CheckOption(!classifiers.empty(), "classifiers", "a list of S, E and/or H (e.g. S,E)");
+  CheckOption(!classifiers.empty(), "classifiers", "a list of S, E, H and/or T (e.g. S,E)");
   for (size_t i = 0; i < classifiers.size(); ++i) {
     const std::string& name = classifiers[i];
-    CheckOption(name == "S" || name == "E" || name == "H",
+    CheckOption(name == "S" || name == "E" || name == "H" || name == "T",
                 "classifiers",
-                "a list of S, E and/or H, got unknown classifier '" + name + "'");
+                "a list of S, E, H and/or T, got unknown classifier '" + name + "'");
     CheckOption(std::count(classifiers.begin(), classifiers.end(), name) == 1,
                 "classifiers",
                 "each classifier once, got '" + name + "' twice");
@@ -315,7 +318,10 @@ void RefineOptions::Register(OptionRegistry* r) {
          &sdf_handle,
          "SDF segmentation: the handle is the thinnest | thickest part | auto");
   r->Add("grasps", &grasps, "initial grasps: .h5 (ours or ACRONYM), .csv (16 per line) or .json");
-  r->Add("classifiers", &classifiers, "classifiers combined by product: S, S,E or S,E,H ...");
+  r->Add("classifiers",
+         &classifiers,
+         "classifiers combined by product: S (stability), E (execution), H (handover), T (the "
+         "hand clear of the table); e.g. S, S,E, S,E,H or S,T");
   r->Add("model", &model, "S: the gf-train model (model.pt or its folder)");
   r->Add("gripper", &gripper, "gripper config name or .json path");
   r->Add("top", &top, "refine the best K initial grasps (0: all)");
@@ -427,7 +433,7 @@ RefineSummary RunRefine(const RefineOptions& options_in) {
   summary.dropped_steps = result.dropped_steps;
   summary.slid_steps = result.slid_steps;
   if (!options.quiet && result.halved_steps + result.dropped_steps + result.slid_steps > 0) {
-    spdlog::info("flow: {} steps slid along, {} halved and {} dropped at E's reachable set",
+    spdlog::info("flow: {} steps slid along, {} halved and {} dropped at a feasible set's edge",
                  result.slid_steps,
                  result.halved_steps,
                  result.dropped_steps);

@@ -67,7 +67,7 @@ EvaluateOptions SmallEvaluation(const std::string& out) {
   options.model = Fixture() + "/model";
   options.output_dir = Fixture() + "/" + out;
   options.split = "";  // both objects
-  options.methods = {"S", "S+E", "S+E+H", "MH", "GraspNet"};
+  options.methods = {"S", "S+T", "S+E", "S+E+H", "MH", "GraspNet"};
   options.samplers = {"gpd+uniform"};
   options.grasps = 4;
   options.flow.steps = 3;
@@ -88,7 +88,7 @@ TEST(RunEvaluate, BothProtocolsRefineTheSameBaseGraspsAndJudgeEveryOne) {
   const EvaluateSummary summary = RunEvaluate(options);
   ASSERT_TRUE(summary.objects.failed.empty()) << summary.objects.failed[0].second;
   EXPECT_EQ(summary.methods,
-            (std::vector<std::string>{"Base", "S", "S+E", "S+E+H", "MH", "GraspNet"}));
+            (std::vector<std::string>{"Base", "S", "S+T", "S+E", "S+E+H", "MH", "GraspNet"}));
   EXPECT_EQ(summary.robot_methods, (std::vector<std::string>{"Base", "S", "S+E"}));
   std::map<std::tuple<std::string, std::string, std::string>, std::set<int>> initial;
   for (const OutcomeRow& row : summary.rows) {
@@ -102,8 +102,10 @@ TEST(RunEvaluate, BothProtocolsRefineTheSameBaseGraspsAndJudgeEveryOne) {
       EXPECT_TRUE(row.hand_in_table) << row.contact;
     }
     if (row.executable) EXPECT_FALSE(row.hand_in_table);
+    // T keeps the open hand out of the table; the judge's own hand boxes agree.
+    if (row.method == "S+T") EXPECT_FALSE(row.hand_in_table) << row.object_id << " " << row.rank;
   }
-  ASSERT_EQ(initial.size(), 18u);  // (6 sim + 3 robot methods) × 2 objects
+  ASSERT_EQ(initial.size(), 20u);  // (7 sim + 3 robot methods) × 2 objects
   // Each refining method's flow counts: every judged grasp of it was refined, and the ones handed
   // back from an earlier step (--keep best) are a part of them.
   std::map<std::string, int64_t> judged;

@@ -10,7 +10,8 @@ set(GF_REFINE_TEST_SRCS
     sampler_scene_test.cc
     scene_test.cc
     scan_input_test.cc
-    samplers_test.cc)
+    samplers_test.cc
+    table_classifier_test.cc)
 # The S adapter is tested only when the train stage is built (it needs libtorch to write a model).
 if(TARGET gf_train)
   list(APPEND GF_REFINE_TEST_SRCS stability_classifier_test.cc vae_sampler_test.cc)
