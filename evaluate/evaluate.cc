@@ -566,10 +566,12 @@ EvaluateSummary RunEvaluate(const EvaluateOptions& given) {
         options.robot_steps,
         fmt::join(summary.robot_methods, ", "));
   }
-  spdlog::info("evaluate: {} objects; stable by a vote of {} trials{}",
-               batch.selected().size(),
-               options.judge.votes,
-               options.judge.self_agreement ? ", each grasp voted on twice" : "");
+  spdlog::info(
+      "evaluate: {} objects; held by a vote of {} trials{}; stable: held, the hand clear of the "
+      "table",
+      batch.selected().size(),
+      options.judge.votes,
+      options.judge.self_agreement ? ", each grasp voted on twice" : "");
   ProgressBar progress("evaluate", batch.todo().size() * steps_per_object, options.progress);
   summary.objects = batch.Run(
       [&](const ObjectRecord& record) {
