@@ -13,6 +13,7 @@
 #include "refine/refine.h"
 #include "refine/samplers.h"
 #include "refine/stability_classifier.h"
+#include "refine/table_classifier.h"
 #include "train/compute_threads.h"
 
 #include <algorithm>
@@ -48,10 +49,10 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-// The classifiers benchmarked: S (smoothed and autograd) when a model is given, E on the default
-// table scene, and H when the cloud has part labels.
+// The classifiers benchmarked: S (smoothed and autograd) when a model is given, E and T on the
+// default table scene, and H when the cloud has part labels.
 struct BenchClassifiers {
-  std::unique_ptr<GraspClassifier> s, s_autograd, e, h;
+  std::unique_ptr<GraspClassifier> s, s_autograd, e, h, t;
 };
 
 BenchClassifiers BuildClassifiers(const BenchOptions& options,
@@ -74,6 +75,7 @@ BenchClassifiers BuildClassifiers(const BenchOptions& options,
   ExecutionOptions execution;
   execution.threads = options.threads;
   c.e = std::make_unique<ExecutionClassifier>(scene, gripper, execution, cloud.points);
+  c.t = std::make_unique<TableClassifier>(scene, gripper, execution);
   HandoverOptions handover;
   std::string part = handover.PartFor(CategoryFromObjectId(cloud.object_id));
   if (part.empty() && !cloud.part_names.empty()) part = cloud.part_names.back();
@@ -95,7 +97,11 @@ void PrintGradientScales(const BenchClassifiers& c, const std::vector<Vector6d>&
               "eta_r*med(rad)",
               "us/grasp(+g)");
   const std::vector<std::pair<std::string, const GraspClassifier*>> rows = {
-      {"S", c.s.get()}, {"S(autograd)", c.s_autograd.get()}, {"E", c.e.get()}, {"H", c.h.get()}};
+      {"S", c.s.get()},
+      {"S(autograd)", c.s_autograd.get()},
+      {"E", c.e.get()},
+      {"H", c.h.get()},
+      {"T", c.t.get()}};
   for (const auto& [label, classifier] : rows) {
     if (classifier == nullptr) continue;
     std::vector<double> logits;
@@ -127,10 +133,12 @@ void PrintSpeedRows(const BenchOptions& options,
     sets.push_back({"S", {c.s.get()}});
     sets.push_back({"S(autograd)", {c.s_autograd.get()}});
     sets.push_back({"S,E", {c.s.get(), c.e.get()}});
+    sets.push_back({"S,T", {c.s.get(), c.t.get()}});
     if (c.h) sets.push_back({"S,E,H", {c.s.get(), c.e.get(), c.h.get()}});
   }
   sets.push_back({"E", {c.e.get()}});
   if (c.h) sets.push_back({"E,H", {c.e.get(), c.h.get()}});
+  sets.push_back({"T", {c.t.get()}});
   const std::vector<Vector6d> batch(
       grasps.begin(), grasps.begin() + std::min<size_t>(options.batch, grasps.size()));
   std::printf("\n%-11s %8s %6s %10s %16s\n", "set", "grasps", "steps", "seconds", "grasp-steps/s");
