@@ -581,11 +581,13 @@ EvaluateSummary RunEvaluate(const EvaluateOptions& given) {
   summary.seconds = batch.Seconds();
   for (const auto& [key, flow] : summary.flows) {
     if (flow.slid + flow.halved + flow.dropped > 0) {
-      spdlog::info("evaluate: {}: flow steps at E's edge: {} slid along, {} halved, {} dropped",
-                   key,
-                   flow.slid,
-                   flow.halved,
-                   flow.dropped);
+      spdlog::info(
+          "evaluate: {}: flow steps at a feasible set's edge (E's, T's): {} slid along, {} halved, "
+          "{} dropped",
+          key,
+          flow.slid,
+          flow.halved,
+          flow.dropped);
     }
     if (flow.kept_earlier > 0) {
       spdlog::info(

@@ -252,18 +252,17 @@ void FlowOptions::Register(OptionRegistry* r) {
   r->Add("mh_rotation", &mh_rotation, "MH proposal half-width, rad");
   r->Add("mh_steps", &mh_steps, "MH iterations; 0: equal compute with the flow (measured)");
   r->Add("seed", &seed, "seed of the flow noise, MH proposals and samplers");
-  r->Add(
-      "constrain",
-      &constrain,
-      "GraspFlow: keep grasps inside E's reachable set once there (steps leaving it halved, then "
-      "dropped)");
+  r->Add("constrain",
+         &constrain,
+         "GraspFlow: keep grasps inside each classifier's feasible set once there (E's reachable "
+         "grasps, T's clear of the table; steps leaving it halved, then dropped)");
   r->Add("inside_gradient_scale",
          &inside_gradient_scale,
-         "GraspFlow with constrain: share of E's gradient followed inside its reachable set "
-         "(0: E bounds and ranks, S steers; 1: the plain product gradient)");
+         "GraspFlow with constrain: share of a set classifier's gradient (E's, T's) followed "
+         "inside its set (0: it bounds and ranks, S steers; 1: the plain product gradient)");
   r->Add("boundary",
          &boundary,
-         "GraspFlow with constrain: a step leaving E's reachable set is halved (halve) or first "
+         "GraspFlow with constrain: a step leaving a feasible set is halved (halve) or first "
          "slid along the set's edge (slide); else dropped");
   r->Add("keep",
          &keep,
