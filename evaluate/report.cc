@@ -139,18 +139,51 @@ std::string RankingLine(const std::vector<OutcomeRow>& rows,
   return md.str();
 }
 
+std::string PValue(double p) { return p < 0.001 ? "< 0.001" : Number(p, p < 0.01 ? 3 : 2); }
+
+// "+g / −l (p 0.03)": the grasps a method gained and lost against Base's (ComparePaired).
+std::string PairedText(const MethodStats& s) {
+  if (s.method == "Base" || s.against_base.pairs == 0) return "–";
+  std::ostringstream text;
+  text << '+' << s.against_base.gained << " / −" << s.against_base.lost << " (p "
+       << PValue(s.against_base.p) << ")";
+  return text.str();
+}
+
+// What adding H costs or buys, grasp by grasp (issue 21: composing classifiers must keep what
+// each one gives). S+E+H runs S+E on objects without a part to avoid, so the pairs differ only
+// on objects with one.
+std::string CompositionLine(const std::vector<OutcomeRow>& rows,
+                            const std::string& protocol,
+                            const std::string& sampler,
+                            const std::vector<std::string>& methods) {
+  const auto has = [&](const char* m) {
+    return std::find(methods.begin(), methods.end(), m) != methods.end();
+  };
+  if (!has("S+E") || !has("S+E+H")) return "";
+  const PairedChange c = ComparePaired(rows, protocol, sampler, "S+E+H", "S+E");
+  std::ostringstream md;
+  md << "Adding H, grasp by grasp (S+E+H against S+E on the same base grasps; they differ only on "
+        "objects with a part to avoid): "
+     << (protocol == "robot" ? "success" : "stable") << " gained " << c.gained << ", lost "
+     << c.lost << " of " << c.pairs << " (McNemar p " << PValue(c.p) << ").\n\n";
+  return md.str();
+}
+
 std::string SimTable(const std::vector<MethodStats>& stats) {
   std::ostringstream md;
   md << "| method | objects | grasps | stable [95 % CI] (k/n) | median relative improvement "
         "(settings) | held by the trial, hand in the table or not [95 % CI] | "
-        "stable + executable [95 % CI] | execution failures |\n"
-        "|---|---|---|---|---|---|---|---|\n";
+        "stable + executable [95 % CI] | execution failures | against Base, grasp by grasp: "
+        "stable gained / lost (McNemar p) |\n"
+        "|---|---|---|---|---|---|---|---|---|\n";
   for (const MethodStats& s : stats) {
     md << "| " << s.method << " | " << s.objects << " | " << s.stable.n << " | "
        << RateText(s.stable) << " | " << Number(s.median_relative_improvement) << " ("
        << s.relative_improvement.size() << "; " << s.settings_base_zero << " with no stable Base; "
        << "lower on " << SettingsLowered(s) << ") | " << RateText(s.held) << " | "
-       << RateText(s.success) << " | " << Percent(s.execution_failure.value()) << " |\n";
+       << RateText(s.success) << " | " << Percent(s.execution_failure.value()) << " | "
+       << PairedText(s) << " |\n";
   }
   return md.str();
 }
@@ -159,8 +192,9 @@ std::string RobotTable(const std::vector<MethodStats>& stats) {
   std::ostringstream md;
   md << "| method | placements | grasps | success: stable + executable [95 % CI] (k/n) | paper | "
         "execution failures [95 % CI] | paper | stable | held | top-ranked grasp succeeds | mean "
-        "grasps to first success (never) | handover success (hammers, spatulas) |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "grasps to first success (never) | handover success (hammers, spatulas) | against "
+        "Base, grasp by grasp: success gained / lost (McNemar p) |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const MethodStats& s : stats) {
     const PaperRobot paper = PaperRobotNumbers(s.method);
     int never = 0;
@@ -170,7 +204,7 @@ std::string RobotTable(const std::vector<MethodStats>& stats) {
        << " | " << paper.execution_errors << " | " << Percent(s.stable.value()) << " | "
        << Percent(s.held.value()) << " | " << RateText(s.top1) << " | "
        << Number(s.mean_first_success, 1) << " (" << never << ") | " << RateText(s.handover)
-       << " |\n";
+       << " | " << PairedText(s) << " |\n";
   }
   return md.str();
 }
@@ -261,7 +295,8 @@ void WriteTablesCsv(const std::string& path, const std::vector<MethodStats>& all
   csv << "protocol,sampler,method,objects,settings,grasps,stable,stable_low,stable_high,success_k,"
          "success_rate,success_low,success_high,execution_failure_rate,"
          "median_relative_improvement,settings_with_ratio,settings_base_zero,handover_k,"
-         "handover_n,handover_rate,top1_k,top1_n,mean_first_success,held_k,held_rate\n";
+         "handover_n,handover_rate,top1_k,top1_n,mean_first_success,held_k,held_rate,"
+         "paired_with_base,gained_vs_base,lost_vs_base,paired_p\n";
   for (const MethodStats& s : all) {
     csv << s.protocol << ',' << s.sampler << ',' << s.method << ',' << s.objects << ','
         << s.settings << ',' << s.stable.n << ',' << s.stable.value() << ',' << s.stable.low()
@@ -270,7 +305,8 @@ void WriteTablesCsv(const std::string& path, const std::vector<MethodStats>& all
         << s.median_relative_improvement << ',' << s.relative_improvement.size() << ','
         << s.settings_base_zero << ',' << s.handover.k << ',' << s.handover.n << ','
         << s.handover.value() << ',' << s.top1.k << ',' << s.top1.n << ',' << s.mean_first_success
-        << ',' << s.held.k << ',' << s.held.value() << '\n';
+        << ',' << s.held.k << ',' << s.held.value() << ',' << s.against_base.pairs << ','
+        << s.against_base.gained << ',' << s.against_base.lost << ',' << s.against_base.p << '\n';
   }
   WriteFileAtomically(path, csv.str());
 }
@@ -363,14 +399,16 @@ void WriteReportFromOutcomes(const ReportInputs& inputs, const EvaluateSummary& 
       const std::string figure = RelativeImprovementFigure(dir, stats);
       sim_md << "### Base sampler " << sampler << "\n\n"
              << SimTable(stats) << "\n"
-             << RankingLine(rows, protocol, sampler) << "![relative improvement, " << sampler
-             << "](" << figure << ")\n\n";
+             << RankingLine(rows, protocol, sampler)
+             << CompositionLine(rows, protocol, sampler, summary.methods)
+             << "![relative improvement, " << sampler << "](" << figure << ")\n\n";
     } else {
       robot = stats;
       RobotFigures(dir, stats);
       robot_md << "Base sampler " << sampler << ".\n\n"
                << RobotTable(stats) << "\n"
                << RankingLine(rows, protocol, sampler)
+               << CompositionLine(rows, protocol, sampler, summary.robot_methods)
                << "The paper's numbers are its real Panda's (60 trials on 20 household "
                   "objects); ours are this simulator's, judged as above.\n\n"
                << "![success](success.png)\n\n![first success](first_success.png)\n\n";

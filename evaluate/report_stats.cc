@@ -9,6 +9,7 @@
 #include <limits>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 namespace gf {
 namespace {
@@ -156,9 +157,51 @@ std::vector<MethodStats> ComputeMethodStats(const std::vector<OutcomeRow>& rows,
     s.objects = static_cast<int>(objects.size());
     s.median_relative_improvement = Median(s.relative_improvement);
     s.mean_first_success = first_count > 0 ? first_sum / first_count : kNaN;
+    if (method != "Base") s.against_base = ComparePaired(rows, protocol, sampler, method, "Base");
     stats.push_back(s);
   }
   return stats;
+}
+
+double McNemarExactP(int gained, int lost) {
+  const int n = gained + lost;
+  const int k = std::min(gained, lost);
+  if (n == 0) return 1.0;
+  // Σ_{i ≤ k} C(n, i) / 2^n in log space: n reaches the thousands in a large evaluation.
+  double tail = 0.0;
+  for (int i = 0; i <= k; ++i) {
+    tail += std::exp(std::lgamma(n + 1.0) - std::lgamma(i + 1.0) - std::lgamma(n - i + 1.0) -
+                     n * std::log(2.0));
+  }
+  return std::min(1.0, 2.0 * tail);
+}
+
+PairedChange ComparePaired(const std::vector<OutcomeRow>& rows,
+                           const std::string& protocol,
+                           const std::string& sampler,
+                           const std::string& method,
+                           const std::string& reference) {
+  const auto succeeds = [](const OutcomeRow& r) {
+    return r.protocol == "robot" ? r.Stable() && r.executable : r.Stable();
+  };
+  using GraspKey = std::tuple<std::string, int, int>;  // object, placement, sampler index
+  std::map<GraspKey, bool> reference_outcome;
+  for (const OutcomeRow& r : rows) {
+    if (r.protocol == protocol && r.sampler == sampler && r.method == reference)
+      reference_outcome[{r.object_id, r.placement, r.initial_index}] = succeeds(r);
+  }
+  PairedChange change;
+  for (const OutcomeRow& r : rows) {
+    if (r.protocol != protocol || r.sampler != sampler || r.method != method) continue;
+    const auto it = reference_outcome.find({r.object_id, r.placement, r.initial_index});
+    if (it == reference_outcome.end()) continue;
+    ++change.pairs;
+    const bool now = succeeds(r);
+    change.gained += now && !it->second;
+    change.lost += !now && it->second;
+  }
+  change.p = McNemarExactP(change.gained, change.lost);
+  return change;
 }
 
 int SettingsLowered(const MethodStats& stats) {

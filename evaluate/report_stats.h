@@ -28,6 +28,30 @@ struct Rate {
   double high() const;
 };
 
+// One method against another on the same base grasps, grasp by grasp: every method refines the
+// same base grasps, so its outcome on each can be paired with the reference's (Base's grasp itself,
+// or another method's refinement of it; pairs by object, placement and the sampler's index). The
+// criterion is the protocol's headline: stable in the sim protocol, success (stable and
+// executable) in the robot protocol. gained: the reference fails and the method succeeds; lost:
+// the reverse. p: McNemar's exact two-sided test on those discordant pairs (the binomial with
+// probability ½), which sees a change that two overlapping intervals of the rates hide.
+struct PairedChange {
+  int pairs = 0;  // grasps judged for both
+  int gained = 0;
+  int lost = 0;
+  double p = 1.0;  // 1 when there is no discordant pair
+};
+
+PairedChange ComparePaired(const std::vector<OutcomeRow>& rows,
+                           const std::string& protocol,
+                           const std::string& sampler,
+                           const std::string& method,
+                           const std::string& reference);
+
+// Two-sided exact p of `gained` against `lost` under the null of equal chances (McNemar's exact
+// test): min(1, 2 · P[Binomial(n, ½) ≤ min(gained, lost)]), n = gained + lost.
+double McNemarExactP(int gained, int lost);
+
 struct MethodStats {
   std::string protocol;
   std::string sampler;
@@ -42,6 +66,7 @@ struct MethodStats {
   double median_relative_improvement = 0.0;  // NaN when no setting qualifies
   std::vector<int> first_success;   // per setting: 1-based rank of the first success, 0: none
   double mean_first_success = 0.0;  // over settings with a success (NaN: none)
+  PairedChange against_base;        // ComparePaired with Base (Base's own: no pair)
 };
 
 // The settings (objects, in the sim protocol) where the method's stable rate is below Base's.

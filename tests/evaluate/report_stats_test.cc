@@ -30,6 +30,7 @@ void Add(std::vector<OutcomeRow>* rows,
     row.object_id = object;
     row.category = "hammer";
     row.rank = static_cast<int>(k);
+    row.initial_index = static_cast<int>(k);  // a method's rank k refines Base's grasp k
     const char c = outcomes[k];
     row.held = c != '-';
     row.held_second = row.held;
@@ -91,6 +92,60 @@ TEST(ComputeMethodStats, RatiosFirstSuccessAndHandover) {
 
 // A grasp the trial holds with the hand in the table is held, not stable, and its ratio to
 // Base's counts it as the failure it is.
+TEST(McNemarExactP, TwoSidedBinomialTail) {
+  EXPECT_DOUBLE_EQ(McNemarExactP(0, 0), 1.0);
+  EXPECT_DOUBLE_EQ(McNemarExactP(7, 7), 1.0);
+  EXPECT_NEAR(McNemarExactP(0, 10), 2.0 / 1024.0, 1e-12);
+  EXPECT_NEAR(McNemarExactP(9, 1), 22.0 / 1024.0, 1e-12);
+  EXPECT_NEAR(McNemarExactP(3, 14), 0.012725830078125, 1e-12);
+  EXPECT_DOUBLE_EQ(McNemarExactP(3, 14), McNemarExactP(14, 3));
+  // Large counts stay finite (log space): 1,000 against 1,100 is a real difference.
+  const double p = McNemarExactP(1000, 1100);
+  EXPECT_GT(p, 0.0);
+  EXPECT_LT(p, 0.05);
+}
+
+// Pairs follow the sampler's index of the base grasp, not the rank: a method reorders its grasps.
+TEST(ComparePaired, PairsByTheBaseGraspAndCountsBothDirections) {
+  std::vector<OutcomeRow> rows;
+  Add(&rows, "Base", "a", "xx--s");
+  Add(&rows, "S", "a", "-xxx-");
+  Add(&rows, "Base", "b", "x");
+  Add(&rows, "Other", "b", "-");  // no S row for b: not a pair
+  std::vector<OutcomeRow> reordered = rows;
+  for (OutcomeRow& r : reordered) {
+    if (r.method == "S") r.rank = 4 - r.rank;
+  }
+  for (const auto* list : {&rows, &reordered}) {
+    const PairedChange sim = ComparePaired(*list, "sim", "gpd+uniform", "S", "Base");
+    EXPECT_EQ(sim.pairs, 5);
+    EXPECT_EQ(sim.gained, 2);  // grasps 2 and 3
+    EXPECT_EQ(sim.lost, 2);    // grasps 0 and 4
+    EXPECT_DOUBLE_EQ(sim.p, 1.0);
+  }
+  // S ranked its refinement of Base's grasp 4 first: paired by rank it would match Base's grasp 0.
+  std::vector<OutcomeRow> moved;
+  Add(&moved, "Base", "c", "x----");
+  Add(&moved, "S", "c", "----x");
+  for (OutcomeRow& r : moved) {
+    if (r.method == "S") r.rank = 4 - r.rank;
+  }
+  const PairedChange c = ComparePaired(moved, "sim", "gpd+uniform", "S", "Base");
+  EXPECT_EQ(c.gained, 1);
+  EXPECT_EQ(c.lost, 1);
+  const MethodStats s = ComputeMethodStats(rows, "sim", "gpd+uniform", {"Base", "S"})[1];
+  EXPECT_EQ(s.against_base.gained, 2);
+  EXPECT_EQ(s.against_base.lost, 2);
+  // In the robot protocol the criterion is success: Base's stable but unexecutable grasp 4 was
+  // no success, so S losing it loses nothing.
+  std::vector<OutcomeRow> robot;
+  Add(&robot, "Base", "a", "xx--s", false, "robot");
+  Add(&robot, "S", "a", "-xxx-", false, "robot");
+  const PairedChange r = ComparePaired(robot, "robot", "gpd+uniform", "S", "Base");
+  EXPECT_EQ(r.gained, 2);
+  EXPECT_EQ(r.lost, 1);
+}
+
 TEST(ComputeMethodStats, AHandInTheTableIsHeldButNotStable) {
   std::vector<OutcomeRow> rows;
   Add(&rows, "Base", "a", "xs---");

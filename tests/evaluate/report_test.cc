@@ -24,6 +24,7 @@ void Add(EvaluateSummary* summary,
     row.object_id = "a";
     row.category = "box";
     row.rank = static_cast<int>(k);
+    row.initial_index = static_cast<int>(k);  // every method refines Base's grasp k
     row.held = row.held_second = outcomes[k] != '-';
     row.hold_fraction = row.held ? 1.0 : 0.0;
     row.executable = row.e_executable = outcomes[k] == 'x';
@@ -74,6 +75,12 @@ TEST(WriteReport, BothProtocolsWithIntervalsAndThePapersNumbers) {
   EXPECT_NE(report.find("| S+E | 1 | 4 | 100.0 % [51.0–100.0] (4/4) | 82 % |"), std::string::npos)
       << report;
   EXPECT_NE(report.find("42.8 % → 68.2 % → 82 %"), std::string::npos) << report;
+  // Grasp by grasp against Base: sim S gains two stable grasps and loses none; robot S+E gains
+  // three successes (Base's one success, grasp 3, it keeps).
+  EXPECT_NE(report.find("| +2 / −0 (p 0.50) |\n"), std::string::npos) << report;
+  EXPECT_NE(report.find("| +3 / −0 (p 0.25) |\n"), std::string::npos) << report;
+  // No S+E+H here, so no line for what adding H does.
+  EXPECT_EQ(report.find("Adding H, grasp by grasp"), std::string::npos) << report;
   EXPECT_NE(report.find("Two independent votes of the same grasps agree on **100.0 %"),
             std::string::npos)
       << report;
@@ -83,6 +90,30 @@ TEST(WriteReport, BothProtocolsWithIntervalsAndThePapersNumbers) {
   EXPECT_NE(report.find("over 3 (stable, unstable) pairs of 1 settings"), std::string::npos)
       << report;
   EXPECT_EQ(ReadFileToString(dir + "/success.png").substr(1, 3), "PNG");
+}
+
+// What adding H changes, grasp by grasp against S+E on the same base grasps.
+TEST(WriteReport, AddingHIsComparedWithSEGraspByGrasp) {
+  EvaluateSummary summary;
+  summary.methods = {"Base", "S+E", "S+E+H"};
+  summary.robot_methods = {"Base", "S+E", "S+E+H"};
+  Add(&summary, "sim", "Base", "----");
+  Add(&summary, "sim", "S+E", "xxs-");
+  Add(&summary, "sim", "S+E+H", "x-sx");
+  Add(&summary, "robot", "Base", "--");
+  Add(&summary, "robot", "S+E", "xs");
+  Add(&summary, "robot", "S+E+H", "sx");
+  const std::string dir = ::testing::TempDir() + "/report_composition_test";
+  std::filesystem::remove_all(dir);
+  ReportInputs inputs;
+  inputs.output_dir = dir;
+  WriteReport(inputs, summary);
+  const std::string report = ReadFileToString(dir + "/report.md");
+  // sim (stable): grasp 1 lost, grasp 3 gained; robot (success): grasp 0 lost, grasp 1 gained.
+  EXPECT_NE(report.find("stable gained 1, lost 1 of 4 (McNemar p 1.00)"), std::string::npos)
+      << report;
+  EXPECT_NE(report.find("success gained 1, lost 1 of 2 (McNemar p 1.00)"), std::string::npos)
+      << report;
 }
 
 TEST(WriteReport, NumbersComeFromTheOutcomesFile) {
