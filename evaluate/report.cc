@@ -150,6 +150,27 @@ std::string PairedText(const MethodStats& s) {
   return text.str();
 }
 
+// S's reliability on the Base grasps: per bin of p, the grasps, their mean p and the share the
+// judge found stable.
+std::string CalibrationLine(const std::vector<OutcomeRow>& rows,
+                            const std::string& protocol,
+                            const std::string& sampler) {
+  const CalibrationStats c = ComputeBaseCalibration(rows, protocol, sampler);
+  if (c.grasps == 0) return "";
+  std::ostringstream md;
+  md << "S's calibration on the Base grasps (p bin: grasps, mean p → stable share):";
+  const int count = static_cast<int>(c.bins.size());
+  for (int b = 0; b < count; ++b) {
+    const CalibrationBin& bin = c.bins[b];
+    md << (b ? ";" : "") << ' ' << Number(double(b) / count, 1) << "–"
+       << Number(double(b + 1) / count, 1) << ": " << bin.n;
+    if (bin.n > 0) md << ", " << Number(bin.mean_p) << " → " << Percent(double(bin.stable) / bin.n);
+  }
+  md << ". Expected calibration error **" << Number(c.ece, 3) << "** over " << c.grasps
+     << " grasps (0 is calibrated; the flow multiplies the classifiers' probabilities).\n\n";
+  return md.str();
+}
+
 // What adding H costs or buys, grasp by grasp (issue 21: composing classifiers must keep what
 // each one gives). S+E+H runs S+E on objects without a part to avoid, so the pairs differ only
 // on objects with one.
@@ -399,7 +420,7 @@ void WriteReportFromOutcomes(const ReportInputs& inputs, const EvaluateSummary& 
       const std::string figure = RelativeImprovementFigure(dir, stats);
       sim_md << "### Base sampler " << sampler << "\n\n"
              << SimTable(stats) << "\n"
-             << RankingLine(rows, protocol, sampler)
+             << RankingLine(rows, protocol, sampler) << CalibrationLine(rows, protocol, sampler)
              << CompositionLine(rows, protocol, sampler, summary.methods)
              << "![relative improvement, " << sampler << "](" << figure << ")\n\n";
     } else {
@@ -407,7 +428,7 @@ void WriteReportFromOutcomes(const ReportInputs& inputs, const EvaluateSummary& 
       RobotFigures(dir, stats);
       robot_md << "Base sampler " << sampler << ".\n\n"
                << RobotTable(stats) << "\n"
-               << RankingLine(rows, protocol, sampler)
+               << RankingLine(rows, protocol, sampler) << CalibrationLine(rows, protocol, sampler)
                << CompositionLine(rows, protocol, sampler, summary.robot_methods)
                << "The paper's numbers are its real Panda's (60 trials on 20 household "
                   "objects); ours are this simulator's, judged as above.\n\n"

@@ -96,6 +96,37 @@ RankingStats ComputeBaseRanking(const std::vector<OutcomeRow>& rows,
   return stats;
 }
 
+CalibrationStats ComputeBaseCalibration(const std::vector<OutcomeRow>& rows,
+                                        const std::string& protocol,
+                                        const std::string& sampler,
+                                        int bins) {
+  CalibrationStats stats;
+  stats.bins.resize(std::max(1, bins));
+  const int count = static_cast<int>(stats.bins.size());
+  std::vector<double> p_sum(count, 0.0);
+  for (const OutcomeRow& r : rows) {
+    if (r.protocol != protocol || r.sampler != sampler || r.method != "Base") continue;
+    const double p = std::clamp(r.p, 0.0, 1.0);
+    const int bin = std::min(count - 1, static_cast<int>(p * count));  // p = 1 in the last bin
+    ++stats.bins[bin].n;
+    stats.bins[bin].stable += r.Stable();
+    p_sum[bin] += p;
+    ++stats.grasps;
+  }
+  double error = 0.0;
+  for (int b = 0; b < count; ++b) {
+    CalibrationBin& bin = stats.bins[b];
+    if (bin.n == 0) {
+      bin.mean_p = kNaN;
+      continue;
+    }
+    bin.mean_p = p_sum[b] / bin.n;
+    error += bin.n * std::abs(bin.mean_p - static_cast<double>(bin.stable) / bin.n);
+  }
+  stats.ece = stats.grasps > 0 ? error / stats.grasps : kNaN;
+  return stats;
+}
+
 std::vector<MethodStats> ComputeMethodStats(const std::vector<OutcomeRow>& rows,
                                             const std::string& protocol,
                                             const std::string& sampler,

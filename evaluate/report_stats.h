@@ -91,6 +91,26 @@ RankingStats ComputeBaseRanking(const std::vector<OutcomeRow>& rows,
                                 const std::string& protocol,
                                 const std::string& sampler);
 
+// How close S's probability is to the judge's frequency, over the Base grasps (their p is S's):
+// `bins` equal bins of p over [0, 1], each with its grasps, their mean p and how many the judge
+// found stable, and the expected calibration error (|mean p − stable share| of each bin, weighted
+// by its grasps). The flow multiplies the classifiers' probabilities, so an S that says 0.5 where
+// nothing holds lets another classifier's preference decide (README, *Eleventh session*).
+struct CalibrationBin {
+  int n = 0;
+  int stable = 0;
+  double mean_p = 0.0;  // NaN for an empty bin
+};
+struct CalibrationStats {
+  std::vector<CalibrationBin> bins;
+  int grasps = 0;
+  double ece = 0.0;  // NaN when there is no grasp
+};
+CalibrationStats ComputeBaseCalibration(const std::vector<OutcomeRow>& rows,
+                                        const std::string& protocol,
+                                        const std::string& sampler,
+                                        int bins = 5);
+
 struct JudgeStats {
   int grasps = 0;
   Rate votes_agree;  // the two votes agree (when self_agreement was on)

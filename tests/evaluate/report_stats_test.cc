@@ -202,6 +202,29 @@ TEST(ComputeBaseRanking, PairsWithinASettingOnly) {
   EXPECT_TRUE(std::isnan(ComputeBaseRanking(rows, "robot", "gpd+uniform").auc));
 }
 
+// Bins of S's p against the judge, over Base's grasps only; the error weights each bin by its
+// grasps.
+TEST(ComputeBaseCalibration, BinsTheBaseGraspsAndWeightsTheError) {
+  std::vector<OutcomeRow> rows;
+  Add(&rows, "Base", "a", "s-s-");
+  Add(&rows, "S", "a", "ssss");  // not Base: not counted
+  const double p[] = {0.9, 0.95, 0.1, 1.0};
+  for (int k = 0; k < 4; ++k) rows[k].p = p[k];
+  const CalibrationStats c = ComputeBaseCalibration(rows, "sim", "gpd+uniform", 5);
+  ASSERT_EQ(c.bins.size(), 5u);
+  EXPECT_EQ(c.grasps, 4);
+  EXPECT_EQ(c.bins[0].n, 1);  // p 0.1, stable
+  EXPECT_EQ(c.bins[0].stable, 1);
+  EXPECT_EQ(c.bins[4].n, 3);  // 0.9, 0.95 and p = 1 in the last bin; one of them stable
+  EXPECT_EQ(c.bins[4].stable, 1);
+  EXPECT_NEAR(c.bins[4].mean_p, 0.95, 1e-12);
+  EXPECT_TRUE(std::isnan(c.bins[2].mean_p));
+  // |0.1 − 1| · 1 + |0.95 − 1/3| · 3, over 4 grasps.
+  EXPECT_NEAR(c.ece, (0.9 + 3.0 * (0.95 - 1.0 / 3.0)) / 4.0, 1e-12);
+  EXPECT_EQ(ComputeBaseCalibration(rows, "robot", "gpd+uniform").grasps, 0);
+  EXPECT_TRUE(std::isnan(ComputeBaseCalibration(rows, "robot", "gpd+uniform").ece));
+}
+
 TEST(ComputeJudgeStats, CountsAgreementAndDisagreementWithE) {
   std::vector<OutcomeRow> rows;
   Add(&rows, "Base", "a", "xx-t");

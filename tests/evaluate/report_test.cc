@@ -79,6 +79,10 @@ TEST(WriteReport, BothProtocolsWithIntervalsAndThePapersNumbers) {
   // three successes (Base's one success, grasp 3, it keeps).
   EXPECT_NE(report.find("| +2 / −0 (p 0.50) |\n"), std::string::npos) << report;
   EXPECT_NE(report.find("| +3 / −0 (p 0.25) |\n"), std::string::npos) << report;
+  // S's calibration: the sim Base grasps all have p = 0 here, so one bin, its stable share 25 %.
+  EXPECT_NE(report.find("0.0–0.2: 4, 0.00 → 25.0 %; 0.2–0.4: 0;"), std::string::npos) << report;
+  EXPECT_NE(report.find("Expected calibration error **0.250** over 4 grasps"), std::string::npos)
+      << report;
   // No S+E+H here, so no line for what adding H does.
   EXPECT_EQ(report.find("Adding H, grasp by grasp"), std::string::npos) << report;
   EXPECT_NE(report.find("Two independent votes of the same grasps agree on **100.0 %"),
