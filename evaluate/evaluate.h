@@ -109,7 +109,8 @@ struct OutcomeRow {
   bool away_from_part = true;
   bool has_part = false;       // the object has a part to avoid (handover objects)
   bool hand_in_table = false;  // the open hand reaches into the table (GraspOutcome)
-  bool Stable() const { return held && !hand_in_table; }  // as GraspOutcome::Stable
+  bool Stable() const { return held && !hand_in_table; }   // as GraspOutcome::Stable
+  bool Success() const { return Stable() && executable; }  // as GraspOutcome::Success
 };
 
 // What one method's flows did, summed over its refinements: steps at the edge of E's reachable set,

@@ -164,7 +164,7 @@ std::vector<MethodStats> ComputeMethodStats(const std::vector<OutcomeRow>& rows,
       ++s.settings;
       int first = 0;
       for (const OutcomeRow* r : list) {
-        const bool success = r->Stable() && r->executable;
+        const bool success = r->Success();
         ++s.stable.n, s.stable.k += r->Stable();
         ++s.held.n, s.held.k += r->held;
         ++s.success.n, s.success.k += success;
@@ -213,7 +213,7 @@ PairedChange ComparePaired(const std::vector<OutcomeRow>& rows,
                            const std::string& method,
                            const std::string& reference) {
   const auto succeeds = [](const OutcomeRow& r) {
-    return r.protocol == "robot" ? r.Stable() && r.executable : r.Stable();
+    return r.protocol == "robot" ? r.Success() : r.Stable();
   };
   using GraspKey = std::tuple<std::string, int, int>;  // object, placement, sampler index
   std::map<GraspKey, bool> reference_outcome;

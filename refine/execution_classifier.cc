@@ -263,11 +263,9 @@ void ExecutionClassifier::Feasible(const std::vector<Vector6d>& grasps,
 
 void ExecutionClassifier::ExitGradients(const std::vector<Vector6d>& grasps,
                                         std::vector<Vector6d>* gradients) const {
+  // The way out of E's set along the table: TableClearance's exact gradient, as T's.
   gradients->resize(grasps.size());
-  for (size_t i = 0; i < grasps.size(); ++i) {
-    (*gradients)[i] = CentralDifference(
-        grasps[i], options_.gradient_step, [&](const Vector6d& g) { return TablePenetration(g); });
-  }
+  for (size_t i = 0; i < grasps.size(); ++i) table_.Penetration(grasps[i], &(*gradients)[i]);
 }
 
 std::optional<Vector6d> ExecutionClassifier::ClosestExecutable(const Vector6d& g) const {

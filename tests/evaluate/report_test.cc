@@ -33,6 +33,16 @@ void Add(EvaluateSummary* summary,
   }
 }
 
+// Writes the report of `summary` into a fresh folder `name` under the test's temp dir; returns it.
+std::string WriteReportIn(const std::string& name, const EvaluateSummary& summary) {
+  const std::string dir = ::testing::TempDir() + "/" + name;
+  std::filesystem::remove_all(dir);
+  ReportInputs inputs;
+  inputs.output_dir = dir;
+  WriteReport(inputs, summary);
+  return dir;
+}
+
 TEST(WriteReport, BothProtocolsWithIntervalsAndThePapersNumbers) {
   EvaluateSummary summary;
   summary.methods = {"Base", "S", "S+E"};
@@ -54,11 +64,7 @@ TEST(WriteReport, BothProtocolsWithIntervalsAndThePapersNumbers) {
   EXPECT_EQ(SummaryFromOutcomes(order_dir).robot_methods,
             (std::vector<std::string>{"Base", "S+E"}));
   summary.objects.failed = {{"bowl_003", "observations/bowl_003.h5: no observation file"}};
-  const std::string dir = ::testing::TempDir() + "/report_test";
-  std::filesystem::remove_all(dir);
-  ReportInputs inputs;
-  inputs.output_dir = dir;
-  WriteReport(inputs, summary);
+  const std::string dir = WriteReportIn("report_test", summary);
   for (const char* file : {"report.md",
                            "tables.csv",
                            "outcomes.csv",
@@ -107,12 +113,8 @@ TEST(WriteReport, AddingHIsComparedWithSEGraspByGrasp) {
   Add(&summary, "robot", "Base", "--");
   Add(&summary, "robot", "S+E", "xs");
   Add(&summary, "robot", "S+E+H", "sx");
-  const std::string dir = ::testing::TempDir() + "/report_composition_test";
-  std::filesystem::remove_all(dir);
-  ReportInputs inputs;
-  inputs.output_dir = dir;
-  WriteReport(inputs, summary);
-  const std::string report = ReadFileToString(dir + "/report.md");
+  const std::string report =
+      ReadFileToString(WriteReportIn("report_composition_test", summary) + "/report.md");
   // sim (stable): grasp 1 lost, grasp 3 gained; robot (success): grasp 0 lost, grasp 1 gained.
   EXPECT_NE(report.find("stable gained 1, lost 1 of 4 (McNemar p 1.00)"), std::string::npos)
       << report;
@@ -124,11 +126,7 @@ TEST(WriteReport, NumbersComeFromTheOutcomesFile) {
   EvaluateSummary summary;
   summary.methods = {"Base"};
   Add(&summary, "sim", "Base", "xx");
-  const std::string dir = ::testing::TempDir() + "/report_from_file_test";
-  std::filesystem::remove_all(dir);
-  ReportInputs inputs;
-  inputs.output_dir = dir;
-  WriteReport(inputs, summary);
+  const std::string dir = WriteReportIn("report_from_file_test", summary);
   // Edit the file by hand and rebuild the report from it alone: the tables follow the file.
   std::string csv = ReadFileToString(dir + "/outcomes.csv");
   const size_t last = csv.rfind("\nsim,");
@@ -137,6 +135,8 @@ TEST(WriteReport, NumbersComeFromTheOutcomesFile) {
   const EvaluateSummary from_file = SummaryFromOutcomes(dir);  // gf-evaluate --report_only
   EXPECT_EQ(from_file.methods, std::vector<std::string>{"Base"});
   EXPECT_TRUE(from_file.robot_methods.empty());
+  ReportInputs inputs;
+  inputs.output_dir = dir;
   WriteReportFromOutcomes(inputs, from_file);
   const std::string report = ReadFileToString(dir + "/report.md");
   EXPECT_NE(report.find("| Base | 1 | 1 | 100.0 %"), std::string::npos) << report;
