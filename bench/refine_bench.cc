@@ -62,13 +62,12 @@ BenchClassifiers BuildClassifiers(const BenchOptions& options,
   if (!options.model.empty()) {
     StabilityOptions smoothed;
     smoothed.threads = options.threads;
-    c.s =
-        std::make_unique<StabilityClassifier>(options.model, gripper.name, cloud.points, smoothed);
+    c.s = std::make_unique<StabilityClassifier>(options.model, gripper, cloud.points, smoothed);
     StabilityOptions autograd = smoothed;
     autograd.gradient = "autograd";
     autograd.score = "point";
     c.s_autograd =
-        std::make_unique<StabilityClassifier>(options.model, gripper.name, cloud.points, autograd);
+        std::make_unique<StabilityClassifier>(options.model, gripper, cloud.points, autograd);
   }
   Scene scene = LoadScene(ResolveScenePath("panda_table"));
   PlaceOnTable(cloud.points, &scene);

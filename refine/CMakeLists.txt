@@ -5,6 +5,7 @@ gf_add_library(
   NAME gf_refine
   SRCS
     classifier.cc
+    closing_contact.cc
     cloud_input.cc
     execution_classifier.cc
     flow.cc

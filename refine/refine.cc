@@ -58,8 +58,8 @@ ClassifierStack BuildClassifiers(const RefineOptions& options,
     if (name == "S") {
       StabilityOptions stability = options.stability;
       stability.threads = options.threads;
-      stack.Add(std::make_unique<StabilityClassifier>(
-          options.model, gripper.name, cloud.points, stability));
+      stack.Add(
+          std::make_unique<StabilityClassifier>(options.model, gripper, cloud.points, stability));
     } else if (name == "E") {
       ExecutionOptions execution = options.execution;
       execution.threads = options.threads;

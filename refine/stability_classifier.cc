@@ -28,6 +28,9 @@ void StabilityOptions::Check() const {
               "s_score",
               "point with --s_gradient autograd (box is the smoothed gradient's neighbourhood)");
   CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
+  CheckOption(contact_points >= 0, "s_contact_points", "0 (no gate) or a positive count");
+  CheckOption(contact_gain >= 0.0, "s_contact_gain", "a gain >= 0, logit per m");
+  CheckOption(contact_offset >= 0.0, "s_contact_offset", "an offset >= 0, logit");
 }
 
 void StabilityOptions::Register(OptionRegistry* r) {
@@ -41,6 +44,30 @@ void StabilityOptions::Register(OptionRegistry* r) {
          "smoothed gradient climbs) | point (the network at the grasp alone)");
   r->Add("s_smoothing_translation", &smoothing_translation, "S smoothed gradient: h, m");
   r->Add("s_smoothing_rotation", &smoothing_rotation, "S smoothed gradient: h, rad");
+  r->Add("s_contact_points",
+         &contact_points,
+         "S contact gate: observed points the closing volume must hold, else S scores the grasp "
+         "off the object (0: no gate)");
+  r->Add("s_contact_gain", &contact_gain, "S contact gate: logit per m of gap to the object");
+  r->Add("s_contact_offset", &contact_offset, "S contact gate: logit drop off the object");
+}
+
+void StabilityClassifier::GateByContact(const std::vector<Vector6d>& grasps,
+                                        std::vector<double>* logits,
+                                        std::vector<Vector6d>* gradients) const {
+  if (contact_ == nullptr) return;
+  for (size_t i = 0; i < grasps.size(); ++i) {
+    Vector6d d_gap;
+    const double gap = contact_->Gap(grasps[i], gradients != nullptr ? &d_gap : nullptr);
+    if (gap <= 0.0) continue;
+    const double network = (*logits)[i];
+    // Off the object is off the object: the network's logit, if below 0, keeps its slope.
+    (*logits)[i] = std::min(network, 0.0) - options_.contact_offset - options_.contact_gain * gap;
+    if (gradients != nullptr) {
+      if (network >= 0.0) (*gradients)[i].setZero();
+      (*gradients)[i] -= options_.contact_gain * d_gap;
+    }
+  }
 }
 
 #ifdef GF_HAVE_TRAIN
@@ -52,7 +79,7 @@ std::string StabilityModelGripper(const std::string& model_path) {
 }
 
 StabilityClassifier::StabilityClassifier(const std::string& model_path,
-                                         const std::string& gripper_name,
+                                         const GripperModel& gripper,
                                          std::vector<Eigen::Vector3f> cloud_obj,
                                          const StabilityOptions& options)
     : evaluator_([&] {
@@ -63,10 +90,14 @@ StabilityClassifier::StabilityClassifier(const std::string& model_path,
       cloud_obj_(std::move(cloud_obj)),
       options_(options) {
   options_.Check();
-  if (evaluator_->gripper_name() != gripper_name) {
+  if (evaluator_->gripper_name() != gripper.name) {
     throw InputError(model_path + ": the model was trained for gripper '" +
-                     evaluator_->gripper_name() + "', but refine uses '" + gripper_name +
+                     evaluator_->gripper_name() + "', but refine uses '" + gripper.name +
                      "' (pass --gripper " + evaluator_->gripper_name() + " or another model)");
+  }
+  if (options_.contact_points > 0) {
+    contact_ = std::make_unique<const ClosingContact>(
+        cloud_obj_, gripper.closing_volume, options_.contact_points);
   }
 }
 
@@ -105,7 +136,10 @@ void StabilityClassifier::Evaluate(const std::vector<Vector6d>& grasps,
     for (size_t j = 0; j < stride; ++j) sum += l[stride * i + j];
     (*logits)[i] = sum / static_cast<double>(stride);
   }
-  if (gradients == nullptr) return;
+  if (gradients == nullptr) {
+    GateByContact(grasps, logits, nullptr);
+    return;
+  }
   gradients->resize(grasps.size());
   for (size_t i = 0; i < grasps.size(); ++i) {
     if (autograd) {
@@ -117,6 +151,7 @@ void StabilityClassifier::Evaluate(const std::vector<Vector6d>& grasps,
                            (2.0 * options_.SmoothingStep(k));
     }
   }
+  GateByContact(grasps, logits, gradients);
 }
 
 #else  // no train stage in this build
@@ -129,7 +164,7 @@ std::string StabilityModelGripper(const std::string& model_path) {
 }
 
 StabilityClassifier::StabilityClassifier(const std::string& model_path,
-                                         const std::string&,
+                                         const GripperModel&,
                                          std::vector<Eigen::Vector3f>,
                                          const StabilityOptions&) {
   throw std::runtime_error("classifier S (" + model_path +

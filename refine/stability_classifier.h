@@ -18,9 +18,19 @@
 // its best iterate and every ranking by S then agree on one function: how well the
 // neighbourhood of ±5 mm and ±3° around the grasp holds, which is what a robot that places the
 // hand a few millimetres off needs. "point" is the network at g alone (one pass).
+//
+// The contact gate (`contact_points` > 0, refine/closing_contact.h): a grasp whose closing volume
+// holds fewer than that many cloud points closes on air, and S then scores
+// min(l, 0) − K_u − K_c·gap (gap: how far the volume is from the object), as E scores a grasp the
+// arm cannot reach: the ranking, the flow's best iterate and the product all see it, and the gap's
+// gradient pulls a grasp back onto the object. It is not a feasible set of the flow
+// (FlowOptions::constrain): the flow scales the gradient of a classifier whose set a grasp is in,
+// and S is the classifier that steers (README, *Twelfth session*).
 #pragma once
 
+#include "core/gripper.h"
 #include "refine/classifier.h"
+#include "refine/closing_contact.h"
 
 #include <Eigen/Core>
 
@@ -40,6 +50,11 @@ struct StabilityOptions {
   // box | point (see the top of this file); box needs the smoothed gradient. Chosen on training
   // objects (docs/refine.md, *The box score*).
   std::string score = "box";
+  // The contact gate: cloud points the closing volume must hold (0: no gate); K_c, logit per m
+  // of gap; K_u, the drop at the edge (E's default: p ≤ σ(−5) off the object).
+  int contact_points = 1;
+  double contact_gain = 100.0;
+  double contact_offset = 5.0;
   // Workers over the network's micro-batches (0: all cores); RunRefine sets it from --threads and
   // keeps libtorch single-threaded, so the result does not depend on it.
   int threads = 1;
@@ -62,25 +77,32 @@ std::string StabilityModelGripper(const std::string& model_path);
 class StabilityClassifier : public GraspClassifier {
  public:
   // Loads the model (throws InputError naming the file) and checks that it was built for
-  // `gripper_name` (throws InputError otherwise). Throws std::runtime_error when the build has no
-  // train stage.
+  // `gripper` (throws InputError otherwise); the gate uses its closing volume. Throws
+  // std::runtime_error when the build has no train stage.
   StabilityClassifier(const std::string& model_path,
-                      const std::string& gripper_name,
+                      const GripperModel& gripper,
                       std::vector<Eigen::Vector3f> cloud_obj,
                       const StabilityOptions& options = {});
   ~StabilityClassifier() override;
   const std::string& name() const override { return name_; }
   // logit = log(p / (1 − p)), the network's own (never rebuilt from p) at g or averaged over its
-  // box; gradient as chosen by the options (see the top of this file), with respect to (t, rpy).
+  // box, gated by contact; gradient as chosen by the options (see the top of this file), with
+  // respect to (t, rpy).
   void Evaluate(const std::vector<Vector6d>& grasps,
                 std::vector<double>* logits,
                 std::vector<Vector6d>* gradients) const override;
 
  private:
+  // Applies the contact gate to the network's logits (and gradients, when not null).
+  void GateByContact(const std::vector<Vector6d>& grasps,
+                     std::vector<double>* logits,
+                     std::vector<Vector6d>* gradients) const;
+
   std::string name_ = "S";
   std::shared_ptr<const StabilityEvaluator> evaluator_;  // shared_ptr: fine while incomplete
   std::vector<Eigen::Vector3f> cloud_obj_;
   StabilityOptions options_;
+  std::unique_ptr<const ClosingContact> contact_;  // null: no gate
 };
 
 }  // namespace gf

@@ -1,5 +1,6 @@
 set(GF_REFINE_TEST_SRCS
     classifier_test.cc
+    closing_contact_test.cc
     cloud_input_test.cc
     execution_classifier_test.cc
     flow_test.cc

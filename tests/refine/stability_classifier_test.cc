@@ -5,6 +5,8 @@
 #include "core/gripper.h"
 #include "core/options.h"
 #include "core/rng.h"
+#include "core/transform.h"
+#include "refine/closing_contact.h"
 #include "train/compute_threads.h"
 #include "train/model_file.h"
 #include "train/synthetic_data.h"
@@ -56,7 +58,7 @@ TEST_F(StabilityClassifierTest, AutogradGradientInGraspCoordinatesMatchesFiniteD
   StabilityOptions options;
   options.gradient = "autograd";
   options.score = "point";
-  const StabilityClassifier s(path_, gripper_.name, cloud_, options);
+  const StabilityClassifier s(path_, gripper_, cloud_, options);
   EXPECT_EQ(s.name(), "S");
   const std::vector<Vector6d> grasps = SomeGrasps();
   std::vector<double> logits;
@@ -82,7 +84,7 @@ TEST_F(StabilityClassifierTest, SmoothedGradientIsTheCentralDifferenceAtTheSmoot
   StabilityOptions options;  // the default: smoothed, h = 5 mm and 0.05 rad
   ASSERT_EQ(options.gradient, "smoothed");
   options.score = "point";
-  const StabilityClassifier s(path_, gripper_.name, cloud_, options);
+  const StabilityClassifier s(path_, gripper_, cloud_, options);
   const std::vector<Vector6d> grasps = SomeGrasps();
   std::vector<double> logits, plain;
   std::vector<Vector6d> gradients;
@@ -109,9 +111,9 @@ TEST_F(StabilityClassifierTest, SmoothedGradientIsTheCentralDifferenceAtTheSmoot
 TEST_F(StabilityClassifierTest, BoxScoreIsTheMeanLogitOfTheGraspAndItsNeighbours) {
   StabilityOptions options;
   ASSERT_EQ(options.score, "box");
-  const StabilityClassifier box(path_, gripper_.name, cloud_, options);
+  const StabilityClassifier box(path_, gripper_, cloud_, options);
   options.score = "point";
-  const StabilityClassifier point(path_, gripper_.name, cloud_, options);
+  const StabilityClassifier point(path_, gripper_, cloud_, options);
   const std::vector<Vector6d> grasps = SomeGrasps();
   std::vector<double> with_gradient, without, point_logits;
   std::vector<Vector6d> box_gradients, point_gradients;
@@ -156,7 +158,7 @@ TEST_F(StabilityClassifierTest, SameResultForAnyThreadCount) {
   for (int threads = 1; threads <= 3; ++threads) {
     StabilityOptions options;
     options.threads = threads;
-    const StabilityClassifier s(path_, gripper_.name, cloud_, options);
+    const StabilityClassifier s(path_, gripper_, cloud_, options);
     s.Evaluate(grasps, &logits[threads - 1], &gradients[threads - 1]);
   }
   for (int k = 1; k < 3; ++k) {
@@ -183,15 +185,49 @@ TEST_F(StabilityClassifierTest, BadSmoothingOptionsAreRefused) {
   EXPECT_NO_THROW(options.Check());
 }
 
+// The contact gate: on the object S is the network; above it (nothing between the fingers) it is
+// min(l, 0) − K_u − K_c·gap with the gap's gradient.
+TEST_F(StabilityClassifierTest, ContactGateScoresGraspsThatCloseOnAir) {
+  StabilityOptions options;
+  options.score = "point";
+  options.gradient = "autograd";
+  options.contact_points = 0;
+  const StabilityClassifier network(path_, gripper_, cloud_, options);
+  options.contact_points = 3;
+  const StabilityClassifier gated(path_, gripper_, cloud_, options);
+  EXPECT_FALSE(gated.HasFeasibleSet());  // a score, not a constraint of the flow
+  // Top-down: the TCP in the cloud's middle (z 0–6 cm), then the fingertips 3 cm above its top.
+  const double tip_below_tcp = gripper_.fingertip_depth - gripper_.tcp_depth;
+  Vector6d on, above;
+  on << 0.0, 0.0, 0.03 + gripper_.tcp_depth, kPi, 0.0, 0.0;
+  above << 0.0, 0.0, 0.06 + tip_below_tcp + 0.03 + gripper_.tcp_depth, kPi, 0.0, 0.0;
+  std::vector<double> l_network, l_gated;
+  std::vector<Vector6d> d_network, d_gated;
+  network.Evaluate({on, above}, &l_network, &d_network);
+  gated.Evaluate({on, above}, &l_gated, &d_gated);
+  EXPECT_EQ(l_gated[0], l_network[0]);
+  EXPECT_EQ(d_gated[0], d_network[0]);
+  const ClosingContact contact(cloud_, gripper_.closing_volume, 3);
+  Vector6d d_gap;
+  const double gap = contact.Gap(above, &d_gap);
+  // To the third-highest of the random points under the pads, a little below the top (6 cm).
+  EXPECT_GT(gap, 0.03);
+  EXPECT_LT(gap, 0.035);
+  EXPECT_DOUBLE_EQ(l_gated[1], std::min(l_network[1], 0.0) - 5.0 - 100.0 * gap);
+  const Vector6d expected = (l_network[1] < 0.0 ? d_network[1] : Vector6d::Zero()) - 100.0 * d_gap;
+  EXPECT_TRUE(d_gated[1].isApprox(expected, 1e-12)) << d_gated[1].transpose();
+  EXPECT_LT(d_gated[1][2], -50.0);  // down, towards the object
+}
+
 TEST_F(StabilityClassifierTest, ModelForAnotherGripperIsRejected) {
   try {
-    StabilityClassifier s(path_, "robotiq_2f85", cloud_);
+    StabilityClassifier s(path_, LoadGripper(ResolveGripperPath("robotiq_2f85")), cloud_);
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("trained for gripper 'franka_panda'"), std::string::npos)
         << e.what();
   }
-  EXPECT_THROW(StabilityClassifier("/nonexistent/model.pt", gripper_.name, cloud_), InputError);
+  EXPECT_THROW(StabilityClassifier("/nonexistent/model.pt", gripper_, cloud_), InputError);
 }
 
 }  // namespace
