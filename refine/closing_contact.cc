@@ -47,12 +47,14 @@ double ClosingContact::Gap(const Vector6d& g, Vector6d* gradient) const {
   const Eigen::Vector3d t = T_obj_grasp.topRightCorner<3, 1>();
   // Box frame from the object frame: p_box = R_boxᵀ (Rᵀ (p − t) − c).
   const Eigen::Matrix3d R_box_obj = volume_.rotation.transpose() * R.transpose();
+  const Eigen::Vector3d c_box = volume_.rotation.transpose() * volume_.center;
   const Eigen::Vector3d half = 0.5 * volume_.size;
+  const auto distance_of = [&](size_t i) {
+    return DistanceToBox(R_box_obj * (cloud_obj_[i] - t) - c_box, half);
+  };
   std::vector<std::pair<double, int>> distances(cloud_obj_.size());
   for (size_t i = 0; i < cloud_obj_.size(); ++i) {
-    const Eigen::Vector3d p_box =
-        R_box_obj * (cloud_obj_[i] - t) - volume_.rotation.transpose() * volume_.center;
-    distances[i] = {DistanceToBox(p_box, half).distance, static_cast<int>(i)};
+    distances[i] = {distance_of(i).distance, static_cast<int>(i)};
   }
   const size_t k = std::min(distances.size(), static_cast<size_t>(min_points_)) - 1;
   std::nth_element(distances.begin(), distances.begin() + k, distances.end());
@@ -61,9 +63,7 @@ double ClosingContact::Gap(const Vector6d& g, Vector6d* gradient) const {
   // d gap / d p_grasp = u_grasp (the unit direction from the box to the point, grasp frame), and
   // p_grasp = Rᵀ (p − t): d/dt = −R u, d/d rpy_k = (dR_k u) · (p − t).
   const Eigen::Vector3d p_minus_t = cloud_obj_[index] - t;
-  const Eigen::Vector3d p_box =
-      R_box_obj * p_minus_t - volume_.rotation.transpose() * volume_.center;
-  const Eigen::Vector3d u_grasp = volume_.rotation * DistanceToBox(p_box, half).outside_box / gap;
+  const Eigen::Vector3d u_grasp = volume_.rotation * distance_of(index).outside_box / gap;
   gradient->head<3>() = -R * u_grasp;
   const std::array<Eigen::Matrix3d, 3> dR = RpyDerivatives(g.tail<3>());
   for (int j = 0; j < 3; ++j) (*gradient)[3 + j] = (dR[j] * u_grasp).dot(p_minus_t);
