@@ -12,6 +12,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdlib>
 #include <functional>
 #include <stdexcept>
@@ -192,6 +193,11 @@ TrainingGroup TrainingGroup::Join(const GroupAddress& address, const Distributed
   g.ordered_ = options.reduction == "ordered";
   g.bucket_floats_ = int64_t(options.bucket_mb) * (1 << 20) / int64_t(sizeof(float));
   if (g.size_ == 1) return g;
+  // Gloo writes to its sockets with writev, which raises SIGPIPE when the peer has already reset
+  // the connection. A rank whose peer was killed would then die of the signal, silently, at a
+  // random point, instead of failing its collective with an error that names the group. (Python
+  // ignores SIGPIPE for PyTorch users; a C++ process must say so itself.)
+  std::signal(SIGPIPE, SIG_IGN);
   auto impl = std::make_shared<Impl>();
   impl->where = "rank " + std::to_string(address.rank) + " of " +
                 std::to_string(address.world_size) + ", " + address.master_addr + ":" +

@@ -72,7 +72,8 @@ std::string FirstSlurmHost(const std::string& nodelist);
 class TrainingGroup {
  public:
   TrainingGroup();
-  // Connects to the others (blocks until all `world_size` ranks have joined or the timeout).
+  // Connects to the others (blocks until all `world_size` ranks have joined or the timeout). In a
+  // group of more than one, the process ignores SIGPIPE from then on (see distributed.cc).
   static TrainingGroup Join(const GroupAddress& address, const DistributedOptions& options);
 
   int rank() const { return rank_; }

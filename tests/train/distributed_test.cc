@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <sstream>
@@ -114,6 +115,18 @@ double MaxDifference(const std::string& a_path, const std::string& b_path) {
         d, (ta[i].to(torch::kFloat64) - tb[i].to(torch::kFloat64)).abs().max().item<double>());
   }
   return d;
+}
+
+// Whether the running process `pid` ignores `signal` (the SigIgn mask of /proc/<pid>/status).
+bool IgnoresSignal(pid_t pid, int signal) {
+  std::istringstream lines(ReadFileToString("/proc/" + std::to_string(pid) + "/status"));
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("SigIgn:", 0) != 0) continue;
+    const uint64_t mask = std::stoull(line.substr(7), nullptr, 16);
+    return (mask >> (signal - 1)) & 1u;
+  }
+  ADD_FAILURE() << "no SigIgn line in /proc/" << pid << "/status";
+  return false;
 }
 
 // Field `name` of data row `row` (1-based) of a CSV file.
@@ -279,6 +292,9 @@ TEST(Distributed, AKilledRankEndsTheOthersWithAnError) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   ASSERT_TRUE(FileExists(out + "/checkpoints/epoch_001.pt"))
       << ReadFileToString(out + "_rank0.log");
+  // Rank 0 ignores SIGPIPE: a write to the killed rank's reset socket must fail the collective,
+  // not end the process by the signal (CI saw that once: killed by a signal, nothing logged).
+  EXPECT_TRUE(IgnoresSignal(rank0, SIGPIPE));
   kill(rank1, SIGKILL);
   waitpid(rank1, nullptr, 0);
   const auto killed = Clock::now();
