@@ -168,11 +168,17 @@ ProceduralObject GenerateProceduralObject(ObjectCategory category,
       break;
   }
   RestOnGround(&object.mesh);
+  RemoveZeroAreaFaces(&object.mesh);
 
   // Downstream stages trust these properties without re-checking, so a violation is a bug here.
   const std::string where = name + " seed " + std::to_string(seed);
-  if (!ComputeTopology(object.mesh).IsWatertight()) {
-    throw std::logic_error("GenerateProceduralObject: " + where + " is not watertight");
+  const MeshTopology topology = ComputeTopology(object.mesh);
+  if (!topology.IsWatertight()) {
+    throw std::logic_error("GenerateProceduralObject: " + where + " is not watertight (" +
+                           std::to_string(topology.boundary_edges) + " boundary, " +
+                           std::to_string(topology.nonmanifold_edges) + " non-manifold, " +
+                           std::to_string(topology.misoriented_edges) + " misoriented edges, " +
+                           std::to_string(topology.degenerate_faces) + " degenerate faces)");
   }
   if (object.mesh.part_names != CategoryPartNames(category)) {
     throw std::logic_error("GenerateProceduralObject: " + where + " has unexpected part names");

@@ -137,6 +137,13 @@ void LabelFacesByCentroid(const std::vector<std::string>& part_names,
                           const std::function<int(const Eigen::Vector3d&)>& part_of,
                           TriangleMesh* mesh);
 
+// Removes the faces of zero area (three collinear points) by CGAL's edge collapses and flips,
+// keeping the surface closed and each remaining face's part. Corefinement leaves slivers of
+// ~1e-22 m² that rounding (the union's, RestOnGround's shift) can flatten to exactly zero; 2 % of
+// the procedural hammers had two. Returns how many there were (0: the mesh is untouched); throws
+// std::runtime_error when some cannot be removed or the mesh is not a manifold surface.
+int RemoveZeroAreaFaces(TriangleMesh* mesh);
+
 // Translates `mesh` so its bounding box is centred on x = y = 0 and its lowest point is at z = 0.
 void RestOnGround(TriangleMesh* mesh);
 

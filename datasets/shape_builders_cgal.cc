@@ -11,6 +11,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_2.h>
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
+#include <CGAL/Polygon_mesh_processing/repair_degeneracies.h>
 #include <CGAL/Polygon_set_2.h>
 #include <CGAL/Polygon_with_holes_2.h>
 #include <CGAL/Surface_mesh.h>
@@ -286,6 +287,55 @@ std::vector<Polygon2d> BooleanPolygons(const std::vector<std::vector<Eigen::Vect
     out.push_back(std::move(polygon));
   }
   return out;
+}
+
+int RemoveZeroAreaFaces(TriangleMesh* mesh) {
+  int zero = 0;
+  for (size_t i = 0; i < mesh->faces.size(); ++i) {
+    if (FaceArea(*mesh, static_cast<int>(i)) <= 0.0) ++zero;
+  }
+  if (zero == 0) return 0;
+  using DoubleMesh = CGAL::Surface_mesh<Epick::Point_3>;
+  DoubleMesh sm;
+  std::vector<DoubleMesh::Vertex_index> vertex;
+  vertex.reserve(mesh->vertices.size());
+  for (const Eigen::Vector3d& v : mesh->vertices) {
+    vertex.push_back(sm.add_vertex(Epick::Point_3(v.x(), v.y(), v.z())));
+  }
+  auto part = sm.add_property_map<DoubleMesh::Face_index, int>("f:part", 0).first;
+  for (size_t i = 0; i < mesh->faces.size(); ++i) {
+    const Eigen::Vector3i& f = mesh->faces[i];
+    const DoubleMesh::Face_index face = sm.add_face(vertex[f[0]], vertex[f[1]], vertex[f[2]]);
+    if (face == DoubleMesh::null_face()) {
+      throw std::runtime_error("RemoveZeroAreaFaces: the mesh is not a manifold surface");
+    }
+    if (mesh->HasParts()) part[face] = mesh->face_parts[i];
+  }
+  // Collinear triples are decided with exact predicates on the double coordinates, the same
+  // points FaceArea measured.
+  if (!CGAL::Polygon_mesh_processing::remove_degenerate_faces(sm)) {
+    throw std::runtime_error("RemoveZeroAreaFaces: " + std::to_string(zero) +
+                             " zero-area faces, not all removable");
+  }
+  sm.collect_garbage();
+  TriangleMesh clean;
+  clean.part_names = mesh->part_names;
+  for (const DoubleMesh::Vertex_index v : sm.vertices()) {
+    const Epick::Point_3& p = sm.point(v);
+    clean.vertices.emplace_back(p.x(), p.y(), p.z());
+  }
+  for (const DoubleMesh::Face_index f : sm.faces()) {
+    Eigen::Vector3i face;
+    int k = 0;
+    for (const DoubleMesh::Vertex_index v : CGAL::vertices_around_face(sm.halfedge(f), sm)) {
+      if (k == 3) throw std::runtime_error("RemoveZeroAreaFaces: removal left a non-triangle");
+      face[k++] = static_cast<int>(v.idx());
+    }
+    clean.faces.push_back(face);
+    if (mesh->HasParts()) clean.face_parts.push_back(part[f]);
+  }
+  *mesh = std::move(clean);
+  return zero;
 }
 
 TriangleMesh UnionMeshes(const TriangleMesh& a, const TriangleMesh& b) {

@@ -294,6 +294,22 @@ TEST(GenerateProceduralObject, SpatulaVolumeLiesBetweenItsParts) {
   }
 }
 
+// Shape seeds of `gf-datasets generate --categories hammer --per_category 200` (seed 0) whose
+// union left two slivers that RestOnGround's shift flattened to zero area: they were rejected as
+// not watertight until GenerateProceduralObject removed such faces.
+TEST(GenerateProceduralObject, HammersWhoseUnionLeftZeroAreaSliversAreWatertight) {
+  for (const uint64_t seed : {5197683058465205437ull,
+                              557048137018385207ull,
+                              8077187556283376664ull,
+                              16882422022839628044ull}) {
+    SCOPED_TRACE(seed);
+    const ProceduralObject object = GenerateProceduralObject(ObjectCategory::kHammer, seed, {});
+    EXPECT_TRUE(ComputeTopology(object.mesh).IsWatertight());
+    EXPECT_EQ(object.mesh.face_parts.size(), object.mesh.NumFaces());
+    EXPECT_GT(ComputeMassProperties(object.mesh).volume, 0.0);
+  }
+}
+
 TEST(GenerateProceduralObject, SameSeedIsBitIdenticalDifferentSeedsDiffer) {
   for (const ObjectCategory category : AllObjectCategories()) {
     SCOPED_TRACE(ToString(category));

@@ -216,6 +216,36 @@ TEST(UnionMeshes, OverlappingBoxesHaveAnalyticVolumeAndBothLabels) {
   EXPECT_GT(b_faces, 0);
 }
 
+// A tetrahedron whose edge AB also has a point M in its middle: the bottom is split at M, and the
+// side ABD's edge AB is closed by the zero-area face (B, A, M). The surface is closed, but the
+// sliver has no normal, and ComputeTopology counts it degenerate and its edges open.
+TEST(RemoveZeroAreaFaces, FlipsASliverAwayKeepingTheSolidAndItsLabels) {
+  TriangleMesh mesh;
+  mesh.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {0.5, 0, 0}};  // A B C D M
+  const int A = 0, B = 1, C = 2, D = 3, M = 4;
+  mesh.faces = {{A, C, M}, {M, C, B}, {A, B, D}, {A, D, C}, {B, C, D}, {B, A, M}};
+  const int bottom = mesh.AddPart("bottom"), side = mesh.AddPart("side");
+  mesh.face_parts = {bottom, bottom, side, side, side, side};
+  const MeshTopology before = ComputeTopology(mesh);
+  EXPECT_EQ(before.degenerate_faces, 1);
+  EXPECT_FALSE(before.IsWatertight());
+
+  EXPECT_EQ(RemoveZeroAreaFaces(&mesh), 1);
+  EXPECT_TRUE(ComputeTopology(mesh).IsWatertight());
+  EXPECT_NEAR(ComputeMassProperties(mesh).volume, 1.0 / 6.0, 1e-15);
+  ASSERT_EQ(mesh.face_parts.size(), mesh.NumFaces());
+  EXPECT_EQ(FacesOfPart(mesh, "bottom"), 2);  // the bottom is untouched
+  for (size_t i = 0; i < mesh.NumFaces(); ++i) EXPECT_GT(FaceArea(mesh, static_cast<int>(i)), 0.0);
+
+  // A mesh without such faces is left as it is.
+  const TriangleMesh box =
+      BuildBox(Eigen::Vector3d(0.1, 0.2, 0.3), Eigen::Affine3d::Identity(), "b");
+  TriangleMesh same = box;
+  EXPECT_EQ(RemoveZeroAreaFaces(&same), 0);
+  EXPECT_EQ(same.vertices, box.vertices);
+  EXPECT_EQ(same.faces, box.faces);
+}
+
 TEST(UnionMeshes, CylinderThroughBoxKeepsPartsAndIsDeterministic) {
   const TriangleMesh box =
       BuildBox(Eigen::Vector3d(0.05, 0.05, 0.05), Eigen::Affine3d::Identity(), "box");
