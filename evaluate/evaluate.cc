@@ -94,9 +94,10 @@ struct Setting {
   std::string protocol;
   std::string sampler;  // a chain joined by '+'
   Placement placement;
-  int base_count = 0;       // grasps the sampler draws
-  int top = 0;              // Base keeps the best `top` by S (0: all)
-  EvaluateOptions options;  // with the protocol's step count
+  int base_count = 0;          // grasps the sampler draws
+  int top = 0;                 // Base keeps the best `top` by S (0: all)
+  bool own_selection = false;  // every method picks its own best `top` of the samples file
+  EvaluateOptions options;     // with the protocol's step count
 };
 
 std::string SettingFolder(const EvaluateOptions& options, const Setting& setting) {
@@ -106,11 +107,36 @@ std::string SettingFolder(const EvaluateOptions& options, const Setting& setting
          std::to_string(setting.placement.index);
 }
 
+// <folder>/Samples/<id>.h5: all the sampler's grasps of a setting, unmoved, for own selection.
+std::string SamplesFile(const Setting& setting, const std::string& id) {
+  return SettingFolder(setting.options, setting) + "/Samples/" + id + ".h5";
+}
+
+// Writes SamplesFile: the sampler's grasps of the setting, scored by S and not moved, in S's
+// rank order, as gf-refine writes them. Returns each one's index in the sampler's order.
+std::vector<int> WriteSamples(const ObjectRecord& record, const Setting& setting) {
+  RefineOptions r = MethodRefineOptions("Base", setting.options);
+  r.cloud = setting.placement.cloud_path;
+  r.category = record.category;
+  r.execution.scene = setting.placement.scene_path;
+  r.sampler.sampler = setting.sampler;
+  std::replace(r.sampler.sampler.begin(), r.sampler.sampler.end(), '+', ',');
+  r.sampler.count = setting.base_count;
+  r.flow.trace = false;
+  r.out = SamplesFile(setting, record.id);
+  CreateDirectories(SettingFolder(setting.options, setting) + "/Samples");
+  const RefineSummary samples = RunRefine(r);
+  std::vector<int> sampler_index;
+  for (const RefinedGrasp& g : samples.ranked) sampler_index.push_back(g.initial_index);
+  return sampler_index;
+}
+
 // One method in one setting: its grasps from RunRefine (Base: the sampler's, ranked by S; the
-// others: Base's, refined), each judged. Returns the ranked poses; appends the judged rows, whose
+// others: Base's, refined; with own selection every method, Base too, takes its best `top` of the
+// samples file), each judged. Returns the ranked poses; appends the judged rows, whose
 // initial_index is always the sampler's index of the base grasp (Base's file holds Base's ranked
 // grasps, so a method's index into it goes through `base_indices`, Base's rows' indices in rank
-// order, which the Base call fills).
+// order, which the Base call fills; with own selection, the samples file's, from WriteSamples).
 std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
                                             const ObjectRecord& record,
                                             const Setting& setting,
@@ -135,7 +161,11 @@ std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
     r.export_scene.frame = setting.options.export_frame;
     r.export_scene.mesh = setting.options.objects_dir + "/" + record.mesh;
   }
-  if (method == "Base") {
+  if (setting.own_selection) {
+    r.grasps = SamplesFile(setting, id);
+    r.top = setting.top;
+    if (method == "Base") r.flow.trace = false;
+  } else if (method == "Base") {
     r.top = setting.top;
     r.flow.trace = false;
   } else {
@@ -157,7 +187,7 @@ std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
   flows->kept_start += refined.kept_start;
   std::vector<Eigen::Matrix4d> poses;
   for (const RefinedGrasp& g : refined.ranked) poses.push_back(g.T_obj_grasp);
-  if (method == "Base") {
+  if (method == "Base" && !setting.own_selection) {
     base_indices->clear();
     for (const RefinedGrasp& g : refined.ranked) base_indices->push_back(g.initial_index);
   }
@@ -182,8 +212,9 @@ std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
     row.category = record.category;
     row.method = method;
     row.rank = static_cast<int>(k);
-    row.initial_index = method == "Base" ? refined.ranked[k].initial_index
-                                         : base_indices->at(refined.ranked[k].initial_index);
+    row.initial_index = method == "Base" && !setting.own_selection
+                            ? refined.ranked[k].initial_index
+                            : base_indices->at(refined.ranked[k].initial_index);
     row.p = refined.ranked[k].p;
     row.held = o.held;
     row.hold_fraction = o.hold_fraction;
@@ -278,6 +309,7 @@ void EvaluateObject(const ObjectRecord& record,
     setting.sampler = options.robot_sampler;
     setting.base_count = options.robot_samples;
     setting.top = options.robot_top;
+    setting.own_selection = options.robot_selection == "own";
     setting.options = options;
     setting.options.flow.steps = options.robot_steps;
     for (int k = 0; k < options.placements; ++k) {
@@ -292,6 +324,7 @@ void EvaluateObject(const ObjectRecord& record,
                                         options.output_dir);
       judge.Place(setting.placement.scene, LoadObjectCloud(setting.placement.cloud_path, 0).points);
       std::vector<int> base_indices;
+      if (setting.own_selection) base_indices = WriteSamples(record, setting);
       for (const std::string& method : summary->robot_methods) {
         const std::vector<Eigen::Matrix4d> poses = refine_and_judge(method, setting, &base_indices);
         object_poses.insert(object_poses.end(), poses.begin(), poses.end());
@@ -410,6 +443,8 @@ void EvaluateOptions::Check() const {
               "robot_top",
               "1 to robot_samples grasps kept by S");
   CheckOption(robot_steps >= 1, "robot_steps", "at least 1 flow step");
+  CheckOption(
+      robot_selection == "shared" || robot_selection == "own", "robot_selection", "shared or own");
   CheckOption(threads >= 0, "threads", "0 (all cores) or a positive count");
   CheckOption(render_grasps >= 0, "render_grasps", "a count >= 0 (0: no renders)");
   CheckOption(export_frame == "obj" || export_frame == "robot", "export_frame", "obj or robot");
@@ -444,6 +479,11 @@ void EvaluateOptions::Register(OptionRegistry* r) {
   r->Add("robot_sampler", &robot_sampler, "robot: the base sampler chain");
   r->Add("robot_samples", &robot_samples, "robot: grasps sampled per placement");
   r->Add("robot_top", &robot_top, "robot: the best K by S are Base and are refined");
+  r->Add("robot_selection",
+         &robot_selection,
+         "robot: shared (every method refines Base's best K by S; grasp-by-grasp pairs) | own "
+         "(each method refines its own best K of the samples by its classifiers' product, as "
+         "gf-refine --top does)");
   r->Add("robot_steps", &robot_steps, "robot: flow steps (the paper: 50)");
   r->Add("robot_methods", &robot_methods, "robot: methods compared with Base");
   r->Add("threads", &threads, "worker threads (0: all cores)");

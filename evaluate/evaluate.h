@@ -7,7 +7,8 @@
 // - robot (Fig. 4 and Table I): `placements` placements per object at random table poses in stable
 //   resting poses (evaluate/placements.h), each with the cloud its cameras see; per placement the
 //   sampler draws `robot_samples`, the best `robot_top` by S are Base, and `robot_methods` refine
-//   them with `robot_steps` steps. Success is stable and executable; grasps are tried in rank
+//   them with `robot_steps` steps (`robot_selection` own: each method refines its own best
+//   `robot_top` of those samples). Success is stable and executable; grasps are tried in rank
 //   order until the first success.
 // Every grasp is judged by the ground truth (evaluate/grasp_judge.h: a vote of Bullet trials, the
 // KDL/FCL execution judge and the mesh's part labels), written to <output>/outcomes.csv, and the
@@ -57,6 +58,11 @@ struct EvaluateOptions {
   std::string robot_sampler = "auto+gpd+uniform";
   int robot_samples = 200;
   int robot_top = 10;
+  // shared: every method refines Base's grasps, the best robot_top by S, compared grasp by grasp.
+  // own: each method refines the best robot_top of the same samples by its own classifiers'
+  // product, as gf-refine --top does (S+E+H picks what H likes too); the grasp-by-grasp columns
+  // then pair only the samples both methods picked.
+  std::string robot_selection = "shared";
   int robot_steps = 50;
   std::vector<std::string> robot_methods = {"S", "S+E", "S+E+H"};
   int threads = 0;        // 0: all cores

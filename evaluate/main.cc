@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
         gf::ReportInputs inputs;
         inputs.votes = options.judge.votes;
         inputs.self_agreement = options.judge.self_agreement;
+        inputs.robot_selection = options.robot_selection;
         inputs.output_dir = options.output_dir;
         inputs.learning_curves = {options.model + "/metrics.csv",
                                   options.standard_model.empty()

@@ -453,8 +453,14 @@ void WriteReportFromOutcomes(const ReportInputs& inputs, const EvaluateSummary& 
   if (!robot_md.str().empty()) {
     md << "## Protocol robot (the paper's Fig. 4 and Table I)\n\nEach object placed at random "
           "table poses in its stable resting poses, seen by the cameras in that pose; per "
-          "placement the best grasps by S of the sampler's are Base, and each method refines "
-          "them. Success = stable and executable; grasps are tried in rank order.\n\n"
+       << (inputs.robot_selection == "own"
+               ? "placement the best grasps by S of the sampler's are Base, and each method "
+                 "refines its own best grasps of the same samples by the product of its "
+                 "classifiers (`--robot_selection own`, as gf-refine --top picks them); the "
+                 "grasp-by-grasp counts pair only the samples both methods picked. "
+               : "placement the best grasps by S of the sampler's are Base, and each method "
+                 "refines them. ")
+       << "Success = stable and executable; grasps are tried in rank order.\n\n"
        << robot_md.str();
   }
   md << "## The paper's comparisons\n\n" << Comparisons(first_sim, robot) << "\n";

@@ -19,6 +19,7 @@ struct ReportInputs {
   std::vector<std::string> learning_curves;  // train metrics.csv files to plot ("" entries skipped)
   int votes = 5;                             // the judge's trials per vote, for the text
   bool self_agreement = true;
+  std::string robot_selection = "shared";  // EvaluateOptions::robot_selection, for the text
 };
 
 // Writes outcomes.csv from the summary's rows, then the report from that file.

@@ -181,6 +181,62 @@ TEST(RunEvaluate, BothProtocolsRefineTheSameBaseGraspsAndJudgeEveryOne) {
   }
 }
 
+// --robot_selection own: Base is the same as with shared selection, and each method refines the
+// best robot_top of all the samples by its own classifiers (gf-refine --top's pick on the samples
+// file), its rows indexed in the sampler's order as Base's are.
+TEST(RunEvaluate, OwnSelectionLetsEachMethodPickItsBestSamples) {
+  EvaluateOptions all = SmallEvaluation("report_all_samples");
+  all.object_ids = {"hammer_000"};
+  all.protocols = {"robot"};
+  all.robot_methods = {};
+  all.robot_top = all.robot_samples;  // Base: every sample, in S's order
+  all.render_grasps = 0;
+  EvaluateOptions own = all;
+  own.output_dir = Fixture() + "/report_own_selection";
+  own.robot_top = 3;
+  own.robot_methods = {"S+E+H"};
+  own.robot_selection = "own";
+  // H steep at 12 cm from the handle, so that it, not S, decides which samples S+E+H takes.
+  own.handover.gain = 1000.0;
+  own.handover.threshold = 0.12;
+  const EvaluateSummary a = RunEvaluate(all), b = RunEvaluate(own);
+  ASSERT_TRUE(a.objects.failed.empty() && b.objects.failed.empty());
+  const auto rows_of = [](const EvaluateSummary& s, const std::string& method) {
+    std::vector<const OutcomeRow*> rows;
+    for (const OutcomeRow& r : s.rows)
+      if (r.method == method) rows.push_back(&r);
+    return rows;
+  };
+  // The sampler's index of the k-th sample by S; Base is its first 3 with own selection too.
+  std::vector<int> sampler_index;
+  for (const OutcomeRow* r : rows_of(a, "Base")) sampler_index.push_back(r->initial_index);
+  ASSERT_EQ(sampler_index.size(), 6u);
+  const auto base = rows_of(b, "Base");
+  ASSERT_EQ(base.size(), 3u);
+  for (size_t k = 0; k < 3; ++k) EXPECT_EQ(base[k]->initial_index, sampler_index[k]) << k;
+
+  // The samples file holds all 6, in S's order; S+E+H starts from its own best 3 of them.
+  const std::string folder = own.output_dir + "/refined/robot/gpd_uniform/p0";
+  ASSERT_EQ(ReadGraspFile(folder + "/Samples/hammer_000.h5").size(), 6u);
+  RefineOptions pick = MethodRefineOptions("S+E+H", own);
+  pick.grasps = folder + "/Samples/hammer_000.h5";
+  pick.cloud = own.output_dir + "/observations/hammer_000_robot_p0.h5";
+  pick.execution.scene = own.output_dir + "/scenes/hammer_000_robot_p0.json";
+  pick.category = "hammer";
+  pick.top = 3;
+  pick.flow.steps = 0;
+  pick.out = ::testing::TempDir() + "/own_selection_pick.h5";
+  std::set<int> expected, got;
+  for (const RefinedGrasp& g : RunRefine(pick).ranked) {
+    expected.insert(sampler_index.at(static_cast<size_t>(g.initial_index)));
+  }
+  for (const OutcomeRow* r : rows_of(b, "S+E+H")) got.insert(r->initial_index);
+  EXPECT_EQ(got, expected);
+  EXPECT_EQ(got.size(), 3u);
+  // Not S's pick: the test can tell the two apart.
+  EXPECT_NE(got, std::set<int>(sampler_index.begin(), sampler_index.begin() + 3));
+}
+
 // --export_scenes: each refinement's glTF scene beside its grasps, with the object's mesh.
 TEST(RunEvaluate, ExportsEveryRefinementAsAGltfScene) {
   EvaluateOptions options = SmallEvaluation("report_scenes");

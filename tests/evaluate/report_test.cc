@@ -34,11 +34,14 @@ void Add(EvaluateSummary* summary,
 }
 
 // Writes the report of `summary` into a fresh folder `name` under the test's temp dir; returns it.
-std::string WriteReportIn(const std::string& name, const EvaluateSummary& summary) {
+std::string WriteReportIn(const std::string& name,
+                          const EvaluateSummary& summary,
+                          const std::string& robot_selection = "shared") {
   const std::string dir = ::testing::TempDir() + "/" + name;
   std::filesystem::remove_all(dir);
   ReportInputs inputs;
   inputs.output_dir = dir;
+  inputs.robot_selection = robot_selection;
   WriteReport(inputs, summary);
   return dir;
 }
@@ -89,6 +92,13 @@ TEST(WriteReport, BothProtocolsWithIntervalsAndThePapersNumbers) {
   EXPECT_NE(report.find("0.0–0.2: 4, 0.00 → 25.0 %; 0.2–0.4: 0;"), std::string::npos) << report;
   EXPECT_NE(report.find("Expected calibration error **0.250** over 4 grasps"), std::string::npos)
       << report;
+  // The robot protocol's text says how the methods' grasps were chosen.
+  EXPECT_NE(report.find("each method refines them."), std::string::npos) << report;
+  const std::string own =
+      ReadFileToString(WriteReportIn("report_own_test", summary, "own") + "/report.md");
+  EXPECT_NE(own.find("by the product of its classifiers (`--robot_selection own`"),
+            std::string::npos)
+      << own;
   // No S+E+H here, so no line for what adding H does.
   EXPECT_EQ(report.find("Adding H, grasp by grasp"), std::string::npos) << report;
   EXPECT_NE(report.find("Two independent votes of the same grasps agree on **100.0 %"),
