@@ -112,16 +112,24 @@ std::string SamplesFile(const Setting& setting, const std::string& id) {
   return SettingFolder(setting.options, setting) + "/Samples/" + id + ".h5";
 }
 
-// Writes SamplesFile: the sampler's grasps of the setting, scored by S and not moved, in S's
-// rank order, as gf-refine writes them. Returns each one's index in the sampler's order.
-std::vector<int> WriteSamples(const ObjectRecord& record, const Setting& setting) {
-  RefineOptions r = MethodRefineOptions("Base", setting.options);
+// A method's refine options in a setting: its cloud, scene, category and sampler chain.
+RefineOptions SettingRefineOptions(const std::string& method,
+                                   const ObjectRecord& record,
+                                   const Setting& setting) {
+  RefineOptions r = MethodRefineOptions(method, setting.options);
   r.cloud = setting.placement.cloud_path;
   r.category = record.category;
   r.execution.scene = setting.placement.scene_path;
   r.sampler.sampler = setting.sampler;
   std::replace(r.sampler.sampler.begin(), r.sampler.sampler.end(), '+', ',');
   r.sampler.count = setting.base_count;
+  return r;
+}
+
+// Writes SamplesFile: the sampler's grasps of the setting, scored by S and not moved, in S's
+// rank order, as gf-refine writes them. Returns each one's index in the sampler's order.
+std::vector<int> WriteSamples(const ObjectRecord& record, const Setting& setting) {
+  RefineOptions r = SettingRefineOptions("Base", record, setting);
   r.flow.trace = false;
   r.out = SamplesFile(setting, record.id);
   CreateDirectories(SettingFolder(setting.options, setting) + "/Samples");
@@ -148,13 +156,7 @@ std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
                                             FlowCounts* flows) {
   const std::string& id = record.id;
   const std::string folder = SettingFolder(setting.options, setting);
-  RefineOptions r = MethodRefineOptions(method, setting.options);
-  r.cloud = setting.placement.cloud_path;
-  r.category = record.category;
-  r.execution.scene = setting.placement.scene_path;
-  r.sampler.sampler = setting.sampler;
-  std::replace(r.sampler.sampler.begin(), r.sampler.sampler.end(), '+', ',');
-  r.sampler.count = setting.base_count;
+  RefineOptions r = SettingRefineOptions(method, record, setting);
   r.out = folder + "/" + method + "/" + id + ".h5";
   if (setting.options.export_scenes) {
     r.export_scene.path = folder + "/" + method + "/" + id + ".glb";
