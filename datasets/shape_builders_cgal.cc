@@ -140,17 +140,53 @@ CGAL::Polygon_2<Epeck> ToCgalPolygon(const std::vector<Eigen::Vector2d>& loop) {
 
 using ExactMesh = CGAL::Surface_mesh<Epeck::Point_3>;
 
-ExactMesh ToExactMesh(const TriangleMesh& mesh) {
-  ExactMesh out;
-  std::vector<ExactMesh::Vertex_index> vertices;
+double ToDouble(double value) { return value; }
+
+// `mesh`'s vertices and faces added to the empty *out, face i as out's face i. False when a face
+// cannot be added (the mesh is not an oriented 2-manifold).
+template <typename Point>
+bool FillSurfaceMesh(const TriangleMesh& mesh, CGAL::Surface_mesh<Point>* out) {
+  using Mesh = CGAL::Surface_mesh<Point>;
+  std::vector<typename Mesh::Vertex_index> vertices;
   vertices.reserve(mesh.vertices.size());
   for (const Eigen::Vector3d& v : mesh.vertices) {
-    vertices.push_back(out.add_vertex(Epeck::Point_3(v.x(), v.y(), v.z())));
+    vertices.push_back(out->add_vertex(Point(v.x(), v.y(), v.z())));
   }
   for (const Eigen::Vector3i& f : mesh.faces) {
-    if (out.add_face(vertices[f[0]], vertices[f[1]], vertices[f[2]]) == ExactMesh::null_face()) {
-      throw std::invalid_argument("BooleanMeshes: input mesh is not an oriented 2-manifold");
+    if (out->add_face(vertices[f[0]], vertices[f[1]], vertices[f[2]]) == Mesh::null_face()) {
+      return false;
     }
+  }
+  return true;
+}
+
+// The vertices (rounded to double) and triangles of `sm`, which holds no garbage, appended to
+// *out, which has none yet; face k of out is sm's k-th face. Throws std::runtime_error naming
+// `who` for a face that is not a triangle.
+template <typename Point>
+void CopyTriangles(const CGAL::Surface_mesh<Point>& sm, const std::string& who, TriangleMesh* out) {
+  using Mesh = CGAL::Surface_mesh<Point>;
+  out->vertices.reserve(sm.number_of_vertices());
+  for (const typename Mesh::Vertex_index v : sm.vertices()) {
+    const Point& p = sm.point(v);
+    out->vertices.emplace_back(ToDouble(p.x()), ToDouble(p.y()), ToDouble(p.z()));
+  }
+  for (const typename Mesh::Face_index f : sm.faces()) {
+    Eigen::Vector3i face;
+    int k = 0;
+    for (const typename Mesh::Vertex_index v : CGAL::vertices_around_face(sm.halfedge(f), sm)) {
+      if (k == 3) throw std::runtime_error(who + " produced a non-triangle");
+      face[k++] = static_cast<int>(v.idx());
+    }
+    if (k != 3) throw std::runtime_error(who + " produced a non-triangle");
+    out->faces.push_back(face);
+  }
+}
+
+ExactMesh ToExactMesh(const TriangleMesh& mesh) {
+  ExactMesh out;
+  if (!FillSurfaceMesh(mesh, &out)) {
+    throw std::invalid_argument("BooleanMeshes: input mesh is not an oriented 2-manifold");
   }
   return out;
 }
@@ -297,19 +333,12 @@ int RemoveZeroAreaFaces(TriangleMesh* mesh) {
   if (zero == 0) return 0;
   using DoubleMesh = CGAL::Surface_mesh<Epick::Point_3>;
   DoubleMesh sm;
-  std::vector<DoubleMesh::Vertex_index> vertex;
-  vertex.reserve(mesh->vertices.size());
-  for (const Eigen::Vector3d& v : mesh->vertices) {
-    vertex.push_back(sm.add_vertex(Epick::Point_3(v.x(), v.y(), v.z())));
+  if (!FillSurfaceMesh(*mesh, &sm)) {
+    throw std::runtime_error("RemoveZeroAreaFaces: the mesh is not a manifold surface");
   }
   auto part = sm.add_property_map<DoubleMesh::Face_index, int>("f:part", 0).first;
-  for (size_t i = 0; i < mesh->faces.size(); ++i) {
-    const Eigen::Vector3i& f = mesh->faces[i];
-    const DoubleMesh::Face_index face = sm.add_face(vertex[f[0]], vertex[f[1]], vertex[f[2]]);
-    if (face == DoubleMesh::null_face()) {
-      throw std::runtime_error("RemoveZeroAreaFaces: the mesh is not a manifold surface");
-    }
-    if (mesh->HasParts()) part[face] = mesh->face_parts[i];
+  if (mesh->HasParts()) {
+    for (const DoubleMesh::Face_index f : sm.faces()) part[f] = mesh->face_parts[f.idx()];
   }
   // Collinear triples are decided with exact predicates on the double coordinates, the same
   // points FaceArea measured.
@@ -320,19 +349,9 @@ int RemoveZeroAreaFaces(TriangleMesh* mesh) {
   sm.collect_garbage();
   TriangleMesh clean;
   clean.part_names = mesh->part_names;
-  for (const DoubleMesh::Vertex_index v : sm.vertices()) {
-    const Epick::Point_3& p = sm.point(v);
-    clean.vertices.emplace_back(p.x(), p.y(), p.z());
-  }
-  for (const DoubleMesh::Face_index f : sm.faces()) {
-    Eigen::Vector3i face;
-    int k = 0;
-    for (const DoubleMesh::Vertex_index v : CGAL::vertices_around_face(sm.halfedge(f), sm)) {
-      if (k == 3) throw std::runtime_error("RemoveZeroAreaFaces: removal left a non-triangle");
-      face[k++] = static_cast<int>(v.idx());
-    }
-    clean.faces.push_back(face);
-    if (mesh->HasParts()) clean.face_parts.push_back(part[f]);
+  CopyTriangles(sm, "RemoveZeroAreaFaces: the removal", &clean);
+  if (mesh->HasParts()) {
+    for (const DoubleMesh::Face_index f : sm.faces()) clean.face_parts.push_back(part[f]);
   }
   *mesh = std::move(clean);
   return zero;
@@ -380,22 +399,7 @@ TriangleMesh BooleanMeshes(const std::vector<TriangleMesh>& add,
     for (size_t i = 0; i < parts.size(); ++i) parts[i] = out.AddPart(mesh->part_names[i]);
     input_parts.push_back(std::move(parts));
   }
-  out.vertices.reserve(exact_result.number_of_vertices());
-  for (const ExactMesh::Vertex_index v : exact_result.vertices()) {
-    const Epeck::Point_3& p = exact_result.point(v);
-    out.vertices.emplace_back(ToDouble(p.x()), ToDouble(p.y()), ToDouble(p.z()));
-  }
-  for (const ExactMesh::Face_index f : exact_result.faces()) {
-    Eigen::Vector3i face;
-    int k = 0;
-    for (const ExactMesh::Vertex_index v :
-         CGAL::vertices_around_face(exact_result.halfedge(f), exact_result)) {
-      if (k == 3) throw std::runtime_error("BooleanMeshes: corefinement produced a non-triangle");
-      face[k++] = static_cast<int>(v.idx());
-    }
-    if (k != 3) throw std::runtime_error("BooleanMeshes: corefinement produced a non-triangle");
-    out.faces.push_back(face);
-  }
+  CopyTriangles(exact_result, "BooleanMeshes: corefinement", &out);
 
   // Label transfer: each output face is a piece of one input face, so the input face nearest to its
   // centroid (distance ~0) is where it came from. Where two inputs share a coplanar patch either is

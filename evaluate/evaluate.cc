@@ -163,13 +163,12 @@ std::vector<Eigen::Matrix4d> RefineAndJudge(const std::string& method,
     r.export_scene.frame = setting.options.export_frame;
     r.export_scene.mesh = setting.options.objects_dir + "/" + record.mesh;
   }
+  if (method == "Base") r.flow.trace = false;
   if (setting.own_selection) {
     r.grasps = SamplesFile(setting, id);
     r.top = setting.top;
-    if (method == "Base") r.flow.trace = false;
   } else if (method == "Base") {
     r.top = setting.top;
-    r.flow.trace = false;
   } else {
     r.grasps = folder + "/Base/" + id + ".h5";
   }
